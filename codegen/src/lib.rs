@@ -1,0 +1,1 @@
+//! dynsurf-codegen: the model language, symbolic core, derivations and emitters.

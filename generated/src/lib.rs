@@ -1,0 +1,1 @@
+//! dynsurf-generated: flat derivative code generated from `models/*.rs`.

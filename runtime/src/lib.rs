@@ -1,0 +1,1 @@
+//! dynsurf-runtime: the dynamic surface controller, plant, trim, references and scenarios.

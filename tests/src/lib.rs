@@ -1,0 +1,1 @@
+//! End-to-end tests across the dynsurf crates live in `tests/`.

@@ -1,0 +1,1 @@
+//! dynsurf-verify: derivative verification, gain-feasibility queries, and the `dynsurf` command.
