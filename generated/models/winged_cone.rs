@@ -52,6 +52,14 @@ model! {
     param zeta: "1" = 0.7;
     /// Throttle actuator natural frequency
     param omega_n: "rad/s" = 5.0;
+    /// Lift coefficient scale factor (1 is nominal; for parametric uncertainty)
+    param k_L: "1" = 1.0;
+    /// Drag coefficient scale factor (1 is nominal)
+    param k_D: "1" = 1.0;
+    /// Thrust coefficient scale factor (1 is nominal)
+    param k_T: "1" = 1.0;
+    /// Pitching-moment coefficient scale factor (1 is nominal)
+    param k_M: "1" = 1.0;
 
     let r = R_E + h;
     let rho = rho0 * (-h / hs).exp();
@@ -62,10 +70,10 @@ model! {
     let C_M_alpha = -0.035 * alpha.powi(2) + 0.036617 * alpha + 5.3261e-6;
     let C_M_q = cbar / (2.0 * V) * q * (-6.796 * alpha.powi(2) + 0.3015 * alpha - 0.2289);
     let C_M_delta = c_e * (delta_e - alpha);
-    let L = qbar * S * C_L;
-    let D = qbar * S * C_D;
-    let T = qbar * S * C_T;
-    let M_yy = qbar * S * cbar * (C_M_alpha + C_M_q + C_M_delta);
+    let L = qbar * S * k_L * C_L;
+    let D = qbar * S * k_D * C_D;
+    let T = qbar * S * k_T * C_T;
+    let M_yy = qbar * S * cbar * k_M * (C_M_alpha + C_M_q + C_M_delta);
 
     der V = (T * alpha.cos() - D) / m - mu * gamma.sin() / r.powi(2);
     der gamma = (L + T * alpha.sin()) / (m * V) - (mu - V.powi(2) * r) * gamma.cos() / (V * r.powi(2));
