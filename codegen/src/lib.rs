@@ -1,1 +1,171 @@
-//! dynsurf-codegen: the model language, symbolic core, derivations and emitters.
+//! dynsurf-codegen turns a model written once as equations into exact symbolic derivatives,
+//! emitted as flat Rust.
+//!
+//! A model file is a `model! { ... }` invocation in Rust syntax: states, inputs and
+//! parameters with nominal values, units and doc lines; `let` intermediates; one equation per
+//! state; named outputs; and the functions to generate (vector field, Jacobians, gradients,
+//! Hessians, Lie derivatives, input-output linearization). The generator parses it with syn,
+//! lowers every expression into one hash-consed DAG ([`expr`]), differentiates there
+//! ([`diff`]), derives the spec ([`derive`]), schedules each function as a straight-line
+//! program with shared subexpressions ([`program`]) and prints Rust ([`rust`]).
+//!
+//! ```
+//! let src = r#"
+//! model! {
+//!     //! A pendulum.
+//!     name = pendulum;
+//!     /// Angle
+//!     state theta: "rad" = 0.0;
+//!     /// Rate
+//!     state omega: "rad/s" = 0.0;
+//!     /// Torque
+//!     input tau: "N m" = 0.0;
+//!     /// Gravity over length
+//!     param k: "1/s^2" = 9.81;
+//!     der theta = omega;
+//!     der omega = -k * theta.sin() + tau;
+//!     /// Angle
+//!     output y: "rad" = theta;
+//!     /// y'' = f + G u
+//!     fn f_g = io_linearization([y], [2]);
+//! }
+//! "#;
+//! let generated = dynsurf_codegen::generate_str(src, "pendulum.rs").unwrap();
+//! assert!(generated.code.contains("pub fn f_g(x: &[f64; NX], p: &Params) -> ([f64; 1], [[f64; 1]; 1])"));
+//! // The same model gives the same bytes, every time.
+//! assert_eq!(generated.code, dynsurf_codegen::generate_str(src, "pendulum.rs").unwrap().code);
+//!
+//! // Any node can be evaluated without compiling the emitted code:
+//! let model = generated.model;
+//! let f = &generated.functions[0];
+//! let mut at = model.nominal_point();
+//! at.x[0] = 0.5;
+//! let values = dynsurf_codegen::eval::evaluate(&model.graph, &f.blocks[0].nodes, &at);
+//! assert!((values[0] + 9.81 * 0.5f64.sin()).abs() < 1e-12);
+//! ```
+//!
+//! Errors name the file, line and column:
+//!
+//! ```
+//! let err = dynsurf_codegen::generate_str("model! { name = m; state a: \"1\" = 0.0; der a = b; }", "m.rs")
+//!     .unwrap_err();
+//! assert_eq!(err.to_string(), "m.rs:1:50: unknown identifier `b`");
+//! ```
+
+mod ast;
+pub mod derive;
+pub mod diff;
+pub mod error;
+pub mod eval;
+pub mod expr;
+pub mod model;
+pub mod program;
+pub mod rust;
+
+pub use derive::{Block, GeneratedFunction, LieDerivative};
+pub use error::{Diag, Error, Pos};
+pub use expr::{Graph, Node, NodeId, Var};
+pub use model::{FunctionKind, FunctionSpec, ModelSpec, Output, Symbol};
+pub use program::{OpCount, Program};
+
+use std::path::Path;
+
+/// The result of generating one model.
+#[derive(Debug)]
+pub struct Generated {
+    /// The emitted Rust file, formatted.
+    pub code: String,
+    /// The resolved model; its graph holds every derived node.
+    pub model: ModelSpec,
+    /// The derived functions, in emission order.
+    pub functions: Vec<GeneratedFunction>,
+    /// Operation count of each function, in the same order.
+    pub operations: Vec<OpCount>,
+}
+
+/// Stack for parsing and deriving: hostile nesting errors out at a depth limit long before
+/// this is used up.
+const STACK_BYTES: usize = 256 << 20;
+
+/// Parses and resolves a model from source text; `path` names it in errors.
+pub fn parse_str(src: &str, path: &str) -> Result<ModelSpec, Error> {
+    on_big_stack(|| {
+        let ast = ast::parse_file(src)?;
+        model::build(&ast)
+    })
+    .map_err(|d| d.in_file(path))
+}
+
+/// Generates the Rust code of a model from source text; `path` names it in errors.
+pub fn generate_str(src: &str, path: &str) -> Result<Generated, Error> {
+    let (model, functions) = on_big_stack(|| {
+        let ast = ast::parse_file(src)?;
+        let mut model = model::build(&ast)?;
+        check_names(&model)?;
+        let functions = derive::derive_all(&mut model)?;
+        Ok((model, functions))
+    })
+    .map_err(|d: Diag| d.in_file(path))?;
+    let lowered: Vec<rust::Lowered> = functions
+        .iter()
+        .map(|f| {
+            let roots: Vec<NodeId> = f.blocks.iter().flat_map(|b| b.nodes.iter().copied()).collect();
+            rust::Lowered {
+                function: f,
+                program: program::lower(&model.graph, &roots),
+            }
+        })
+        .collect();
+    let code = rust::emit(&model, &lowered)?;
+    let operations = lowered.iter().map(|l| l.program.ops).collect();
+    Ok(Generated {
+        code,
+        model,
+        functions,
+        operations,
+    })
+}
+
+/// Reads a model file and generates its Rust code.
+pub fn generate_file(path: impl AsRef<Path>) -> Result<Generated, Error> {
+    let path = path.as_ref();
+    let shown = path.display().to_string();
+    let src = std::fs::read_to_string(path).map_err(|source| Error::Read {
+        path: shown.clone(),
+        source,
+    })?;
+    generate_str(&src, &shown)
+}
+
+/// Spec function names must not collide with each other's companions or the emitter's items.
+fn check_names(model: &ModelSpec) -> Result<(), Diag> {
+    for f in &model.functions {
+        let taken = rust::RESERVED_ITEMS.contains(&f.name.as_str())
+            || model
+                .functions
+                .iter()
+                .any(|g| matches!(g.kind, FunctionKind::IoLinearization { .. }) && f.name == format!("{}_transform", g.name));
+        if taken {
+            return Err(Diag::at(
+                f.span,
+                format!("the name `{}` is taken by an item the generator emits", f.name),
+            ));
+        }
+    }
+    Ok(())
+}
+
+/// Runs `work` on a thread with a large stack, so deep but legal expressions recurse safely.
+fn on_big_stack<T: Send>(work: impl FnOnce() -> Result<T, Diag> + Send) -> Result<T, Diag> {
+    std::thread::scope(|s| {
+        let handle = std::thread::Builder::new()
+            .stack_size(STACK_BYTES)
+            .spawn_scoped(s, work);
+        match handle {
+            Ok(h) => h
+                .join()
+                .unwrap_or_else(|_| Err(Diag::new(1, 1, "internal error: the generator panicked"))),
+            Err(e) => Err(Diag::new(1, 1, format!("cannot start the generator thread: {e}"))),
+        }
+    })
+}

@@ -1,0 +1,536 @@
+//! Derivations: from the spec of a model to the nodes of each function to generate.
+//!
+//! Input-output linearization follows the usual definitions with `F(x, u) = F0(x) + sum_j
+//! g_j(x) u_j`: `F0 = F(x, 0)`, `g_j = dF/du_j`, and for each output `h` the relative degree
+//! `r` is the least `k` with `L_g L_F0^(k-1) h` not identically zero (structurally, after
+//! simplification). Then `h^(r) = L_F0^r h + sum_j L_gj L_F0^(r-1) h u_j`, that is `f` and the
+//! row of `G`.
+
+use crate::diff::{derivative, gradient, hessian, jacobian, lie_derivative};
+use crate::error::{Diag, Pos};
+use crate::expr::{Graph, NodeId, Var};
+use crate::model::{FunctionKind, FunctionSpec, ModelSpec};
+use rustc_hash::FxHashMap;
+
+/// A block of outputs of a generated function: a scalar, a vector or a matrix (row-major).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Block {
+    /// Name, as in the model's words (`f`, `G`, `J`).
+    pub name: String,
+    /// `[]` scalar, `[n]` vector, `[rows, cols]` matrix.
+    pub shape: Vec<usize>,
+    /// The entries, row-major.
+    pub nodes: Vec<NodeId>,
+    /// What the entries are, for the doc comment.
+    pub layout: String,
+}
+
+/// One function to emit.
+#[derive(Clone, Debug, PartialEq)]
+pub struct GeneratedFunction {
+    /// Its name.
+    pub name: String,
+    /// Doc lines: the model's, then what each block holds.
+    pub doc: Vec<String>,
+    /// Whether it reads the inputs `u` (then it takes `u` after `x`).
+    pub uses_input: bool,
+    /// The returned blocks (a tuple when more than one).
+    pub blocks: Vec<Block>,
+}
+
+/// The derivative chain of one output in an input-output linearization.
+#[derive(Clone, Debug, PartialEq)]
+pub struct LieDerivative {
+    /// `chain[k] = L_F0^k h` for `k = 0..r`, then `chain[r] = f`.
+    pub chain: Vec<NodeId>,
+    /// The row of G: `L_gj L_F0^(r-1) h`.
+    pub g_row: Vec<NodeId>,
+    /// The relative degree.
+    pub degree: usize,
+}
+
+/// The largest number of nodes a model's derivations may create.
+pub const NODE_BUDGET: usize = crate::expr::DEFAULT_NODE_LIMIT;
+
+struct Ctx<'a> {
+    spec: &'a ModelSpec,
+    g: &'a mut Graph,
+    /// `F(x, 0)`, computed once.
+    drift: Option<Vec<NodeId>>,
+    /// `dF/du_j`, computed once.
+    input_fields: Option<Vec<Vec<NodeId>>>,
+}
+
+/// Derives every function of the spec.
+pub fn derive_all(spec: &mut ModelSpec) -> Result<Vec<GeneratedFunction>, Diag> {
+    let mut g = std::mem::take(&mut spec.graph);
+    let result = {
+        let mut ctx = Ctx {
+            spec,
+            g: &mut g,
+            drift: None,
+            input_fields: None,
+        };
+        let mut out = Vec::new();
+        let functions = ctx.spec.functions.clone();
+        for f in &functions {
+            ctx.function(f, &mut out)?;
+            if ctx.g.over_budget() {
+                return Err(Diag::at(
+                    f.span,
+                    format!(
+                        "deriving `{}` exceeds the budget of {} expression nodes; the expression blows up",
+                        f.name, NODE_BUDGET
+                    ),
+                ));
+            }
+        }
+        Ok(out)
+    };
+    spec.graph = g;
+    result
+}
+
+fn is_zero(g: &Graph, id: NodeId) -> bool {
+    g.as_const(id) == Some(0.0)
+}
+
+impl Ctx<'_> {
+    fn nx(&self) -> usize {
+        self.spec.states.len()
+    }
+
+    fn nu(&self) -> usize {
+        self.spec.inputs.len()
+    }
+
+    fn names(&self, vars: &[Var]) -> String {
+        vars.iter()
+            .map(|&v| self.spec.var_name(v))
+            .collect::<Vec<_>>()
+            .join(", ")
+    }
+
+    fn uses_input(&self, nodes: &[NodeId]) -> bool {
+        nodes
+            .iter()
+            .any(|&n| (0..self.nu()).any(|j| self.g.depends_on(n, Var::Input(j))))
+    }
+
+    fn drift(&mut self) -> Vec<NodeId> {
+        if let Some(d) = &self.drift {
+            return d.clone();
+        }
+        let zero = self.g.constant(0.0);
+        let with: FxHashMap<Var, NodeId> = (0..self.nu()).map(|j| (Var::Input(j), zero)).collect();
+        let d: Vec<NodeId> = self
+            .spec
+            .field
+            .iter()
+            .map(|&fi| self.g.substitute(fi, &with))
+            .collect();
+        self.drift = Some(d.clone());
+        d
+    }
+
+    /// `g_j = dF/du_j`; errors unless F is affine in u.
+    fn input_fields(&mut self, span: Pos) -> Result<Vec<Vec<NodeId>>, Diag> {
+        if let Some(gs) = &self.input_fields {
+            return Ok(gs.clone());
+        }
+        let field = self.spec.field.clone();
+        let mut gs = Vec::new();
+        for j in 0..self.nu() {
+            let gj: Vec<NodeId> = field
+                .iter()
+                .map(|&fi| derivative(self.g, fi, Var::Input(j)))
+                .collect();
+            for (i, &gij) in gj.iter().enumerate() {
+                if self.g.depends_on(gij, Var::Input(j))
+                    || (0..self.nu()).any(|k| self.g.depends_on(gij, Var::Input(k)))
+                {
+                    return Err(Diag::at(
+                        span,
+                        format!(
+                            "the equation of `{}` is not affine in the inputs, so y^(r) = f + G u does not hold",
+                            self.spec.states[i].name
+                        ),
+                    ));
+                }
+            }
+            gs.push(gj);
+        }
+        self.input_fields = Some(gs.clone());
+        Ok(gs)
+    }
+
+    /// The Lie chain of output `h` up to its relative degree.
+    fn lie_chain(
+        &mut self,
+        h: NodeId,
+        name: &str,
+        span: Pos,
+    ) -> Result<LieDerivative, Diag> {
+        let drift = self.drift();
+        let gs = self.input_fields(span)?;
+        let mut chain = vec![h];
+        for k in 1..=self.nx() {
+            let prev = chain[k - 1];
+            let row: Vec<NodeId> = gs.iter().map(|gj| lie_derivative(self.g, prev, gj)).collect();
+            let next = lie_derivative(self.g, prev, &drift);
+            chain.push(next);
+            if self.g.over_budget() {
+                return Err(Diag::at(
+                    span,
+                    format!("the Lie derivatives of `{name}` blow up past the node budget"),
+                ));
+            }
+            if row.iter().any(|&n| !is_zero(self.g, n)) {
+                return Ok(LieDerivative {
+                    chain,
+                    g_row: row,
+                    degree: k,
+                });
+            }
+        }
+        Err(Diag::at(
+            span,
+            format!(
+                "output `{name}` has no relative degree: L_g L_f^k {name} vanishes identically for every k < {} (G is identically zero)",
+                self.nx()
+            ),
+        ))
+    }
+
+    fn function(&mut self, f: &FunctionSpec, out: &mut Vec<GeneratedFunction>) -> Result<(), Diag> {
+        let nx = self.nx();
+        let nu = self.nu();
+        let mut doc = Vec::new();
+        if !f.doc.is_empty() {
+            doc.push(f.doc.clone());
+        }
+        match &f.kind {
+            FunctionKind::VectorField => {
+                let nodes = self.spec.field.clone();
+                let names: Vec<_> = self.spec.states.iter().map(|s| format!("{}'", s.name)).collect();
+                out.push(GeneratedFunction {
+                    name: f.name.clone(),
+                    doc,
+                    uses_input: self.uses_input(&nodes),
+                    blocks: vec![Block {
+                        name: "dx".into(),
+                        shape: vec![nx],
+                        nodes,
+                        layout: format!("`[{}]`", names.join(", ")),
+                    }],
+                });
+            }
+            FunctionKind::Jacobian { of_names, of, wrt } => {
+                let j = jacobian(self.g, of, wrt);
+                let nodes: Vec<NodeId> = j.into_iter().flatten().collect();
+                out.push(GeneratedFunction {
+                    name: f.name.clone(),
+                    doc,
+                    uses_input: self.uses_input(&nodes),
+                    blocks: vec![Block {
+                        name: "J".into(),
+                        shape: vec![of.len(), wrt.len()],
+                        nodes,
+                        layout: format!(
+                            "`J[i][j] = d row_i / d col_j`, rows `[{}]`, columns `[{}]`",
+                            of_names.join(", "),
+                            self.names(wrt)
+                        ),
+                    }],
+                });
+            }
+            FunctionKind::Gradient { of_text, of, wrt } => {
+                let nodes = gradient(self.g, *of, wrt);
+                out.push(GeneratedFunction {
+                    name: f.name.clone(),
+                    doc,
+                    uses_input: self.uses_input(&nodes),
+                    blocks: vec![Block {
+                        name: "grad".into(),
+                        shape: vec![wrt.len()],
+                        nodes,
+                        layout: format!("`d({of_text}) / d[{}]`", self.names(wrt)),
+                    }],
+                });
+            }
+            FunctionKind::Hessian { of_text, of, wrt } => {
+                let h = hessian(self.g, *of, wrt);
+                let nodes: Vec<NodeId> = h.into_iter().flatten().collect();
+                out.push(GeneratedFunction {
+                    name: f.name.clone(),
+                    doc,
+                    uses_input: self.uses_input(&nodes),
+                    blocks: vec![Block {
+                        name: "H".into(),
+                        shape: vec![wrt.len(), wrt.len()],
+                        nodes,
+                        layout: format!(
+                            "`H[i][j] = d2({of_text}) / d v_i d v_j` (symmetric), v = `[{}]`",
+                            self.names(wrt)
+                        ),
+                    }],
+                });
+            }
+            FunctionKind::LieDerivative { of_text, of, order } => {
+                let field = self.spec.field.clone();
+                let mut node = *of;
+                for _ in 0..*order {
+                    node = lie_derivative(self.g, node, &field);
+                }
+                out.push(GeneratedFunction {
+                    name: f.name.clone(),
+                    doc,
+                    uses_input: self.uses_input(&[node]),
+                    blocks: vec![Block {
+                        name: "lie".into(),
+                        shape: vec![],
+                        nodes: vec![node],
+                        layout: format!("`L_F^{order} ({of_text})` along `F(x, u)`"),
+                    }],
+                });
+            }
+            FunctionKind::IoLinearization {
+                outputs,
+                degrees,
+                spans,
+            } => {
+                let mut chains = Vec::new();
+                for (k, &j) in outputs.iter().enumerate() {
+                    let o = self.spec.outputs[j].clone();
+                    let chain = self.lie_chain(o.node, &o.name, spans[k])?;
+                    let (want, at) = degrees[k];
+                    if chain.degree != want {
+                        return Err(Diag::at(
+                            at,
+                            format!(
+                                "output `{}` has relative degree {}, not {want} as the spec asks",
+                                o.name, chain.degree
+                            ),
+                        ));
+                    }
+                    chains.push(chain);
+                }
+                let ny = outputs.len();
+                let onames: Vec<String> = outputs
+                    .iter()
+                    .map(|&j| self.spec.outputs[j].name.clone())
+                    .collect();
+                let inames: Vec<String> = self.spec.inputs.iter().map(|s| s.name.clone()).collect();
+                let fs: Vec<NodeId> = chains.iter().map(|c| c.chain[c.degree]).collect();
+                let gm: Vec<NodeId> = chains.iter().flat_map(|c| c.g_row.clone()).collect();
+                let degs: Vec<String> = chains.iter().map(|c| c.degree.to_string()).collect();
+                let mut doc_fg = doc.clone();
+                doc_fg.push(format!(
+                    "Outputs y = `[{}]` with relative degrees `[{}]`: `y^(r) = f(x) + G(x) u`.",
+                    onames.join(", "),
+                    degs.join(", ")
+                ));
+                out.push(GeneratedFunction {
+                    name: f.name.clone(),
+                    doc: doc_fg,
+                    uses_input: false,
+                    blocks: vec![
+                        Block {
+                            name: "f".into(),
+                            shape: vec![ny],
+                            nodes: fs,
+                            layout: format!("`f[i] = y_i^(r_i)` at `u = 0`, rows `[{}]`", onames.join(", ")),
+                        },
+                        Block {
+                            name: "G".into(),
+                            shape: vec![ny, nu],
+                            nodes: gm,
+                            layout: format!(
+                                "`G[i][j] = d y_i^(r_i) / d u_j`, rows `[{}]`, columns `[{}]`",
+                                onames.join(", "),
+                                inames.join(", ")
+                            ),
+                        },
+                    ],
+                });
+                let r = chains[0].degree;
+                if chains.iter().all(|c| c.degree == r) {
+                    let nodes: Vec<NodeId> = (0..r)
+                        .flat_map(|k| chains.iter().map(move |c| c.chain[k]))
+                        .collect();
+                    out.push(GeneratedFunction {
+                        name: format!("{}_transform", f.name),
+                        doc: vec![format!(
+                            "The coordinates of the input-output linearization `{}`: `y`, `y'`, ... up to `y^(r-1)`.",
+                            f.name
+                        )],
+                        uses_input: false,
+                        blocks: vec![Block {
+                            name: "xi".into(),
+                            shape: vec![r, ny],
+                            nodes,
+                            layout: format!(
+                                "`xi[k][i] = y_i^(k)` (k-th time derivative), outputs `[{}]`",
+                                onames.join(", ")
+                            ),
+                        }],
+                    });
+                }
+            }
+            FunctionKind::AppendixRoute {
+                velocity,
+                flight_path,
+                over,
+                span,
+            } => {
+                let (f_nodes, g_nodes) = self.appendix(*velocity, *flight_path, over, *span)?;
+                let inames: Vec<String> = self.spec.inputs.iter().map(|s| s.name.clone()).collect();
+                let (vn, gn) = (
+                    self.spec.states[*velocity].name.clone(),
+                    self.spec.states[*flight_path].name.clone(),
+                );
+                doc.push(format!(
+                    "Rows: `{vn}'''` and `({vn} sin {gn})'''`, from `{vn}''' = W1 . x5'' + x5'^T Omega2 x5'` and the product rule for `{vn} sin {gn}`, x5 = `[{}]`.",
+                    self.names(over)
+                ));
+                out.push(GeneratedFunction {
+                    name: f.name.clone(),
+                    doc,
+                    uses_input: false,
+                    blocks: vec![
+                        Block {
+                            name: "f".into(),
+                            shape: vec![2],
+                            nodes: f_nodes,
+                            layout: "`f` at `u = 0`".into(),
+                        },
+                        Block {
+                            name: "G".into(),
+                            shape: vec![2, nu],
+                            nodes: g_nodes,
+                            layout: format!("`G[i][j] = d row_i / d u_j`, columns `[{}]`", inames.join(", ")),
+                        },
+                    ],
+                });
+            }
+        }
+        Ok(())
+    }
+
+    /// The paper's appendix route (DESIGN.md section 2), with the typo in (10) fixed.
+    fn appendix(
+        &mut self,
+        vi: usize,
+        gi: usize,
+        over: &[Var],
+        span: Pos,
+    ) -> Result<(Vec<NodeId>, Vec<NodeId>), Diag> {
+        let field = self.spec.field.clone();
+        let z: Vec<usize> = over
+            .iter()
+            .map(|v| match v {
+                Var::State(i) => Ok(*i),
+                _ => Err(Diag::at(span, "the appendix route runs over states only")),
+            })
+            .collect::<Result<_, _>>()?;
+        for (s, what) in [(vi, "velocity"), (gi, "flight-path angle")] {
+            for i in 0..self.nx() {
+                if !z.contains(&i) && self.g.depends_on(field[s], Var::State(i)) {
+                    return Err(Diag::at(
+                        span,
+                        format!(
+                            "the {what}'s equation depends on `{}`, which is not in the route's variables",
+                            self.spec.states[i].name
+                        ),
+                    ));
+                }
+            }
+        }
+        // z' = F_z(x), z'' = L_F F_z along the full field (affine in u).
+        let zd: Vec<NodeId> = z.iter().map(|&i| field[i]).collect();
+        let zdd: Vec<NodeId> = zd.iter().map(|&n| lie_derivative(self.g, n, &field)).collect();
+        let second = |ctx: &mut Self, s: usize| -> (NodeId, NodeId, NodeId) {
+            let grad = gradient(ctx.g, field[s], over);
+            let hess = hessian(ctx.g, field[s], over);
+            let d1 = field[s];
+            let d2 = dot(ctx.g, &grad, &zd);
+            let lin = dot(ctx.g, &grad, &zdd);
+            let mut quad = ctx.g.constant(0.0);
+            for (i, row) in hess.iter().enumerate() {
+                let hrow = dot(ctx.g, row, &zd);
+                let t = ctx.g.mul(zd[i], hrow);
+                quad = ctx.g.add(quad, t);
+            }
+            let d3 = ctx.g.add(lin, quad);
+            (d1, d2, d3)
+        };
+        let (v1, v2, v3) = second(self, vi);
+        let (g1, g2, g3) = second(self, gi);
+        let g = &mut *self.g;
+        let v = g.var(Var::State(vi));
+        let gam = g.var(Var::State(gi));
+        let s = g.unary(crate::expr::Func::Sin, gam);
+        let c = g.unary(crate::expr::Func::Cos, gam);
+        // H'''' = V''' s + 3 V'' g' c - 3 V' g'^2 s + 3 V' g'' c - 3 V g' g'' s - V g'^3 c + V g''' c
+        let three = g.constant(3.0);
+        let terms = [
+            prod(g, &[v3, s]),
+            prod(g, &[three, v2, g1, c]),
+            {
+                let g1sq = g.powi(g1, 2);
+                let t = prod(g, &[three, v1, g1sq, s]);
+                g.neg(t)
+            },
+            prod(g, &[three, v1, g2, c]),
+            {
+                let t = prod(g, &[three, v, g1, g2, s]);
+                g.neg(t)
+            },
+            {
+                let g1c = g.powi(g1, 3);
+                let t = prod(g, &[v, g1c, c]);
+                g.neg(t)
+            },
+            prod(g, &[v, g3, c]),
+        ];
+        let mut h4 = g.constant(0.0);
+        for t in terms {
+            h4 = g.add(h4, t);
+        }
+        let zero = g.constant(0.0);
+        let with: FxHashMap<Var, NodeId> = (0..self.spec.inputs.len()).map(|j| (Var::Input(j), zero)).collect();
+        let rows = [v3, h4];
+        let mut f_nodes = Vec::new();
+        let mut g_nodes = Vec::new();
+        for &row in &rows {
+            f_nodes.push(g.substitute(row, &with));
+        }
+        for &row in &rows {
+            for j in 0..self.spec.inputs.len() {
+                let d = derivative(g, row, Var::Input(j));
+                if (0..self.spec.inputs.len()).any(|k| g.depends_on(d, Var::Input(k))) {
+                    return Err(Diag::at(span, "the appendix route is not affine in the inputs"));
+                }
+                g_nodes.push(d);
+            }
+        }
+        Ok((f_nodes, g_nodes))
+    }
+}
+
+fn dot(g: &mut Graph, a: &[NodeId], b: &[NodeId]) -> NodeId {
+    let mut acc = g.constant(0.0);
+    for (&x, &y) in a.iter().zip(b) {
+        let t = g.mul(x, y);
+        acc = g.add(acc, t);
+    }
+    acc
+}
+
+fn prod(g: &mut Graph, factors: &[NodeId]) -> NodeId {
+    let mut acc = g.constant(1.0);
+    for &f in factors {
+        acc = g.mul(acc, f);
+    }
+    acc
+}

@@ -1,0 +1,203 @@
+//! Symbolic differentiation on the DAG, memoised per node.
+//!
+//! Rules (`a'` is the derivative of operand `a`):
+//! - `(a ± b)' = a' ± b'`, `(a b)' = a' b + a b'`, `(a / b)' = (a' - (a / b) b') / b`
+//!   (reusing the quotient node), `(-a)' = -a'`, `(a^n)' = n a^(n-1) a'`;
+//! - `sqrt(a)' = a' / (2 sqrt(a))`, `exp(a)' = exp(a) a'`, `ln(a)' = a' / a`,
+//!   `sin(a)' = cos(a) a'`, `cos(a)' = -sin(a) a'`, `tan(a)' = (1 + tan(a)^2) a'`,
+//!   `tanh(a)' = (1 - tanh(a)^2) a'`;
+//! - `powf(a, b)' = powf(a, b) (b' ln(a) + b a' / a)`, or `b powf(a, b - 1) a'` when `b` is
+//!   constant; `atan2(a, b)' = (b a' - a b') / (a^2 + b^2)`.
+//!
+//! Piecewise nodes take the derivative of the branch in force, so at a boundary the
+//! derivative is one-sided, from the side the condition selects: for `if beta < 1 {..} else {..}`
+//! at `beta = 1` the `else` branch is in force and the derivative is the right-hand one.
+//! Likewise `abs(a)' = if a < 0 { -a' } else { a' }` (right-hand at 0), `min(a, b)' =
+//! if a <= b { a' } else { b' }` and `max(a, b)' = if a >= b { a' } else { b' }`.
+
+use crate::expr::{Cmp, Func, Func2, Graph, Node, NodeId, Var};
+use rustc_hash::FxHashMap;
+
+/// Memoised derivatives with respect to one variable.
+pub struct Differentiator {
+    var: Var,
+    memo: FxHashMap<NodeId, NodeId>,
+}
+
+impl Differentiator {
+    /// A differentiator with respect to `var`.
+    pub fn new(var: Var) -> Self {
+        Differentiator {
+            var,
+            memo: FxHashMap::default(),
+        }
+    }
+
+    /// The derivative of `id` with respect to the variable.
+    pub fn diff(&mut self, g: &mut Graph, id: NodeId) -> NodeId {
+        if let Some(&d) = self.memo.get(&id) {
+            return d;
+        }
+        let d = self.rule(g, id);
+        self.memo.insert(id, d);
+        d
+    }
+
+    fn rule(&mut self, g: &mut Graph, id: NodeId) -> NodeId {
+        match g.node(id) {
+            Node::Const(_) => g.constant(0.0),
+            Node::Var(v) => g.constant(if v == self.var { 1.0 } else { 0.0 }),
+            Node::Add(a, b) => {
+                let (da, db) = (self.diff(g, a), self.diff(g, b));
+                g.add(da, db)
+            }
+            Node::Sub(a, b) => {
+                let (da, db) = (self.diff(g, a), self.diff(g, b));
+                g.sub(da, db)
+            }
+            Node::Mul(a, b) => {
+                let (da, db) = (self.diff(g, a), self.diff(g, b));
+                let l = g.mul(da, b);
+                let r = g.mul(a, db);
+                g.add(l, r)
+            }
+            Node::Div(a, b) => {
+                let (da, db) = (self.diff(g, a), self.diff(g, b));
+                let qdb = g.mul(id, db);
+                let num = g.sub(da, qdb);
+                g.div(num, b)
+            }
+            Node::Neg(a) => {
+                let da = self.diff(g, a);
+                g.neg(da)
+            }
+            Node::Powi(a, n) => {
+                let da = self.diff(g, a);
+                let p = g.powi(a, n - 1);
+                let k = g.constant(f64::from(n));
+                let kp = g.mul(k, p);
+                g.mul(kp, da)
+            }
+            Node::Unary(f, a) => {
+                let da = self.diff(g, a);
+                if g.as_const(da) == Some(0.0) {
+                    return da;
+                }
+                let outer = match f {
+                    Func::Sqrt => {
+                        let two = g.constant(2.0);
+                        let den = g.mul(two, id);
+                        return g.div(da, den);
+                    }
+                    Func::Exp => id,
+                    Func::Ln => return g.div(da, a),
+                    Func::Sin => g.unary(Func::Cos, a),
+                    Func::Cos => {
+                        let s = g.unary(Func::Sin, a);
+                        g.neg(s)
+                    }
+                    Func::Tan => {
+                        let one = g.constant(1.0);
+                        let sq = g.powi(id, 2);
+                        g.add(one, sq)
+                    }
+                    Func::Tanh => {
+                        let one = g.constant(1.0);
+                        let sq = g.powi(id, 2);
+                        g.sub(one, sq)
+                    }
+                    Func::Abs => {
+                        let zero = g.constant(0.0);
+                        let nda = g.neg(da);
+                        return g.select(Cmp::Lt, a, zero, nda, da);
+                    }
+                };
+                g.mul(outer, da)
+            }
+            Node::Binary(f, a, b) => {
+                let (da, db) = (self.diff(g, a), self.diff(g, b));
+                match f {
+                    Func2::Powf => {
+                        if let Some(k) = g.as_const(b) {
+                            let km1 = g.constant(k - 1.0);
+                            let p = g.binary(Func2::Powf, a, km1);
+                            let kc = g.constant(k);
+                            let kp = g.mul(kc, p);
+                            return g.mul(kp, da);
+                        }
+                        let ln = g.unary(Func::Ln, a);
+                        let t1 = g.mul(db, ln);
+                        let ba = g.mul(b, da);
+                        let t2 = g.div(ba, a);
+                        let s = g.add(t1, t2);
+                        g.mul(id, s)
+                    }
+                    Func2::Atan2 => {
+                        let bda = g.mul(b, da);
+                        let adb = g.mul(a, db);
+                        let num = g.sub(bda, adb);
+                        let a2 = g.powi(a, 2);
+                        let b2 = g.powi(b, 2);
+                        let den = g.add(a2, b2);
+                        g.div(num, den)
+                    }
+                    Func2::Min => g.select(Cmp::Le, a, b, da, db),
+                    Func2::Max => g.select(Cmp::Ge, a, b, da, db),
+                }
+            }
+            Node::Select(c, [a, b, t, e]) => {
+                let (dt, de) = (self.diff(g, t), self.diff(g, e));
+                g.select(c, a, b, dt, de)
+            }
+        }
+    }
+}
+
+/// `d root / d var`.
+pub fn derivative(g: &mut Graph, root: NodeId, var: Var) -> NodeId {
+    Differentiator::new(var).diff(g, root)
+}
+
+/// The gradient of `root` over `vars`.
+pub fn gradient(g: &mut Graph, root: NodeId, vars: &[Var]) -> Vec<NodeId> {
+    vars.iter().map(|&v| derivative(g, root, v)).collect()
+}
+
+/// The symmetric Hessian of `root` over `vars`: the upper triangle is derived and mirrored,
+/// so `H[i][j]` and `H[j][i]` are the same node.
+pub fn hessian(g: &mut Graph, root: NodeId, vars: &[Var]) -> Vec<Vec<NodeId>> {
+    let n = vars.len();
+    let grad = gradient(g, root, vars);
+    let zero = g.constant(0.0);
+    let mut h = vec![vec![zero; n]; n];
+    for i in 0..n {
+        let mut d = Differentiator::new(vars[i]);
+        for j in i..n {
+            let hij = d.diff(g, grad[j]);
+            h[i][j] = hij;
+            h[j][i] = hij;
+        }
+    }
+    h
+}
+
+/// The Jacobian `J[i][j] = d roots[i] / d vars[j]`.
+pub fn jacobian(g: &mut Graph, roots: &[NodeId], vars: &[Var]) -> Vec<Vec<NodeId>> {
+    let mut columns: Vec<Differentiator> = vars.iter().map(|&v| Differentiator::new(v)).collect();
+    roots
+        .iter()
+        .map(|&r| columns.iter_mut().map(|d| d.diff(g, r)).collect())
+        .collect()
+}
+
+/// The Lie derivative `L_F h = sum_i dh/dx_i F_i` of `h` along the vector field `field`
+/// (`field[i]` is `x_i'`).
+pub fn lie_derivative(g: &mut Graph, h: NodeId, field: &[NodeId]) -> NodeId {
+    let mut acc = g.constant(0.0);
+    for (i, &fi) in field.iter().enumerate() {
+        let dh = derivative(g, h, Var::State(i));
+        let term = g.mul(dh, fi);
+        acc = g.add(acc, term);
+    }
+    acc
+}

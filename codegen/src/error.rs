@@ -1,0 +1,119 @@
+//! Errors: every problem with a model names its file, line and column.
+
+use proc_macro2::Span;
+use std::fmt;
+
+/// An error of the generator.
+#[derive(Debug, thiserror::Error)]
+pub enum Error {
+    /// A problem in a model file, at a position (line and column start at 1).
+    #[error("{path}:{line}:{column}: {message}")]
+    Model {
+        /// The model file as given.
+        path: String,
+        /// Line, from 1.
+        line: usize,
+        /// Column, from 1.
+        column: usize,
+        /// What is wrong, in plain words.
+        message: String,
+    },
+    /// A bug in the generator itself: emitted code that does not parse.
+    #[error("internal error of the generator: {0}")]
+    Internal(String),
+    /// A model file that could not be read.
+    #[error("{path}: cannot read the model file: {source}")]
+    Read {
+        /// The model file as given.
+        path: String,
+        /// The underlying error.
+        #[source]
+        source: std::io::Error,
+    },
+}
+
+impl Error {
+    /// The plain message without the position, for model errors.
+    pub fn message(&self) -> String {
+        match self {
+            Error::Model { message, .. } => message.clone(),
+            other => other.to_string(),
+        }
+    }
+
+    /// `(line, column)` of a model error.
+    pub fn position(&self) -> Option<(usize, usize)> {
+        match self {
+            Error::Model { line, column, .. } => Some((*line, *column)),
+            Error::Read { .. } | Error::Internal(_) => None,
+        }
+    }
+}
+
+/// A position in a model file (line and column from 1).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash)]
+pub struct Pos {
+    /// Line, from 1.
+    pub line: usize,
+    /// Column, from 1.
+    pub column: usize,
+}
+
+impl From<Span> for Pos {
+    fn from(span: Span) -> Self {
+        let start = span.start();
+        Pos {
+            line: start.line.max(1),
+            column: start.column + 1,
+        }
+    }
+}
+
+/// A positioned message before it knows its file.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct Diag {
+    /// Line, from 1.
+    pub line: usize,
+    /// Column, from 1.
+    pub column: usize,
+    /// What is wrong.
+    pub message: String,
+}
+
+impl Diag {
+    /// A message at a line and column (both from 1).
+    pub fn new(line: usize, column: usize, message: impl Into<String>) -> Self {
+        Diag {
+            line,
+            column,
+            message: message.into(),
+        }
+    }
+
+    /// A message at the start of a span (or a [`Pos`]).
+    pub fn at(at: impl Into<Pos>, message: impl Into<String>) -> Self {
+        let pos = at.into();
+        Diag::new(pos.line, pos.column, message)
+    }
+
+    /// The first message of a syn error.
+    pub fn from_syn(err: syn::Error) -> Self {
+        Diag::at(err.span(), err.to_string())
+    }
+
+    /// Attaches the file name.
+    pub fn in_file(self, path: &str) -> Error {
+        Error::Model {
+            path: path.to_string(),
+            line: self.line,
+            column: self.column,
+            message: self.message,
+        }
+    }
+}
+
+impl fmt::Display for Diag {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "{}:{}: {}", self.line, self.column, self.message)
+    }
+}

@@ -1,0 +1,583 @@
+//! The expression DAG: hash-consed nodes with constant folding and safe local simplification.
+//!
+//! Every node lives once in a [`Graph`]: building a node that is structurally equal to an
+//! existing one returns the existing [`NodeId`], so common subexpressions are shared by
+//! construction. Children are always created before their parents, so node ids are a
+//! topological order: evaluating nodes by increasing id is always valid.
+//!
+//! # Simplifications
+//! The constructors apply only local rewrites that hold for every finite value of the
+//! operands (the model's domain). Where an operand is infinite or NaN the unsimplified form
+//! would give NaN anyway, so no defined result is changed:
+//! - constant folding, when the folded value is finite (otherwise the node is kept);
+//! - `x + 0 = x`, `x - 0 = x`, `0 - x = -x`, `x - x = 0`, `x + (-y) = x - y`, `x - (-y) = x + y`;
+//! - `x * 1 = x`, `x * 0 = 0`, `x * -1 = -x`, `c1 * (c2 * x) = (c1 c2) * x`, `(-x) * y = -(x y)`,
+//!   `x * x = x^2`, `x^m * x^n = x^(m+n)` for `m, n > 0`;
+//! - `x / 1 = x`, `0 / x = 0` and `x / x = 1` (for `x != 0`, where the quotient is defined),
+//!   `(-x) / y = -(x / y)`;
+//! - `-(-x) = x`, `-(x - y) = y - x`;
+//! - `x^0 = 1`, `x^1 = x`, `(x^m)^n = x^(m n)`, `(-x)^n = x^n` for even `n`;
+//! - `if c { a } else { a } = a`, and a constant condition picks its branch.
+//!
+//! Commutative operands (`+`, `*`, `min`, `max`) are ordered by id, so `a + b` and `b + a`
+//! are one node.
+
+use rustc_hash::FxHashMap;
+
+/// Index of a node in a [`Graph`].
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub struct NodeId(pub(crate) u32);
+
+impl NodeId {
+    /// The position of the node in its graph.
+    pub fn index(self) -> usize {
+        self.0 as usize
+    }
+}
+
+/// A leaf variable: a state, an input or a parameter, by its position in the model.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub enum Var {
+    /// `x[i]`.
+    State(usize),
+    /// `u[i]`.
+    Input(usize),
+    /// The i-th parameter.
+    Param(usize),
+}
+
+/// Functions of one argument.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum Func {
+    /// Square root.
+    Sqrt,
+    /// Natural exponential.
+    Exp,
+    /// Natural logarithm.
+    Ln,
+    /// Sine.
+    Sin,
+    /// Cosine.
+    Cos,
+    /// Tangent.
+    Tan,
+    /// Hyperbolic tangent.
+    Tanh,
+    /// Absolute value.
+    Abs,
+}
+
+/// Functions of two arguments.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum Func2 {
+    /// `a.powf(b)`.
+    Powf,
+    /// `a.atan2(b)`: the angle of the point (b, a).
+    Atan2,
+    /// `a.min(b)`.
+    Min,
+    /// `a.max(b)`.
+    Max,
+}
+
+/// Comparison in a piecewise expression.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum Cmp {
+    /// `<`
+    Lt,
+    /// `<=`
+    Le,
+    /// `>`
+    Gt,
+    /// `>=`
+    Ge,
+}
+
+impl Cmp {
+    /// Applies the comparison.
+    pub fn holds(self, a: f64, b: f64) -> bool {
+        match self {
+            Cmp::Lt => a < b,
+            Cmp::Le => a <= b,
+            Cmp::Gt => a > b,
+            Cmp::Ge => a >= b,
+        }
+    }
+}
+
+/// One node of the DAG.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum Node {
+    /// A finite constant, stored by its bits (`-0.0` is normalised to `0.0`).
+    Const(u64),
+    /// A state, input or parameter.
+    Var(Var),
+    /// `a + b`
+    Add(NodeId, NodeId),
+    /// `a - b`
+    Sub(NodeId, NodeId),
+    /// `a * b`
+    Mul(NodeId, NodeId),
+    /// `a / b`
+    Div(NodeId, NodeId),
+    /// `-a`
+    Neg(NodeId),
+    /// `a.powi(n)`
+    Powi(NodeId, i32),
+    /// `f(a)`
+    Unary(Func, NodeId),
+    /// `f(a, b)`
+    Binary(Func2, NodeId, NodeId),
+    /// `if a cmp b { then } else { otherwise }`: `[a, b, then, otherwise]`.
+    Select(Cmp, [NodeId; 4]),
+}
+
+impl Node {
+    /// The node's operands, in order.
+    pub fn children(&self) -> impl Iterator<Item = NodeId> {
+        let (arr, n): ([NodeId; 4], usize) = match *self {
+            Node::Const(_) | Node::Var(_) => ([NodeId(0); 4], 0),
+            Node::Neg(a) | Node::Powi(a, _) | Node::Unary(_, a) => ([a, a, a, a], 1),
+            Node::Add(a, b)
+            | Node::Sub(a, b)
+            | Node::Mul(a, b)
+            | Node::Div(a, b)
+            | Node::Binary(_, a, b) => ([a, b, a, b], 2),
+            Node::Select(_, c) => (c, 4),
+        };
+        arr.into_iter().take(n)
+    }
+}
+
+/// The default bound on the number of nodes in one graph (about 60 MB).
+pub const DEFAULT_NODE_LIMIT: usize = 1 << 20;
+
+/// A hash-consed expression DAG.
+///
+/// The graph has a node budget: once it is exceeded, constructors stop allocating and return
+/// a placeholder, and [`Graph::over_budget`] reports it, so a blow-up costs bounded memory and
+/// is turned into an error by the caller at its next check.
+#[derive(Clone, Debug)]
+pub struct Graph {
+    nodes: Vec<Node>,
+    index: FxHashMap<Node, NodeId>,
+    limit: usize,
+    over_budget: bool,
+}
+
+impl Default for Graph {
+    fn default() -> Self {
+        Graph::with_limit(DEFAULT_NODE_LIMIT)
+    }
+}
+
+fn canonical_bits(v: f64) -> u64 {
+    if v == 0.0 { 0 } else { v.to_bits() }
+}
+
+impl Graph {
+    /// An empty graph holding at most `limit` nodes.
+    pub fn with_limit(limit: usize) -> Self {
+        Graph {
+            nodes: Vec::new(),
+            index: FxHashMap::default(),
+            limit,
+            over_budget: false,
+        }
+    }
+
+    /// Number of nodes.
+    pub fn len(&self) -> usize {
+        self.nodes.len()
+    }
+
+    /// True when the graph holds no node.
+    pub fn is_empty(&self) -> bool {
+        self.nodes.is_empty()
+    }
+
+    /// True once a constructor was refused for lack of budget.
+    pub fn over_budget(&self) -> bool {
+        self.over_budget
+    }
+
+    /// The node behind an id.
+    pub fn node(&self, id: NodeId) -> Node {
+        self.nodes[id.index()]
+    }
+
+    /// The value of a constant node.
+    pub fn as_const(&self, id: NodeId) -> Option<f64> {
+        match self.node(id) {
+            Node::Const(bits) => Some(f64::from_bits(bits)),
+            _ => None,
+        }
+    }
+
+    fn is_const(&self, id: NodeId, v: f64) -> bool {
+        self.as_const(id) == Some(v)
+    }
+
+    fn intern(&mut self, node: Node) -> NodeId {
+        if let Some(&id) = self.index.get(&node) {
+            return id;
+        }
+        if self.nodes.len() >= self.limit {
+            self.over_budget = true;
+            return self.constant(0.0);
+        }
+        let id = NodeId(self.nodes.len() as u32);
+        self.nodes.push(node);
+        self.index.insert(node, id);
+        id
+    }
+
+    /// A constant. Non-finite values are allowed only through folding-free paths; callers
+    /// fold only finite results.
+    pub fn constant(&mut self, v: f64) -> NodeId {
+        let node = Node::Const(canonical_bits(v));
+        if let Some(&id) = self.index.get(&node) {
+            return id;
+        }
+        let id = NodeId(self.nodes.len() as u32);
+        self.nodes.push(node);
+        self.index.insert(node, id);
+        id
+    }
+
+    /// A variable leaf.
+    pub fn var(&mut self, v: Var) -> NodeId {
+        self.intern(Node::Var(v))
+    }
+
+    fn fold(&mut self, v: f64) -> Option<NodeId> {
+        v.is_finite().then(|| self.constant(v))
+    }
+
+    fn ordered(a: NodeId, b: NodeId) -> (NodeId, NodeId) {
+        if a <= b { (a, b) } else { (b, a) }
+    }
+
+    /// `a + b`
+    pub fn add(&mut self, a: NodeId, b: NodeId) -> NodeId {
+        if let (Some(x), Some(y)) = (self.as_const(a), self.as_const(b))
+            && let Some(c) = self.fold(x + y)
+        {
+            return c;
+        }
+        if self.is_const(a, 0.0) {
+            return b;
+        }
+        if self.is_const(b, 0.0) {
+            return a;
+        }
+        if let Node::Neg(y) = self.node(b) {
+            return self.sub(a, y);
+        }
+        if let Node::Neg(x) = self.node(a) {
+            return self.sub(b, x);
+        }
+        let (a, b) = Self::ordered(a, b);
+        self.intern(Node::Add(a, b))
+    }
+
+    /// `a - b`
+    pub fn sub(&mut self, a: NodeId, b: NodeId) -> NodeId {
+        if let (Some(x), Some(y)) = (self.as_const(a), self.as_const(b))
+            && let Some(c) = self.fold(x - y)
+        {
+            return c;
+        }
+        if a == b {
+            return self.constant(0.0);
+        }
+        if self.is_const(b, 0.0) {
+            return a;
+        }
+        if self.is_const(a, 0.0) {
+            return self.neg(b);
+        }
+        if let Node::Neg(y) = self.node(b) {
+            return self.add(a, y);
+        }
+        self.intern(Node::Sub(a, b))
+    }
+
+    /// `a * b`
+    pub fn mul(&mut self, a: NodeId, b: NodeId) -> NodeId {
+        // Constants go first, so the constant checks below look at `a` only.
+        let (a, b) = if self.as_const(b).is_some() && self.as_const(a).is_none() {
+            (b, a)
+        } else {
+            (a, b)
+        };
+        if let Some(x) = self.as_const(a) {
+            if let Some(y) = self.as_const(b)
+                && let Some(c) = self.fold(x * y)
+            {
+                return c;
+            }
+            if x == 0.0 {
+                return a;
+            }
+            if x == 1.0 {
+                return b;
+            }
+            if x == -1.0 {
+                return self.neg(b);
+            }
+            if let Node::Mul(c, rest) = self.node(b)
+                && let Some(y) = self.as_const(c)
+                && let Some(k) = self.fold(x * y)
+            {
+                return self.mul(k, rest);
+            }
+            if let Node::Neg(rest) = self.node(b)
+                && let Some(k) = self.fold(-x)
+            {
+                return self.mul(k, rest);
+            }
+            return self.intern(Node::Mul(a, b));
+        }
+        if let Node::Neg(x) = self.node(a) {
+            let m = self.mul(x, b);
+            return self.neg(m);
+        }
+        if let Node::Neg(y) = self.node(b) {
+            let m = self.mul(a, y);
+            return self.neg(m);
+        }
+        // Constant factors float to the front: x * (c y) = c (x y).
+        if let Node::Mul(c, rest) = self.node(b)
+            && self.as_const(c).is_some()
+        {
+            let m = self.mul(a, rest);
+            return self.mul(c, m);
+        }
+        if let Node::Mul(c, rest) = self.node(a)
+            && self.as_const(c).is_some()
+        {
+            let m = self.mul(rest, b);
+            return self.mul(c, m);
+        }
+        let (pa, ea) = self.as_power(a);
+        let (pb, eb) = self.as_power(b);
+        if pa == pb && ea > 0 && eb > 0 {
+            return self.powi(pa, ea + eb);
+        }
+        let (a, b) = Self::ordered(a, b);
+        self.intern(Node::Mul(a, b))
+    }
+
+    fn as_power(&self, id: NodeId) -> (NodeId, i32) {
+        match self.node(id) {
+            Node::Powi(base, n) => (base, n),
+            _ => (id, 1),
+        }
+    }
+
+    /// `a / b`
+    pub fn div(&mut self, a: NodeId, b: NodeId) -> NodeId {
+        if let (Some(x), Some(y)) = (self.as_const(a), self.as_const(b))
+            && let Some(c) = self.fold(x / y)
+        {
+            return c;
+        }
+        if self.is_const(b, 1.0) {
+            return a;
+        }
+        if self.is_const(b, -1.0) {
+            return self.neg(a);
+        }
+        if self.is_const(a, 0.0) {
+            return a;
+        }
+        if a == b {
+            return self.constant(1.0);
+        }
+        if let Node::Neg(x) = self.node(a) {
+            let q = self.div(x, b);
+            return self.neg(q);
+        }
+        if let Node::Neg(y) = self.node(b) {
+            let q = self.div(a, y);
+            return self.neg(q);
+        }
+        self.intern(Node::Div(a, b))
+    }
+
+    /// `-a`
+    pub fn neg(&mut self, a: NodeId) -> NodeId {
+        if let Some(x) = self.as_const(a) {
+            return self.constant(-x);
+        }
+        match self.node(a) {
+            Node::Neg(x) => x,
+            Node::Sub(x, y) => self.sub(y, x),
+            Node::Mul(c, rest) if self.as_const(c).is_some() => {
+                let k = self.as_const(c).map_or(0.0, |v| -v);
+                let k = self.constant(k);
+                self.mul(k, rest)
+            }
+            _ => self.intern(Node::Neg(a)),
+        }
+    }
+
+    /// `a.powi(n)`
+    pub fn powi(&mut self, a: NodeId, n: i32) -> NodeId {
+        if n == 0 {
+            return self.constant(1.0);
+        }
+        if n == 1 {
+            return a;
+        }
+        if let Some(x) = self.as_const(a)
+            && let Some(c) = self.fold(x.powi(n))
+        {
+            return c;
+        }
+        match self.node(a) {
+            Node::Powi(base, m) => match m.checked_mul(n) {
+                Some(k) => self.powi(base, k),
+                None => self.intern(Node::Powi(a, n)),
+            },
+            Node::Neg(x) if n % 2 == 0 => self.powi(x, n),
+            _ => self.intern(Node::Powi(a, n)),
+        }
+    }
+
+    /// `f(a)`
+    pub fn unary(&mut self, f: Func, a: NodeId) -> NodeId {
+        if let Some(x) = self.as_const(a)
+            && let Some(c) = self.fold(eval_unary(f, x))
+        {
+            return c;
+        }
+        self.intern(Node::Unary(f, a))
+    }
+
+    /// `f(a, b)`
+    pub fn binary(&mut self, f: Func2, a: NodeId, b: NodeId) -> NodeId {
+        if let (Some(x), Some(y)) = (self.as_const(a), self.as_const(b))
+            && let Some(c) = self.fold(eval_binary(f, x, y))
+        {
+            return c;
+        }
+        match f {
+            Func2::Min | Func2::Max if a == b => a,
+            Func2::Min | Func2::Max => {
+                let (a, b) = Self::ordered(a, b);
+                self.intern(Node::Binary(f, a, b))
+            }
+            Func2::Powf | Func2::Atan2 => self.intern(Node::Binary(f, a, b)),
+        }
+    }
+
+    /// `if a cmp b { then } else { otherwise }`
+    pub fn select(
+        &mut self,
+        cmp: Cmp,
+        a: NodeId,
+        b: NodeId,
+        then: NodeId,
+        otherwise: NodeId,
+    ) -> NodeId {
+        if then == otherwise {
+            return then;
+        }
+        if let (Some(x), Some(y)) = (self.as_const(a), self.as_const(b)) {
+            return if cmp.holds(x, y) { then } else { otherwise };
+        }
+        self.intern(Node::Select(cmp, [a, b, then, otherwise]))
+    }
+
+    /// Rebuilds a node from new children through the simplifying constructors.
+    pub(crate) fn rebuild(&mut self, node: Node, kids: &[NodeId]) -> NodeId {
+        match node {
+            Node::Const(_) | Node::Var(_) => self.intern(node),
+            Node::Add(..) => self.add(kids[0], kids[1]),
+            Node::Sub(..) => self.sub(kids[0], kids[1]),
+            Node::Mul(..) => self.mul(kids[0], kids[1]),
+            Node::Div(..) => self.div(kids[0], kids[1]),
+            Node::Neg(_) => self.neg(kids[0]),
+            Node::Powi(_, n) => self.powi(kids[0], n),
+            Node::Unary(f, _) => self.unary(f, kids[0]),
+            Node::Binary(f, ..) => self.binary(f, kids[0], kids[1]),
+            Node::Select(c, _) => self.select(c, kids[0], kids[1], kids[2], kids[3]),
+        }
+    }
+
+    /// Replaces variables by nodes everywhere below `root` and simplifies the result.
+    pub fn substitute(&mut self, root: NodeId, with: &FxHashMap<Var, NodeId>) -> NodeId {
+        let mut memo = FxHashMap::default();
+        self.substitute_memo(root, with, &mut memo)
+    }
+
+    fn substitute_memo(
+        &mut self,
+        id: NodeId,
+        with: &FxHashMap<Var, NodeId>,
+        memo: &mut FxHashMap<NodeId, NodeId>,
+    ) -> NodeId {
+        if let Some(&done) = memo.get(&id) {
+            return done;
+        }
+        let node = self.node(id);
+        let out = match node {
+            Node::Var(v) => with.get(&v).copied().unwrap_or(id),
+            Node::Const(_) => id,
+            _ => {
+                let mut kids = [NodeId(0); 4];
+                let mut n = 0;
+                for child in node.children() {
+                    kids[n] = self.substitute_memo(child, with, memo);
+                    n += 1;
+                }
+                self.rebuild(node, &kids[..n])
+            }
+        };
+        memo.insert(id, out);
+        out
+    }
+
+    /// True when `var` occurs below `root`.
+    pub fn depends_on(&self, root: NodeId, var: Var) -> bool {
+        let mut seen = vec![false; root.index() + 1];
+        let mut stack = vec![root];
+        while let Some(id) = stack.pop() {
+            if std::mem::replace(&mut seen[id.index()], true) {
+                continue;
+            }
+            let node = self.node(id);
+            if node == Node::Var(var) {
+                return true;
+            }
+            stack.extend(node.children());
+        }
+        false
+    }
+}
+
+/// Evaluates a function of one argument.
+pub fn eval_unary(f: Func, x: f64) -> f64 {
+    match f {
+        Func::Sqrt => x.sqrt(),
+        Func::Exp => x.exp(),
+        Func::Ln => x.ln(),
+        Func::Sin => x.sin(),
+        Func::Cos => x.cos(),
+        Func::Tan => x.tan(),
+        Func::Tanh => x.tanh(),
+        Func::Abs => x.abs(),
+    }
+}
+
+/// Evaluates a function of two arguments.
+pub fn eval_binary(f: Func2, x: f64, y: f64) -> f64 {
+    match f {
+        Func2::Powf => x.powf(y),
+        Func2::Atan2 => x.atan2(y),
+        Func2::Min => x.min(y),
+        Func2::Max => x.max(y),
+    }
+}

@@ -1,0 +1,946 @@
+//! The model: declarations resolved, expressions lowered into the DAG, and the spec of the
+//! functions to generate.
+
+use crate::ast::{Decl, ModelAst, Role, SymbolDecl, literal_value};
+use crate::error::Diag;
+use crate::expr::{Cmp, Func, Func2, Graph, NodeId, Var};
+use crate::error::Pos;
+use proc_macro2::Span;
+use rustc_hash::FxHashMap;
+use syn::spanned::Spanned;
+use syn::{BinOp, Expr, Ident, UnOp};
+
+/// A state, input or parameter.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Symbol {
+    /// Name as written in the model.
+    pub name: String,
+    /// Unit, as written (`"1"` for dimensionless).
+    pub unit: String,
+    /// The doc line.
+    pub doc: String,
+    /// Nominal value (the trim point for states and inputs).
+    pub nominal: f64,
+    /// Envelope `lo..hi`, when declared.
+    pub range: Option<(f64, f64)>,
+}
+
+/// A named output `y_i = h_i(x)`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Output {
+    /// Name.
+    pub name: String,
+    /// Unit.
+    pub unit: String,
+    /// The doc line.
+    pub doc: String,
+    /// Its expression.
+    pub node: NodeId,
+}
+
+/// What a generated function computes.
+#[derive(Clone, Debug, PartialEq)]
+pub enum FunctionKind {
+    /// The vector field `x' = F(x, u)`.
+    VectorField,
+    /// `J[i][j] = d of[i] / d wrt[j]`.
+    Jacobian {
+        /// The rows, by name.
+        of_names: Vec<String>,
+        /// The rows.
+        of: Vec<NodeId>,
+        /// The columns.
+        wrt: Vec<Var>,
+    },
+    /// The gradient of one expression.
+    Gradient {
+        /// The expression, as written.
+        of_text: String,
+        /// The expression.
+        of: NodeId,
+        /// The variables.
+        wrt: Vec<Var>,
+    },
+    /// The symmetric Hessian of one expression.
+    Hessian {
+        /// The expression, as written.
+        of_text: String,
+        /// The expression.
+        of: NodeId,
+        /// The variables.
+        wrt: Vec<Var>,
+    },
+    /// `L_F^order h` along the full vector field.
+    LieDerivative {
+        /// The expression, as written.
+        of_text: String,
+        /// The expression.
+        of: NodeId,
+        /// How many times.
+        order: usize,
+    },
+    /// `y^(r) = f(x) + G(x) u` for the named outputs, with the expected relative degrees.
+    IoLinearization {
+        /// Output indices.
+        outputs: Vec<usize>,
+        /// Expected relative degree of each, with the position to blame.
+        degrees: Vec<(usize, Pos)>,
+        /// Positions of the output names, to blame.
+        spans: Vec<Pos>,
+    },
+    /// The paper's appendix route to `[V''', (V sin gamma)''']` through the gradients and
+    /// Hessians of `V'` and `gamma'` over `over`.
+    AppendixRoute {
+        /// The velocity state.
+        velocity: usize,
+        /// The flight-path-angle state.
+        flight_path: usize,
+        /// The variables of the gradients and Hessians (the paper's x5).
+        over: Vec<Var>,
+        /// Where to blame.
+        span: Pos,
+    },
+}
+
+/// One entry of the spec: a function to generate.
+#[derive(Clone, Debug)]
+pub struct FunctionSpec {
+    /// Its name in the generated code.
+    pub name: String,
+    /// The doc line from the model.
+    pub doc: String,
+    /// What it computes.
+    pub kind: FunctionKind,
+    /// Where it is declared.
+    pub span: Pos,
+}
+
+/// A parsed and resolved model: symbols, the DAG of its equations, outputs and spec.
+#[derive(Clone, Debug)]
+pub struct ModelSpec {
+    /// The model's name (a Rust identifier).
+    pub name: String,
+    /// The model's doc line.
+    pub doc: String,
+    /// States, in order.
+    pub states: Vec<Symbol>,
+    /// Inputs, in order.
+    pub inputs: Vec<Symbol>,
+    /// Parameters, in order.
+    pub params: Vec<Symbol>,
+    /// Outputs, in order.
+    pub outputs: Vec<Output>,
+    /// `field[i] = x_i'`.
+    pub field: Vec<NodeId>,
+    /// The functions to generate.
+    pub functions: Vec<FunctionSpec>,
+    /// The expression DAG holding every node above.
+    pub graph: Graph,
+}
+
+impl ModelSpec {
+    /// The display name of a variable.
+    pub fn var_name(&self, v: Var) -> &str {
+        match v {
+            Var::State(i) => &self.states[i].name,
+            Var::Input(i) => &self.inputs[i].name,
+            Var::Param(i) => &self.params[i].name,
+        }
+    }
+
+    /// The nominal point: states and inputs at their nominal values, nominal parameters.
+    pub fn nominal_point(&self) -> crate::eval::Point {
+        crate::eval::Point {
+            x: self.states.iter().map(|s| s.nominal).collect(),
+            u: self.inputs.iter().map(|s| s.nominal).collect(),
+            p: self.params.iter().map(|s| s.nominal).collect(),
+        }
+    }
+}
+
+/// The deepest expression nesting the lowering accepts.
+pub const MAX_DEPTH: usize = 4096;
+
+/// Names reserved by the model language: `x` and `u` stand for all states and all inputs in
+/// variable lists.
+const RESERVED: [&str; 2] = ["x", "u"];
+
+#[derive(Clone, Copy)]
+enum Binding {
+    Var(Var),
+    Let(NodeId),
+}
+
+enum DerSlot {
+    Missing,
+    Pending(usize),
+    InProgress,
+    Done(NodeId),
+}
+
+struct Builder<'a> {
+    graph: Graph,
+    scope: FxHashMap<String, (Binding, Span)>,
+    /// Every declared name with where it was declared, to detect duplicates and to explain
+    /// uses before a `let`.
+    declared: FxHashMap<String, Span>,
+    states: Vec<(String, Span)>,
+    ders: Vec<DerSlot>,
+    der_exprs: Vec<&'a Expr>,
+}
+
+fn line_of(span: Span) -> usize {
+    span.start().line
+}
+
+/// Resolves names and lowers every expression of a parsed model.
+pub(crate) fn build(ast: &ModelAst) -> Result<ModelSpec, Diag> {
+    let mut b = Builder {
+        graph: Graph::default(),
+        scope: FxHashMap::default(),
+        declared: FxHashMap::default(),
+        states: Vec::new(),
+        ders: Vec::new(),
+        der_exprs: Vec::new(),
+    };
+    let mut name = None;
+    let (mut states, mut inputs, mut params) = (Vec::new(), Vec::new(), Vec::new());
+
+    // Pass 1: symbols and the names of lets, outputs and functions.
+    for decl in &ast.decls {
+        match decl {
+            Decl::Name(id) => {
+                if name.is_some() {
+                    return Err(Diag::at(id.span(), "the model's `name` is given twice"));
+                }
+                name = Some(id.to_string());
+            }
+            Decl::Symbol(s) => {
+                b.declare(&s.name)?;
+                let list = match s.role {
+                    Role::State => &mut states,
+                    Role::Input => &mut inputs,
+                    Role::Param => &mut params,
+                };
+                let var = match s.role {
+                    Role::State => Var::State(list.len()),
+                    Role::Input => Var::Input(list.len()),
+                    Role::Param => Var::Param(list.len()),
+                };
+                list.push(symbol(s)?);
+                let node = b.graph.var(var);
+                let _ = node;
+                b.scope
+                    .insert(s.name.to_string(), (Binding::Var(var), s.name.span()));
+                if s.role == Role::State {
+                    b.states.push((s.name.to_string(), s.name.span()));
+                }
+            }
+            Decl::Let { name, .. } => b.declare(name)?,
+            Decl::Der { .. } | Decl::Output { .. } | Decl::Function { .. } => {}
+        }
+    }
+    let Some(name) = name else {
+        return Err(Diag::at(
+            ast.span,
+            "the model has no `name = ...;` declaration",
+        ));
+    };
+    if states.is_empty() {
+        return Err(Diag::at(ast.span, "the model declares no state"));
+    }
+
+    // Pass 2: equations, one per state.
+    b.ders = (0..states.len()).map(|_| DerSlot::Missing).collect();
+    let mut der_spans: Vec<Option<Span>> = vec![None; states.len()];
+    for decl in &ast.decls {
+        if let Decl::Der { name, expr } = decl {
+            let Some(i) = b.states.iter().position(|(s, _)| name == s) else {
+                return Err(Diag::at(
+                    name.span(),
+                    format!("`der {name}`: `{name}` is not a declared state"),
+                ));
+            };
+            if let Some(first) = der_spans[i] {
+                return Err(Diag::at(
+                    name.span(),
+                    format!(
+                        "state `{name}` has a second equation (the first is at line {})",
+                        line_of(first)
+                    ),
+                ));
+            }
+            der_spans[i] = Some(name.span());
+            b.ders[i] = DerSlot::Pending(b.der_exprs.len());
+            b.der_exprs.push(expr);
+        }
+    }
+    for (i, (state, span)) in b.states.iter().enumerate() {
+        if der_spans[i].is_none() {
+            return Err(Diag::at(
+                *span,
+                format!("state `{state}` has no equation (add `der {state} = ...;`)"),
+            ));
+        }
+    }
+
+    // Pass 3: lets in order, then equations, outputs and functions.
+    let mut outputs = Vec::new();
+    let mut output_spans: Vec<Span> = Vec::new();
+    for decl in &ast.decls {
+        if let Decl::Let { name, expr } = decl {
+            let node = b.lower(expr, 0)?;
+            b.scope
+                .insert(name.to_string(), (Binding::Let(node), name.span()));
+        }
+    }
+    let mut field = Vec::with_capacity(states.len());
+    for i in 0..states.len() {
+        let span = b.states[i].1;
+        field.push(b.der(i, span)?);
+    }
+    for decl in &ast.decls {
+        if let Decl::Output {
+            name,
+            unit,
+            expr,
+            doc,
+        } = decl
+        {
+            if let Some(j) = outputs.iter().position(|o: &Output| name == &o.name) {
+                return Err(Diag::at(
+                    name.span(),
+                    format!(
+                        "output `{name}` is declared twice (first at line {})",
+                        line_of(output_spans[j])
+                    ),
+                ));
+            }
+            let node = b.lower(expr, 0)?;
+            outputs.push(Output {
+                name: name.to_string(),
+                unit: unit.value(),
+                doc: doc.clone(),
+                node,
+            });
+            output_spans.push(name.span());
+        }
+    }
+    let mut functions: Vec<FunctionSpec> = Vec::new();
+    for decl in &ast.decls {
+        if let Decl::Function { name, call, doc } = decl {
+            if let Some(f) = functions.iter().find(|f| name == &f.name) {
+                return Err(Diag::at(
+                    name.span(),
+                    format!(
+                        "function `{name}` is declared twice (first at line {})",
+                        f.span.line
+                    ),
+                ));
+            }
+            let kind = b.function_kind(call, &outputs, &field, &states, &inputs)?;
+            functions.push(FunctionSpec {
+                name: name.to_string(),
+                doc: doc.clone(),
+                kind,
+                span: Pos::from(name.span()),
+            });
+        }
+    }
+    if b.graph.over_budget() {
+        return Err(Diag::at(ast.span, "the model's expressions exceed the node budget"));
+    }
+    Ok(ModelSpec {
+        name,
+        doc: ast.doc.clone(),
+        states,
+        inputs,
+        params,
+        outputs,
+        field,
+        functions,
+        graph: b.graph,
+    })
+}
+
+fn symbol(s: &SymbolDecl) -> Result<Symbol, Diag> {
+    if let Some((lo, hi, span)) = s.range
+        && !(lo <= s.nominal && s.nominal <= hi)
+    {
+        return Err(Diag::at(
+            span,
+            format!(
+                "the nominal value {} of `{}` lies outside its range {lo}..{hi}",
+                s.nominal, s.name
+            ),
+        ));
+    }
+    Ok(Symbol {
+        name: s.name.to_string(),
+        unit: s.unit.value(),
+        doc: s.doc.clone(),
+        nominal: s.nominal,
+        range: s.range.map(|(lo, hi, _)| (lo, hi)),
+    })
+}
+
+fn function_by_name(name: &str) -> Option<(usize, FuncKind)> {
+    use FuncKind::*;
+    Some(match name {
+        "sqrt" => (1, Unary(Func::Sqrt)),
+        "exp" => (1, Unary(Func::Exp)),
+        "ln" => (1, Unary(Func::Ln)),
+        "sin" => (1, Unary(Func::Sin)),
+        "cos" => (1, Unary(Func::Cos)),
+        "tan" => (1, Unary(Func::Tan)),
+        "tanh" => (1, Unary(Func::Tanh)),
+        "abs" => (1, Unary(Func::Abs)),
+        "powi" => (2, Powi),
+        "powf" => (2, Binary(Func2::Powf)),
+        "atan2" => (2, Binary(Func2::Atan2)),
+        "min" => (2, Binary(Func2::Min)),
+        "max" => (2, Binary(Func2::Max)),
+        _ => return None,
+    })
+}
+
+#[derive(Clone, Copy)]
+enum FuncKind {
+    Unary(Func),
+    Binary(Func2),
+    Powi,
+}
+
+/// The names of the supported functions, for error messages.
+pub const SUPPORTED_FUNCTIONS: &str =
+    "sqrt, exp, ln, sin, cos, tan, tanh, abs, powi, powf, atan2, min, max";
+
+impl Builder<'_> {
+    fn declare(&mut self, name: &Ident) -> Result<(), Diag> {
+        let text = name.to_string();
+        if RESERVED.contains(&text.as_str()) {
+            return Err(Diag::at(
+                name.span(),
+                format!("`{text}` is reserved: it stands for all states or all inputs"),
+            ));
+        }
+        if let Some(first) = self.declared.get(&text) {
+            return Err(Diag::at(
+                name.span(),
+                format!(
+                    "`{text}` is already declared at line {}",
+                    line_of(*first)
+                ),
+            ));
+        }
+        self.declared.insert(text, name.span());
+        Ok(())
+    }
+
+    fn der(&mut self, i: usize, span: Span) -> Result<NodeId, Diag> {
+        match std::mem::replace(&mut self.ders[i], DerSlot::InProgress) {
+            DerSlot::Done(n) => {
+                self.ders[i] = DerSlot::Done(n);
+                Ok(n)
+            }
+            DerSlot::Pending(k) => {
+                let expr = self.der_exprs[k];
+                let n = self.lower(expr, 0)?;
+                self.ders[i] = DerSlot::Done(n);
+                Ok(n)
+            }
+            DerSlot::InProgress => Err(Diag::at(
+                span,
+                format!(
+                    "the equation of `{}` depends on itself through der(...)",
+                    self.states[i].0
+                ),
+            )),
+            DerSlot::Missing => Err(Diag::at(
+                span,
+                format!("state `{}` has no equation", self.states[i].0),
+            )),
+        }
+    }
+
+    fn ident(&mut self, id: &Ident) -> Result<NodeId, Diag> {
+        let text = id.to_string();
+        match self.scope.get(&text) {
+            Some((Binding::Var(v), _)) => Ok(self.graph.var(*v)),
+            Some((Binding::Let(n), _)) => Ok(*n),
+            None => match self.declared.get(&text) {
+                Some(at) => Err(Diag::at(
+                    id.span(),
+                    format!(
+                        "`{text}` is used before its `let` at line {}",
+                        line_of(*at)
+                    ),
+                )),
+                None => Err(Diag::at(id.span(), format!("unknown identifier `{text}`"))),
+            },
+        }
+    }
+
+    fn lower(&mut self, e: &Expr, depth: usize) -> Result<NodeId, Diag> {
+        if depth > MAX_DEPTH {
+            return Err(Diag::at(
+                e.span(),
+                format!("expression nested deeper than {MAX_DEPTH} levels"),
+            ));
+        }
+        let d = depth + 1;
+        let node = match e {
+            Expr::Lit(l) => {
+                let v = literal_value(&l.lit).map_err(Diag::from_syn)?;
+                self.graph.constant(v)
+            }
+            Expr::Path(p) => match p.path.get_ident() {
+                Some(id) if p.qself.is_none() => self.ident(id)?,
+                _ => return Err(Diag::at(e.span(), "expected a plain name here")),
+            },
+            Expr::Paren(p) => self.lower(&p.expr, d)?,
+            Expr::Group(g) => self.lower(&g.expr, d)?,
+            Expr::Unary(u) => match u.op {
+                UnOp::Neg(_) => {
+                    let a = self.lower(&u.expr, d)?;
+                    self.graph.neg(a)
+                }
+                _ => return Err(Diag::at(e.span(), "only unary minus is supported")),
+            },
+            Expr::Binary(bin) => {
+                let a = self.lower(&bin.left, d)?;
+                let b = self.lower(&bin.right, d)?;
+                match bin.op {
+                    BinOp::Add(_) => self.graph.add(a, b),
+                    BinOp::Sub(_) => self.graph.sub(a, b),
+                    BinOp::Mul(_) => self.graph.mul(a, b),
+                    BinOp::Div(_) => self.graph.div(a, b),
+                    BinOp::Lt(_) | BinOp::Le(_) | BinOp::Gt(_) | BinOp::Ge(_) => {
+                        return Err(Diag::at(
+                            bin.op.span(),
+                            "a comparison may only be the condition of an `if`",
+                        ));
+                    }
+                    _ => {
+                        return Err(Diag::at(
+                            bin.op.span(),
+                            "unsupported operator: the model language has + - * / and comparisons in `if` conditions",
+                        ));
+                    }
+                }
+            }
+            Expr::MethodCall(m) => {
+                let mut args: Vec<&Expr> = vec![&m.receiver];
+                args.extend(m.args.iter());
+                self.call(&m.method, &args, e.span(), d)?
+            }
+            Expr::Call(c) => {
+                let Expr::Path(p) = &*c.func else {
+                    return Err(Diag::at(c.func.span(), "expected a function name"));
+                };
+                let Some(fname) = p.path.get_ident() else {
+                    return Err(Diag::at(c.func.span(), "expected a function name"));
+                };
+                if fname == "der" {
+                    return self.der_call(c);
+                }
+                let args: Vec<&Expr> = c.args.iter().collect();
+                self.call(fname, &args, e.span(), d)?
+            }
+            Expr::If(i) => self.lower_if(i, d)?,
+            Expr::Block(b) if b.label.is_none() => self.block_value(&b.block, d)?,
+            other => {
+                return Err(Diag::at(
+                    other.span(),
+                    format!(
+                        "unsupported construct ({}): the model language has numbers, names, + - * /, unary minus, function calls and if/else",
+                        construct_name(other)
+                    ),
+                ));
+            }
+        };
+        Ok(node)
+    }
+
+    fn der_call(&mut self, c: &syn::ExprCall) -> Result<NodeId, Diag> {
+        if c.args.len() != 1 {
+            return Err(Diag::at(
+                c.span(),
+                format!("`der` takes 1 argument (a state), got {}", c.args.len()),
+            ));
+        }
+        let arg = &c.args[0];
+        let state = match arg {
+            Expr::Path(p) => p.path.get_ident().cloned(),
+            _ => None,
+        };
+        let Some(state) = state else {
+            return Err(Diag::at(arg.span(), "`der` takes the name of a state"));
+        };
+        let Some(i) = self.states.iter().position(|(s, _)| &state == s) else {
+            return Err(Diag::at(
+                state.span(),
+                format!("`der({state})`: `{state}` is not a declared state"),
+            ));
+        };
+        self.der(i, state.span())
+    }
+
+    fn call(
+        &mut self,
+        name: &Ident,
+        args: &[&Expr],
+        span: Span,
+        depth: usize,
+    ) -> Result<NodeId, Diag> {
+        let text = name.to_string();
+        let Some((arity, kind)) = function_by_name(&text) else {
+            return Err(Diag::at(
+                name.span(),
+                format!("unsupported function `{text}` (supported: {SUPPORTED_FUNCTIONS})"),
+            ));
+        };
+        if args.len() != arity {
+            return Err(Diag::at(
+                span,
+                format!(
+                    "`{text}` takes {arity} argument{} (counting the receiver of a method call), got {}",
+                    if arity == 1 { "" } else { "s" },
+                    args.len()
+                ),
+            ));
+        }
+        let a = self.lower(args[0], depth)?;
+        Ok(match kind {
+            FuncKind::Unary(f) => self.graph.unary(f, a),
+            FuncKind::Binary(f) => {
+                let b = self.lower(args[1], depth)?;
+                self.graph.binary(f, a, b)
+            }
+            FuncKind::Powi => {
+                let n = integer_literal(args[1]).ok_or_else(|| {
+                    Diag::at(
+                        args[1].span(),
+                        "the exponent of `powi` must be an integer literal (use `powf` otherwise)",
+                    )
+                })?;
+                self.graph.powi(a, n)
+            }
+        })
+    }
+
+    fn lower_if(&mut self, i: &syn::ExprIf, depth: usize) -> Result<NodeId, Diag> {
+        let cond = strip_parens(&i.cond);
+        let Expr::Binary(c) = cond else {
+            return Err(Diag::at(
+                i.cond.span(),
+                "the condition of an `if` must be one comparison (<, <=, >, >=)",
+            ));
+        };
+        let cmp = match c.op {
+            BinOp::Lt(_) => Cmp::Lt,
+            BinOp::Le(_) => Cmp::Le,
+            BinOp::Gt(_) => Cmp::Gt,
+            BinOp::Ge(_) => Cmp::Ge,
+            _ => {
+                return Err(Diag::at(
+                    c.op.span(),
+                    "the condition of an `if` must be one comparison (<, <=, >, >=)",
+                ));
+            }
+        };
+        let a = self.lower(&c.left, depth)?;
+        let b = self.lower(&c.right, depth)?;
+        let then = self.block_value(&i.then_branch, depth)?;
+        let Some((_, otherwise)) = &i.else_branch else {
+            return Err(Diag::at(
+                i.if_token.span,
+                "an `if` in the model needs an `else` branch: it is a value",
+            ));
+        };
+        let otherwise = self.lower(otherwise, depth)?;
+        Ok(self.graph.select(cmp, a, b, then, otherwise))
+    }
+
+    fn block_value(&mut self, block: &syn::Block, depth: usize) -> Result<NodeId, Diag> {
+        match block.stmts.as_slice() {
+            [syn::Stmt::Expr(e, None)] => self.lower(e, depth),
+            _ => Err(Diag::at(
+                block.brace_token.span.join(),
+                "a branch must hold exactly one expression, without `;`",
+            )),
+        }
+    }
+
+    fn function_kind(
+        &mut self,
+        call: &Expr,
+        outputs: &[Output],
+        field: &[NodeId],
+        states: &[Symbol],
+        inputs: &[Symbol],
+    ) -> Result<FunctionKind, Diag> {
+        let (fname, args): (Ident, Vec<&Expr>) = match call {
+            Expr::Call(c) => match &*c.func {
+                Expr::Path(p) if p.path.get_ident().is_some() => (
+                    p.path.get_ident().cloned().ok_or_else(|| Diag::at(c.span(), "?"))?,
+                    c.args.iter().collect(),
+                ),
+                other => return Err(Diag::at(other.span(), "expected a derivation name")),
+            },
+            Expr::Path(p) if p.path.get_ident().is_some() => (
+                p.path.get_ident().cloned().ok_or_else(|| Diag::at(p.span(), "?"))?,
+                Vec::new(),
+            ),
+            other => {
+                return Err(Diag::at(
+                    other.span(),
+                    "expected a derivation such as `gradient(der(V), [V, h])`",
+                ));
+            }
+        };
+        let text = fname.to_string();
+        let want = |n: usize| -> Result<(), Diag> {
+            if args.len() == n {
+                Ok(())
+            } else {
+                Err(Diag::at(
+                    call.span(),
+                    format!(
+                        "`{text}` takes {n} argument{}, got {}",
+                        if n == 1 { "" } else { "s" },
+                        args.len()
+                    ),
+                ))
+            }
+        };
+        let expr_text = |e: &Expr| quote::ToTokens::to_token_stream(e).to_string();
+        Ok(match text.as_str() {
+            "vector_field" => {
+                want(0)?;
+                FunctionKind::VectorField
+            }
+            "jacobian" => {
+                want(2)?;
+                let (of_names, of) = if is_ident(args[0], "vector_field") {
+                    (
+                        states.iter().map(|s| format!("{}'", s.name)).collect(),
+                        field.to_vec(),
+                    )
+                } else {
+                    let Expr::Array(arr) = args[0] else {
+                        return Err(Diag::at(
+                            args[0].span(),
+                            "the first argument of `jacobian` is `vector_field` or a list of expressions",
+                        ));
+                    };
+                    let mut names = Vec::new();
+                    let mut nodes = Vec::new();
+                    for e in &arr.elems {
+                        names.push(expr_text(e));
+                        nodes.push(self.lower(e, 0)?);
+                    }
+                    (names, nodes)
+                };
+                FunctionKind::Jacobian {
+                    of_names,
+                    of,
+                    wrt: self.var_list(args[1], states.len(), inputs.len())?,
+                }
+            }
+            "gradient" | "hessian" => {
+                want(2)?;
+                let of = self.lower(args[0], 0)?;
+                let wrt = self.var_list(args[1], states.len(), inputs.len())?;
+                let of_text = expr_text(args[0]);
+                if text == "gradient" {
+                    FunctionKind::Gradient { of_text, of, wrt }
+                } else {
+                    FunctionKind::Hessian { of_text, of, wrt }
+                }
+            }
+            "lie_derivative" => {
+                want(2)?;
+                let of = self.lower(args[0], 0)?;
+                let order = integer_literal(args[1])
+                    .filter(|&k| k >= 1)
+                    .ok_or_else(|| {
+                        Diag::at(args[1].span(), "the order of a Lie derivative is an integer >= 1")
+                    })?;
+                FunctionKind::LieDerivative {
+                    of_text: expr_text(args[0]),
+                    of,
+                    order: order as usize,
+                }
+            }
+            "io_linearization" => {
+                want(2)?;
+                let Expr::Array(names) = strip_parens(args[0]) else {
+                    return Err(Diag::at(
+                        args[0].span(),
+                        "the first argument of `io_linearization` is a list of outputs, like [V, h_dot]",
+                    ));
+                };
+                let Expr::Array(degrees) = strip_parens(args[1]) else {
+                    return Err(Diag::at(
+                        args[1].span(),
+                        "the second argument of `io_linearization` is a list of relative degrees, like [3, 3]",
+                    ));
+                };
+                if names.elems.len() != degrees.elems.len() {
+                    return Err(Diag::at(
+                        args[1].span(),
+                        format!(
+                            "{} outputs but {} relative degrees",
+                            names.elems.len(),
+                            degrees.elems.len()
+                        ),
+                    ));
+                }
+                if names.elems.is_empty() {
+                    return Err(Diag::at(args[0].span(), "no output to linearize"));
+                }
+                let mut idx = Vec::new();
+                let mut spans = Vec::new();
+                for e in &names.elems {
+                    let Some(j) = as_ident(e)
+                        .and_then(|id| outputs.iter().position(|o| id == &o.name))
+                    else {
+                        return Err(Diag::at(
+                            e.span(),
+                            format!("`{}` is not a declared output", expr_text(e)),
+                        ));
+                    };
+                    idx.push(j);
+                    spans.push(Pos::from(e.span()));
+                }
+                let mut degs = Vec::new();
+                for e in &degrees.elems {
+                    let k = integer_literal(e).filter(|&k| k >= 1).ok_or_else(|| {
+                        Diag::at(e.span(), "a relative degree is an integer >= 1")
+                    })?;
+                    degs.push((k as usize, Pos::from(e.span())));
+                }
+                FunctionKind::IoLinearization {
+                    outputs: idx,
+                    degrees: degs,
+                    spans,
+                }
+            }
+            "appendix_route" => {
+                want(3)?;
+                let state = |e: &Expr| -> Result<usize, Diag> {
+                    as_ident(e)
+                        .and_then(|id| states.iter().position(|s| id == &s.name))
+                        .ok_or_else(|| Diag::at(e.span(), "expected the name of a state"))
+                };
+                FunctionKind::AppendixRoute {
+                    velocity: state(args[0])?,
+                    flight_path: state(args[1])?,
+                    over: self.var_list(args[2], states.len(), inputs.len())?,
+                    span: Pos::from(call.span()),
+                }
+            }
+            _ => {
+                return Err(Diag::at(
+                    fname.span(),
+                    format!(
+                        "unknown derivation `{text}` (known: vector_field, jacobian, gradient, hessian, lie_derivative, io_linearization, appendix_route)"
+                    ),
+                ));
+            }
+        })
+    }
+
+    /// `[x, u]`, `[V, gamma, h]`: states, inputs or parameters; `x` and `u` expand to all
+    /// states and all inputs.
+    fn var_list(&self, e: &Expr, nx: usize, nu: usize) -> Result<Vec<Var>, Diag> {
+        let Expr::Array(arr) = strip_parens(e) else {
+            return Err(Diag::at(e.span(), "expected a list of variables, like [V, gamma]"));
+        };
+        let mut vars = Vec::new();
+        for item in &arr.elems {
+            let Some(id) = as_ident(item) else {
+                return Err(Diag::at(item.span(), "expected a variable name"));
+            };
+            if id == "x" {
+                vars.extend((0..nx).map(Var::State));
+                continue;
+            }
+            if id == "u" {
+                vars.extend((0..nu).map(Var::Input));
+                continue;
+            }
+            match self.scope.get(&id.to_string()) {
+                Some((Binding::Var(v), _)) => vars.push(*v),
+                Some((Binding::Let(_), _)) => {
+                    return Err(Diag::at(
+                        id.span(),
+                        format!("`{id}` is an intermediate; differentiate with respect to states, inputs or parameters"),
+                    ));
+                }
+                None => return Err(Diag::at(id.span(), format!("unknown identifier `{id}`"))),
+            }
+        }
+        for (k, v) in vars.iter().enumerate() {
+            if vars[..k].contains(v) {
+                return Err(Diag::at(e.span(), "a variable appears twice in this list"));
+            }
+        }
+        if vars.is_empty() {
+            return Err(Diag::at(e.span(), "the list of variables is empty"));
+        }
+        Ok(vars)
+    }
+}
+
+fn strip_parens(e: &Expr) -> &Expr {
+    match e {
+        Expr::Paren(p) => strip_parens(&p.expr),
+        Expr::Group(g) => strip_parens(&g.expr),
+        other => other,
+    }
+}
+
+fn as_ident(e: &Expr) -> Option<&Ident> {
+    match strip_parens(e) {
+        Expr::Path(p) if p.qself.is_none() => p.path.get_ident(),
+        _ => None,
+    }
+}
+
+fn is_ident(e: &Expr, name: &str) -> bool {
+    as_ident(e).is_some_and(|id| id == name)
+}
+
+fn integer_literal(e: &Expr) -> Option<i32> {
+    match strip_parens(e) {
+        Expr::Lit(syn::ExprLit {
+            lit: syn::Lit::Int(i),
+            ..
+        }) => i.base10_parse::<i32>().ok(),
+        Expr::Unary(u) if matches!(u.op, UnOp::Neg(_)) => integer_literal(&u.expr)?.checked_neg(),
+        _ => None,
+    }
+}
+
+fn construct_name(e: &Expr) -> &'static str {
+    match e {
+        Expr::Array(_) => "array",
+        Expr::Assign(_) => "assignment",
+        Expr::Block(_) => "labelled block",
+        Expr::Cast(_) => "cast",
+        Expr::Closure(_) => "closure",
+        Expr::Field(_) => "field access",
+        Expr::ForLoop(_) | Expr::Loop(_) | Expr::While(_) => "loop",
+        Expr::Index(_) => "indexing",
+        Expr::Macro(_) => "macro",
+        Expr::Match(_) => "match",
+        Expr::Reference(_) => "reference",
+        Expr::Return(_) => "return",
+        Expr::Struct(_) => "struct literal",
+        Expr::Tuple(_) => "tuple",
+        Expr::Range(_) => "range",
+        _ => "this expression",
+    }
+}
