@@ -18,17 +18,29 @@
 use crate::expr::{Cmp, Func, Func2, Graph, Node, NodeId, Var};
 use rustc_hash::FxHashMap;
 
-/// Memoised derivatives with respect to one variable.
+/// Memoised directional derivatives: `d node = sum_v (d node / d v) seed_v`.
+///
+/// With the seed `{v: 1}` this is the partial derivative in `v`; with the seed
+/// `{x_i: F_i}` it is the Lie derivative along `F` in one forward pass, which shares far more
+/// than summing separate partials.
 pub struct Differentiator {
-    var: Var,
+    seeds: FxHashMap<Var, NodeId>,
     memo: FxHashMap<NodeId, NodeId>,
 }
 
 impl Differentiator {
     /// A differentiator with respect to `var`.
-    pub fn new(var: Var) -> Self {
+    pub fn new(g: &mut Graph, var: Var) -> Self {
         Differentiator {
-            var,
+            seeds: FxHashMap::from_iter([(var, g.constant(1.0))]),
+            memo: FxHashMap::default(),
+        }
+    }
+
+    /// A differentiator along the tangent `seeds` (variables not listed have tangent 0).
+    pub fn along(seeds: FxHashMap<Var, NodeId>) -> Self {
+        Differentiator {
+            seeds,
             memo: FxHashMap::default(),
         }
     }
@@ -46,7 +58,10 @@ impl Differentiator {
     fn rule(&mut self, g: &mut Graph, id: NodeId) -> NodeId {
         match g.node(id) {
             Node::Const(_) => g.constant(0.0),
-            Node::Var(v) => g.constant(if v == self.var { 1.0 } else { 0.0 }),
+            Node::Var(v) => match self.seeds.get(&v) {
+                Some(&t) => t,
+                None => g.constant(0.0),
+            },
             Node::Add(a, b) => {
                 let (da, db) = (self.diff(g, a), self.diff(g, b));
                 g.add(da, db)
@@ -155,7 +170,7 @@ impl Differentiator {
 
 /// `d root / d var`.
 pub fn derivative(g: &mut Graph, root: NodeId, var: Var) -> NodeId {
-    Differentiator::new(var).diff(g, root)
+    Differentiator::new(g, var).diff(g, root)
 }
 
 /// The gradient of `root` over `vars`.
@@ -171,7 +186,7 @@ pub fn hessian(g: &mut Graph, root: NodeId, vars: &[Var]) -> Vec<Vec<NodeId>> {
     let zero = g.constant(0.0);
     let mut h = vec![vec![zero; n]; n];
     for i in 0..n {
-        let mut d = Differentiator::new(vars[i]);
+        let mut d = Differentiator::new(g, vars[i]);
         for j in i..n {
             let hij = d.diff(g, grad[j]);
             h[i][j] = hij;
@@ -183,7 +198,7 @@ pub fn hessian(g: &mut Graph, root: NodeId, vars: &[Var]) -> Vec<Vec<NodeId>> {
 
 /// The Jacobian `J[i][j] = d roots[i] / d vars[j]`.
 pub fn jacobian(g: &mut Graph, roots: &[NodeId], vars: &[Var]) -> Vec<Vec<NodeId>> {
-    let mut columns: Vec<Differentiator> = vars.iter().map(|&v| Differentiator::new(v)).collect();
+    let mut columns: Vec<Differentiator> = vars.iter().map(|&v| Differentiator::new(g, v)).collect();
     roots
         .iter()
         .map(|&r| columns.iter_mut().map(|d| d.diff(g, r)).collect())
@@ -191,13 +206,13 @@ pub fn jacobian(g: &mut Graph, roots: &[NodeId], vars: &[Var]) -> Vec<Vec<NodeId
 }
 
 /// The Lie derivative `L_F h = sum_i dh/dx_i F_i` of `h` along the vector field `field`
-/// (`field[i]` is `x_i'`).
+/// (`field[i]` is `x_i'`), as one directional derivative.
 pub fn lie_derivative(g: &mut Graph, h: NodeId, field: &[NodeId]) -> NodeId {
-    let mut acc = g.constant(0.0);
-    for (i, &fi) in field.iter().enumerate() {
-        let dh = derivative(g, h, Var::State(i));
-        let term = g.mul(dh, fi);
-        acc = g.add(acc, term);
-    }
-    acc
+    let seeds = field
+        .iter()
+        .enumerate()
+        .filter(|&(_, &fi)| g.as_const(fi) != Some(0.0))
+        .map(|(i, &fi)| (Var::State(i), fi))
+        .collect();
+    Differentiator::along(seeds).diff(g, h)
 }

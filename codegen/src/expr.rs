@@ -160,6 +160,7 @@ pub const DEFAULT_NODE_LIMIT: usize = 1 << 20;
 #[derive(Clone, Debug)]
 pub struct Graph {
     nodes: Vec<Node>,
+
     index: FxHashMap<Node, NodeId>,
     limit: usize,
     over_budget: bool,
@@ -180,6 +181,7 @@ impl Graph {
     pub fn with_limit(limit: usize) -> Self {
         Graph {
             nodes: Vec::new(),
+
             index: FxHashMap::default(),
             limit,
             over_budget: false,
@@ -260,47 +262,131 @@ impl Graph {
 
     /// `a + b`
     pub fn add(&mut self, a: NodeId, b: NodeId) -> NodeId {
-        if let (Some(x), Some(y)) = (self.as_const(a), self.as_const(b))
-            && let Some(c) = self.fold(x + y)
-        {
-            return c;
-        }
-        if self.is_const(a, 0.0) {
-            return b;
-        }
-        if self.is_const(b, 0.0) {
-            return a;
-        }
-        if let Node::Neg(y) = self.node(b) {
-            return self.sub(a, y);
-        }
-        if let Node::Neg(x) = self.node(a) {
-            return self.sub(b, x);
-        }
-        let (a, b) = Self::ordered(a, b);
-        self.intern(Node::Add(a, b))
+        self.sum(a, 1.0, b)
     }
 
     /// `a - b`
     pub fn sub(&mut self, a: NodeId, b: NodeId) -> NodeId {
-        if let (Some(x), Some(y)) = (self.as_const(a), self.as_const(b))
-            && let Some(c) = self.fold(x - y)
-        {
-            return c;
-        }
         if a == b {
             return self.constant(0.0);
+        }
+        self.sum(a, -1.0, b)
+    }
+
+    /// `a + sign b` for `sign = ±1`, collecting like terms one level deep.
+    fn sum(&mut self, a: NodeId, sign: f64, b: NodeId) -> NodeId {
+        if let (Some(x), Some(y)) = (self.as_const(a), self.as_const(b))
+            && let Some(c) = self.fold(x + sign * y)
+        {
+            return c;
         }
         if self.is_const(b, 0.0) {
             return a;
         }
         if self.is_const(a, 0.0) {
-            return self.neg(b);
+            return if sign > 0.0 { b } else { self.neg(b) };
         }
+        if let Some(id) = self.collect_like_terms(a, sign, b) {
+            return id;
+        }
+        // Signs move into the operator: a + (-y) = a - y, a - (-y) = a + y, (-x) + b = b - x.
         if let Node::Neg(y) = self.node(b) {
-            return self.add(a, y);
+            return self.sum(a, -sign, y);
         }
-        self.intern(Node::Sub(a, b))
+        if sign > 0.0
+            && let Node::Neg(x) = self.node(a)
+        {
+            return self.sub(b, x);
+        }
+        // A common constant factor comes out: c x ± c y = c (x ± y).
+        let (ca, ra) = self.split_coefficient(a);
+        let (cb, rb) = self.split_coefficient(b);
+        // So does a common factor: ka (f x) ± kb (f y) = f (ka x ± kb y).
+        if let (Node::Mul(a1, a2), Node::Mul(b1, b2)) = (self.node(ra), self.node(rb)) {
+            let common = if a1 == b1 || a1 == b2 {
+                Some((a1, a2, if a1 == b1 { b2 } else { b1 }))
+            } else if a2 == b1 || a2 == b2 {
+                Some((a2, a1, if a2 == b1 { b2 } else { b1 }))
+            } else {
+                None
+            };
+            if let Some((f, x, y)) = common {
+                let (kx, ky) = (self.constant(ca), self.constant(cb));
+                let x = self.mul(kx, x);
+                let y = self.mul(ky, y);
+                let inner = self.sum(x, sign, y);
+                return self.mul(f, inner);
+            }
+        }
+        if ca != 1.0 && ca.abs() == cb.abs() {
+            let s = if ca == cb { sign } else { -sign };
+            let inner = self.sum(ra, s, rb);
+            let c = self.constant(ca);
+            return self.mul(c, inner);
+        }
+        if sign > 0.0 {
+            let (a, b) = Self::ordered(a, b);
+            self.intern(Node::Add(a, b))
+        } else {
+            self.intern(Node::Sub(a, b))
+        }
+    }
+
+    /// `(c, rest)` for a node `Mul(Const c, rest)` or `Neg(rest)` (c = -1), else `(1, id)`.
+    fn split_coefficient(&self, id: NodeId) -> (f64, NodeId) {
+        match self.node(id) {
+            Node::Mul(c, rest) => match self.as_const(c) {
+                Some(k) => (k, rest),
+                None => (1.0, id),
+            },
+            Node::Neg(rest) => (-1.0, rest),
+            _ => (1.0, id),
+        }
+    }
+
+    /// The signed terms of a node one level deep: `a + b`, `a - b`, or the node itself.
+    fn terms(&self, id: NodeId, sign: f64) -> ([(f64, NodeId); 2], usize) {
+        match self.node(id) {
+            Node::Add(x, y) => ([(sign, x), (sign, y)], 2),
+            Node::Sub(x, y) => ([(sign, x), (-sign, y)], 2),
+            _ => ([(sign, id), (sign, id)], 1),
+        }
+    }
+
+    /// `k1 r ± k2 r = (k1 ± k2) r` between a term of `a` and a term of `b`, if such a pair
+    /// exists; the other terms are added back.
+    fn collect_like_terms(&mut self, a: NodeId, sign: f64, b: NodeId) -> Option<NodeId> {
+        let (ta, na) = self.terms(a, 1.0);
+        let (tb, nb) = self.terms(b, sign);
+        let mut terms = [(0.0, NodeId(0)); 4];
+        terms[..na].copy_from_slice(&ta[..na]);
+        terms[na..na + nb].copy_from_slice(&tb[..nb]);
+        let terms = &terms[..na + nb];
+        let split = |g: &Self, (s, t): (f64, NodeId)| {
+            let (c, r) = g.split_coefficient(t);
+            (s * c, r)
+        };
+        for i in 0..na {
+            let (ki, ri) = split(self, terms[i]);
+            if self.as_const(ri).is_some() {
+                continue;
+            }
+            for j in na..na + nb {
+                let (kj, rj) = split(self, terms[j]);
+                if ri != rj {
+                    continue;
+                }
+                let k = self.constant(ki + kj);
+                let mut acc = self.mul(k, ri);
+                for (m, &(s, t)) in terms.iter().enumerate() {
+                    if m != i && m != j {
+                        acc = self.sum(acc, s, t);
+                    }
+                }
+                return Some(acc);
+            }
+        }
+        None
     }
 
     /// `a * b`

@@ -209,10 +209,16 @@ impl Lowering<'_> {
             self.bound.insert(id, t);
             return;
         }
-        let e = self.expr(id);
-        let t = self.tmp();
-        self.stmts.push(Stmt::Let(t, e));
-        self.bound.insert(id, t);
+        match self.expr(id) {
+            Ex::Tmp(t) => {
+                self.bound.insert(id, t);
+            }
+            e => {
+                let t = self.tmp();
+                self.stmts.push(Stmt::Let(t, e));
+                self.bound.insert(id, t);
+            }
+        }
     }
 
     /// A temporary holding `base^n`, built from the powers of `base` already computed.
