@@ -49,9 +49,6 @@ pub struct LieDerivative {
     pub degree: usize,
 }
 
-/// The largest number of nodes a model's derivations may create.
-pub const NODE_BUDGET: usize = crate::expr::DEFAULT_NODE_LIMIT;
-
 struct Ctx<'a> {
     spec: &'a ModelSpec,
     g: &'a mut Graph,
@@ -80,7 +77,8 @@ pub fn derive_all(spec: &mut ModelSpec) -> Result<Vec<GeneratedFunction>, Diag> 
                     f.span,
                     format!(
                         "deriving `{}` exceeds the budget of {} expression nodes; the expression blows up",
-                        f.name, NODE_BUDGET
+                        f.name,
+                        ctx.g.limit()
                     ),
                 ));
             }

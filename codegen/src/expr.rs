@@ -198,6 +198,11 @@ impl Graph {
         self.nodes.is_empty()
     }
 
+    /// The node budget.
+    pub fn limit(&self) -> usize {
+        self.limit
+    }
+
     /// True once a constructor was refused for lack of budget.
     pub fn over_budget(&self) -> bool {
         self.over_budget

@@ -87,20 +87,41 @@ pub struct Generated {
 /// this is used up.
 const STACK_BYTES: usize = 256 << 20;
 
+/// Limits of one generation.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Options {
+    /// The most expression nodes a model and its derivations may create; past it the
+    /// generation stops with an error naming the function that blew up.
+    pub node_limit: usize,
+}
+
+impl Default for Options {
+    fn default() -> Self {
+        Options {
+            node_limit: expr::DEFAULT_NODE_LIMIT,
+        }
+    }
+}
+
 /// Parses and resolves a model from source text; `path` names it in errors.
 pub fn parse_str(src: &str, path: &str) -> Result<ModelSpec, Error> {
     on_big_stack(|| {
         let ast = ast::parse_file(src)?;
-        model::build(&ast)
+        model::build(&ast, Options::default().node_limit)
     })
     .map_err(|d| d.in_file(path))
 }
 
 /// Generates the Rust code of a model from source text; `path` names it in errors.
 pub fn generate_str(src: &str, path: &str) -> Result<Generated, Error> {
+    generate_str_with(src, path, Options::default())
+}
+
+/// [`generate_str`] with explicit limits.
+pub fn generate_str_with(src: &str, path: &str, options: Options) -> Result<Generated, Error> {
     let (model, functions) = on_big_stack(|| {
         let ast = ast::parse_file(src)?;
-        let mut model = model::build(&ast)?;
+        let mut model = model::build(&ast, options.node_limit)?;
         check_names(&model)?;
         let functions = derive::derive_all(&mut model)?;
         Ok((model, functions))

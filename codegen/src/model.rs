@@ -194,9 +194,9 @@ fn line_of(span: Span) -> usize {
 }
 
 /// Resolves names and lowers every expression of a parsed model.
-pub(crate) fn build(ast: &ModelAst) -> Result<ModelSpec, Diag> {
+pub(crate) fn build(ast: &ModelAst, node_limit: usize) -> Result<ModelSpec, Diag> {
     let mut b = Builder {
-        graph: Graph::default(),
+        graph: Graph::with_limit(node_limit),
         scope: FxHashMap::default(),
         declared: FxHashMap::default(),
         states: Vec::new(),

@@ -1,0 +1,212 @@
+//! Every class of bad model gets `file:line:column: message`, checked against the exact text.
+
+use dynsurf_codegen::{Options, generate_str, generate_str_with};
+
+/// A small valid model; tests replace one line of it.
+const BASE: &str = r#"model! {
+    name = chain;
+    /// a
+    state a: "1" = 0.0;
+    /// b
+    state b: "1" = 0.0;
+    /// input
+    input w: "1" = 0.0;
+    /// gain
+    param k: "1" = 2.0;
+    der a = b;
+    der b = -k * a.sin() + w;
+    /// y
+    output y: "1" = a;
+    /// f and G
+    fn f_g = io_linearization([y], [2]);
+}
+"#;
+
+fn with_line(line: usize, text: &str) -> String {
+    let mut lines: Vec<&str> = BASE.lines().collect();
+    lines[line - 1] = text;
+    lines.join("\n")
+}
+
+#[track_caller]
+fn check(src: &str, expect: &str) {
+    match generate_str(src, "m.rs") {
+        Ok(_) => panic!("expected an error `{expect}`, the model was accepted"),
+        Err(e) => assert_eq!(e.to_string(), expect),
+    }
+}
+
+#[test]
+fn the_base_model_is_valid() {
+    let g = generate_str(BASE, "m.rs").expect("valid");
+    assert!(g.code.contains("pub fn f_g("));
+}
+
+#[test]
+fn syntax_error() {
+    check(&with_line(4, r#"    state a "1" = 0.0;"#), "m.rs:4:13: expected `:`");
+}
+
+#[test]
+fn unknown_identifier() {
+    check(&with_line(11, "    der a = c;"), "m.rs:11:13: unknown identifier `c`");
+}
+
+#[test]
+fn state_without_equation() {
+    check(
+        &with_line(11, ""),
+        "m.rs:4:11: state `a` has no equation (add `der a = ...;`)",
+    );
+}
+
+#[test]
+fn state_with_two_equations() {
+    check(
+        &with_line(11, "    der b = a;"),
+        "m.rs:12:9: state `b` has a second equation (the first is at line 11)",
+    );
+}
+
+#[test]
+fn name_declared_twice() {
+    check(
+        &with_line(8, r#"    param a: "1" = 0.0;"#),
+        "m.rs:8:11: `a` is already declared at line 4",
+    );
+}
+
+#[test]
+fn unsupported_function() {
+    check(
+        &with_line(12, "    der b = -k * a.sinh() + w;"),
+        "m.rs:12:20: unsupported function `sinh` (supported: sqrt, exp, ln, sin, cos, tan, tanh, abs, powi, powf, atan2, min, max)",
+    );
+}
+
+#[test]
+fn unsupported_construct() {
+    check(
+        &with_line(12, "    der b = a as f64;"),
+        "m.rs:12:13: unsupported construct (cast): the model language has numbers, names, + - * /, unary minus, function calls and if/else",
+    );
+    check(
+        &with_line(12, "    der b = a % 2.0;"),
+        "m.rs:12:15: unsupported operator: the model language has + - * / and comparisons in `if` conditions",
+    );
+}
+
+#[test]
+fn wrong_number_of_arguments() {
+    check(
+        &with_line(12, "    der b = atan2(a) + w;"),
+        "m.rs:12:13: `atan2` takes 2 arguments (counting the receiver of a method call), got 1",
+    );
+    check(
+        &with_line(12, "    der b = a.sin(b) + w;"),
+        "m.rs:12:13: `sin` takes 1 argument (counting the receiver of a method call), got 2",
+    );
+}
+
+#[test]
+fn no_relative_degree() {
+    check(
+        &with_line(12, "    der b = -k * a.sin();"),
+        "m.rs:16:32: output `y` has no relative degree: L_g L_f^k y vanishes identically for every k < 2 (G is identically zero)",
+    );
+}
+
+#[test]
+fn relative_degree_differs_from_spec() {
+    check(
+        &with_line(16, "    fn f_g = io_linearization([y], [3]);"),
+        "m.rs:16:37: output `y` has relative degree 2, not 3 as the spec asks",
+    );
+}
+
+#[test]
+fn input_that_is_not_affine() {
+    check(
+        &with_line(12, "    der b = -k * a.sin() + w * w;"),
+        "m.rs:16:32: the equation of `b` is not affine in the inputs, so y^(r) = f + G u does not hold",
+    );
+}
+
+#[test]
+fn deep_nesting_is_an_error_not_a_stack_overflow() {
+    // The `{` of `model!` is the first level, so the 256th `(` is the one too deep.
+    let deep = format!("    der b = {}a{} + w;", "(".repeat(5000), ")".repeat(5000));
+    check(
+        &with_line(12, &deep),
+        "m.rs:12:268: brackets nested deeper than 256 levels",
+    );
+}
+
+#[test]
+fn long_unary_chains_are_an_error_not_a_stack_overflow() {
+    let deep = format!("    der b = {}a + w;", "-".repeat(20000));
+    let err = generate_str(&with_line(12, &deep), "m.rs").expect_err("too deep");
+    assert!(err.to_string().starts_with("m.rs:12:"), "{err}");
+    assert!(err.message().contains("nested deeper than 4096 levels"), "{err}");
+}
+
+#[test]
+fn blow_up_is_an_error_within_the_node_budget() {
+    let src = with_line(
+        16,
+        "    fn big = lie_derivative((a * b).sin() / (1.0 + a.exp()), 40);",
+    );
+    let err = generate_str_with(&src, "m.rs", Options { node_limit: 20_000 })
+        .expect_err("must blow up");
+    assert_eq!(
+        err.to_string(),
+        "m.rs:16:8: deriving `big` exceeds the budget of 20000 expression nodes; the expression blows up"
+    );
+}
+
+#[test]
+fn missing_name_and_empty_file() {
+    check(
+        "model! { state a: \"1\" = 0.0; der a = a; }",
+        "m.rs:1:1: the model has no `name = ...;` declaration",
+    );
+    check("", "m.rs:1:1: no `model! { ... }` invocation in this file");
+}
+
+#[test]
+fn nominal_outside_range() {
+    check(
+        &with_line(4, r#"    state a: "1" = 5.0 in 0.0..1.0;"#),
+        "m.rs:4:24: the nominal value 5 of `a` lies outside its range 0..1",
+    );
+}
+
+#[test]
+fn unknown_derivation() {
+    check(
+        &with_line(16, "    fn f_g = taylor([y], [2]);"),
+        "m.rs:16:14: unknown derivation `taylor` (known: vector_field, jacobian, gradient, hessian, lie_derivative, io_linearization, appendix_route)",
+    );
+}
+
+#[test]
+fn reserved_and_emitter_names() {
+    check(
+        &with_line(8, r#"    param x: "1" = 0.0;"#),
+        "m.rs:8:11: `x` is reserved: it stands for all states or all inputs",
+    );
+    check(
+        &with_line(16, "    fn FUNCTIONS = vector_field();"),
+        "m.rs:16:8: the name `FUNCTIONS` is taken by an item the generator emits",
+    );
+}
+
+#[test]
+fn unreadable_file() {
+    let err = dynsurf_codegen::generate_file("/nonexistent/model.rs").expect_err("missing");
+    assert!(
+        err.to_string()
+            .starts_with("/nonexistent/model.rs: cannot read the model file:"),
+        "{err}"
+    );
+}
