@@ -1,7 +1,7 @@
 //! The `dynsurf` command line.
 
-use anyhow::Result;
 use clap::{Parser, Subcommand};
+use std::process::ExitCode;
 
 mod cmd;
 
@@ -17,11 +17,24 @@ struct Cli {
 enum Command {
     /// Generate flat Rust code from a model file.
     Generate(cmd::generate::Args),
+    /// Evaluate every generated function of the built-in model at a state and input.
+    Eval(cmd::eval::Args),
 }
 
-fn main() -> Result<()> {
+/// Exit code of a command that failed: bad input, or a result that does not hold.
+const FAILURE: u8 = 1;
+
+fn main() -> ExitCode {
     let cli = Cli::parse();
-    match cli.command {
+    let result = match cli.command {
         Command::Generate(args) => cmd::generate::run(args),
+        Command::Eval(args) => cmd::eval::run(args),
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("error: {e:#}");
+            ExitCode::from(FAILURE)
+        }
     }
 }
