@@ -306,22 +306,14 @@ impl Graph {
         // A common constant factor comes out: c x ± c y = c (x ± y).
         let (ca, ra) = self.split_coefficient(a);
         let (cb, rb) = self.split_coefficient(b);
-        // So does a common factor: ka (f x) ± kb (f y) = f (ka x ± kb y).
-        if let (Node::Mul(a1, a2), Node::Mul(b1, b2)) = (self.node(ra), self.node(rb)) {
-            let common = if a1 == b1 || a1 == b2 {
-                Some((a1, a2, if a1 == b1 { b2 } else { b1 }))
-            } else if a2 == b1 || a2 == b2 {
-                Some((a2, a1, if a2 == b1 { b2 } else { b1 }))
-            } else {
-                None
-            };
-            if let Some((f, x, y)) = common {
-                let (kx, ky) = (self.constant(ca), self.constant(cb));
-                let x = self.mul(kx, x);
-                let y = self.mul(ky, y);
-                let inner = self.sum(x, sign, y);
-                return self.mul(f, inner);
-            }
+        // So does a common factor: ka (f x) ± kb (f y) = f (ka x ± kb y), and
+        // ka (f x) ± kb f = f (ka x ± kb).
+        if let Some((f, x, y)) = self.common_factor(ra, rb) {
+            let (kx, ky) = (self.constant(ca), self.constant(cb));
+            let x = self.mul(kx, x);
+            let y = self.mul(ky, y);
+            let inner = self.sum(x, sign, y);
+            return self.mul(f, inner);
         }
         if ca != 1.0 && ca.abs() == cb.abs() {
             let s = if ca == cb { sign } else { -sign };
@@ -337,6 +329,27 @@ impl Graph {
         }
     }
 
+    /// `(f, x, y)` with `a = f x` and `b = f y` (`x` or `y` may be the constant 1), when `a`
+    /// and `b` are distinct and share a non-constant factor.
+    fn common_factor(&mut self, a: NodeId, b: NodeId) -> Option<(NodeId, NodeId, NodeId)> {
+        let factors = |g: &Self, id: NodeId| match g.node(id) {
+            Node::Mul(p, q) => [(p, Some(q)), (q, Some(p))],
+            _ => [(id, None), (id, None)],
+        };
+        if a == b {
+            return None;
+        }
+        for (fa, xa) in factors(self, a) {
+            for (fb, xb) in factors(self, b) {
+                if fa == fb && self.as_const(fa).is_none() && (xa.is_some() || xb.is_some()) {
+                    let one = self.constant(1.0);
+                    return Some((fa, xa.unwrap_or(one), xb.unwrap_or(one)));
+                }
+            }
+        }
+        None
+    }
+
     /// `(c, rest)` for a node `Mul(Const c, rest)` or `Neg(rest)` (c = -1), else `(1, id)`.
     fn split_coefficient(&self, id: NodeId) -> (f64, NodeId) {
         match self.node(id) {
@@ -349,24 +362,29 @@ impl Graph {
         }
     }
 
-    /// The signed terms of a node one level deep: `a + b`, `a - b`, or the node itself.
-    fn terms(&self, id: NodeId, sign: f64) -> ([(f64, NodeId); 2], usize) {
+    /// The signed terms of a sum, flattened through `+` and `-` up to `MAX_TERMS` terms.
+    fn terms(&self, id: NodeId, sign: f64, out: &mut Vec<(f64, NodeId)>) {
+        const MAX_TERMS: usize = 6;
         match self.node(id) {
-            Node::Add(x, y) => ([(sign, x), (sign, y)], 2),
-            Node::Sub(x, y) => ([(sign, x), (-sign, y)], 2),
-            _ => ([(sign, id), (sign, id)], 1),
+            Node::Add(x, y) if out.len() < MAX_TERMS => {
+                self.terms(x, sign, out);
+                self.terms(y, sign, out);
+            }
+            Node::Sub(x, y) if out.len() < MAX_TERMS => {
+                self.terms(x, sign, out);
+                self.terms(y, -sign, out);
+            }
+            _ => out.push((sign, id)),
         }
     }
 
-    /// `k1 r ± k2 r = (k1 ± k2) r` between a term of `a` and a term of `b`, if such a pair
-    /// exists; the other terms are added back.
+    /// `k1 r ± k2 r = (k1 ± k2) r` between a term of `a` and a term of `b` (sums flattened a
+    /// few levels deep), if such a pair exists; the other terms are added back in order.
     fn collect_like_terms(&mut self, a: NodeId, sign: f64, b: NodeId) -> Option<NodeId> {
-        let (ta, na) = self.terms(a, 1.0);
-        let (tb, nb) = self.terms(b, sign);
-        let mut terms = [(0.0, NodeId(0)); 4];
-        terms[..na].copy_from_slice(&ta[..na]);
-        terms[na..na + nb].copy_from_slice(&tb[..nb]);
-        let terms = &terms[..na + nb];
+        let mut terms = Vec::new();
+        self.terms(a, 1.0, &mut terms);
+        let na = terms.len();
+        self.terms(b, sign, &mut terms);
         let split = |g: &Self, (s, t): (f64, NodeId)| {
             let (c, r) = g.split_coefficient(t);
             (s * c, r)
@@ -376,7 +394,7 @@ impl Graph {
             if self.as_const(ri).is_some() {
                 continue;
             }
-            for j in na..na + nb {
+            for j in na..terms.len() {
                 let (kj, rj) = split(self, terms[j]);
                 if ri != rj {
                     continue;
@@ -578,6 +596,25 @@ impl Graph {
         }
         if let (Some(x), Some(y)) = (self.as_const(a), self.as_const(b)) {
             return if cmp.holds(x, y) { then } else { otherwise };
+        }
+        // A factor common to both branches comes out: if c { k1 y } else { k2 y } = (if c
+        // { k1 } else { k2 }) y, so derivatives of one piecewise node share one selection.
+        if let (Node::Mul(t1, t2), Node::Mul(e1, e2)) = (self.node(then), self.node(otherwise)) {
+            let common = if t2 == e2 {
+                Some((t2, t1, e1))
+            } else if t1 == e1 {
+                Some((t1, t2, e2))
+            } else if t1 == e2 {
+                Some((t1, t2, e1))
+            } else if t2 == e1 {
+                Some((t2, t1, e2))
+            } else {
+                None
+            };
+            if let Some((y, k1, k2)) = common {
+                let inner = self.select(cmp, a, b, k1, k2);
+                return self.mul(inner, y);
+            }
         }
         self.intern(Node::Select(cmp, [a, b, then, otherwise]))
     }

@@ -7,9 +7,9 @@
 //   omega2                     113  (13 add/sub, 89 mul, 3 div, 3 neg, 3 calls, 2 comparisons)
 //   pi1                         84  (12 add/sub, 62 mul, 3 div, 2 neg, 3 calls, 2 comparisons)
 //   pi2                        178  (29 add/sub, 138 mul, 3 div, 3 neg, 3 calls, 2 comparisons)
-//   f_g                        333  (91 add/sub, 227 mul, 7 div, 1 neg, 3 calls, 4 comparisons)
-//   f_g_transform              134  (31 add/sub, 92 mul, 5 div, 1 neg, 3 calls, 2 comparisons)
-//   appendix_f_g               526  (138 add/sub, 373 mul, 7 div, 2 neg, 3 calls, 3 comparisons)
+//   f_g                        322  (87 add/sub, 222 mul, 7 div, 1 neg, 3 calls, 2 comparisons)
+//   f_g_transform              132  (31 add/sub, 90 mul, 5 div, 1 neg, 3 calls, 2 comparisons)
+//   appendix_f_g               521  (137 add/sub, 370 mul, 7 div, 2 neg, 3 calls, 2 comparisons)
 
 /// Winged-cone hypersonic vehicle, longitudinal dynamics (US customary units).
 pub const MODEL_NAME: &str = "winged_cone";
@@ -505,12 +505,13 @@ pub fn pi2(x: &[f64; NX], p: &Params) -> [[f64; 5]; 5] {
     let t48 = -0.5 * (t10 * (t27 * t29)) * t41;
     [
         [
-            (0.6203 * (x[3] * (p.k_L * t37)) + t10 * (t5 * (p.k_T * t37))
-                + -2.0
-                    * (p.m
-                        * ((0.6203 * (x[3] * t31) + t10 * t23
-                            - p.m * ((0.31015 * (x[3] * t7) + 0.5 * t15) * t41)) * t41)))
-                * t41 - -2.0 * (t0 * t13 + t14 * t33) * t19,
+            (t10 * (t5 * (p.k_T * t37))
+                + (0.6203 * (x[3] * (p.k_L * t37))
+                    + -2.0
+                        * (p.m
+                            * ((0.6203 * (x[3] * t31) + t10 * t23
+                                - p.m * ((0.31015 * (x[3] * t7) + 0.5 * t15) * t41))
+                                * t41)))) * t41 - -2.0 * (t0 * t13 + t14 * t33) * t19,
             t40,
             t42,
             t43,
@@ -535,7 +536,7 @@ pub fn pi2(x: &[f64; NX], p: &Params) -> [[f64; 5]; 5] {
 /// - `f`: `f[i] = y_i^(r_i)` at `u = 0`, rows `[V, h_dot]`.
 /// - `G`: `G[i][j] = d y_i^(r_i) / d u_j`, rows `[V, h_dot]`, columns `[beta_c, delta_e]`.
 ///
-/// 333 operations (91 add/sub, 227 mul, 7 div, 1 neg, 3 calls, 4 comparisons).
+/// 322 operations (87 add/sub, 222 mul, 7 div, 1 neg, 3 calls, 2 comparisons).
 #[allow(non_snake_case, unused_variables, clippy::all)]
 #[inline]
 pub fn f_g(x: &[f64; NX], p: &Params) -> ([f64; 2], [[f64; 2]; 2]) {
@@ -571,95 +572,92 @@ pub fn f_g(x: &[f64; NX], p: &Params) -> ([f64; 2], [[f64; 2]; 2]) {
     let t31 = x[0] * t16;
     let t32 = x[4] - t30;
     let t33 = p.omega_n * p.omega_n;
-    let t34 = -2.0 * (x[6] * (p.zeta * p.omega_n)) - x[5] * t33;
-    let t35 = 1.0 / p.I_yy;
-    let t36 = 0.5 * (p.c_e * t13) * t35;
-    let t37 = if x[5] < 1.0 { 0.02576 * x[6] } else { 0.00336 * x[6] };
-    let t38 = t31 * t1;
-    let t39 = t2 * t38;
-    let t40 = p.rho0 * t39;
-    let t41 = x[0] * t22;
-    let t42 = p.S * (2.0 * (t3 * t41) - t4 * t40);
-    let t43 = p.k_T * t42;
-    let t44 = t11 * t37 + t7 * t43;
-    let t45 = t14 * t32;
-    let t46 = 1.29 * (x[3] * t32) + 0.0043378 * t32;
-    let t47 = p.k_D * t42;
-    let t48 = t17 * t30;
-    let t49 = t0 * t31;
-    let t50 = (p.mu * t48 - 2.0 * (t20 * t49)) * t19;
-    let t51 = 0.5 * (t15 * t44 - t12 * t45 - (t10 * t46 + t6 * t47)) * t21 - t50;
-    let t52 = if x[5] < 1.0 { 0.02576 * t33 } else { 0.00336 * t33 };
-    let t53 = t11 * t52;
+    let t34 = 0.0043378 + 1.29 * x[3];
+    let t35 = if x[5] < 1.0 { 0.02576 } else { 0.00336 };
+    let t36 = 1.0 / p.I_yy;
+    let t37 = 0.5 * (p.c_e * t13) * t36;
+    let t38 = x[6] * t35;
+    let t39 = t31 * t1;
+    let t40 = t2 * t39;
+    let t41 = p.rho0 * t40;
+    let t42 = x[0] * t22;
+    let t43 = p.S * (2.0 * (t3 * t42) - t4 * t41);
+    let t44 = p.k_T * t43;
+    let t45 = t11 * t38 + t7 * t44;
+    let t46 = t14 * t32;
+    let t47 = t32 * t34;
+    let t48 = p.k_D * t43;
+    let t49 = t17 * t30;
+    let t50 = t0 * t31;
+    let t51 = (p.mu * t49 - 2.0 * (t20 * t50)) * t19;
+    let t52 = 0.5 * (t15 * t45 - t12 * t46 - (t10 * t47 + t6 * t48)) * t21 - t51;
+    let t53 = t11 * (t33 * t35);
     let t54 = 0.5 * (t15 * t53) * t21;
-    let t55 = -0.5 * (t12 * (t14 * t36) + t10 * (1.29 * (x[3] * t36) + 0.0043378 * t36))
-        * t21;
-    let t56 = if x[5] < 1.0 { 0.02576 * t34 } else { 0.00336 * t34 };
-    let t57 = t22 * t22;
-    let t58 = t57 + x[0] * t51;
-    let t59 = t40 * t41;
-    let t60 = t16 * t22 + x[0] * t48;
-    let t61 = p.S
-        * (2.0 * (t3 * t58 - t59)
-            - (2.0 * t59 + t4 * (p.rho0 * (t2 * (t60 * t1) - t38 * t39))));
-    let t62 = t7 * (p.k_T * t61) + (t11 * t56 + 2.0 * (t37 * t43));
-    let t63 = t15 * t32;
-    let t64 = p.k_L * t42;
-    let t65 = p.m * t22;
-    let t66 = (0.31015 * (t9 * t32 + x[3] * t64) + 0.5 * (t14 * t44 + t12 * t63)
-        - t25 * t65) * t24;
-    let t67 = t4 * t31 + 2.0 * (t0 * t41);
-    let t68 = t16 * t30;
-    let t69 = t18 * t22 + 2.0 * (x[0] * t49);
-    let t70 = (t17 * t67 + t26 * t68 + t29 * t69) * t28;
-    let t71 = t66 + t70;
-    let t72 = 0.5
+    let t55 = -0.5 * (t12 * (t14 * t37) + t10 * (t34 * t37)) * t21;
+    let t56 = t22 * t22;
+    let t57 = t56 + x[0] * t52;
+    let t58 = t41 * t42;
+    let t59 = t16 * t22 + x[0] * t49;
+    let t60 = p.S
+        * (2.0 * (t3 * t57 - t58)
+            - (2.0 * t58 + t4 * (p.rho0 * (t2 * (t59 * t1) - t39 * t40))));
+    let t61 = t7 * (p.k_T * t60)
+        + (t11 * ((-2.0 * (x[6] * (p.zeta * p.omega_n)) - x[5] * t33) * t35)
+            + 2.0 * (t38 * t44));
+    let t62 = t15 * t32;
+    let t63 = p.k_L * t43;
+    let t64 = p.m * t22;
+    let t65 = (0.31015 * (t9 * t32 + x[3] * t63) + 0.5 * (t14 * t45 + t12 * t62)
+        - t25 * t64) * t24;
+    let t66 = t4 * t31 + 2.0 * (t0 * t42);
+    let t67 = t16 * t30;
+    let t68 = t18 * t22 + 2.0 * (x[0] * t50);
+    let t69 = (t17 * t66 + t26 * t67 + t29 * t68) * t28;
+    let t70 = t65 + t69;
+    let t71 = 0.5
         * (t13
             * (-0.035 * t5 + 0.036617 * x[3] + 5.3261e-6
                 + x[4] * (p.cbar / (2.0 * x[0])) * (-6.796 * t5 + 0.3015 * x[3] - 0.2289)
-                - x[3] * p.c_e)) * t35 - t71;
-    let t73 = t32 * t32;
-    let t74 = t17 * t71 - t30 * t68;
-    let t75 = t31 * t31;
-    let t76 = t75 + t0 * t60;
-    let t77 = t49 * t50;
-    let t78 = 0.5
-        * (t15 * t62 + -2.0 * (t44 * t45) - t12 * (t32 * t63 + t14 * t72)
-            - (t6 * (p.k_D * t61)
-                + (t10 * (1.29 * (t73 + x[3] * t72) + 0.0043378 * t72)
-                    + 2.0 * (t46 * t47)))) * t21
-        - (p.mu * t74 - 2.0 * (t77 + t20 * t76) - 2.0 * t77) * t19;
-    let t79 = t65 * t66;
-    let t80 = t31 * t41;
-    let t81 = t30 * t48 + t16 * t71;
-    let t82 = t22 * t49;
-    let t83 = t69 * t70;
-    let t84 = t22 * t74;
-    let t85 = t48 * t51;
+                - x[3] * p.c_e)) * t36 - t70;
+    let t72 = t32 * t32;
+    let t73 = t17 * t70 - t30 * t67;
+    let t74 = t31 * t31;
+    let t75 = t74 + t0 * t59;
+    let t76 = t50 * t51;
+    let t77 = 0.5
+        * (t15 * t61 + -2.0 * (t45 * t46) - t12 * (t32 * t62 + t14 * t71)
+            - (t6 * (p.k_D * t60)
+                + (t10 * (t34 * t71 + 1.29 * t72) + 2.0 * (t47 * t48)))) * t21
+        - (p.mu * t73 - 2.0 * (t76 + t20 * t75) - 2.0 * t76) * t19;
+    let t78 = t31 * t42;
+    let t79 = t30 * t49 + t16 * t70;
+    let t80 = t22 * t50;
+    let t81 = t22 * t73;
+    let t82 = t49 * t52;
     (
         [
-            t78,
-            t84
+            t77,
+            t81
                 + x[0]
                     * (t17
-                        * ((0.31015
-                            * (x[3] * (p.k_L * t61) + (t9 * t72 + 2.0 * (t32 * t64)))
-                            + 0.5
-                                * (t12 * (t15 * t72 - t32 * t45)
-                                    + (t14 * t62 + 2.0 * (t44 * t63)))
-                            - (t79 + t25 * (p.m * t51)) - t79) * t24
-                            + (t26 * t81
-                                + (t17 * (2.0 * t80 + t4 * t60 + 2.0 * (t80 + t0 * t58))
-                                    + -2.0 * (t67 * t68))
-                                + (t29 * (2.0 * t82 + t18 * t51 + 2.0 * (t82 + x[0] * t76))
-                                    - t83) - t83) * t28) + -2.0 * (t68 * t71) - t30 * t81)
-                + (t85 + t16 * t78 + 2.0 * (t84 + t85)),
+                        * ((0.5
+                            * (t12 * (t15 * t71 - t32 * t46)
+                                + (t14 * t61 + 2.0 * (t45 * t62)))
+                            + (0.31015
+                                * (x[3] * (p.k_L * t60) + (t9 * t71 + 2.0 * (t32 * t63)))
+                                + -2.0 * (t64 * t65)) - t25 * (p.m * t52)) * t24
+                            + (t29 * (2.0 * t80 + t18 * t52 + 2.0 * (t80 + x[0] * t75))
+                                + (-2.0 * (t66 * t67)
+                                    + (t17 * (2.0 * t78 + t4 * t59 + 2.0 * (t78 + t0 * t57))
+                                        + (t26 * t79 + -2.0 * (t68 * t69))))) * t28)
+                        + -2.0 * (t67 * t70) - t30 * t79)
+                + (t82 + t16 * t77 + 2.0 * (t81 + t82)),
         ],
         [
             [t54, t55],
             [
                 x[0] * (t17 * (0.5 * (t14 * t53) * t24)) + t16 * t54,
-                x[0] * (t17 * ((0.31015 * (t9 * t36) + 0.5 * (t12 * (t15 * t36))) * t24))
+                x[0] * (t17 * ((0.31015 * (t9 * t37) + 0.5 * (t12 * (t15 * t37))) * t24))
                     + t16 * t55,
             ],
         ],
@@ -669,7 +667,7 @@ pub fn f_g(x: &[f64; NX], p: &Params) -> ([f64; 2], [[f64; 2]; 2]) {
 ///
 /// - `xi`: `xi[k][i] = y_i^(k)` (k-th time derivative), outputs `[V, h_dot]`.
 ///
-/// 134 operations (31 add/sub, 92 mul, 5 div, 1 neg, 3 calls, 2 comparisons).
+/// 132 operations (31 add/sub, 90 mul, 5 div, 1 neg, 3 calls, 2 comparisons).
 #[allow(non_snake_case, unused_variables, clippy::all)]
 #[inline]
 pub fn f_g_transform(x: &[f64; NX], p: &Params) -> [[f64; 2]; 3] {
@@ -703,15 +701,15 @@ pub fn f_g_transform(x: &[f64; NX], p: &Params) -> [[f64; 2]; 3] {
     let t29 = t24 - t28;
     let t30 = x[0] * t15;
     let t31 = x[4] - t29;
-    let t32 = if x[5] < 1.0 { 0.02576 * x[6] } else { 0.00336 * x[6] };
+    let t32 = if x[5] < 1.0 { 0.02576 } else { 0.00336 };
     let t33 = x[0] * t21;
     let t34 = p.S * (2.0 * (t3 * t33) - t4 * (p.rho0 * (t2 * (t30 * t1))));
-    let t35 = t11 * t32 + t7 * (p.k_T * t34);
+    let t35 = t11 * (x[6] * t32) + t7 * (p.k_T * t34);
     let t36 = t16 * t29;
     let t37 = t0 * t30;
     let t38 = 0.5
         * (t14 * t35 - t12 * (t13 * t31)
-            - (t10 * (1.29 * (x[3] * t31) + 0.0043378 * t31) + t6 * (p.k_D * t34))) * t20
+            - (t10 * (t31 * (0.0043378 + 1.29 * x[3])) + t6 * (p.k_D * t34))) * t20
         - (p.mu * t36 - 2.0 * (t19 * t37)) * t18;
     let t39 = t15 * t29;
     [
@@ -736,7 +734,7 @@ pub fn f_g_transform(x: &[f64; NX], p: &Params) -> [[f64; 2]; 3] {
 /// - `f`: `f` at `u = 0`.
 /// - `G`: `G[i][j] = d row_i / d u_j`, columns `[beta_c, delta_e]`.
 ///
-/// 526 operations (138 add/sub, 373 mul, 7 div, 2 neg, 3 calls, 3 comparisons).
+/// 521 operations (137 add/sub, 370 mul, 7 div, 2 neg, 3 calls, 2 comparisons).
 #[allow(non_snake_case, unused_variables, clippy::all)]
 #[inline]
 pub fn appendix_f_g(x: &[f64; NX], p: &Params) -> ([f64; 2], [[f64; 2]; 2]) {
@@ -838,30 +836,28 @@ pub fn appendix_f_g(x: &[f64; NX], p: &Params) -> ([f64; 2], [[f64; 2]; 2]) {
     let t96 = t57 * t26;
     let t97 = (-0.31015 * t66 + -0.5 * t49) * t26;
     let t98 = -0.5 * (t14 * t87) * t26;
-    let t99 = if x[5] < 1.0 { 0.02576 * x[6] } else { 0.00336 * x[6] };
-    let t100 = x[0] * t23;
-    let t101 = p.S * (2.0 * (t3 * t100) - t4 * (p.rho0 * (t2 * (t33 * t1))));
-    let t102 = t11 * t99 + t7 * (p.k_T * t101);
-    let t103 = t18 * t32;
-    let t104 = t0 * t33;
-    let t105 = 0.5
-        * (t15 * t102 - t12 * (t14 * t34)
-            - (t10 * (1.29 * (x[3] * t34) + 0.0043378 * t34) + t6 * (p.k_D * t101)))
-        * t22 - (p.mu * t103 - 2.0 * (t21 * t104)) * t20;
-    let t106 = t17 * t23 + x[0] * t103;
-    let t107 = (0.31015 * (t9 * t34 + x[3] * (p.k_L * t101))
-        + 0.5 * (t14 * t102 + t12 * (t15 * t34)) - t27 * (p.m * t23)) * t26
-        + (t18 * (t4 * t33 + 2.0 * (t0 * t100)) + t28 * (t17 * t32)
-            + t31 * (t19 * t23 + 2.0 * (x[0] * t104))) * t30;
-    let t108 = 0.5
+    let t99 = x[0] * t23;
+    let t100 = p.S * (2.0 * (t3 * t99) - t4 * (p.rho0 * (t2 * (t33 * t1))));
+    let t101 = t11 * (x[6] * t55) + t7 * (p.k_T * t100);
+    let t102 = t18 * t32;
+    let t103 = t0 * t33;
+    let t104 = 0.5
+        * (t15 * t101 - t12 * (t14 * t34) - (t10 * (t34 * t53) + t6 * (p.k_D * t100)))
+        * t22 - (p.mu * t102 - 2.0 * (t21 * t103)) * t20;
+    let t105 = t17 * t23 + x[0] * t102;
+    let t106 = (0.31015 * (t9 * t34 + x[3] * (p.k_L * t100))
+        + 0.5 * (t14 * t101 + t12 * (t15 * t34)) - t27 * (p.m * t23)) * t26
+        + (t18 * (t4 * t33 + 2.0 * (t0 * t99)) + t28 * (t17 * t32)
+            + t31 * (t19 * t23 + 2.0 * (x[0] * t103))) * t30;
+    let t107 = 0.5
         * (t13
             * (-0.035 * t5 + 0.036617 * x[3] + 5.3261e-6
                 + x[4] * (p.cbar / (2.0 * x[0])) * (-6.796 * t5 + 0.3015 * x[3] - 0.2289)
-                - x[3] * p.c_e)) * t74 - t107;
-    let t109 = t23 * t64 + t32 * t65 + t34 * t71 + x[6] * t73 + t33 * t70;
-    let t110 = t32 * t32;
-    let t111 = t110 * t32;
-    let t112 = t23
+                - x[3] * p.c_e)) * t74 - t106;
+    let t108 = t23 * t64 + t32 * t65 + t34 * t71 + x[6] * t73 + t33 * t70;
+    let t109 = t32 * t32;
+    let t110 = t109 * t32;
+    let t111 = t23
         * (t23 * ((t15 * t77 - t6 * (p.k_D * t76)) * t22) - t34 * t78 + x[6] * t80
             + t33 * t83) + t32 * (t21 * t32 - t33 * t84)
         + t34
@@ -872,19 +868,19 @@ pub fn appendix_f_g(x: &[f64; NX], p: &Params) -> ([f64; 2], [[f64; 2]; 2]) {
                 + t33
                     * (0.5 * (t15 * t90 - t6 * (p.k_D * t89)) * t22
                         - -2.0 * (t21 + 2.0 * (t0 * t51)) * t20))
-        + (t52 * t106 + (t42 * t105 - t43 * t107 + t54 * t108 + t36 * t58));
-    let t113 = t35 * t58;
-    let t114 = t54 * t75;
+        + (t52 * t105 + (t42 * t104 - t43 * t106 + t54 * t107 + t36 * t58));
+    let t112 = t35 * t58;
+    let t113 = t54 * t75;
     (
         [
-            t112,
+            t111,
             t18
                 * (x[0]
                     * (t23
                         * (t23
-                            * ((0.6203 * (x[3] * (p.k_L * t76)) + t14 * t77
-                                + -2.0 * (p.m * t61)) * t26
-                                - -2.0 * (t0 * t18 + t19 * t63) * t30) + t32 * t91
+                            * ((t14 * t77
+                                + (0.6203 * (x[3] * (p.k_L * t76)) + -2.0 * (p.m * t61)))
+                                * t26 - -2.0 * (t0 * t18 + t19 * t63) * t30) + t32 * t91
                             + t34 * t92 + x[6] * t93 + t33 * t94)
                         + t32 * (t23 * t91 + t31 * t32 - t33 * t95)
                         + t34
@@ -895,22 +891,22 @@ pub fn appendix_f_g(x: &[f64; NX], p: &Params) -> ([f64; 2], [[f64; 2]; 2]) {
                                 + t33
                                     * ((0.31015 * (x[3] * (p.k_L * t89)) + 0.5 * (t14 * t90))
                                         * t26 - -2.0 * (x[0] * t31 + 2.0 * (t62 * t69)) * t30))
-                        + (t70 * t106
-                            + (t64 * t105 + t65 * t107 + t71 * t108 + t36 * t73))))
-                + (-3.0 * (t17 * (t109 * (x[0] * t32)))
-                    + (3.0 * (t18 * (t23 * t109))
-                        + (-3.0 * (t17 * (t23 * t110))
+                        + (t70 * t105
+                            + (t64 * t104 + t65 * t106 + t71 * t107 + t36 * t73))))
+                + (-3.0 * (t17 * (t108 * (x[0] * t32)))
+                    + (3.0 * (t18 * (t23 * t108))
+                        + (-3.0 * (t17 * (t23 * t109))
                             + (3.0
                                 * (t18
                                     * (t32
                                         * (t23 * t42 - t32 * t43 + t34 * t54 + x[6] * t58
-                                            + t33 * t52))) + t17 * t112))) - t18 * (x[0] * t111)),
+                                            + t33 * t52))) + t17 * t111))) - t18 * (x[0] * t110)),
         ],
         [
-            [t113, t114],
+            [t112, t113],
             [
-                t18 * (x[0] * (t35 * t73)) + t17 * t113,
-                t18 * (x[0] * (t71 * t75)) + t17 * t114,
+                t18 * (x[0] * (t35 * t73)) + t17 * t112,
+                t18 * (x[0] * (t71 * t75)) + t17 * t113,
             ],
         ],
     )
@@ -1200,7 +1196,7 @@ pub const FUNCTIONS: [FunctionInfo; 9] = [
             },
         ],
         len: 6,
-        operations: 333,
+        operations: 322,
         eval: |x, u, p, out| {
             let _ = u;
             let r = f_g(x, p);
@@ -1228,7 +1224,7 @@ pub const FUNCTIONS: [FunctionInfo; 9] = [
             },
         ],
         len: 6,
-        operations: 134,
+        operations: 132,
         eval: |x, u, p, out| {
             let _ = u;
             let r = f_g_transform(x, p);
@@ -1253,7 +1249,7 @@ pub const FUNCTIONS: [FunctionInfo; 9] = [
             },
         ],
         len: 6,
-        operations: 526,
+        operations: 521,
         eval: |x, u, p, out| {
             let _ = u;
             let r = appendix_f_g(x, p);
