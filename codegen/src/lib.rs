@@ -49,7 +49,7 @@
 //! ```
 //! let err = dynsurf_codegen::generate_str("model! { name = m; state a: \"1\" = 0.0; der a = b; }", "m.rs")
 //!     .unwrap_err();
-//! assert_eq!(err.to_string(), "m.rs:1:50: unknown identifier `b`");
+//! assert_eq!(err.to_string(), "m.rs:1:48: unknown identifier `b`");
 //! ```
 
 mod ast;
