@@ -1,4 +1,5 @@
 //! Generation of the winged-cone spec, from model text to formatted Rust.
+#![allow(missing_docs)] // criterion's macros define undocumented items
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use std::hint::black_box;

@@ -155,7 +155,10 @@ pub fn parse_file(src: &str) -> Result<ModelAst, Diag> {
         match item {
             syn::Item::Macro(m) if m.mac.path.is_ident("model") => {
                 if found.is_some() {
-                    return Err(Diag::at(m.span(), "a model file holds one `model!` invocation"));
+                    return Err(Diag::at(
+                        m.span(),
+                        "a model file holds one `model!` invocation",
+                    ));
                 }
                 found = Some(m);
             }
@@ -168,7 +171,11 @@ pub fn parse_file(src: &str) -> Result<ModelAst, Diag> {
         }
     }
     let Some(m) = found else {
-        return Err(Diag::new(1, 1, "no `model! { ... }` invocation in this file"));
+        return Err(Diag::new(
+            1,
+            1,
+            "no `model! { ... }` invocation in this file",
+        ));
     };
     let span = m.mac.path.span();
     let body = |input: ParseStream| parse_body(input, span);
@@ -233,7 +240,7 @@ fn parse_decl(input: ParseStream, doc: String) -> syn::Result<Decl> {
             let lo = parse_number(input)?;
             input.parse::<Token![..]>()?;
             let hi = parse_number(input)?;
-            if !(lo < hi) {
+            if lo >= hi || lo.is_nan() || hi.is_nan() {
                 return Err(syn::Error::new(
                     tok.span,
                     format!("the range of `{name}` must have lo < hi, got {lo}..{hi}"),

@@ -163,18 +163,16 @@ impl Ctx<'_> {
     }
 
     /// The Lie chain of output `h` up to its relative degree.
-    fn lie_chain(
-        &mut self,
-        h: NodeId,
-        name: &str,
-        span: Pos,
-    ) -> Result<LieDerivative, Diag> {
+    fn lie_chain(&mut self, h: NodeId, name: &str, span: Pos) -> Result<LieDerivative, Diag> {
         let drift = self.drift();
         let gs = self.input_fields(span)?;
         let mut chain = vec![h];
         for k in 1..=self.nx() {
             let prev = chain[k - 1];
-            let row: Vec<NodeId> = gs.iter().map(|gj| lie_derivative(self.g, prev, gj)).collect();
+            let row: Vec<NodeId> = gs
+                .iter()
+                .map(|gj| lie_derivative(self.g, prev, gj))
+                .collect();
             let next = lie_derivative(self.g, prev, &drift);
             chain.push(next);
             if self.g.over_budget() {
@@ -210,7 +208,12 @@ impl Ctx<'_> {
         match &f.kind {
             FunctionKind::VectorField => {
                 let nodes = self.spec.field.clone();
-                let names: Vec<_> = self.spec.states.iter().map(|s| format!("{}'", s.name)).collect();
+                let names: Vec<_> = self
+                    .spec
+                    .states
+                    .iter()
+                    .map(|s| format!("{}'", s.name))
+                    .collect();
                 out.push(GeneratedFunction {
                     name: f.name.clone(),
                     doc,
@@ -337,7 +340,10 @@ impl Ctx<'_> {
                             name: "f".into(),
                             shape: vec![ny],
                             nodes: fs,
-                            layout: format!("`f[i] = y_i^(r_i)` at `u = 0`, rows `[{}]`", onames.join(", ")),
+                            layout: format!(
+                                "`f[i] = y_i^(r_i)` at `u = 0`, rows `[{}]`",
+                                onames.join(", ")
+                            ),
                         },
                         Block {
                             name: "G".into(),
@@ -406,7 +412,10 @@ impl Ctx<'_> {
                             name: "G".into(),
                             shape: vec![2, nu],
                             nodes: g_nodes,
-                            layout: format!("`G[i][j] = d row_i / d u_j`, columns `[{}]`", inames.join(", ")),
+                            layout: format!(
+                                "`G[i][j] = d row_i / d u_j`, columns `[{}]`",
+                                inames.join(", ")
+                            ),
                         },
                     ],
                 });
@@ -446,7 +455,10 @@ impl Ctx<'_> {
         }
         // z' = F_z(x), z'' = L_F F_z along the full field (affine in u).
         let zd: Vec<NodeId> = z.iter().map(|&i| field[i]).collect();
-        let zdd: Vec<NodeId> = zd.iter().map(|&n| lie_derivative(self.g, n, &field)).collect();
+        let zdd: Vec<NodeId> = zd
+            .iter()
+            .map(|&n| lie_derivative(self.g, n, &field))
+            .collect();
         let second = |ctx: &mut Self, s: usize| -> (NodeId, NodeId, NodeId) {
             let grad = gradient(ctx.g, field[s], over);
             let hess = hessian(ctx.g, field[s], over);
@@ -496,7 +508,9 @@ impl Ctx<'_> {
             h4 = g.add(h4, t);
         }
         let zero = g.constant(0.0);
-        let with: FxHashMap<Var, NodeId> = (0..self.spec.inputs.len()).map(|j| (Var::Input(j), zero)).collect();
+        let with: FxHashMap<Var, NodeId> = (0..self.spec.inputs.len())
+            .map(|j| (Var::Input(j), zero))
+            .collect();
         let rows = [v3, h4];
         let mut f_nodes = Vec::new();
         let mut g_nodes = Vec::new();
@@ -507,7 +521,10 @@ impl Ctx<'_> {
             for j in 0..self.spec.inputs.len() {
                 let d = derivative(g, row, Var::Input(j));
                 if (0..self.spec.inputs.len()).any(|k| g.depends_on(d, Var::Input(k))) {
-                    return Err(Diag::at(span, "the appendix route is not affine in the inputs"));
+                    return Err(Diag::at(
+                        span,
+                        "the appendix route is not affine in the inputs",
+                    ));
                 }
                 g_nodes.push(d);
             }

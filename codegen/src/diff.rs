@@ -198,7 +198,8 @@ pub fn hessian(g: &mut Graph, root: NodeId, vars: &[Var]) -> Vec<Vec<NodeId>> {
 
 /// The Jacobian `J[i][j] = d roots[i] / d vars[j]`.
 pub fn jacobian(g: &mut Graph, roots: &[NodeId], vars: &[Var]) -> Vec<Vec<NodeId>> {
-    let mut columns: Vec<Differentiator> = vars.iter().map(|&v| Differentiator::new(g, v)).collect();
+    let mut columns: Vec<Differentiator> =
+        vars.iter().map(|&v| Differentiator::new(g, v)).collect();
     roots
         .iter()
         .map(|&r| columns.iter_mut().map(|d| d.diff(g, r)).collect())

@@ -130,7 +130,11 @@ pub fn generate_str_with(src: &str, path: &str, options: Options) -> Result<Gene
     let lowered: Vec<rust::Lowered> = functions
         .iter()
         .map(|f| {
-            let roots: Vec<NodeId> = f.blocks.iter().flat_map(|b| b.nodes.iter().copied()).collect();
+            let roots: Vec<NodeId> = f
+                .blocks
+                .iter()
+                .flat_map(|b| b.nodes.iter().copied())
+                .collect();
             rust::Lowered {
                 function: f,
                 program: program::lower(&model.graph, &roots),
@@ -162,14 +166,17 @@ pub fn generate_file(path: impl AsRef<Path>) -> Result<Generated, Error> {
 fn check_names(model: &ModelSpec) -> Result<(), Diag> {
     for f in &model.functions {
         let taken = rust::RESERVED_ITEMS.contains(&f.name.as_str())
-            || model
-                .functions
-                .iter()
-                .any(|g| matches!(g.kind, FunctionKind::IoLinearization { .. }) && f.name == format!("{}_transform", g.name));
+            || model.functions.iter().any(|g| {
+                matches!(g.kind, FunctionKind::IoLinearization { .. })
+                    && f.name == format!("{}_transform", g.name)
+            });
         if taken {
             return Err(Diag::at(
                 f.span,
-                format!("the name `{}` is taken by an item the generator emits", f.name),
+                format!(
+                    "the name `{}` is taken by an item the generator emits",
+                    f.name
+                ),
             ));
         }
     }
@@ -186,7 +193,11 @@ fn on_big_stack<T: Send>(work: impl FnOnce() -> Result<T, Diag> + Send) -> Resul
             Ok(h) => h
                 .join()
                 .unwrap_or_else(|_| Err(Diag::new(1, 1, "internal error: the generator panicked"))),
-            Err(e) => Err(Diag::new(1, 1, format!("cannot start the generator thread: {e}"))),
+            Err(e) => Err(Diag::new(
+                1,
+                1,
+                format!("cannot start the generator thread: {e}"),
+            )),
         }
     })
 }

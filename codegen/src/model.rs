@@ -3,8 +3,8 @@
 
 use crate::ast::{Decl, ModelAst, Role, SymbolDecl, literal_value};
 use crate::error::Diag;
-use crate::expr::{Cmp, Func, Func2, Graph, NodeId, Var};
 use crate::error::Pos;
+use crate::expr::{Cmp, Func, Func2, Graph, NodeId, Var};
 use proc_macro2::Span;
 use rustc_hash::FxHashMap;
 use syn::spanned::Spanned;
@@ -348,7 +348,10 @@ pub(crate) fn build(ast: &ModelAst, node_limit: usize) -> Result<ModelSpec, Diag
         }
     }
     if b.graph.over_budget() {
-        return Err(Diag::at(ast.span, "the model's expressions exceed the node budget"));
+        return Err(Diag::at(
+            ast.span,
+            "the model's expressions exceed the node budget",
+        ));
     }
     Ok(ModelSpec {
         name,
@@ -427,10 +430,7 @@ impl Builder<'_> {
         if let Some(first) = self.declared.get(&text) {
             return Err(Diag::at(
                 name.span(),
-                format!(
-                    "`{text}` is already declared at line {}",
-                    line_of(*first)
-                ),
+                format!("`{text}` is already declared at line {}", line_of(*first)),
             ));
         }
         self.declared.insert(text, name.span());
@@ -471,10 +471,7 @@ impl Builder<'_> {
             None => match self.declared.get(&text) {
                 Some(at) => Err(Diag::at(
                     id.span(),
-                    format!(
-                        "`{text}` is used before its `let` at line {}",
-                        line_of(*at)
-                    ),
+                    format!("`{text}` is used before its `let` at line {}", line_of(*at)),
                 )),
                 None => Err(Diag::at(id.span(), format!("unknown identifier `{text}`"))),
             },
@@ -577,7 +574,7 @@ impl Builder<'_> {
         let Some(state) = state else {
             return Err(Diag::at(arg.span(), "`der` takes the name of a state"));
         };
-        let Some(i) = self.states.iter().position(|(s, _)| &state == s) else {
+        let Some(i) = self.states.iter().position(|(s, _)| state == s) else {
             return Err(Diag::at(
                 state.span(),
                 format!("`der({state})`: `{state}` is not a declared state"),
@@ -683,13 +680,19 @@ impl Builder<'_> {
         let (fname, args): (Ident, Vec<&Expr>) = match call {
             Expr::Call(c) => match &*c.func {
                 Expr::Path(p) if p.path.get_ident().is_some() => (
-                    p.path.get_ident().cloned().ok_or_else(|| Diag::at(c.span(), "?"))?,
+                    p.path
+                        .get_ident()
+                        .cloned()
+                        .ok_or_else(|| Diag::at(c.span(), "?"))?,
                     c.args.iter().collect(),
                 ),
                 other => return Err(Diag::at(other.span(), "expected a derivation name")),
             },
             Expr::Path(p) if p.path.get_ident().is_some() => (
-                p.path.get_ident().cloned().ok_or_else(|| Diag::at(p.span(), "?"))?,
+                p.path
+                    .get_ident()
+                    .cloned()
+                    .ok_or_else(|| Diag::at(p.span(), "?"))?,
                 Vec::new(),
             ),
             other => {
@@ -765,7 +768,10 @@ impl Builder<'_> {
                 let order = integer_literal(args[1])
                     .filter(|&k| k >= 1)
                     .ok_or_else(|| {
-                        Diag::at(args[1].span(), "the order of a Lie derivative is an integer >= 1")
+                        Diag::at(
+                            args[1].span(),
+                            "the order of a Lie derivative is an integer >= 1",
+                        )
                     })?;
                 FunctionKind::LieDerivative {
                     of_text: expr_text(args[0]),
@@ -803,8 +809,8 @@ impl Builder<'_> {
                 let mut idx = Vec::new();
                 let mut spans = Vec::new();
                 for e in &names.elems {
-                    let Some(j) = as_ident(e)
-                        .and_then(|id| outputs.iter().position(|o| id == &o.name))
+                    let Some(j) =
+                        as_ident(e).and_then(|id| outputs.iter().position(|o| id == &o.name))
                     else {
                         return Err(Diag::at(
                             e.span(),
@@ -856,7 +862,10 @@ impl Builder<'_> {
     /// states and all inputs.
     fn var_list(&self, e: &Expr, nx: usize, nu: usize) -> Result<Vec<Var>, Diag> {
         let Expr::Array(arr) = strip_parens(e) else {
-            return Err(Diag::at(e.span(), "expected a list of variables, like [V, gamma]"));
+            return Err(Diag::at(
+                e.span(),
+                "expected a list of variables, like [V, gamma]",
+            ));
         };
         let mut vars = Vec::new();
         for item in &arr.elems {
@@ -876,7 +885,9 @@ impl Builder<'_> {
                 Some((Binding::Let(_), _)) => {
                     return Err(Diag::at(
                         id.span(),
-                        format!("`{id}` is an intermediate; differentiate with respect to states, inputs or parameters"),
+                        format!(
+                            "`{id}` is an intermediate; differentiate with respect to states, inputs or parameters"
+                        ),
                     ));
                 }
                 None => return Err(Diag::at(id.span(), format!("unknown identifier `{id}`"))),

@@ -322,7 +322,8 @@ impl Lowering<'_> {
         let e = self.reference(d);
         self.ops.div += 1;
         let t = self.tmp();
-        self.stmts.push(Stmt::Let(t, Ex::Div(Box::new(Ex::Const(1.0)), Box::new(e))));
+        self.stmts
+            .push(Stmt::Let(t, Ex::Div(Box::new(Ex::Const(1.0)), Box::new(e))));
         self.recip.insert(d, t);
         t
     }

@@ -224,13 +224,22 @@ impl Printer<'_> {
             docs.push(format!("- `{}`: {}.", b.name, b.layout));
         }
         docs.push(String::new());
-        docs.push(format!("{} operations ({}).", l.program.ops.total(), ops_detail(&l.program.ops)));
+        docs.push(format!(
+            "{} operations ({}).",
+            l.program.ops.total(),
+            ops_detail(&l.program.ops)
+        ));
         let docs = docs.iter().map(|d| {
             let d = format!(" {d}");
             quote!(#[doc = #d])
         });
         let stmts = l.program.stmts.iter().map(|s| self.stmt(s));
-        let entries: Vec<TokenStream> = l.program.outputs.iter().map(|e| self.code(e).tokens).collect();
+        let entries: Vec<TokenStream> = l
+            .program
+            .outputs
+            .iter()
+            .map(|e| self.code(e).tokens)
+            .collect();
         let mut at = 0;
         let mut types = Vec::new();
         let mut values = Vec::new();
@@ -273,35 +282,41 @@ impl Printer<'_> {
             quote!(#name(x, p))
         };
         let mut flat = Vec::new();
-        let blocks_info = f.blocks.iter().enumerate().map(|(k, b)| {
-            let bname = &b.name;
-            let shape = b.shape.iter().map(|&d| Literal::usize_unsuffixed(d));
-            let k_lit = Literal::usize_unsuffixed(k);
-            let base = if f.blocks.len() == 1 {
-                quote!(r)
-            } else {
-                quote!(r.#k_lit)
-            };
-            match b.shape.as_slice() {
-                [] => flat.push(base.clone()),
-                [n] => {
-                    for i in 0..*n {
-                        let i = Literal::usize_unsuffixed(i);
-                        flat.push(quote!(#base[#i]));
-                    }
-                }
-                [rows, cols] => {
-                    for i in 0..*rows {
-                        for j in 0..*cols {
-                            let (i, j) = (Literal::usize_unsuffixed(i), Literal::usize_unsuffixed(j));
-                            flat.push(quote!(#base[#i][#j]));
+        let blocks_info = f
+            .blocks
+            .iter()
+            .enumerate()
+            .map(|(k, b)| {
+                let bname = &b.name;
+                let shape = b.shape.iter().map(|&d| Literal::usize_unsuffixed(d));
+                let k_lit = Literal::usize_unsuffixed(k);
+                let base = if f.blocks.len() == 1 {
+                    quote!(r)
+                } else {
+                    quote!(r.#k_lit)
+                };
+                match b.shape.as_slice() {
+                    [] => flat.push(base.clone()),
+                    [n] => {
+                        for i in 0..*n {
+                            let i = Literal::usize_unsuffixed(i);
+                            flat.push(quote!(#base[#i]));
                         }
                     }
+                    [rows, cols] => {
+                        for i in 0..*rows {
+                            for j in 0..*cols {
+                                let (i, j) =
+                                    (Literal::usize_unsuffixed(i), Literal::usize_unsuffixed(j));
+                                flat.push(quote!(#base[#i][#j]));
+                            }
+                        }
+                    }
+                    _ => {}
                 }
-                _ => {}
-            }
-            quote!(BlockInfo { name: #bname, shape: &[#(#shape),*] })
-        }).collect::<Vec<_>>();
+                quote!(BlockInfo { name: #bname, shape: &[#(#shape),*] })
+            })
+            .collect::<Vec<_>>();
         let len = Literal::usize_unsuffixed(flat.len());
         let ops = Literal::usize_unsuffixed(l.program.ops.total());
         let uses_input = f.uses_input;

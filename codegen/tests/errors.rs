@@ -44,12 +44,18 @@ fn the_base_model_is_valid() {
 
 #[test]
 fn syntax_error() {
-    check(&with_line(4, r#"    state a "1" = 0.0;"#), "m.rs:4:13: expected `:`");
+    check(
+        &with_line(4, r#"    state a "1" = 0.0;"#),
+        "m.rs:4:13: expected `:`",
+    );
 }
 
 #[test]
 fn unknown_identifier() {
-    check(&with_line(11, "    der a = c;"), "m.rs:11:13: unknown identifier `c`");
+    check(
+        &with_line(11, "    der a = c;"),
+        "m.rs:11:13: unknown identifier `c`",
+    );
 }
 
 #[test]
@@ -147,7 +153,10 @@ fn long_unary_chains_are_an_error_not_a_stack_overflow() {
     let deep = format!("    der b = {}a + w;", "-".repeat(20000));
     let err = generate_str(&with_line(12, &deep), "m.rs").expect_err("too deep");
     assert!(err.to_string().starts_with("m.rs:12:"), "{err}");
-    assert!(err.message().contains("nested deeper than 4096 levels"), "{err}");
+    assert!(
+        err.message().contains("nested deeper than 4096 levels"),
+        "{err}"
+    );
 }
 
 #[test]
@@ -156,8 +165,8 @@ fn blow_up_is_an_error_within_the_node_budget() {
         16,
         "    fn big = lie_derivative((a * b).sin() / (1.0 + a.exp()), 40);",
     );
-    let err = generate_str_with(&src, "m.rs", Options { node_limit: 20_000 })
-        .expect_err("must blow up");
+    let err =
+        generate_str_with(&src, "m.rs", Options { node_limit: 20_000 }).expect_err("must blow up");
     assert_eq!(
         err.to_string(),
         "m.rs:16:8: deriving `big` exceeds the budget of 20000 expression nodes; the expression blows up"

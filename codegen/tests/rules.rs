@@ -39,7 +39,11 @@ fn constants_fold_when_finite() {
     assert_eq!(g.as_const(e), Some(2f64.exp()));
     let zero = g.constant(0.0);
     let inf = g.div(two, zero);
-    assert_eq!(g.as_const(inf), None, "2/0 is not folded into a non-finite constant");
+    assert_eq!(
+        g.as_const(inf),
+        None,
+        "2/0 is not folded into a non-finite constant"
+    );
     assert!(matches!(g.node(inf), Node::Div(..)));
 }
 
@@ -152,7 +156,10 @@ fn power_rules() {
     let nx = g.neg(x);
     assert_eq!(g.powi(nx, 2), x2);
     let odd = g.powi(nx, 3);
-    assert!(matches!(g.node(odd), Node::Powi(..)), "(-x)^3 keeps its sign");
+    assert!(
+        matches!(g.node(odd), Node::Powi(..)),
+        "(-x)^3 keeps its sign"
+    );
 }
 
 #[test]
@@ -195,15 +202,24 @@ fn check_rule(build: impl Fn(&mut Graph, NodeId, NodeId) -> NodeId, x0: f64, y0:
 fn sum_difference_product_quotient() {
     check_rule(|g, x, y| g.add(x, y), 0.7, 1.3);
     check_rule(|g, x, y| g.sub(y, x), 0.7, 1.3);
-    check_rule(|g, x, y| {
-        let s = g.unary(Func::Sin, x);
-        g.mul(s, x)
-    }, 0.7, 1.3);
-    check_rule(|g, x, y| {
-        let s = g.unary(Func::Exp, x);
-        let d = g.add(x, y);
-        g.div(s, d)
-    }, 0.7, 1.3);
+    check_rule(
+        |g, x, y| {
+            let s = g.unary(Func::Sin, x);
+            let sy = g.mul(s, y);
+            g.mul(sy, x)
+        },
+        0.7,
+        1.3,
+    );
+    check_rule(
+        |g, x, y| {
+            let s = g.unary(Func::Exp, x);
+            let d = g.add(x, y);
+            g.div(s, d)
+        },
+        0.7,
+        1.3,
+    );
     check_rule(|g, x, _| g.neg(x), 0.7, 1.3);
 }
 
@@ -215,11 +231,24 @@ fn integer_powers() {
 
 #[test]
 fn functions_of_one_argument() {
-    for f in [Func::Sqrt, Func::Exp, Func::Ln, Func::Sin, Func::Cos, Func::Tan, Func::Tanh, Func::Abs] {
-        check_rule(|g, x, y| {
-            let xy = g.mul(x, y);
-            g.unary(f, xy)
-        }, 0.7, 1.3);
+    for f in [
+        Func::Sqrt,
+        Func::Exp,
+        Func::Ln,
+        Func::Sin,
+        Func::Cos,
+        Func::Tan,
+        Func::Tanh,
+        Func::Abs,
+    ] {
+        check_rule(
+            |g, x, y| {
+                let xy = g.mul(x, y);
+                g.unary(f, xy)
+            },
+            0.7,
+            1.3,
+        );
     }
     check_rule(|g, x, _| g.unary(Func::Abs, x), -0.7, 0.0);
 }
@@ -230,10 +259,14 @@ fn functions_of_two_arguments() {
         check_rule(|g, x, y| g.binary(f, x, y), 0.7, 1.3);
         check_rule(|g, x, y| g.binary(f, y, x), 0.7, 1.3);
     }
-    check_rule(|g, x, _| {
-        let k = g.constant(2.5);
-        g.binary(Func2::Powf, x, k)
-    }, 0.7, 0.0);
+    check_rule(
+        |g, x, _| {
+            let k = g.constant(2.5);
+            g.binary(Func2::Powf, x, k)
+        },
+        0.7,
+        0.0,
+    );
 }
 
 #[test]
@@ -251,7 +284,11 @@ fn piecewise_takes_the_branch_in_force() {
     let (mut g, x, y) = setup();
     let e = build(&mut g, x, y);
     let d = derivative(&mut g, e, Var::State(0));
-    let at = Point { x: vec![1.0, 0.0, 0.0], u: vec![], p: vec![] };
+    let at = Point {
+        x: vec![1.0, 0.0, 0.0],
+        u: vec![],
+        p: vec![],
+    };
     assert_eq!(evaluate(&g, &[d], &at)[0], 1f64.cos());
 }
 
@@ -262,7 +299,11 @@ fn hessian_is_symmetric_by_construction() {
     let s = g.unary(Func::Sin, xy);
     let h = hessian(&mut g, s, &[Var::State(0), Var::State(1)]);
     assert_eq!(h[0][1], h[1][0], "one node for both triangles");
-    let at = Point { x: vec![0.3, 0.9, 0.0], u: vec![], p: vec![] };
+    let at = Point {
+        x: vec![0.3, 0.9, 0.0],
+        u: vec![],
+        p: vec![],
+    };
     let v = evaluate(&g, &[h[0][0], h[0][1], h[1][1]], &at);
     let (a, b) = (0.3f64, 0.9f64);
     let t = a * b;
@@ -279,7 +320,11 @@ fn lie_derivative_is_the_gradient_along_the_field() {
     let s = g.unary(Func::Sin, x);
     let ns = g.neg(s);
     let lf = lie_derivative(&mut g, h, &[y, ns]);
-    let at = Point { x: vec![0.4, -1.1], u: vec![], p: vec![] };
+    let at = Point {
+        x: vec![0.4, -1.1],
+        u: vec![],
+        p: vec![],
+    };
     let v = evaluate(&g, &[lf], &at)[0];
     let want = (-1.1f64) * (-1.1) + 0.4 * -(0.4f64.sin());
     assert!((v - want).abs() < 1e-15, "{v} vs {want}");

@@ -1,6 +1,9 @@
 //! The generator on the project's own model: deterministic output and the operation budget.
 
-const MODEL: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../generated/models/winged_cone.rs");
+const MODEL: &str = concat!(
+    env!("CARGO_MANIFEST_DIR"),
+    "/../generated/models/winged_cone.rs"
+);
 
 #[test]
 fn generating_twice_gives_identical_bytes() {

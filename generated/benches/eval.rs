@@ -1,4 +1,5 @@
 //! Evaluation of the generated f and G together (one call of `f_g`), and of other functions.
+#![allow(missing_docs)] // criterion's macros define undocumented items
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use dynsurf_generated::winged_cone::{self as wc, Params};

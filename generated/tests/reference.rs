@@ -12,11 +12,24 @@ fn rel(a: f64, b: f64) -> f64 {
 fn f_and_g_match_the_reference_at_trim() {
     let (f, g) = wc::f_g(&TRIM_X, &Params::default());
     let f_ref = [-121.326268742, 11.5043814718];
-    let g_ref = [[682.413495083, -157.399033194], [21.3164505426, 2197.14854888]];
+    let g_ref = [
+        [682.413495083, -157.399033194],
+        [21.3164505426, 2197.14854888],
+    ];
     for i in 0..2 {
-        assert!(rel(f[i], f_ref[i]) < 1e-9, "f[{i}] = {} vs {}", f[i], f_ref[i]);
+        assert!(
+            rel(f[i], f_ref[i]) < 1e-9,
+            "f[{i}] = {} vs {}",
+            f[i],
+            f_ref[i]
+        );
         for j in 0..2 {
-            assert!(rel(g[i][j], g_ref[i][j]) < 1e-9, "G[{i}][{j}] = {} vs {}", g[i][j], g_ref[i][j]);
+            assert!(
+                rel(g[i][j], g_ref[i][j]) < 1e-9,
+                "G[{i}][{j}] = {} vs {}",
+                g[i][j],
+                g_ref[i][j]
+            );
         }
     }
 }
@@ -48,7 +61,8 @@ fn trim(v: f64, h: f64) -> ([f64; 7], [f64; 2]) {
 
 fn solve3(m: [[f64; 3]; 3], r: [f64; 3]) -> [f64; 3] {
     let det = |a: [[f64; 3]; 3]| {
-        a[0][0] * (a[1][1] * a[2][2] - a[1][2] * a[2][1]) - a[0][1] * (a[1][0] * a[2][2] - a[1][2] * a[2][0])
+        a[0][0] * (a[1][1] * a[2][2] - a[1][2] * a[2][1])
+            - a[0][1] * (a[1][0] * a[2][2] - a[1][2] * a[2][0])
             + a[0][2] * (a[1][0] * a[2][1] - a[1][1] * a[2][0])
     };
     let d = det(m);
@@ -76,9 +90,23 @@ fn trim_matches_the_reference_and_the_field_vanishes() {
     let g0 = p.mu / (p.R_E + x[2]).powi(2);
     let qbar = 0.5 * p.rho0 * (-x[2] / p.hs).exp() * x[0] * x[0];
     let moment = qbar * p.S * p.cbar * p.c_e * x[3].abs() / p.I_yy;
-    let scale = [g0, g0 / x[0], x[0], g0 / x[0], moment, 1.0, p.omega_n.powi(2) * x[5]];
+    let scale = [
+        g0,
+        g0 / x[0],
+        x[0],
+        g0 / x[0],
+        moment,
+        1.0,
+        p.omega_n.powi(2) * x[5],
+    ];
     for i in 0..7 {
-        assert!(dx[i].abs() <= 1e-9 * scale[i], "{}' = {} (scale {})", wc::STATE_NAMES[i], dx[i], scale[i]);
+        assert!(
+            dx[i].abs() <= 1e-9 * scale[i],
+            "{}' = {} (scale {})",
+            wc::STATE_NAMES[i],
+            dx[i],
+            scale[i]
+        );
     }
 }
 
@@ -123,10 +151,18 @@ fn direct_and_appendix_routes_agree_at_random_points() {
             // y''' = f + G u row by row, and f and G themselves.
             let y1 = f1[i] + g1[i][0] * u[0] + g1[i][1] * u[1];
             let y2 = f2[i] + g2[i][0] * u[0] + g2[i][1] * u[1];
-            for (a, b) in [(y1, y2), (f1[i], f2[i]), (g1[i][0], g2[i][0]), (g1[i][1], g2[i][1])] {
+            for (a, b) in [
+                (y1, y2),
+                (f1[i], f2[i]),
+                (g1[i][0], g2[i][0]),
+                (g1[i][1], g2[i][1]),
+            ] {
                 let r = rel(a, b);
                 worst = worst.max(r);
-                assert!(r < 1e-10, "routes differ at x = {x:?}: {a} vs {b} (relative {r:e})");
+                assert!(
+                    r < 1e-10,
+                    "routes differ at x = {x:?}: {a} vs {b} (relative {r:e})"
+                );
             }
         }
     }

@@ -1,10 +1,10 @@
 //! `dynsurf eval`: every generated function of the built-in model at one state and input.
 
 use anyhow::{Result, bail};
-use dynsurf_verify::output::print_stdout;
-use std::fmt::Write;
 use dynsurf_generated::winged_cone as model;
+use dynsurf_verify::output::print_stdout;
 use serde_json::json;
+use std::fmt::Write;
 
 /// Arguments of `dynsurf eval`.
 #[derive(clap::Args)]
@@ -37,14 +37,17 @@ pub fn parse_assignments<const N: usize>(
         };
         let (name, value) = (name.trim(), value.trim());
         let Some(i) = names.iter().position(|n| *n == name) else {
-            bail!("--{what}: unknown name `{name}` (expected one of {})", names.join(", "));
+            bail!(
+                "--{what}: unknown name `{name}` (expected one of {})",
+                names.join(", ")
+            );
         };
         if std::mem::replace(&mut seen[i], true) {
             bail!("--{what}: `{name}` is given twice");
         }
-        let v: f64 = value
-            .parse()
-            .map_err(|_| anyhow::anyhow!("--{what}: `{name}={value}`: `{value}` is not a number"))?;
+        let v: f64 = value.parse().map_err(|_| {
+            anyhow::anyhow!("--{what}: `{name}={value}`: `{value}` is not a number")
+        })?;
         if !v.is_finite() {
             bail!("--{what}: `{name}={value}` is not a finite number");
         }
@@ -90,7 +93,8 @@ pub fn run(args: Args) -> Result<()> {
                 let blocks: Vec<_> = blocks
                     .iter()
                     .map(|(b, v)| {
-                        let values: Vec<_> = v.iter().map(|v| v.is_finite().then_some(*v)).collect();
+                        let values: Vec<_> =
+                            v.iter().map(|v| v.is_finite().then_some(*v)).collect();
                         json!({ "name": b.name, "shape": b.shape, "values": values })
                     })
                     .collect();
@@ -117,10 +121,16 @@ pub fn run(args: Args) -> Result<()> {
         print_stdout(&(serde_json::to_string_pretty(&doc)? + "\n"))?;
     } else {
         let mut text = format!("model {} at\n", model::MODEL_NAME);
-        for (n, (v, unit)) in model::STATE_NAMES.iter().zip(x.iter().zip(model::STATE_UNITS)) {
+        for (n, (v, unit)) in model::STATE_NAMES
+            .iter()
+            .zip(x.iter().zip(model::STATE_UNITS))
+        {
             writeln!(text, "  {n:<10} = {v:<24e} [{unit}]")?;
         }
-        for (n, (v, unit)) in model::INPUT_NAMES.iter().zip(u.iter().zip(model::INPUT_UNITS)) {
+        for (n, (v, unit)) in model::INPUT_NAMES
+            .iter()
+            .zip(u.iter().zip(model::INPUT_UNITS))
+        {
             writeln!(text, "  {n:<10} = {v:<24e} [{unit}]")?;
         }
         for (f, blocks) in &results {
