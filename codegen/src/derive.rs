@@ -110,9 +110,7 @@ impl Ctx<'_> {
     }
 
     fn uses_input(&self, nodes: &[NodeId]) -> bool {
-        nodes
-            .iter()
-            .any(|&n| (0..self.nu()).any(|j| self.g.depends_on(n, Var::Input(j))))
+        nodes.iter().any(|&n| self.g.depends_on_inputs(n))
     }
 
     fn drift(&mut self) -> Vec<NodeId> {
@@ -144,9 +142,7 @@ impl Ctx<'_> {
                 .map(|&fi| derivative(self.g, fi, Var::Input(j)))
                 .collect();
             for (i, &gij) in gj.iter().enumerate() {
-                if self.g.depends_on(gij, Var::Input(j))
-                    || (0..self.nu()).any(|k| self.g.depends_on(gij, Var::Input(k)))
-                {
+                if self.g.depends_on_inputs(gij) {
                     return Err(Diag::at(
                         span,
                         format!(
@@ -520,7 +516,7 @@ impl Ctx<'_> {
         for &row in &rows {
             for j in 0..self.spec.inputs.len() {
                 let d = derivative(g, row, Var::Input(j));
-                if (0..self.spec.inputs.len()).any(|k| g.depends_on(d, Var::Input(k))) {
+                if g.depends_on_inputs(d) {
                     return Err(Diag::at(
                         span,
                         "the appendix route is not affine in the inputs",

@@ -160,6 +160,8 @@ pub const DEFAULT_NODE_LIMIT: usize = 1 << 20;
 #[derive(Clone, Debug)]
 pub struct Graph {
     nodes: Vec<Node>,
+    /// `inputs[i]`: bit j set when node i depends on input j (inputs 64 and up share bit 63).
+    inputs: Vec<u64>,
 
     index: FxHashMap<Node, NodeId>,
     limit: usize,
@@ -181,6 +183,7 @@ impl Graph {
     pub fn with_limit(limit: usize) -> Self {
         Graph {
             nodes: Vec::new(),
+            inputs: Vec::new(),
 
             index: FxHashMap::default(),
             limit,
@@ -233,10 +236,20 @@ impl Graph {
             self.over_budget = true;
             return self.constant(0.0);
         }
+        let mask = match node {
+            Node::Var(Var::Input(j)) => 1u64 << j.min(63),
+            _ => node.children().fold(0, |m, c| m | self.inputs[c.index()]),
+        };
         let id = NodeId(self.nodes.len() as u32);
         self.nodes.push(node);
+        self.inputs.push(mask);
         self.index.insert(node, id);
         id
+    }
+
+    /// True when the node depends on any input.
+    pub fn depends_on_inputs(&self, id: NodeId) -> bool {
+        self.inputs[id.index()] != 0
     }
 
     /// A constant. Non-finite values are allowed only through folding-free paths; callers
@@ -248,6 +261,7 @@ impl Graph {
         }
         let id = NodeId(self.nodes.len() as u32);
         self.nodes.push(node);
+        self.inputs.push(0);
         self.index.insert(node, id);
         id
     }

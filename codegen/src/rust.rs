@@ -28,6 +28,17 @@ fn ident(name: &str) -> Ident {
     Ident::new(name, Span::call_site())
 }
 
+/// A non-negative finite value as the shortest literal that reads back to the same `f64`:
+/// Rust's `{:?}`, with an exponent only where `{:?}` uses one.
+fn float_literal(v: f64) -> syn::Lit {
+    let repr = format!("{v:?}");
+    if repr.contains('e') {
+        syn::Lit::Float(syn::LitFloat::new(&repr, Span::call_site()))
+    } else {
+        syn::Lit::new(Literal::f64_unsuffixed(v))
+    }
+}
+
 fn float(v: f64) -> TokenStream {
     let repr = format!("{v:?}");
     let lit: Literal = repr
@@ -52,16 +63,114 @@ fn float_or_inf(v: f64) -> TokenStream {
 }
 
 /// Precedence levels: 0 sums, 1 products, 2 unary minus, 3 postfix and atoms.
+///
+/// Function bodies are built as syn syntax trees directly (no token round trip), which keeps
+/// emission linear in the size of the code.
 struct Code {
-    tokens: TokenStream,
+    expr: syn::Expr,
     prec: u8,
 }
 
 impl Code {
-    fn at_least(self, prec: u8) -> TokenStream {
-        let t = self.tokens;
-        if self.prec < prec { quote!((#t)) } else { t }
+    fn at_least(self, prec: u8) -> syn::Expr {
+        if self.prec < prec {
+            syn::Expr::Paren(syn::ExprParen {
+                attrs: Vec::new(),
+                paren_token: Default::default(),
+                expr: Box::new(self.expr),
+            })
+        } else {
+            self.expr
+        }
     }
+}
+
+fn path_expr(name: &str) -> syn::Expr {
+    syn::Expr::Path(syn::ExprPath {
+        attrs: Vec::new(),
+        qself: None,
+        path: ident(name).into(),
+    })
+}
+
+fn float_expr(v: f64) -> syn::Expr {
+    let lit = syn::Expr::Lit(syn::ExprLit {
+        attrs: Vec::new(),
+        lit: float_literal(v.abs()),
+    });
+    if v.is_sign_negative() {
+        neg_expr(lit)
+    } else {
+        lit
+    }
+}
+
+fn neg_expr(e: syn::Expr) -> syn::Expr {
+    syn::Expr::Unary(syn::ExprUnary {
+        attrs: Vec::new(),
+        op: syn::UnOp::Neg(Default::default()),
+        expr: Box::new(e),
+    })
+}
+
+fn index_expr(base: &str, i: usize) -> syn::Expr {
+    syn::Expr::Index(syn::ExprIndex {
+        attrs: Vec::new(),
+        expr: Box::new(path_expr(base)),
+        bracket_token: Default::default(),
+        index: Box::new(syn::Expr::Lit(syn::ExprLit {
+            attrs: Vec::new(),
+            lit: syn::Lit::new(Literal::usize_unsuffixed(i)),
+        })),
+    })
+}
+
+fn method_expr(recv: syn::Expr, name: &str, args: Vec<syn::Expr>) -> syn::Expr {
+    syn::Expr::MethodCall(syn::ExprMethodCall {
+        attrs: Vec::new(),
+        receiver: Box::new(recv),
+        dot_token: Default::default(),
+        method: ident(name),
+        turbofish: None,
+        paren_token: Default::default(),
+        args: args.into_iter().collect(),
+    })
+}
+
+fn block_of(e: syn::Expr) -> syn::Block {
+    syn::Block {
+        brace_token: Default::default(),
+        stmts: vec![syn::Stmt::Expr(e, None)],
+    }
+}
+
+fn tmp_name(t: usize) -> String {
+    format!("t{t}")
+}
+
+fn let_stmt(pat: syn::Pat, init: syn::Expr) -> syn::Stmt {
+    syn::Stmt::Local(syn::Local {
+        attrs: Vec::new(),
+        let_token: Default::default(),
+        modifiers: syn::LocalModifiers::default(),
+        pat,
+        init: Some(syn::LocalInit {
+            eq_token: Default::default(),
+            expr: Box::new(init),
+            diverge: None,
+        }),
+        semi_token: Default::default(),
+    })
+}
+
+fn ident_pat(name: &str) -> syn::Pat {
+    syn::Pat::Ident(syn::PatIdent {
+        attrs: Vec::new(),
+        by_ref: None,
+        mutability: None,
+        ident: ident(name),
+        subpat: None,
+    })
 }
 
 struct Printer<'a> {
@@ -69,62 +178,56 @@ struct Printer<'a> {
 }
 
 impl Printer<'_> {
-    fn var(&self, v: Var) -> TokenStream {
+    fn var(&self, v: Var) -> syn::Expr {
         match v {
-            Var::State(i) => {
-                let i = Literal::usize_unsuffixed(i);
-                quote!(x[#i])
-            }
-            Var::Input(i) => {
-                let i = Literal::usize_unsuffixed(i);
-                quote!(u[#i])
-            }
-            Var::Param(i) => {
-                let f = ident(&self.spec.params[i].name);
-                quote!(p.#f)
-            }
+            Var::State(i) => index_expr("x", i),
+            Var::Input(i) => index_expr("u", i),
+            Var::Param(i) => syn::Expr::Field(syn::ExprField {
+                attrs: Vec::new(),
+                base: Box::new(path_expr("p")),
+                dot_token: Default::default(),
+                member: syn::Member::Named(ident(&self.spec.params[i].name)),
+            }),
         }
     }
 
     fn code(&self, e: &Ex) -> Code {
-        let bin = |a: &Ex, b: &Ex, op: TokenStream, prec: u8| {
+        let bin = |a: &Ex, b: &Ex, op: syn::BinOp, prec: u8| {
             let l = self.code(a).at_least(prec);
             let r = self.code(b).at_least(prec + 1);
             Code {
-                tokens: quote!(#l #op #r),
+                expr: syn::Expr::Binary(syn::ExprBinary {
+                    attrs: Vec::new(),
+                    left: Box::new(l),
+                    op,
+                    right: Box::new(r),
+                }),
                 prec,
             }
         };
         match e {
             Ex::Const(v) => Code {
-                tokens: float(*v),
+                expr: float_expr(*v),
                 prec: if v.is_sign_negative() { 2 } else { 3 },
             },
             Ex::Var(v) => Code {
-                tokens: self.var(*v),
+                expr: self.var(*v),
                 prec: 3,
             },
-            Ex::Tmp(t) => {
-                let id = format_ident!("t{}", t);
-                Code {
-                    tokens: quote!(#id),
-                    prec: 3,
-                }
-            }
-            Ex::Add(a, b) => bin(a, b, quote!(+), 0),
-            Ex::Sub(a, b) => bin(a, b, quote!(-), 0),
-            Ex::Mul(a, b) => bin(a, b, quote!(*), 1),
-            Ex::Div(a, b) => bin(a, b, quote!(/), 1),
-            Ex::Neg(a) => {
-                let inner = self.code(a).at_least(3);
-                Code {
-                    tokens: quote!(-#inner),
-                    prec: 2,
-                }
-            }
+            Ex::Tmp(t) => Code {
+                expr: path_expr(&tmp_name(*t)),
+                prec: 3,
+            },
+            Ex::Add(a, b) => bin(a, b, syn::BinOp::Add(Default::default()), 0),
+            Ex::Sub(a, b) => bin(a, b, syn::BinOp::Sub(Default::default()), 0),
+            Ex::Mul(a, b) => bin(a, b, syn::BinOp::Mul(Default::default()), 1),
+            Ex::Div(a, b) => bin(a, b, syn::BinOp::Div(Default::default()), 1),
+            Ex::Neg(a) => Code {
+                expr: neg_expr(self.code(a).at_least(3)),
+                prec: 2,
+            },
             Ex::Call(f, a) => {
-                let recv = self.code(a).at_least(3);
-                let m = ident(match f {
+                let name = match f {
                     Func::Sqrt => "sqrt",
                     Func::Exp => "exp",
                     Func::Ln => "ln",
@@ -133,57 +236,73 @@ impl Printer<'_> {
                     Func::Tan => "tan",
                     Func::Tanh => "tanh",
                     Func::Abs => "abs",
-                });
+                };
                 Code {
-                    tokens: quote!(#recv.#m()),
+                    expr: method_expr(self.code(a).at_least(3), name, Vec::new()),
                     prec: 3,
                 }
             }
             Ex::Call2(f, a, b) => {
-                let recv = self.code(a).at_least(3);
-                let arg = self.code(b).tokens;
-                let m = ident(match f {
+                let name = match f {
                     Func2::Powf => "powf",
                     Func2::Atan2 => "atan2",
                     Func2::Min => "min",
                     Func2::Max => "max",
-                });
+                };
+                let arg = self.code(b).expr;
                 Code {
-                    tokens: quote!(#recv.#m(#arg)),
+                    expr: method_expr(self.code(a).at_least(3), name, vec![arg]),
                     prec: 3,
                 }
             }
             Ex::Select(c, parts) => {
                 let [a, b, t, e] = &**parts;
-                let a = self.code(a).at_least(1);
-                let b = self.code(b).at_least(1);
-                let t = self.code(t).tokens;
-                let e = self.code(e).tokens;
                 let op = match c {
-                    Cmp::Lt => quote!(<),
-                    Cmp::Le => quote!(<=),
-                    Cmp::Gt => quote!(>),
-                    Cmp::Ge => quote!(>=),
+                    Cmp::Lt => syn::BinOp::Lt(Default::default()),
+                    Cmp::Le => syn::BinOp::Le(Default::default()),
+                    Cmp::Gt => syn::BinOp::Gt(Default::default()),
+                    Cmp::Ge => syn::BinOp::Ge(Default::default()),
                 };
+                let cond = syn::Expr::Binary(syn::ExprBinary {
+                    attrs: Vec::new(),
+                    left: Box::new(self.code(a).at_least(1)),
+                    op,
+                    right: Box::new(self.code(b).at_least(1)),
+                });
+                let otherwise = syn::Expr::Block(syn::ExprBlock {
+                    attrs: Vec::new(),
+                    label: None,
+                    block: block_of(self.code(e).expr),
+                });
                 Code {
-                    tokens: quote!(if #a #op #b { #t } else { #e }),
+                    expr: syn::Expr::If(syn::ExprIf {
+                        attrs: Vec::new(),
+                        if_token: Default::default(),
+                        cond: Box::new(cond),
+                        then_branch: block_of(self.code(t).expr),
+                        else_branch: Some((Default::default(), Box::new(otherwise))),
+                    }),
                     prec: 0,
                 }
             }
         }
     }
 
-    fn stmt(&self, s: &Stmt) -> TokenStream {
+    fn stmt(&self, s: &Stmt) -> syn::Stmt {
         match s {
-            Stmt::Let(t, e) => {
-                let id = format_ident!("t{}", t);
-                let e = self.code(e).tokens;
-                quote!(let #id = #e;)
-            }
+            Stmt::Let(t, e) => let_stmt(ident_pat(&tmp_name(*t)), self.code(e).expr),
             Stmt::SinCos(ts, tc, e) => {
-                let (s, c) = (format_ident!("t{}", ts), format_ident!("t{}", tc));
-                let e = self.code(e).at_least(3);
-                quote!(let (#s, #c) = #e.sin_cos();)
+                let pat = syn::Pat::Tuple(syn::PatTuple {
+                    attrs: Vec::new(),
+                    paren_token: Default::default(),
+                    elems: [ident_pat(&tmp_name(*ts)), ident_pat(&tmp_name(*tc))]
+                        .into_iter()
+                        .collect(),
+                });
+                let_stmt(
+                    pat,
+                    method_expr(self.code(e).at_least(3), "sin_cos", Vec::new()),
+                )
             }
         }
     }
@@ -203,19 +322,22 @@ impl Printer<'_> {
         }
     }
 
-    fn block_value(shape: &[usize], entries: &[TokenStream]) -> TokenStream {
+    fn block_value(shape: &[usize], entries: &[syn::Expr]) -> syn::Expr {
+        let array = |elems: Vec<syn::Expr>| {
+            syn::Expr::Array(syn::ExprArray {
+                attrs: Vec::new(),
+                bracket_token: Default::default(),
+                elems: elems.into_iter().collect(),
+            })
+        };
         match shape {
-            [] => entries.first().cloned().unwrap_or_else(|| quote!(0.0)),
-            [_] => quote!([#(#entries),*]),
-            [_, c] => {
-                let rows = entries.chunks(*c).map(|row| quote!([#(#row),*]));
-                quote!([#(#rows),*])
-            }
-            _ => quote!(()),
+            [_, c] => array(entries.chunks(*c).map(|row| array(row.to_vec())).collect()),
+            [_] => array(entries.to_vec()),
+            _ => entries.first().cloned().unwrap_or_else(|| float_expr(0.0)),
         }
     }
 
-    fn function(&self, l: &Lowered) -> TokenStream {
+    fn function(&self, l: &Lowered) -> Result<syn::Item, crate::Error> {
         let f = l.function;
         let name = ident(&f.name);
         let mut docs: Vec<String> = f.doc.clone();
@@ -233,41 +355,55 @@ impl Printer<'_> {
             let d = format!(" {d}");
             quote!(#[doc = #d])
         });
-        let stmts = l.program.stmts.iter().map(|s| self.stmt(s));
-        let entries: Vec<TokenStream> = l
-            .program
-            .outputs
-            .iter()
-            .map(|e| self.code(e).tokens)
-            .collect();
-        let mut at = 0;
         let mut types = Vec::new();
-        let mut values = Vec::new();
         for b in &f.blocks {
-            let n = b.nodes.len();
             types.push(Self::block_type(&b.shape));
-            values.push(Self::block_value(&b.shape, &entries[at..at + n]));
-            at += n;
         }
-        let (ret, val) = if types.len() == 1 {
-            (types[0].clone(), values[0].clone())
+        let ret = if types.len() == 1 {
+            types[0].clone()
         } else {
-            (quote!((#(#types),*)), quote!((#(#values),*)))
+            quote!((#(#types),*))
         };
         let u_arg = if f.uses_input {
             quote!(u: &[f64; NU],)
         } else {
             quote!()
         };
-        quote! {
+        let signature = quote! {
             #(#docs)*
             #[allow(non_snake_case, unused_variables, clippy::all)]
             #[inline]
-            pub fn #name(x: &[f64; NX], #u_arg p: &Params) -> #ret {
-                #(#stmts)*
-                #val
-            }
+            pub fn #name(x: &[f64; NX], #u_arg p: &Params) -> #ret {}
+        };
+        let mut item: syn::ItemFn = syn::parse2(signature).map_err(|e| {
+            crate::Error::Internal(format!("emitted signature does not parse: {e}"))
+        })?;
+        let entries: Vec<syn::Expr> = l
+            .program
+            .outputs
+            .iter()
+            .map(|e| self.code(e).expr)
+            .collect();
+        let mut at = 0;
+        let mut values = Vec::new();
+        for b in &f.blocks {
+            let n = b.nodes.len();
+            values.push(Self::block_value(&b.shape, &entries[at..at + n]));
+            at += n;
         }
+        let value = if values.len() == 1 {
+            values.remove(0)
+        } else {
+            syn::Expr::Tuple(syn::ExprTuple {
+                attrs: Vec::new(),
+                paren_token: Default::default(),
+                elems: values.into_iter().collect(),
+            })
+        };
+        let mut stmts: Vec<syn::Stmt> = l.program.stmts.iter().map(|s| self.stmt(s)).collect();
+        stmts.push(syn::Stmt::Expr(value, None));
+        item.block.stmts = stmts;
+        Ok(syn::Item::Fn(item))
     }
 
     /// The `FUNCTIONS` table entry: a uniform, flattened call for tools.
@@ -281,43 +417,34 @@ impl Printer<'_> {
         } else {
             quote!(#name(x, p))
         };
-        let mut flat = Vec::new();
-        let blocks_info = f
+        let blocks_info: Vec<TokenStream> = f
             .blocks
             .iter()
-            .enumerate()
-            .map(|(k, b)| {
+            .map(|b| {
                 let bname = &b.name;
                 let shape = b.shape.iter().map(|&d| Literal::usize_unsuffixed(d));
-                let k_lit = Literal::usize_unsuffixed(k);
-                let base = if f.blocks.len() == 1 {
-                    quote!(r)
-                } else {
-                    quote!(r.#k_lit)
-                };
-                match b.shape.as_slice() {
-                    [] => flat.push(base.clone()),
-                    [n] => {
-                        for i in 0..*n {
-                            let i = Literal::usize_unsuffixed(i);
-                            flat.push(quote!(#base[#i]));
-                        }
-                    }
-                    [rows, cols] => {
-                        for i in 0..*rows {
-                            for j in 0..*cols {
-                                let (i, j) =
-                                    (Literal::usize_unsuffixed(i), Literal::usize_unsuffixed(j));
-                                flat.push(quote!(#base[#i][#j]));
-                            }
-                        }
-                    }
-                    _ => {}
-                }
                 quote!(BlockInfo { name: #bname, shape: &[#(#shape),*] })
             })
-            .collect::<Vec<_>>();
-        let len = Literal::usize_unsuffixed(flat.len());
+            .collect();
+        // The returned blocks, flattened row-major, as one iterator over `&f64`.
+        let parts = f.blocks.iter().enumerate().map(|(k, b)| {
+            let k_lit = Literal::usize_unsuffixed(k);
+            let base = if f.blocks.len() == 1 {
+                quote!(r)
+            } else {
+                quote!(r.#k_lit)
+            };
+            match b.shape.len() {
+                0 => quote!(core::iter::once(&#base)),
+                1 => quote!(#base.iter()),
+                _ => quote!(#base.as_flattened().iter()),
+            }
+        });
+        let mut values = quote!(core::iter::empty::<&f64>());
+        for part in parts {
+            values = quote!(#values.chain(#part));
+        }
+        let len = Literal::usize_unsuffixed(f.blocks.iter().map(|b| b.nodes.len()).sum());
         let ops = Literal::usize_unsuffixed(l.program.ops.total());
         let uses_input = f.uses_input;
         quote! {
@@ -331,9 +458,8 @@ impl Printer<'_> {
                 eval: |x, u, p, out| {
                     let _ = u;
                     let r = #call;
-                    let flat: [f64; #len] = [#(#flat),*];
-                    for (o, v) in out.iter_mut().zip(flat) {
-                        *o = v;
+                    for (o, v) in out.iter_mut().zip(#values) {
+                        *o = *v;
                     }
                 },
             }
@@ -421,7 +547,10 @@ pub fn emit(spec: &ModelSpec, functions: &[Lowered]) -> Result<String, crate::Er
             pub const OUTPUT_DOCS: [&str; NY] = [#(#docs),*];
         }
     };
-    let fns = functions.iter().map(|l| p.function(l));
+    let fns = functions
+        .iter()
+        .map(|l| p.function(l))
+        .collect::<Result<Vec<_>, _>>()?;
     let table = functions.iter().map(|l| p.table_entry(l));
     let nf = Literal::usize_unsuffixed(functions.len());
     let tokens = quote! {
@@ -470,9 +599,8 @@ pub fn emit(spec: &ModelSpec, functions: &[Lowered]) -> Result<String, crate::Er
                 Self::NOMINAL
             }
         }
-
-        #(#fns)*
-
+    };
+    let tail = quote! {
         /// One returned block of a generated function.
         #[derive(Clone, Copy, Debug)]
         pub struct BlockInfo {
@@ -504,8 +632,13 @@ pub fn emit(spec: &ModelSpec, functions: &[Lowered]) -> Result<String, crate::Er
         /// Every generated function, in spec order.
         pub const FUNCTIONS: [FunctionInfo; #nf] = [#(#table),*];
     };
-    let file: syn::File = syn::parse2(tokens)
-        .map_err(|e| crate::Error::Internal(format!("emitted tokens do not parse: {e}")))?;
+    let parse = |t: TokenStream| {
+        syn::parse2::<syn::File>(t)
+            .map_err(|e| crate::Error::Internal(format!("emitted tokens do not parse: {e}")))
+    };
+    let mut file = parse(tokens)?;
+    file.items.extend(fns);
+    file.items.extend(parse(tail)?.items);
     let body = prettyplease::unparse(&file);
     let mut header = String::new();
     header.push_str(&format!(

@@ -954,9 +954,9 @@ pub const FUNCTIONS: [FunctionInfo; 9] = [
         eval: |x, u, p, out| {
             let _ = u;
             let r = dynamics(x, u, p);
-            let flat: [f64; 7] = [r[0], r[1], r[2], r[3], r[4], r[5], r[6]];
-            for (o, v) in out.iter_mut().zip(flat) {
-                *o = v;
+            for (o, v) in out.iter_mut().zip(core::iter::empty::<&f64>().chain(r.iter()))
+            {
+                *o = *v;
             }
         },
     },
@@ -975,73 +975,11 @@ pub const FUNCTIONS: [FunctionInfo; 9] = [
         eval: |x, u, p, out| {
             let _ = u;
             let r = dynamics_jacobian(x, u, p);
-            let flat: [f64; 63] = [
-                r[0][0],
-                r[0][1],
-                r[0][2],
-                r[0][3],
-                r[0][4],
-                r[0][5],
-                r[0][6],
-                r[0][7],
-                r[0][8],
-                r[1][0],
-                r[1][1],
-                r[1][2],
-                r[1][3],
-                r[1][4],
-                r[1][5],
-                r[1][6],
-                r[1][7],
-                r[1][8],
-                r[2][0],
-                r[2][1],
-                r[2][2],
-                r[2][3],
-                r[2][4],
-                r[2][5],
-                r[2][6],
-                r[2][7],
-                r[2][8],
-                r[3][0],
-                r[3][1],
-                r[3][2],
-                r[3][3],
-                r[3][4],
-                r[3][5],
-                r[3][6],
-                r[3][7],
-                r[3][8],
-                r[4][0],
-                r[4][1],
-                r[4][2],
-                r[4][3],
-                r[4][4],
-                r[4][5],
-                r[4][6],
-                r[4][7],
-                r[4][8],
-                r[5][0],
-                r[5][1],
-                r[5][2],
-                r[5][3],
-                r[5][4],
-                r[5][5],
-                r[5][6],
-                r[5][7],
-                r[5][8],
-                r[6][0],
-                r[6][1],
-                r[6][2],
-                r[6][3],
-                r[6][4],
-                r[6][5],
-                r[6][6],
-                r[6][7],
-                r[6][8],
-            ];
-            for (o, v) in out.iter_mut().zip(flat) {
-                *o = v;
+            for (o, v) in out
+                .iter_mut()
+                .zip(core::iter::empty::<&f64>().chain(r.as_flattened().iter()))
+            {
+                *o = *v;
             }
         },
     },
@@ -1060,9 +998,9 @@ pub const FUNCTIONS: [FunctionInfo; 9] = [
         eval: |x, u, p, out| {
             let _ = u;
             let r = w1(x, p);
-            let flat: [f64; 5] = [r[0], r[1], r[2], r[3], r[4]];
-            for (o, v) in out.iter_mut().zip(flat) {
-                *o = v;
+            for (o, v) in out.iter_mut().zip(core::iter::empty::<&f64>().chain(r.iter()))
+            {
+                *o = *v;
             }
         },
     },
@@ -1081,35 +1019,11 @@ pub const FUNCTIONS: [FunctionInfo; 9] = [
         eval: |x, u, p, out| {
             let _ = u;
             let r = omega2(x, p);
-            let flat: [f64; 25] = [
-                r[0][0],
-                r[0][1],
-                r[0][2],
-                r[0][3],
-                r[0][4],
-                r[1][0],
-                r[1][1],
-                r[1][2],
-                r[1][3],
-                r[1][4],
-                r[2][0],
-                r[2][1],
-                r[2][2],
-                r[2][3],
-                r[2][4],
-                r[3][0],
-                r[3][1],
-                r[3][2],
-                r[3][3],
-                r[3][4],
-                r[4][0],
-                r[4][1],
-                r[4][2],
-                r[4][3],
-                r[4][4],
-            ];
-            for (o, v) in out.iter_mut().zip(flat) {
-                *o = v;
+            for (o, v) in out
+                .iter_mut()
+                .zip(core::iter::empty::<&f64>().chain(r.as_flattened().iter()))
+            {
+                *o = *v;
             }
         },
     },
@@ -1128,9 +1042,9 @@ pub const FUNCTIONS: [FunctionInfo; 9] = [
         eval: |x, u, p, out| {
             let _ = u;
             let r = pi1(x, p);
-            let flat: [f64; 5] = [r[0], r[1], r[2], r[3], r[4]];
-            for (o, v) in out.iter_mut().zip(flat) {
-                *o = v;
+            for (o, v) in out.iter_mut().zip(core::iter::empty::<&f64>().chain(r.iter()))
+            {
+                *o = *v;
             }
         },
     },
@@ -1149,35 +1063,11 @@ pub const FUNCTIONS: [FunctionInfo; 9] = [
         eval: |x, u, p, out| {
             let _ = u;
             let r = pi2(x, p);
-            let flat: [f64; 25] = [
-                r[0][0],
-                r[0][1],
-                r[0][2],
-                r[0][3],
-                r[0][4],
-                r[1][0],
-                r[1][1],
-                r[1][2],
-                r[1][3],
-                r[1][4],
-                r[2][0],
-                r[2][1],
-                r[2][2],
-                r[2][3],
-                r[2][4],
-                r[3][0],
-                r[3][1],
-                r[3][2],
-                r[3][3],
-                r[3][4],
-                r[4][0],
-                r[4][1],
-                r[4][2],
-                r[4][3],
-                r[4][4],
-            ];
-            for (o, v) in out.iter_mut().zip(flat) {
-                *o = v;
+            for (o, v) in out
+                .iter_mut()
+                .zip(core::iter::empty::<&f64>().chain(r.as_flattened().iter()))
+            {
+                *o = *v;
             }
         },
     },
@@ -1200,16 +1090,15 @@ pub const FUNCTIONS: [FunctionInfo; 9] = [
         eval: |x, u, p, out| {
             let _ = u;
             let r = f_g(x, p);
-            let flat: [f64; 6] = [
-                r.0[0],
-                r.0[1],
-                r.1[0][0],
-                r.1[0][1],
-                r.1[1][0],
-                r.1[1][1],
-            ];
-            for (o, v) in out.iter_mut().zip(flat) {
-                *o = v;
+            for (o, v) in out
+                .iter_mut()
+                .zip(
+                    core::iter::empty::<&f64>()
+                        .chain(r.0.iter())
+                        .chain(r.1.as_flattened().iter()),
+                )
+            {
+                *o = *v;
             }
         },
     },
@@ -1228,9 +1117,11 @@ pub const FUNCTIONS: [FunctionInfo; 9] = [
         eval: |x, u, p, out| {
             let _ = u;
             let r = f_g_transform(x, p);
-            let flat: [f64; 6] = [r[0][0], r[0][1], r[1][0], r[1][1], r[2][0], r[2][1]];
-            for (o, v) in out.iter_mut().zip(flat) {
-                *o = v;
+            for (o, v) in out
+                .iter_mut()
+                .zip(core::iter::empty::<&f64>().chain(r.as_flattened().iter()))
+            {
+                *o = *v;
             }
         },
     },
@@ -1253,16 +1144,15 @@ pub const FUNCTIONS: [FunctionInfo; 9] = [
         eval: |x, u, p, out| {
             let _ = u;
             let r = appendix_f_g(x, p);
-            let flat: [f64; 6] = [
-                r.0[0],
-                r.0[1],
-                r.1[0][0],
-                r.1[0][1],
-                r.1[1][0],
-                r.1[1][1],
-            ];
-            for (o, v) in out.iter_mut().zip(flat) {
-                *o = v;
+            for (o, v) in out
+                .iter_mut()
+                .zip(
+                    core::iter::empty::<&f64>()
+                        .chain(r.0.iter())
+                        .chain(r.1.as_flattened().iter()),
+                )
+            {
+                *o = *v;
             }
         },
     },
