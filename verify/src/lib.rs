@@ -9,4 +9,7 @@
 //! assert_eq!(std::fs::read_to_string(dir.join("a.txt")).unwrap(), "whole or nothing");
 //! ```
 
+pub mod gains;
 pub mod output;
+
+pub use gains::{GainAnswer, GainCheck, GainError, GainOutcome, GainQuery, GainSet};
