@@ -64,9 +64,8 @@ pub(crate) fn explain(program: &Program, weights: &[f64], gap: f64) -> Infeasibi
         format!("{} {verb}, since {}.", join(&bounds), join(&conditions))
     };
     let explanation = format!(
-        "{}{} (Adding these constraints with the solver's certificate weights gives 0 <= {:.4}.)",
-        explanation[..1].to_uppercase(),
-        &explanation[1..],
+        "{explanation} (Adding these constraints with the solver's certificate weights gives \
+         0 <= {:.4}.)",
         -gap
     );
     Infeasibility {

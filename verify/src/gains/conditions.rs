@@ -212,21 +212,20 @@ pub fn region(k: &[DMatrix<f64>; 3], gamma: &[DMatrix<f64>; 3], certificate: Cer
     }
 }
 
-/// The largest `alpha0` the fixed `k_i` allow, with `tau_i >= tau_floor` (s).
-pub fn region_alpha0_max(k: &[DMatrix<f64>; 3], certificate: Certificate, tau_floor: f64) -> f64 {
-    let kmin: Vec<f64> = k.iter().map(lambda_min).collect();
-    match certificate {
-        Certificate::Paper => (kmin[0] - 2.0)
-            .min(kmin[1] - 2.25)
-            .min(kmin[2] - 0.25)
-            .min(1.0 / tau_floor - 1.25),
-        Certificate::CrossTerms | Certificate::Lmi => {
-            let b = 1.0 / tau_floor - 1.0;
-            // lambda_min of [[k, -1/2], [-1/2, b]]: the block's rate at the floor.
-            let block = |k: f64| 0.5 * (k + b) - (0.25 * (k - b) * (k - b) + 0.25).sqrt();
-            block(kmin[0]).min(block(kmin[1])).min(kmin[2])
+/// The largest `alpha0` a partial gain set allows: missing (NaN) `tau_i` are taken at the
+/// floor `tau_floor` (s), where they allow the most, and missing `eta_i` impose no limit.
+pub fn region_alpha0_max(gains: &GainSet, certificate: Certificate, tau_floor: f64) -> f64 {
+    let mut g = gains.clone();
+    for t in &mut g.tau {
+        if t.is_nan() {
+            *t = tau_floor;
         }
     }
+    rates(&g, certificate)
+        .into_iter()
+        .map(|(_, r)| r)
+        .filter(|r| !r.is_nan())
+        .fold(f64::INFINITY, f64::min)
 }
 
 // ---------------------------------------------------------------------------------------------

@@ -12,7 +12,7 @@
 //! Charnes-Cooper substitution `t = 1/alpha0`, `y = t x` turns it into one program of the same
 //! cone type (see [`super::program::Affine::homogenised`]), solved once; no bisection.
 //!
-//! Stage 1 finds the optimal value. Stage 2 keeps the objective within a relative `1e-6` of it
+//! Stage 1 finds the optimal value. Stage 2 keeps the objective within a relative `1e-7` (plus a few margins) of it
 //! and minimises the effort plus `sum eta_i`, so that the answer is a definite point (an interior
 //! method would otherwise return the middle of a flat optimal face); it also tightens every
 //! condition by [`MARGIN`] so that the answer passes check mode exactly, despite the solver's
@@ -245,6 +245,8 @@ pub(crate) fn feasible_set(q: &GainQuery, margin: f64) -> Program {
 pub fn solve(q: &GainQuery) -> Result<GainOutcome, GainError> {
     // Stage 1: the optimal value.
     let mut stage1 = feasible_set(q, 0.0);
+    // The alpha0 of the stage-1 optimum, where the objective does not give it directly.
+    let mut alpha0_opt = q.alpha0_min;
     let optimum = match q.objective {
         Objective::MaxAlpha0 => {
             stage1.objective = Affine::constant(0.0).plus(-1.0, Var::Alpha0);
@@ -264,7 +266,12 @@ pub fn solve(q: &GainQuery) -> Result<GainOutcome, GainError> {
             stage1.objective = rho(q);
             let cc = stage1.homogenised();
             match cc.solve()? {
-                Outcome::Optimal { objective, .. } => objective.max(0.0).sqrt(),
+                Outcome::Optimal { objective, x } => {
+                    if let Some((_, t)) = x.iter().find(|(v, _)| *v == Var::Scale) {
+                        alpha0_opt = alpha0_opt.max(1.0 / t);
+                    }
+                    objective.max(0.0).sqrt()
+                }
                 Outcome::Infeasible { .. } => {
                     // Explain from the program in the user's own variables.
                     let mut plain = feasible_set(q, 0.0);
@@ -283,18 +290,18 @@ pub fn solve(q: &GainQuery) -> Result<GainOutcome, GainError> {
     let mut stage2 = feasible_set(q, MARGIN);
     let keep = match q.objective {
         Objective::MaxAlpha0 => {
-            let slack = 1e-6 * optimum.abs().max(1.0);
+            let slack = 1e-7 * optimum.abs().max(1.0) + 2.0 * MARGIN;
             Affine::var(Var::Alpha0).add(-(optimum - slack))
         }
         Objective::MinEffort => {
             let weights: f64 = q.effort.k.iter().chain(&q.effort.bandwidth).chain(&q.effort.leakage).sum();
-            let slack = 1e-6 * optimum.abs().max(1.0) + 10.0 * MARGIN * weights;
+            let slack = 1e-7 * optimum.abs().max(1.0) + 4.0 * MARGIN * weights;
             scaled(&effort(q), -1.0).add(optimum + slack)
         }
         Objective::MinBound => {
             // rho / alpha0 <= v (1 + d)  <=>  v (1 + d) alpha0 - rho >= 0
             let v = optimum * optimum;
-            let d = 1e-6 + 10.0 * MARGIN / q.alpha0_min;
+            let d = 1e-7 + 4.0 * MARGIN / alpha0_opt;
             scaled(&rho(q), -1.0).plus(v * (1.0 + d), Var::Alpha0)
         }
     };

@@ -258,42 +258,101 @@ impl Program {
             }
         }
         let m = b.len();
-        let a = CscMatrix::new_from_triplets(m, n, rows, cols, vals);
-        let p = CscMatrix::zeros((n, n));
         let mut q = vec![0.0; n];
         for (v, coef) in &self.objective.terms {
             q[col(v)] += coef;
         }
-        let settings = DefaultSettingsBuilder::default()
-            .verbose(false)
-            .build()
-            .map_err(|e| GainError::Solver(format!("settings: {e:?}")))?;
-        let mut solver = DefaultSolver::new(&p, &q, &a, &b, &cones, settings)
-            .map_err(|e| GainError::Solver(format!("setup: {e}")))?;
-        solver.solve();
-        let sol = &solver.solution;
-        match sol.status {
+        let a = CscMatrix::new_from_triplets(m, n, rows.clone(), cols.clone(), vals.clone());
+        let (status, x, obj) = run(n, &q, &a, &b, &cones)?;
+        match status {
             SolverStatus::Solved | SolverStatus::AlmostSolved => Ok(Outcome::Optimal {
-                x: vars.iter().copied().zip(sol.x.iter().copied()).collect(),
-                objective: sol.obj_val + self.objective.constant,
+                x: vars.iter().copied().zip(x).collect(),
+                objective: obj + self.objective.constant,
             }),
             SolverStatus::PrimalInfeasible | SolverStatus::AlmostPrimalInfeasible => {
-                // Farkas: A^T z = 0, z in K*, b^T z < 0.
-                let raw: Vec<f64> = spans
+                // Clarabel's certificate is valid but spread over many rows. The sparsest
+                // certificate solves its own conic program in z (m unknowns):
+                //   minimise the total weight  subject to  A^T z = 0,  b^T z = -1,  z in K*
+                // (the cones are self-dual). Its support is the conflict.
+                let mut frows = cols;
+                let mut fcols = rows;
+                let mut fvals = vals;
+                let mut fb = vec![0.0; n];
+                for (j, bj) in b.iter().enumerate() {
+                    frows.push(n);
+                    fcols.push(j);
+                    fvals.push(*bj);
+                }
+                fb.push(-1.0);
+                for j in 0..m {
+                    frows.push(n + 1 + j);
+                    fcols.push(j);
+                    fvals.push(-1.0);
+                    fb.push(0.0);
+                }
+                let fa = CscMatrix::new_from_triplets(n + 1 + m, m, frows, fcols, fvals);
+                let mut fcones = vec![SupportedConeT::ZeroConeT(n + 1)];
+                fcones.extend(cones.iter().cloned());
+                // The weight of a constraint: z_i (nonnegative row), z_0 (second-order cone,
+                // which bounds |z|), or the trace (PSD block).
+                let mut fq = vec![0.0; m];
+                for ((c, _), &(start, len)) in self.constraints.iter().zip(&spans) {
+                    match c {
+                        Constraint::NonNeg(_) | Constraint::Soc(_) => fq[start] = 1.0,
+                        Constraint::Psd(dim, _) => {
+                            let mut k = start;
+                            for j in 0..*dim {
+                                k += j;
+                                fq[k] = 1.0;
+                                k += 1;
+                            }
+                            debug_assert_eq!(k, start + len);
+                        }
+                    }
+                }
+                let (fstatus, z, _) = run(m, &fq, &fa, &fb, &fcones)?;
+                if !matches!(fstatus, SolverStatus::Solved | SolverStatus::AlmostSolved) {
+                    return Err(GainError::Solver(format!(
+                        "infeasible, but the certificate program stopped with status {fstatus:?}"
+                    )));
+                }
+                let raw: Vec<f64> = self
+                    .constraints
                     .iter()
-                    .map(|&(s, len)| sol.z[s..s + len].iter().map(|v| v * v).sum::<f64>().sqrt())
+                    .zip(&spans)
+                    .map(|(_, &(start, len))| (start..start + len).map(|k| fq[k] * z[k]).sum())
                     .collect();
                 let max = raw.iter().copied().fold(0.0, f64::max);
-                let btz: f64 = b.iter().zip(&sol.z).map(|(bi, zi)| bi * zi).sum();
                 if max <= 0.0 {
                     return Err(GainError::Solver("empty infeasibility certificate".into()));
                 }
+                // b^T z = -1, so with the weights divided by max the sum reads 0 <= -1/max.
                 Ok(Outcome::Infeasible {
                     weights: raw.iter().map(|w| w / max).collect(),
-                    gap: -btz / max,
+                    gap: 1.0 / max,
                 })
             }
             other => Err(GainError::Solver(format!("clarabel stopped with status {other:?}"))),
         }
     }
+}
+
+/// One clarabel solve of `min q.x  s.t.  A x + s = b, s in cones`: status, x and objective.
+fn run(
+    n: usize,
+    q: &[f64],
+    a: &CscMatrix<f64>,
+    b: &[f64],
+    cones: &[SupportedConeT<f64>],
+) -> Result<(SolverStatus, Vec<f64>, f64), GainError> {
+    let p = CscMatrix::zeros((n, n));
+    let settings = DefaultSettingsBuilder::default()
+        .verbose(false)
+        .build()
+        .map_err(|e| GainError::Solver(format!("settings: {e:?}")))?;
+    let mut solver = DefaultSolver::new(&p, q, a, b, cones, settings)
+        .map_err(|e| GainError::Solver(format!("setup: {e}")))?;
+    solver.solve();
+    let sol = &solver.solution;
+    Ok((sol.status, sol.x.clone(), sol.obj_val))
 }
