@@ -19,6 +19,8 @@ enum Command {
     Generate(cmd::generate::Args),
     /// Evaluate every generated function of the built-in model at a state and input.
     Eval(cmd::eval::Args),
+    /// Gain-feasibility queries: admissible gains for the stability proof, and the best.
+    Gains(cmd::gains::Args),
 }
 
 /// Exit code of a command that failed: bad input, or a result that does not hold.
@@ -29,6 +31,7 @@ fn main() -> ExitCode {
     let result = match cli.command {
         Command::Generate(args) => cmd::generate::run(args),
         Command::Eval(args) => cmd::eval::run(args),
+        Command::Gains(args) => cmd::gains::run(args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

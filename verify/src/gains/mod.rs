@@ -43,7 +43,8 @@ pub enum GainError {
 }
 
 impl GainError {
-    pub(crate) fn field(field: &str, message: impl Into<String>) -> Self {
+    /// An error in `field` (a dotted TOML path or a flag).
+    pub fn field(field: &str, message: impl Into<String>) -> Self {
         GainError::Field {
             field: field.to_string(),
             message: message.into(),
