@@ -141,10 +141,18 @@ fn list_flag<const N: usize>(flag: &str, text: &str) -> Result<[f64; N], GainErr
         .split(',')
         .map(|s| s.trim().parse::<f64>())
         .collect::<Result<_, _>>()
-        .map_err(|_| GainError::field(&format!("--{flag}"), format!("not a list of numbers: {text:?}")))?;
-    values
-        .try_into()
-        .map_err(|_| GainError::field(&format!("--{flag}"), format!("expected {N} comma-separated numbers")))
+        .map_err(|_| {
+            GainError::field(
+                &format!("--{flag}"),
+                format!("not a list of numbers: {text:?}"),
+            )
+        })?;
+    values.try_into().map_err(|_| {
+        GainError::field(
+            &format!("--{flag}"),
+            format!("expected {N} comma-separated numbers"),
+        )
+    })
 }
 
 fn choice<T: serde::de::DeserializeOwned>(flag: &str, text: &str) -> Result<T, GainError> {
@@ -163,7 +171,9 @@ fn apply_flags(raw: &mut RawQuery, a: &Args) -> Result<(), GainError> {
         raw.alpha0_min = a.alpha0_min;
     }
     if let Some(t) = a.sample_time {
-        raw.controller.get_or_insert_with(RawController::default).sample_time = Some(t);
+        raw.controller
+            .get_or_insert_with(RawController::default)
+            .sample_time = Some(t);
     }
     let g = raw.gains.get_or_insert_with(RawGains::default);
     for (flag, value, slot) in [
@@ -251,27 +261,51 @@ fn print_outcome(outcome: &GainOutcome) {
                 );
             }
             println!("  effort = {}", num(a.effort));
+            if !a.limited_by.is_empty() {
+                println!("  the optimum is limited by: {}", a.limited_by.join(", "));
+            }
             print_check(&a.check);
         }
     }
 }
 
-fn print_check(c: &GainCheck) {
-    let cert = match c.certificate {
+fn certificate_name(c: Certificate) -> &'static str {
+    match c {
         Certificate::Paper => "paper's conditions",
         Certificate::CrossTerms => "cross-term certificate",
         Certificate::Lmi => "cross-term LMI",
+    }
+}
+
+fn print_check(c: &GainCheck) {
+    let cert = certificate_name(c.certificate);
+    let verdict = if c.admissible {
+        "admissible"
+    } else {
+        "NOT admissible"
     };
-    let verdict = if c.admissible { "admissible" } else { "NOT admissible" };
-    println!("{cert}: {verdict}, alpha0 = {} 1/s, binding: {}", num(c.alpha0), c.binding);
+    println!(
+        "{cert}: {verdict}, alpha0 = {} 1/s, binding: {}",
+        num(c.alpha0),
+        c.binding
+    );
     if let Some(m) = c.alpha0_min {
         println!("  required alpha0 >= {}", num(m));
     }
     if let (Some(rho), Some(bound)) = (c.rho, c.ultimate_bound) {
-        println!("  rho = {}, ultimate bound sqrt(rho/alpha0) = {}", num(rho), num(bound));
+        println!(
+            "  rho = {}, ultimate bound sqrt(rho/alpha0) = {}",
+            num(rho),
+            num(bound)
+        );
     }
     for s in &c.conditions {
-        println!("  {:<72} rate {:>12}  slack {:>12}", s.name, num(s.rate), num(s.slack));
+        println!(
+            "  {:<72} rate {:>12}  slack {:>12}",
+            s.name,
+            num(s.rate),
+            num(s.slack)
+        );
     }
 }
 
@@ -293,7 +327,11 @@ fn check_mode(text: &str, json: bool) -> Result<i32, GainError> {
     } else {
         checks.iter().for_each(print_check);
     }
-    Ok(if checks.iter().any(|c| c.admissible) { FEASIBLE } else { INFEASIBLE })
+    Ok(if checks.iter().any(|c| c.admissible) {
+        FEASIBLE
+    } else {
+        INFEASIBLE
+    })
 }
 
 /// A partial gain set: which values of the missing `tau_i`, `eta_i` make it admissible.
@@ -333,8 +371,8 @@ fn region_mode(file: &CheckFile, certs: &[Certificate], json: bool) -> Result<i3
     } else {
         for r in &regions {
             println!(
-                "{:?}: with the given gains alpha0 can reach {} 1/s (tau at the floor {} s)",
-                r.certificate,
+                "{}: with the given gains alpha0 can reach {} 1/s (tau at the floor {} s)",
+                certificate_name(r.certificate),
                 num(r.alpha0_max),
                 num(file.tau_floor)
             );
@@ -343,7 +381,9 @@ fn region_mode(file: &CheckFile, certs: &[Certificate], json: bool) -> Result<i3
                 for (i, name) in ["tau2", "tau3"].iter().enumerate() {
                     if r.missing.iter().any(|m| m == name) {
                         match row.tau_max {
-                            Some(t) if row.alpha0 == 0.0 => parts.push(format!("{name} < {}", num(t[i]))),
+                            Some(t) if row.alpha0 == 0.0 => {
+                                parts.push(format!("{name} < {}", num(t[i])))
+                            }
                             Some(t) => parts.push(format!("{name} <= {}", num(t[i]))),
                             None => parts.push(format!("no {name}")),
                         }

@@ -1,5 +1,5 @@
 //! One module per subcommand.
 
 pub mod eval;
-pub mod generate;
 pub mod gains;
+pub mod generate;

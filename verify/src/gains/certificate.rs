@@ -59,7 +59,10 @@ pub(crate) fn explain(program: &Program, weights: &[f64], gap: f64) -> Infeasibi
     let explanation = if conditions.is_empty() {
         format!("{} {verb}.", join(&bounds))
     } else if bounds.is_empty() {
-        format!("the stability conditions {} contradict each other.", join(&conditions))
+        format!(
+            "the stability conditions {} contradict each other.",
+            join(&conditions)
+        )
     } else {
         format!("{} {verb}, since {}.", join(&bounds), join(&conditions))
     };

@@ -28,7 +28,13 @@ pub struct GainSet {
 
 impl GainSet {
     /// A gain set with scalar gains and `Gamma_i = gamma_i I`.
-    pub fn scalar(k: [f64; 3], tau: [f64; 2], eta: [f64; 3], eps: [f64; 3], gamma: [f64; 3]) -> Self {
+    pub fn scalar(
+        k: [f64; 3],
+        tau: [f64; 2],
+        eta: [f64; 3],
+        eps: [f64; 3],
+        gamma: [f64; 3],
+    ) -> Self {
         GainSet {
             k: k.map(|v| DMatrix::from_element(1, 1, v)),
             tau,
@@ -113,16 +119,24 @@ pub fn rates(gains: &GainSet, certificate: Certificate) -> Vec<(String, f64)> {
             out.push(("k1 >= 2 + alpha0".to_string(), kmin[0] - 2.0));
             out.push(("k2 >= 2.25 + alpha0".to_string(), kmin[1] - 2.25));
             out.push(("k3 >= 0.25 + alpha0".to_string(), kmin[2] - 0.25));
-            out.push(("1/tau2 >= 1.25 + alpha0".to_string(), 1.0 / gains.tau[0] - 1.25));
-            out.push(("1/tau3 >= 1.25 + alpha0".to_string(), 1.0 / gains.tau[1] - 1.25));
+            out.push((
+                "1/tau2 >= 1.25 + alpha0".to_string(),
+                1.0 / gains.tau[0] - 1.25,
+            ));
+            out.push((
+                "1/tau3 >= 1.25 + alpha0".to_string(),
+                1.0 / gains.tau[1] - 1.25,
+            ));
         }
         Certificate::CrossTerms | Certificate::Lmi => {
             out.push((
-                "(w1, y2) block: [[k1 - alpha0, -1/2], [-1/2, 1/tau2 - 1 - alpha0]] >= 0".to_string(),
+                "(w1, y2) block: [[k1 - alpha0, -1/2], [-1/2, 1/tau2 - 1 - alpha0]] >= 0"
+                    .to_string(),
                 lambda_min(&filter_block(&gains.k[0], gains.tau[0])),
             ));
             out.push((
-                "(w2, y3) block: [[k2 - alpha0, -1/2], [-1/2, 1/tau3 - 1 - alpha0]] >= 0".to_string(),
+                "(w2, y3) block: [[k2 - alpha0, -1/2], [-1/2, 1/tau3 - 1 - alpha0]] >= 0"
+                    .to_string(),
                 lambda_min(&filter_block(&gains.k[1], gains.tau[1])),
             ));
             out.push(("k3 >= alpha0".to_string(), kmin[2]));
@@ -145,11 +159,12 @@ pub fn check(
     estimates: Option<&Estimates>,
 ) -> GainCheck {
     let rates = rates(gains, certificate);
-    let (binding, alpha0) = rates
-        .iter()
-        .fold((String::new(), f64::INFINITY), |(bn, br), (n, r)| {
-            if *r < br { (n.clone(), *r) } else { (bn, br) }
-        });
+    let (binding, alpha0) =
+        rates
+            .iter()
+            .fold((String::new(), f64::INFINITY), |(bn, br), (n, r)| {
+                if *r < br { (n.clone(), *r) } else { (bn, br) }
+            });
     let conditions = rates
         .into_iter()
         .map(|(name, rate)| ConditionStatus {
@@ -192,12 +207,18 @@ pub struct RegionRow {
 ///
 /// With matrix gains `k` is `lambda_min(sym K)` (the Schur complement of the block).
 /// `eta_i >= 2 alpha0 / lambda_min(Gamma_i)` in both.
-pub fn region(k: &[DMatrix<f64>; 3], gamma: &[DMatrix<f64>; 3], certificate: Certificate, alpha0: f64) -> RegionRow {
+pub fn region(
+    k: &[DMatrix<f64>; 3],
+    gamma: &[DMatrix<f64>; 3],
+    certificate: Certificate,
+    alpha0: f64,
+) -> RegionRow {
     let kmin: Vec<f64> = k.iter().map(lambda_min).collect();
     let eta_min = [0, 1, 2].map(|i| 2.0 * alpha0 / lambda_min(&gamma[i]));
     let tau_max = match certificate {
         Certificate::Paper => {
-            let ok = kmin[0] - 2.0 >= alpha0 && kmin[1] - 2.25 >= alpha0 && kmin[2] - 0.25 >= alpha0;
+            let ok =
+                kmin[0] - 2.0 >= alpha0 && kmin[1] - 2.25 >= alpha0 && kmin[2] - 0.25 >= alpha0;
             ok.then(|| [1.0 / (1.25 + alpha0); 2])
         }
         Certificate::CrossTerms | Certificate::Lmi => {
@@ -300,7 +321,10 @@ fn matrix(field: &str, v: &toml::Value, max_dim: Option<usize>) -> Result<DMatri
                 if row.len() != n {
                     return Err(GainError::field(
                         field,
-                        format!("matrix must be square: row {r} has {} entries, expected {n}", row.len()),
+                        format!(
+                            "matrix must be square: row {r} has {} entries, expected {n}",
+                            row.len()
+                        ),
                     ));
                 }
                 for (c, x) in row.iter().enumerate() {
@@ -342,20 +366,31 @@ fn matrix(field: &str, v: &toml::Value, max_dim: Option<usize>) -> Result<DMatri
     {
         return Err(GainError::field(
             field,
-            format!("must be a number or a {max}x{max} matrix (got {}x{})", m.nrows(), m.ncols()),
+            format!(
+                "must be a number or a {max}x{max} matrix (got {}x{})",
+                m.nrows(),
+                m.ncols()
+            ),
         ));
     }
     Ok(m)
 }
 
-fn optional_positive(field: &str, v: Option<f64>, missing: &mut Vec<String>) -> Result<f64, GainError> {
+fn optional_positive(
+    field: &str,
+    v: Option<f64>,
+    missing: &mut Vec<String>,
+) -> Result<f64, GainError> {
     match v {
         None => {
             missing.push(field.to_string());
             Ok(f64::NAN)
         }
         Some(x) if x.is_finite() && x > 0.0 => Ok(x),
-        Some(x) => Err(GainError::field(field, format!("must be a positive number (got {x})"))),
+        Some(x) => Err(GainError::field(
+            field,
+            format!("must be a positive number (got {x})"),
+        )),
     }
 }
 
@@ -371,7 +406,10 @@ impl CheckFile {
         ];
         for (i, ki) in k.iter().enumerate() {
             if ki.nrows() == 1 && ki[(0, 0)] < 0.0 {
-                return Err(GainError::field(&format!("k{}", i + 1), "gain must not be negative"));
+                return Err(GainError::field(
+                    &format!("k{}", i + 1),
+                    "gain must not be negative",
+                ));
             }
         }
         let tau = [
@@ -381,7 +419,11 @@ impl CheckFile {
         let nets = [raw.network1, raw.network2, raw.network3];
         let mut eta = [0.0; 3];
         let mut eps = [0.0; 3];
-        let mut gamma = [DMatrix::zeros(1, 1), DMatrix::zeros(1, 1), DMatrix::zeros(1, 1)];
+        let mut gamma = [
+            DMatrix::zeros(1, 1),
+            DMatrix::zeros(1, 1),
+            DMatrix::zeros(1, 1),
+        ];
         for (i, n) in nets.iter().enumerate() {
             let name = format!("network{}", i + 1);
             eta[i] = optional_positive(&format!("{name}.eta"), n.eta, &mut missing)?;
@@ -389,7 +431,10 @@ impl CheckFile {
                 None => 0.0,
                 Some(x) if x.is_finite() && x >= 0.0 => x,
                 Some(x) => {
-                    return Err(GainError::field(&format!("{name}.eps"), format!("must not be negative (got {x})")));
+                    return Err(GainError::field(
+                        &format!("{name}.eps"),
+                        format!("must not be negative (got {x})"),
+                    ));
                 }
             };
             gamma[i] = matrix(&format!("{name}.gamma"), &n.gamma, None)?;
@@ -406,7 +451,10 @@ impl CheckFile {
         if let Some(m) = raw.alpha0_min
             && !(m.is_finite() && m > 0.0)
         {
-            return Err(GainError::field("alpha0_min", format!("must be a positive number (got {m})")));
+            return Err(GainError::field(
+                "alpha0_min",
+                format!("must be a positive number (got {m})"),
+            ));
         }
         let sample_time = raw.sample_time.unwrap_or(0.001);
         let tau_min_samples = raw.tau_min_samples.unwrap_or(10.0);
@@ -414,7 +462,10 @@ impl CheckFile {
             return Err(GainError::field("sample_time", "must be a positive number"));
         }
         if !(tau_min_samples > 0.0 && tau_min_samples.is_finite()) {
-            return Err(GainError::field("tau_min_samples", "must be a positive number"));
+            return Err(GainError::field(
+                "tau_min_samples",
+                "must be a positive number",
+            ));
         }
         let tau_floor = sample_time * tau_min_samples;
         for (i, t) in tau.iter().enumerate() {
@@ -426,7 +477,13 @@ impl CheckFile {
             }
         }
         Ok(CheckFile {
-            gains: GainSet { k, tau, eta, eps, gamma },
+            gains: GainSet {
+                k,
+                tau,
+                eta,
+                eps,
+                gamma,
+            },
             missing,
             alpha0_min: raw.alpha0_min,
             certificate: raw.certificate,

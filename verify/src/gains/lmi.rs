@@ -25,7 +25,13 @@ enum Block {
     Y(usize),
 }
 
-const BLOCKS: [Block; 5] = [Block::W(0), Block::Y(0), Block::W(1), Block::Y(1), Block::W(2)];
+const BLOCKS: [Block; 5] = [
+    Block::W(0),
+    Block::Y(0),
+    Block::W(1),
+    Block::Y(1),
+    Block::W(2),
+];
 
 /// Entry `(r, c)` of `Q - (alpha0 + margin) I`, with `r, c` in `0..10`.
 fn entry(r: usize, c: usize, margin: f64) -> Affine {
@@ -40,9 +46,9 @@ fn entry(r: usize, c: usize, margin: f64) -> Affine {
                 Affine::var(Var::KOff(i))
             }
         }
-        (Block::Y(i), Block::Y(j)) if i == j && cr == cc => {
-            Affine::var(Var::Bandwidth(i)).plus(-1.0, a).add(-1.0 - margin)
-        }
+        (Block::Y(i), Block::Y(j)) if i == j && cr == cc => Affine::var(Var::Bandwidth(i))
+            .plus(-1.0, a)
+            .add(-1.0 - margin),
         // The filter coupling |w_i||y_{i+1}|: w_i^T y_{i+1} appears once in L', so -1/2 here.
         (Block::W(i), Block::Y(j)) | (Block::Y(j), Block::W(i)) if i == j && cr == cc => {
             Affine::constant(-0.5)

@@ -46,6 +46,9 @@ pub struct GainAnswer {
     pub eps: [f64; 3],
     /// `Gamma_i = gamma_i I`.
     pub gamma: [f64; 3],
+    /// The constraints that limit the optimum (a non-zero dual weight at stage 1): loosening
+    /// any of them would improve the objective.
+    pub limited_by: Vec<String>,
     /// The effort of the answer with the query's weights.
     pub effort: f64,
     /// The check of the answer: the certified `alpha0`, the ultimate bound, every slack.
@@ -87,7 +90,9 @@ fn fmt(x: f64) -> String {
 /// The gain `k_i` as the program sees it (the mean diagonal entry for matrix gains).
 fn k_mean(q: &GainQuery, i: usize) -> Affine {
     if q.certificate == Certificate::Lmi {
-        Affine::constant(0.0).plus(0.5, Var::KDiag(i, 0)).plus(0.5, Var::KDiag(i, 1))
+        Affine::constant(0.0)
+            .plus(0.5, Var::KDiag(i, 0))
+            .plus(0.5, Var::KDiag(i, 1))
     } else {
         Affine::var(Var::K(i))
     }
@@ -120,15 +125,23 @@ fn rho(q: &GainQuery) -> Affine {
     };
     let mut r = Affine::constant(est.b.iter().map(|b| 0.25 * b * b).sum::<f64>());
     for i in 0..3 {
-        r = r.add(q.networks[i].eps.lo).plus(0.5 * est.w_star[i] * est.w_star[i], Var::Eta(i));
+        r = r
+            .add(q.networks[i].eps.lo)
+            .plus(0.5 * est.w_star[i] * est.w_star[i], Var::Eta(i));
     }
     r
 }
 
 /// `lo <= v <= hi` as two labelled rows.
 fn bounds(p: &mut Program, v: Var, lo: f64, hi: f64, name: &str) {
-    p.nonneg(Affine::var(v).add(-lo), Label::new(Role::Bound, format!("{name} >= {}", fmt(lo))));
-    p.nonneg(Affine::constant(hi).plus(-1.0, v), Label::new(Role::Bound, format!("{name} <= {}", fmt(hi))));
+    p.nonneg(
+        Affine::var(v).add(-lo),
+        Label::new(Role::Bound, format!("{name} >= {}", fmt(lo))),
+    );
+    p.nonneg(
+        Affine::constant(hi).plus(-1.0, v),
+        Label::new(Role::Bound, format!("{name} <= {}", fmt(hi))),
+    );
 }
 
 /// The feasible set of the query, with each stability condition tightened by `margin`.
@@ -139,7 +152,13 @@ pub(crate) fn feasible_set(q: &GainQuery, margin: f64) -> Program {
         let r = q.k[i];
         if q.certificate == Certificate::Lmi {
             for c in 0..2 {
-                bounds(&mut p, Var::KDiag(i, c), r.lo, r.hi, &format!("{name}[{c}][{c}]"));
+                bounds(
+                    &mut p,
+                    Var::KDiag(i, c),
+                    r.lo,
+                    r.hi,
+                    &format!("{name}[{c}][{c}]"),
+                );
             }
             let o = q.k_offdiag[i];
             bounds(&mut p, Var::KOff(i), o.lo, o.hi, &format!("{name}[0][1]"));
@@ -178,20 +197,32 @@ pub(crate) fn feasible_set(q: &GainQuery, margin: f64) -> Program {
         bounds(&mut p, eta, n.eta.lo, n.eta.hi, &format!("eta{}", i + 1));
         p.nonneg(
             Affine::var(leak).plus(-n.gamma.lo, eta),
-            Label::new(Role::Bound, format!("gamma{} >= {}", i + 1, fmt(n.gamma.lo))),
+            Label::new(
+                Role::Bound,
+                format!("gamma{} >= {}", i + 1, fmt(n.gamma.lo)),
+            ),
         );
         p.nonneg(
             Affine::constant(0.0).plus(n.gamma.hi, eta).plus(-1.0, leak),
-            Label::new(Role::Bound, format!("gamma{} <= {}", i + 1, fmt(n.gamma.hi))),
+            Label::new(
+                Role::Bound,
+                format!("gamma{} <= {}", i + 1, fmt(n.gamma.hi)),
+            ),
         );
         p.nonneg(
             Affine::var(leak).plus(-2.0, Var::Alpha0).add(-2.0 * margin),
-            Label::new(Role::Condition, format!("eta{n} gamma{n} >= 2 alpha0", n = i + 1)),
+            Label::new(
+                Role::Condition,
+                format!("eta{n} gamma{n} >= 2 alpha0", n = i + 1),
+            ),
         );
     }
     p.nonneg(
         Affine::var(Var::Alpha0).add(-q.alpha0_min),
-        Label::new(Role::Requirement, format!("alpha0 >= {}", fmt(q.alpha0_min))),
+        Label::new(
+            Role::Requirement,
+            format!("alpha0 >= {}", fmt(q.alpha0_min)),
+        ),
     );
     let a = Var::Alpha0;
     match q.certificate {
@@ -199,12 +230,17 @@ pub(crate) fn feasible_set(q: &GainQuery, margin: f64) -> Program {
             for (i, c) in [2.0, 2.25, 0.25].iter().enumerate() {
                 p.nonneg(
                     Affine::var(Var::K(i)).add(-c - margin).plus(-1.0, a),
-                    Label::new(Role::Condition, format!("k{} >= {} + alpha0", i + 1, fmt(*c))),
+                    Label::new(
+                        Role::Condition,
+                        format!("k{} >= {} + alpha0", i + 1, fmt(*c)),
+                    ),
                 );
             }
             for i in 0..2 {
                 p.nonneg(
-                    Affine::var(Var::Bandwidth(i)).add(-1.25 - margin).plus(-1.0, a),
+                    Affine::var(Var::Bandwidth(i))
+                        .add(-1.25 - margin)
+                        .plus(-1.0, a),
                     Label::new(Role::Condition, format!("1/tau{} >= 1.25 + alpha0", i + 2)),
                 );
             }
@@ -247,26 +283,56 @@ pub fn solve(q: &GainQuery) -> Result<GainOutcome, GainError> {
     let mut stage1 = feasible_set(q, 0.0);
     // The alpha0 of the stage-1 optimum, where the objective does not give it directly.
     let mut alpha0_opt = q.alpha0_min;
+    let mut limited_by = Vec::new();
+    let mut limits = |p: &Program, duals: &[f64]| {
+        let max = duals.iter().copied().fold(0.0, f64::max);
+        limited_by = p
+            .constraints
+            .iter()
+            .zip(duals)
+            .filter(|(_, d)| **d > 1e-6 * max)
+            .map(|((_, l), _)| l.text.clone())
+            .collect();
+    };
     let optimum = match q.objective {
         Objective::MaxAlpha0 => {
             stage1.objective = Affine::constant(0.0).plus(-1.0, Var::Alpha0);
             match stage1.solve()? {
-                Outcome::Optimal { objective, .. } => -objective,
-                Outcome::Infeasible { weights, gap } => return Ok(explain_outcome(&stage1, &weights, gap)),
+                Outcome::Optimal {
+                    objective, duals, ..
+                } => {
+                    limits(&stage1, &duals);
+                    -objective
+                }
+                Outcome::Infeasible { weights, gap } => {
+                    return Ok(explain_outcome(&stage1, &weights, gap));
+                }
             }
         }
         Objective::MinEffort => {
             stage1.objective = effort(q);
             match stage1.solve()? {
-                Outcome::Optimal { objective, .. } => objective,
-                Outcome::Infeasible { weights, gap } => return Ok(explain_outcome(&stage1, &weights, gap)),
+                Outcome::Optimal {
+                    objective, duals, ..
+                } => {
+                    limits(&stage1, &duals);
+                    objective
+                }
+                Outcome::Infeasible { weights, gap } => {
+                    return Ok(explain_outcome(&stage1, &weights, gap));
+                }
             }
         }
         Objective::MinBound => {
             stage1.objective = rho(q);
             let cc = stage1.homogenised();
             match cc.solve()? {
-                Outcome::Optimal { objective, x } => {
+                Outcome::Optimal {
+                    objective,
+                    x,
+                    duals,
+                } => {
+                    limits(&cc, &duals);
                     if let Some((_, t)) = x.iter().find(|(v, _)| *v == Var::Scale) {
                         alpha0_opt = alpha0_opt.max(1.0 / t);
                     }
@@ -277,7 +343,9 @@ pub fn solve(q: &GainQuery) -> Result<GainOutcome, GainError> {
                     let mut plain = feasible_set(q, 0.0);
                     plain.objective = Affine::constant(0.0);
                     return match plain.solve()? {
-                        Outcome::Infeasible { weights, gap } => Ok(explain_outcome(&plain, &weights, gap)),
+                        Outcome::Infeasible { weights, gap } => {
+                            Ok(explain_outcome(&plain, &weights, gap))
+                        }
                         Outcome::Optimal { .. } => Err(GainError::Solver(
                             "the Charnes-Cooper program is infeasible but the query is not".into(),
                         )),
@@ -294,7 +362,13 @@ pub fn solve(q: &GainQuery) -> Result<GainOutcome, GainError> {
             Affine::var(Var::Alpha0).add(-(optimum - slack))
         }
         Objective::MinEffort => {
-            let weights: f64 = q.effort.k.iter().chain(&q.effort.bandwidth).chain(&q.effort.leakage).sum();
+            let weights: f64 = q
+                .effort
+                .k
+                .iter()
+                .chain(&q.effort.bandwidth)
+                .chain(&q.effort.leakage)
+                .sum();
             let slack = 1e-7 * optimum.abs().max(1.0) + 4.0 * MARGIN * weights;
             scaled(&effort(q), -1.0).add(optimum + slack)
         }
@@ -322,11 +396,15 @@ pub fn solve(q: &GainQuery) -> Result<GainOutcome, GainError> {
             };
             match stage1.solve()? {
                 Outcome::Optimal { x, .. } => x,
-                Outcome::Infeasible { .. } => return Err(GainError::Solver("stage 1 became infeasible".into())),
+                Outcome::Infeasible { .. } => {
+                    return Err(GainError::Solver("stage 1 became infeasible".into()));
+                }
             }
         }
     };
-    Ok(GainOutcome::Feasible(Box::new(answer(q, optimum, &x))))
+    let mut a = answer(q, optimum, &x);
+    a.limited_by = limited_by;
+    Ok(GainOutcome::Feasible(Box::new(a)))
 }
 
 fn explain_outcome(p: &Program, weights: &[f64], gap: f64) -> GainOutcome {
@@ -338,7 +416,10 @@ fn answer(q: &GainQuery, optimum: f64, x: &[(Var, f64)]) -> GainAnswer {
     let k = [0, 1, 2].map(|i| {
         if q.certificate == Certificate::Lmi {
             let off = val(Var::KOff(i));
-            vec![vec![val(Var::KDiag(i, 0)), off], vec![off, val(Var::KDiag(i, 1))]]
+            vec![
+                vec![val(Var::KDiag(i, 0)), off],
+                vec![off, val(Var::KDiag(i, 1))],
+            ]
         } else {
             vec![vec![val(Var::K(i))]]
         }
@@ -358,7 +439,12 @@ fn answer(q: &GainQuery, optimum: f64, x: &[(Var, f64)]) -> GainAnswer {
         eps,
         gamma: gamma.map(|g| nalgebra::DMatrix::from_element(1, 1, g)),
     };
-    let check = conditions::check(&gains, q.certificate, Some(q.alpha0_min), q.estimates.as_ref());
+    let check = conditions::check(
+        &gains,
+        q.certificate,
+        Some(q.alpha0_min),
+        q.estimates.as_ref(),
+    );
     GainAnswer {
         objective: q.objective,
         certificate: q.certificate,
@@ -368,6 +454,7 @@ fn answer(q: &GainQuery, optimum: f64, x: &[(Var, f64)]) -> GainAnswer {
         eta,
         eps,
         gamma,
+        limited_by: Vec::new(),
         effort: effort_value,
         check,
     }

@@ -144,8 +144,13 @@ pub(crate) struct Program {
 /// A solved program.
 #[derive(Clone, Debug, PartialEq)]
 pub(crate) enum Outcome {
-    /// An optimal point: variable values and the objective.
-    Optimal { x: Vec<(Var, f64)>, objective: f64 },
+    /// An optimal point: variable values, the objective, and each constraint's dual weight
+    /// (the objective's sensitivity to loosening it; zero for constraints that do not limit it).
+    Optimal {
+        x: Vec<(Var, f64)>,
+        objective: f64,
+        duals: Vec<f64>,
+    },
     /// Primal infeasible: each constraint's weight in the certificate (max normalised to 1)
     /// and the certificate's gap (the weighted sum of the constraints reads `0 <= -gap`).
     Infeasible { weights: Vec<f64>, gap: f64 },
@@ -197,7 +202,10 @@ impl Program {
                 .collect(),
             objective: self.objective.homogenised(),
         };
-        out.nonneg(Affine::var(Var::Scale), Label::new(Role::Identity, "t = 1/alpha0 >= 0"));
+        out.nonneg(
+            Affine::var(Var::Scale),
+            Label::new(Role::Identity, "t = 1/alpha0 >= 0"),
+        );
         out
     }
 
@@ -206,7 +214,8 @@ impl Program {
         let vars = self.variables();
         let n = vars.len();
         let col = |v: &Var| vars.iter().position(|w| w == v).unwrap_or(0);
-        let (mut rows, mut cols, mut vals, mut b) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
+        let (mut rows, mut cols, mut vals, mut b) =
+            (Vec::new(), Vec::new(), Vec::new(), Vec::new());
         let mut row_of = |e: &Affine, b: &mut Vec<f64>, scale: f64| {
             let r = b.len();
             b.push(scale * e.constant);
@@ -245,7 +254,11 @@ impl Program {
                     let start = b.len();
                     for j in 0..*dim {
                         for r in 0..=j {
-                            let s = if r == j { 1.0 } else { std::f64::consts::SQRT_2 };
+                            let s = if r == j {
+                                1.0
+                            } else {
+                                std::f64::consts::SQRT_2
+                            };
                             row_of(&es[r * dim + j], &mut b, s);
                         }
                     }
@@ -263,11 +276,18 @@ impl Program {
             q[col(v)] += coef;
         }
         let a = CscMatrix::new_from_triplets(m, n, rows.clone(), cols.clone(), vals.clone());
-        let (status, x, obj) = run(n, &q, &a, &b, &cones)?;
+        let (status, x, z, obj) = run(n, &q, &a, &b, &cones)?;
+        let block_norms = |z: &[f64]| -> Vec<f64> {
+            spans
+                .iter()
+                .map(|&(s, len)| z[s..s + len].iter().map(|v| v * v).sum::<f64>().sqrt())
+                .collect()
+        };
         match status {
             SolverStatus::Solved | SolverStatus::AlmostSolved => Ok(Outcome::Optimal {
                 x: vars.iter().copied().zip(x).collect(),
                 objective: obj + self.objective.constant,
+                duals: block_norms(&z),
             }),
             SolverStatus::PrimalInfeasible | SolverStatus::AlmostPrimalInfeasible => {
                 // Clarabel's certificate is valid but spread over many rows. The sparsest
@@ -310,7 +330,7 @@ impl Program {
                         }
                     }
                 }
-                let (fstatus, z, _) = run(m, &fq, &fa, &fb, &fcones)?;
+                let (fstatus, z, _, _) = run(m, &fq, &fa, &fb, &fcones)?;
                 if !matches!(fstatus, SolverStatus::Solved | SolverStatus::AlmostSolved) {
                     return Err(GainError::Solver(format!(
                         "infeasible, but the certificate program stopped with status {fstatus:?}"
@@ -332,19 +352,21 @@ impl Program {
                     gap: 1.0 / max,
                 })
             }
-            other => Err(GainError::Solver(format!("clarabel stopped with status {other:?}"))),
+            other => Err(GainError::Solver(format!(
+                "clarabel stopped with status {other:?}"
+            ))),
         }
     }
 }
 
-/// One clarabel solve of `min q.x  s.t.  A x + s = b, s in cones`: status, x and objective.
+/// One clarabel solve of `min q.x  s.t.  A x + s = b, s in cones`: status, x, z, objective.
 fn run(
     n: usize,
     q: &[f64],
     a: &CscMatrix<f64>,
     b: &[f64],
     cones: &[SupportedConeT<f64>],
-) -> Result<(SolverStatus, Vec<f64>, f64), GainError> {
+) -> Result<(SolverStatus, Vec<f64>, Vec<f64>, f64), GainError> {
     let p = CscMatrix::zeros((n, n));
     let settings = DefaultSettingsBuilder::default()
         .verbose(false)
@@ -354,5 +376,5 @@ fn run(
         .map_err(|e| GainError::Solver(format!("setup: {e}")))?;
     solver.solve();
     let sol = &solver.solution;
-    Ok((sol.status, sol.x.clone(), sol.obj_val))
+    Ok((sol.status, sol.x.clone(), sol.z.clone(), sol.obj_val))
 }

@@ -38,7 +38,10 @@ impl Range {
         if self.lo < 0.0 || self.hi < 0.0 {
             return Err(GainError::field(
                 field,
-                format!("bounds must not be negative (got [{}, {}])", self.lo, self.hi),
+                format!(
+                    "bounds must not be negative (got [{}, {}])",
+                    self.lo, self.hi
+                ),
             ));
         }
         if self.lo > self.hi {
@@ -298,7 +301,10 @@ fn positive(field: &str, v: f64) -> Result<f64, GainError> {
     if v.is_finite() && v > 0.0 {
         Ok(v)
     } else {
-        Err(GainError::field(field, format!("must be a positive number (got {v})")))
+        Err(GainError::field(
+            field,
+            format!("must be a positive number (got {v})"),
+        ))
     }
 }
 
@@ -327,7 +333,9 @@ impl RawQuery {
         )?;
         let tau_min_samples = positive(
             "controller.tau_min_samples",
-            controller.tau_min_samples.unwrap_or(DEFAULT_TAU_MIN_SAMPLES),
+            controller
+                .tau_min_samples
+                .unwrap_or(DEFAULT_TAU_MIN_SAMPLES),
         )?;
         let g = self.gains.unwrap_or_default();
         let k = [
@@ -341,10 +349,7 @@ impl RawQuery {
             g.k2_offdiag.unwrap_or(zero),
             g.k3_offdiag.unwrap_or(zero),
         ];
-        let tau = [
-            g.tau2.unwrap_or(DEFAULT_TAU),
-            g.tau3.unwrap_or(DEFAULT_TAU),
-        ];
+        let tau = [g.tau2.unwrap_or(DEFAULT_TAU), g.tau3.unwrap_or(DEFAULT_TAU)];
         for (i, r) in k.iter().enumerate() {
             r.validate(&format!("gains.k{}", i + 1))?;
         }
