@@ -20,7 +20,7 @@ enum Command {
     /// Evaluate every generated function of the built-in model at a state and input.
     Eval(cmd::eval::Args),
     /// Gain-feasibility queries: admissible gains for the stability proof, and the best.
-    Gains(cmd::gains::Args),
+    Gains(Box<cmd::gains::Args>),
 }
 
 /// Exit code of a command that failed: bad input, or a result that does not hold.
@@ -31,7 +31,7 @@ fn main() -> ExitCode {
     let result = match cli.command {
         Command::Generate(args) => cmd::generate::run(args),
         Command::Eval(args) => cmd::eval::run(args),
-        Command::Gains(args) => cmd::gains::run(args),
+        Command::Gains(args) => cmd::gains::run(*args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
