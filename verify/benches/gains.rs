@@ -2,7 +2,7 @@
 //! (add `--features lmi` for the PSD-cone certificate). Targets: 5 ms median for the LP,
 //! 50 ms for the LMI.
 
-use criterion::{Criterion, criterion_group, criterion_main};
+use criterion::{Criterion, criterion_main};
 use dynsurf_verify::gains::{self, GainQuery};
 use std::hint::black_box;
 
@@ -43,5 +43,9 @@ fn bench(c: &mut Criterion) {
     }
 }
 
-criterion_group!(benches, bench);
-criterion_main!(benches);
+// The macro defines an undocumented `pub fn benches`.
+#[allow(missing_docs)]
+mod group {
+    criterion::criterion_group!(benches, super::bench);
+}
+criterion_main!(group::benches);
