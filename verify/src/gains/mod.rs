@@ -1,8 +1,11 @@
 //! Gain-feasibility queries: which controller gains the stability proof admits, and the best.
 //!
-//! DOCS_PLACEHOLDER
+//! The text below is `docs/gains.md`: the conditions, the derivation of the cross-term
+//! quadratic form, the comparison tables (checked against the code by a test), the file formats.
+#![doc = include_str!("../../../docs/gains.md")]
 
 mod certificate;
+mod compare;
 mod conditions;
 mod lmi;
 mod lp;
@@ -10,6 +13,7 @@ mod program;
 mod query;
 
 pub use certificate::Infeasibility;
+pub use compare::{comparison_tables, largest_alpha0, largest_tau, smallest_gains};
 pub use conditions::{
     CheckFile, ConditionStatus, GainCheck, GainSet, RegionRow, check, rates, region,
     region_alpha0_max,
