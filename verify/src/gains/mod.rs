@@ -7,12 +7,14 @@
 mod certificate;
 mod compare;
 mod conditions;
+mod confirm;
 mod lmi;
 mod lp;
 mod program;
 mod query;
 
 pub use certificate::Infeasibility;
+pub use confirm::{Confirmation, confirm};
 pub use compare::{comparison_tables, largest_alpha0, largest_tau, smallest_gains};
 pub use conditions::{
     CheckFile, ConditionStatus, GainCheck, GainSet, RegionRow, check, rates, region,
