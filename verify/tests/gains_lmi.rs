@@ -1,6 +1,6 @@
 //! The cross-term certificate as one 10x10 LMI (clarabel's PSD cone, feature `lmi`).
 
-use dynsurf_verify::gains::{self, Certificate, GainAnswer, GainOutcome, GainQuery};
+use dynsurf_verify::gains::{self, GainOutcome, GainQuery};
 
 fn solve(text: &str) -> Result<GainOutcome, dynsurf_verify::GainError> {
     gains::solve(&GainQuery::from_toml(text).expect("valid query"))
@@ -19,6 +19,7 @@ fn lmi_needs_the_feature() {
 #[cfg(feature = "lmi")]
 mod with_feature {
     use super::*;
+    use dynsurf_verify::gains::{Certificate, GainAnswer};
 
     const TOL: f64 = 1e-5;
 

@@ -277,83 +277,102 @@ pub(crate) fn feasible_set(q: &GainQuery, margin: f64) -> Program {
     p
 }
 
-/// Answers a query: the optimal admissible gains, or why there are none.
-pub fn solve(q: &GainQuery) -> Result<GainOutcome, GainError> {
-    // Stage 1: the optimal value.
-    let mut stage1 = feasible_set(q, 0.0);
-    // The alpha0 of the stage-1 optimum, where the objective does not give it directly.
-    let mut alpha0_opt = q.alpha0_min;
-    let mut limited_by = Vec::new();
-    let mut limits = |p: &Program, duals: &[f64]| {
-        let max = duals.iter().copied().fold(0.0, f64::max);
-        limited_by = p
-            .constraints
-            .iter()
-            .zip(duals)
-            .filter(|(_, d)| **d > 1e-6 * max)
-            .map(|((_, l), _)| l.text.clone())
-            .collect();
-    };
-    let optimum = match q.objective {
+/// The stage-1 optimum: its value, the point (in the user's variables), and the constraints
+/// with a non-zero dual weight.
+struct StageOne {
+    optimum: f64,
+    x: Vec<(Var, f64)>,
+    limited_by: Vec<String>,
+}
+
+fn limits(p: &Program, duals: &[f64]) -> Vec<String> {
+    let max = duals.iter().copied().fold(0.0, f64::max);
+    p.constraints
+        .iter()
+        .zip(duals)
+        .filter(|(_, d)| **d > 1e-6 * max)
+        .map(|((_, l), _)| l.text.clone())
+        .collect()
+}
+
+fn stage_one(q: &GainQuery) -> Result<Result<StageOne, Infeasibility>, GainError> {
+    let mut p = feasible_set(q, 0.0);
+    let (program, sign) = match q.objective {
         Objective::MaxAlpha0 => {
-            stage1.objective = Affine::constant(0.0).plus(-1.0, Var::Alpha0);
-            match stage1.solve()? {
-                Outcome::Optimal {
-                    objective, duals, ..
-                } => {
-                    limits(&stage1, &duals);
-                    -objective
-                }
-                Outcome::Infeasible { weights, gap } => {
-                    return Ok(explain_outcome(&stage1, &weights, gap));
-                }
-            }
+            p.objective = Affine::constant(0.0).plus(-1.0, Var::Alpha0);
+            (p, -1.0)
         }
         Objective::MinEffort => {
-            stage1.objective = effort(q);
-            match stage1.solve()? {
-                Outcome::Optimal {
-                    objective, duals, ..
-                } => {
-                    limits(&stage1, &duals);
-                    objective
-                }
-                Outcome::Infeasible { weights, gap } => {
-                    return Ok(explain_outcome(&stage1, &weights, gap));
-                }
-            }
+            p.objective = effort(q);
+            (p, 1.0)
         }
         Objective::MinBound => {
-            stage1.objective = rho(q);
-            let cc = stage1.homogenised();
-            match cc.solve()? {
-                Outcome::Optimal {
-                    objective,
-                    x,
-                    duals,
-                } => {
-                    limits(&cc, &duals);
-                    if let Some((_, t)) = x.iter().find(|(v, _)| *v == Var::Scale) {
-                        alpha0_opt = alpha0_opt.max(1.0 / t);
-                    }
-                    objective.max(0.0).sqrt()
-                }
-                Outcome::Infeasible { .. } => {
-                    // Explain from the program in the user's own variables.
-                    let mut plain = feasible_set(q, 0.0);
-                    plain.objective = Affine::constant(0.0);
-                    return match plain.solve()? {
-                        Outcome::Infeasible { weights, gap } => {
-                            Ok(explain_outcome(&plain, &weights, gap))
-                        }
-                        Outcome::Optimal { .. } => Err(GainError::Solver(
-                            "the Charnes-Cooper program is infeasible but the query is not".into(),
-                        )),
-                    };
-                }
-            }
+            p.objective = rho(q);
+            (p.homogenised(), 1.0)
         }
     };
+    match program.solve()? {
+        Outcome::Optimal {
+            x,
+            objective,
+            duals,
+        } => {
+            let limited_by = limits(&program, &duals);
+            if q.objective != Objective::MinBound {
+                return Ok(Ok(StageOne {
+                    optimum: sign * objective,
+                    x,
+                    limited_by,
+                }));
+            }
+            // Back from the Charnes-Cooper variables: x = y / t, alpha0 = 1 / t.
+            let t = x
+                .iter()
+                .find(|(v, _)| *v == Var::Scale)
+                .map_or(f64::NAN, |(_, t)| *t);
+            if t.is_nan() || t <= 0.0 {
+                return Err(GainError::Solver(format!("Charnes-Cooper scale t = {t}")));
+            }
+            let mut natural: Vec<(Var, f64)> = x
+                .iter()
+                .filter(|(v, _)| *v != Var::Scale)
+                .map(|(v, y)| (*v, y / t))
+                .collect();
+            natural.push((Var::Alpha0, 1.0 / t));
+            Ok(Ok(StageOne {
+                optimum: objective.max(0.0).sqrt(),
+                x: natural,
+                limited_by,
+            }))
+        }
+        Outcome::Infeasible { weights, gap } if q.objective != Objective::MinBound => {
+            Ok(Err(explain(&program, &weights, gap)))
+        }
+        Outcome::Infeasible { .. } => {
+            // Explain from the program in the user's own variables.
+            let mut plain = feasible_set(q, 0.0);
+            plain.objective = Affine::constant(0.0);
+            match plain.solve()? {
+                Outcome::Infeasible { weights, gap } => Ok(Err(explain(&plain, &weights, gap))),
+                Outcome::Optimal { .. } => Err(GainError::Solver(
+                    "the Charnes-Cooper program is infeasible but the query is not".into(),
+                )),
+            }
+        }
+    }
+}
+
+/// Answers a query: the optimal admissible gains, or why there are none.
+pub fn solve(q: &GainQuery) -> Result<GainOutcome, GainError> {
+    if q.certificate == Certificate::Lmi && !cfg!(feature = "lmi") {
+        return Err(GainError::FeatureMissing);
+    }
+    let one = match stage_one(q)? {
+        Ok(one) => one,
+        Err(why) => return Ok(GainOutcome::Infeasible(why)),
+    };
+    let optimum = one.optimum;
+    let value = |v: Var| one.x.iter().find(|(w, _)| *w == v).map_or(0.0, |(_, a)| *a);
     // Stage 2: a definite point near the optimum, strictly inside the conditions.
     let mut stage2 = feasible_set(q, MARGIN);
     let keep = match q.objective {
@@ -375,7 +394,7 @@ pub fn solve(q: &GainQuery) -> Result<GainOutcome, GainError> {
         Objective::MinBound => {
             // rho / alpha0 <= v (1 + d)  <=>  v (1 + d) alpha0 - rho >= 0
             let v = optimum * optimum;
-            let d = 1e-7 + 4.0 * MARGIN / alpha0_opt;
+            let d = 1e-7 + 4.0 * MARGIN / value(Var::Alpha0);
             scaled(&rho(q), -1.0).plus(v * (1.0 + d), Var::Alpha0)
         }
     };
@@ -388,27 +407,11 @@ pub fn solve(q: &GainQuery) -> Result<GainOutcome, GainError> {
     let x = match stage2.solve()? {
         Outcome::Optimal { x, .. } => x,
         // The feasible set is thinner than the margin: take the stage-1 point as it is.
-        Outcome::Infeasible { .. } => {
-            stage1.objective = match q.objective {
-                Objective::MaxAlpha0 => Affine::constant(0.0).plus(-1.0, Var::Alpha0),
-                Objective::MinEffort => effort(q),
-                Objective::MinBound => Affine::constant(0.0).plus(-1.0, Var::Alpha0),
-            };
-            match stage1.solve()? {
-                Outcome::Optimal { x, .. } => x,
-                Outcome::Infeasible { .. } => {
-                    return Err(GainError::Solver("stage 1 became infeasible".into()));
-                }
-            }
-        }
+        Outcome::Infeasible { .. } => one.x.clone(),
     };
     let mut a = answer(q, optimum, &x);
-    a.limited_by = limited_by;
+    a.limited_by = one.limited_by;
     Ok(GainOutcome::Feasible(Box::new(a)))
-}
-
-fn explain_outcome(p: &Program, weights: &[f64], gap: f64) -> GainOutcome {
-    GainOutcome::Infeasible(explain(p, weights, gap))
 }
 
 fn answer(q: &GainQuery, optimum: f64, x: &[(Var, f64)]) -> GainAnswer {

@@ -14,12 +14,12 @@ mod program;
 mod query;
 
 pub use certificate::Infeasibility;
-pub use confirm::{Confirmation, confirm};
 pub use compare::{comparison_tables, largest_alpha0, largest_tau, smallest_gains};
 pub use conditions::{
     CheckFile, ConditionStatus, GainCheck, GainSet, RegionRow, check, rates, region,
     region_alpha0_max,
 };
+pub use confirm::{Confirmation, confirm};
 pub use lp::{GainAnswer, GainOutcome, MARGIN, solve};
 pub use query::{
     Certificate, EffortWeights, Estimates, GainQuery, NetworkBounds, Objective, Range,
