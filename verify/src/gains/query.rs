@@ -210,11 +210,6 @@ impl GainQuery {
         let raw: RawQuery = toml::from_str(text).map_err(|e| GainError::Toml(e.to_string()))?;
         raw.into_query()
     }
-
-    /// The query with default bounds everywhere (see `docs/gains.md`), before any override.
-    pub fn defaults() -> RawQuery {
-        RawQuery::default()
-    }
 }
 
 /// The query as written: every field optional, unknown keys rejected. Flags fill this in too.
