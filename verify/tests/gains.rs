@@ -449,3 +449,39 @@ fn exit_codes_tell_feasible_infeasible_and_bad_input_apart() {
     let v: serde_json::Value = serde_json::from_str(&text).expect("json");
     assert_eq!(v["status"], "feasible");
 }
+
+/// The derivation's key step, on the controller of DESIGN.md section 3 (scalar chain
+/// x1' = x2, x2' = x3, x3' = u, networks and robust terms off): at any state and time,
+/// `w1 w1' + w2 w2' + w3 w3' = -k1 w1^2 - k2 w2^2 - k3 w3^2 + w1 y2 + w2 y3`, so the cross terms
+/// `w1 w2` and `w2 w3` cancel and only the filter couplings remain.
+#[test]
+fn cross_terms_cancel_in_the_closed_loop() {
+    let (k1, k2, k3, tau2, tau3) = (1.3, 0.7, 2.1, 0.05, 0.2);
+    let mut seed = 0x2545_f491_u64;
+    let mut next = || {
+        seed = seed
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        ((seed >> 11) as f64 / (1u64 << 53) as f64) * 4.0 - 2.0
+    };
+    for _ in 0..100 {
+        let (x1, x2, x3, z2, z3, t) = (next(), next(), next(), next(), next(), next());
+        let (yr, yr_dot) = (t.sin(), t.cos());
+        let w1 = x1 - yr;
+        let x2d = yr_dot - k1 * w1;
+        let z2_dot = (x2d - z2) / tau2;
+        let w2 = x2 - z2;
+        let x3d = z2_dot - k2 * w2 - w1;
+        let z3_dot = (x3d - z3) / tau3;
+        let w3 = x3 - z3;
+        let u = z3_dot - k3 * w3 - w2;
+        let (y2, y3) = (z2 - x2d, z3 - x3d);
+        let (w1_dot, w2_dot, w3_dot) = (x2 - yr_dot, x3 - z2_dot, u - z3_dot);
+        let lhs = w1 * w1_dot + w2 * w2_dot + w3 * w3_dot;
+        let rhs = -k1 * w1 * w1 - k2 * w2 * w2 - k3 * w3 * w3 + w1 * y2 + w2 * y3;
+        assert!(
+            (lhs - rhs).abs() <= 1e-9 * (1.0 + lhs.abs()),
+            "{lhs} != {rhs}"
+        );
+    }
+}
