@@ -136,11 +136,11 @@ fn rho(q: &GainQuery) -> Affine {
 fn bounds(p: &mut Program, v: Var, lo: f64, hi: f64, name: &str) {
     p.nonneg(
         Affine::var(v).add(-lo),
-        Label::new(Role::Bound, format!("{name} >= {}", fmt(lo))),
+        Label::new(Role::Bound, format!("{name} >= {}", fmt(lo))).paired(name),
     );
     p.nonneg(
         Affine::constant(hi).plus(-1.0, v),
-        Label::new(Role::Bound, format!("{name} <= {}", fmt(hi))),
+        Label::new(Role::Bound, format!("{name} <= {}", fmt(hi))).paired(name),
     );
 }
 
@@ -172,7 +172,7 @@ pub(crate) fn feasible_set(q: &GainQuery, margin: f64) -> Program {
         // tau <= hi  <=>  1/tau >= 1/hi
         p.nonneg(
             Affine::var(b).add(-1.0 / q.tau[i].hi),
-            Label::new(Role::Bound, format!("{name} <= {} s", fmt(q.tau[i].hi))),
+            Label::new(Role::Bound, format!("{name} <= {} s", fmt(q.tau[i].hi))).paired(&name),
         );
         let (lo, floor) = q.tau_lo(i);
         let label = if floor {
@@ -188,7 +188,10 @@ pub(crate) fn feasible_set(q: &GainQuery, margin: f64) -> Program {
         } else {
             Label::new(Role::Bound, format!("{name} >= {} s", fmt(lo)))
         };
-        p.nonneg(Affine::constant(1.0 / lo).plus(-1.0, b), label);
+        p.nonneg(
+            Affine::constant(1.0 / lo).plus(-1.0, b),
+            label.paired(&name),
+        );
     }
     for i in 0..3 {
         let n = &q.networks[i];
@@ -200,14 +203,16 @@ pub(crate) fn feasible_set(q: &GainQuery, margin: f64) -> Program {
             Label::new(
                 Role::Bound,
                 format!("gamma{} >= {}", i + 1, fmt(n.gamma.lo)),
-            ),
+            )
+            .paired(&format!("gamma{}", i + 1)),
         );
         p.nonneg(
             Affine::constant(0.0).plus(n.gamma.hi, eta).plus(-1.0, leak),
             Label::new(
                 Role::Bound,
                 format!("gamma{} <= {}", i + 1, fmt(n.gamma.hi)),
-            ),
+            )
+            .paired(&format!("gamma{}", i + 1)),
         );
         p.nonneg(
             Affine::var(leak).plus(-2.0, Var::Alpha0).add(-2.0 * margin),
@@ -286,10 +291,27 @@ struct StageOne {
 }
 
 fn limits(p: &Program, duals: &[f64]) -> Vec<String> {
-    let max = duals.iter().copied().fold(0.0, f64::max);
-    p.constraints
+    // The two rows of a range net out: each keeps the excess of its dual over its partner's.
+    let net: Vec<f64> = p
+        .constraints
         .iter()
         .zip(duals)
+        .enumerate()
+        .map(|(i, ((_, label), d))| {
+            let partner = label.pair.as_ref().and_then(|key| {
+                p.constraints
+                    .iter()
+                    .enumerate()
+                    .find(|(j, (_, l))| *j != i && l.pair.as_ref() == Some(key))
+                    .map(|(j, _)| duals[j])
+            });
+            (d - partner.unwrap_or(0.0)).max(0.0)
+        })
+        .collect();
+    let max = net.iter().copied().fold(0.0, f64::max);
+    p.constraints
+        .iter()
+        .zip(&net)
         .filter(|(_, d)| **d > 1e-6 * max)
         .map(|((_, l), _)| l.text.clone())
         .collect()

@@ -112,6 +112,9 @@ pub(crate) enum Role {
 pub(crate) struct Label {
     pub text: String,
     pub role: Role,
+    /// The two rows of one range share a key: their duals net out (a fixed value has both
+    /// rows tight, and only the difference of their weights means anything).
+    pub pair: Option<String>,
 }
 
 impl Label {
@@ -119,7 +122,14 @@ impl Label {
         Label {
             text: text.into(),
             role,
+            pair: None,
         }
+    }
+
+    /// This row and another with the same `key` are the two sides of one range.
+    pub fn paired(mut self, key: &str) -> Self {
+        self.pair = Some(key.to_string());
+        self
     }
 }
 
