@@ -175,9 +175,27 @@ fn ident_pat(name: &str) -> syn::Pat {
 
 struct Printer<'a> {
     spec: &'a ModelSpec,
+    /// Built syntax of each constant and leaf, cloned where used: building a literal
+    /// re-reads its text, which dominates emission otherwise.
+    leaves: std::cell::RefCell<rustc_hash::FxHashMap<LeafKey, syn::Expr>>,
+}
+
+#[derive(Clone, Copy, PartialEq, Eq, Hash)]
+enum LeafKey {
+    Const(u64),
+    Var(Var),
 }
 
 impl Printer<'_> {
+    fn leaf(&self, key: LeafKey, build: impl FnOnce() -> syn::Expr) -> syn::Expr {
+        if let Some(e) = self.leaves.borrow().get(&key) {
+            return e.clone();
+        }
+        let e = build();
+        self.leaves.borrow_mut().insert(key, e.clone());
+        e
+    }
+
     fn var(&self, v: Var) -> syn::Expr {
         match v {
             Var::State(i) => index_expr("x", i),
@@ -207,11 +225,11 @@ impl Printer<'_> {
         };
         match e {
             Ex::Const(v) => Code {
-                expr: float_expr(*v),
+                expr: self.leaf(LeafKey::Const(v.to_bits()), || float_expr(*v)),
                 prec: if v.is_sign_negative() { 2 } else { 3 },
             },
             Ex::Var(v) => Code {
-                expr: self.var(*v),
+                expr: self.leaf(LeafKey::Var(*v), || self.var(*v)),
                 prec: 3,
             },
             Ex::Tmp(t) => Code {
@@ -499,7 +517,10 @@ pub const RESERVED_ITEMS: [&str; 4] = ["Params", "FunctionInfo", "BlockInfo", "F
 
 /// The whole file, formatted.
 pub fn emit(spec: &ModelSpec, functions: &[Lowered]) -> Result<String, crate::Error> {
-    let p = Printer { spec };
+    let p = Printer {
+        spec,
+        leaves: Default::default(),
+    };
     let nx = Literal::usize_unsuffixed(spec.states.len());
     let nu = Literal::usize_unsuffixed(spec.inputs.len());
     let ny = Literal::usize_unsuffixed(spec.outputs.len());
