@@ -376,20 +376,42 @@ impl Graph {
         }
     }
 
-    /// The signed terms of a sum, flattened through `+` and `-` up to `MAX_TERMS` terms.
-    fn terms(&self, id: NodeId, sign: f64, out: &mut Vec<(f64, NodeId)>) {
+    /// The weighted terms of a sum, flattened through `+`, `-` and constant multiples of
+    /// sums (`c (x + y)`) up to `MAX_TERMS` terms.
+    fn terms(&self, id: NodeId, weight: f64, out: &mut Vec<(f64, NodeId)>) {
         const MAX_TERMS: usize = 6;
-        match self.node(id) {
-            Node::Add(x, y) if out.len() < MAX_TERMS => {
-                self.terms(x, sign, out);
-                self.terms(y, sign, out);
+        if out.len() < MAX_TERMS {
+            match self.node(id) {
+                Node::Add(x, y) => {
+                    self.terms(x, weight, out);
+                    self.terms(y, weight, out);
+                    return;
+                }
+                Node::Sub(x, y) => {
+                    self.terms(x, weight, out);
+                    self.terms(y, -weight, out);
+                    return;
+                }
+                Node::Mul(c, rest) if matches!(self.node(rest), Node::Add(..) | Node::Sub(..)) => {
+                    if let Some(k) = self.as_const(c) {
+                        self.terms(rest, weight * k, out);
+                        return;
+                    }
+                }
+                _ => {}
             }
-            Node::Sub(x, y) if out.len() < MAX_TERMS => {
-                self.terms(x, sign, out);
-                self.terms(y, -sign, out);
-            }
-            _ => out.push((sign, id)),
         }
+        out.push((weight, id));
+    }
+
+    /// `acc + k t` for a constant weight `k`.
+    fn add_weighted(&mut self, acc: NodeId, k: f64, t: NodeId) -> NodeId {
+        if k == 1.0 || k == -1.0 {
+            return self.sum(acc, k, t);
+        }
+        let kc = self.constant(k.abs());
+        let kt = self.mul(kc, t);
+        self.sum(acc, k.signum(), kt)
     }
 
     /// `k1 r ± k2 r = (k1 ± k2) r` between a term of `a` and a term of `b` (sums flattened a
@@ -415,9 +437,9 @@ impl Graph {
                 }
                 let k = self.constant(ki + kj);
                 let mut acc = self.mul(k, ri);
-                for (m, &(s, t)) in terms.iter().enumerate() {
+                for (m, &(w, t)) in terms.iter().enumerate() {
                     if m != i && m != j {
-                        acc = self.sum(acc, s, t);
+                        acc = self.add_weighted(acc, w, t);
                     }
                 }
                 return Some(acc);

@@ -11,7 +11,8 @@
 //! - `sin` and `cos` of one argument come from one `sin_cos` call.
 //!
 //! [`OpCount`] counts what the program executes: every `+ - * /`, negation, comparison and
-//! function call (a `sin_cos` pair is one call).
+//! function call (a `sin_cos` pair is one call); of the two branches of a piecewise
+//! expression, the dearer one.
 
 use crate::expr::{Cmp, Func, Func2, Graph, Node, NodeId, Var};
 use rustc_hash::FxHashMap;
@@ -71,6 +72,17 @@ pub struct OpCount {
 }
 
 impl OpCount {
+    fn minus(&self, o: &OpCount) -> OpCount {
+        OpCount {
+            add: self.add - o.add,
+            mul: self.mul - o.mul,
+            div: self.div - o.div,
+            neg: self.neg - o.neg,
+            call: self.call - o.call,
+            cmp: self.cmp - o.cmp,
+        }
+    }
+
     /// All operations.
     pub fn total(&self) -> usize {
         self.add + self.mul + self.div + self.neg + self.call + self.cmp
@@ -304,12 +316,21 @@ impl Lowering<'_> {
             }
             Node::Select(c, [x, y, t, e]) => {
                 self.ops.cmp += 1;
-                let parts = [
-                    self.reference(x),
-                    self.reference(y),
-                    self.reference(t),
-                    self.reference(e),
-                ];
+                let (a, b) = (self.reference(x), self.reference(y));
+                // Only one branch runs: count the dearer one.
+                let before = self.ops;
+                let then = self.reference(t);
+                let after_then = self.ops;
+                let otherwise = self.reference(e);
+                let then_ops = after_then.minus(&before);
+                let else_ops = self.ops.minus(&after_then);
+                let cheaper = if then_ops.total() <= else_ops.total() {
+                    then_ops
+                } else {
+                    else_ops
+                };
+                self.ops = self.ops.minus(&cheaper);
+                let parts = [a, b, then, otherwise];
                 Ex::Select(c, Box::new(parts))
             }
         }
