@@ -21,6 +21,8 @@ enum Command {
     Eval(cmd::eval::Args),
     /// Gain-feasibility queries: admissible gains for the stability proof, and the best.
     Gains(Box<cmd::gains::Args>),
+    /// Verify the generated derivatives and write a report.
+    Verify(cmd::verify::Args),
 }
 
 /// Exit code of a command that failed: bad input, or a result that does not hold.
@@ -32,6 +34,7 @@ fn main() -> ExitCode {
         Command::Generate(args) => cmd::generate::run(args),
         Command::Eval(args) => cmd::eval::run(args),
         Command::Gains(args) => cmd::gains::run(*args),
+        Command::Verify(args) => cmd::verify::run(args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

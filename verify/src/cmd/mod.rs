@@ -3,3 +3,4 @@
 pub mod eval;
 pub mod gains;
 pub mod generate;
+pub mod verify;

@@ -1,0 +1,55 @@
+//! `dynsurf verify [--model NAME] [--points N] [--seed S] [--function F]... [--out DIR]`.
+
+use anyhow::{Result, bail};
+use dynsurf_verify::{Model, Verification, VerifyOptions};
+use std::path::PathBuf;
+
+/// Arguments of `dynsurf verify`.
+#[derive(clap::Args)]
+pub struct Args {
+    /// The model to verify.
+    #[arg(long, default_value = "winged_cone")]
+    pub model: String,
+    /// Number of random points of the envelope (besides the trim and boundary points).
+    #[arg(long, default_value_t = 1000)]
+    pub points: usize,
+    /// Seed of the random points.
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// Check only this function (repeatable); all by default.
+    #[arg(long = "function")]
+    pub functions: Vec<String>,
+    /// Skip the simulated trajectory.
+    #[arg(long)]
+    pub no_trajectory: bool,
+    /// Folder for the report (`verify_<model>.md` and `.json`).
+    #[arg(long, default_value = "verify-report")]
+    pub out: PathBuf,
+}
+
+/// Runs the verification, writes the report, and fails when any check fails.
+pub fn run(args: Args) -> Result<()> {
+    let model = Model::builtin(&args.model)?;
+    let options = VerifyOptions {
+        points: args.points,
+        seed: args.seed,
+        functions: args.functions,
+        trajectory: !args.no_trajectory,
+    };
+    let report = Verification::new(model, options)?.run();
+    let (md, json) = report.write(&args.out)?;
+    let failures = report.failures();
+    println!(
+        "{}: {}",
+        md.display(),
+        if report.passed { "pass" } else { "FAIL" }
+    );
+    println!("{}", json.display());
+    if !failures.is_empty() {
+        for (function, check, entry) in &failures {
+            eprintln!("failed: {function} {entry} ({})", check.name());
+        }
+        bail!("{} entries out of tolerance", failures.len());
+    }
+    Ok(())
+}

@@ -1,0 +1,52 @@
+//! Errors of the verifier.
+
+use std::path::PathBuf;
+
+/// What can go wrong before or while writing a verification report.
+#[derive(Debug, thiserror::Error)]
+pub enum VerifyError {
+    /// `--model` names no built-in model.
+    #[error("unknown model `{name}` (known: {known})")]
+    UnknownModel {
+        /// The name asked for.
+        name: String,
+        /// The models that exist, comma-separated.
+        known: String,
+    },
+    /// `--function` names no function of the model.
+    #[error("model `{model}` has no function `{name}` (its functions: {known})")]
+    UnknownFunction {
+        /// The model.
+        model: String,
+        /// The name asked for.
+        name: String,
+        /// The model's functions, comma-separated.
+        known: String,
+    },
+    /// The number of random points must be at least one.
+    #[error("the number of points must be at least 1 (got {0})")]
+    NoPoints(usize),
+    /// The model file does not parse or derive.
+    #[error("the model does not parse: {0}")]
+    Model(String),
+    /// The generated functions do not match the model's spec.
+    #[error("the generated functions do not match the model `{model}`: {message}")]
+    Mismatch {
+        /// The model.
+        model: String,
+        /// What does not match.
+        message: String,
+    },
+    /// The report folder cannot be created or written.
+    #[error("cannot write the report into {}: {source}", dir.display())]
+    Write {
+        /// The folder.
+        dir: PathBuf,
+        /// The underlying error.
+        #[source]
+        source: std::io::Error,
+    },
+    /// The report cannot be serialized.
+    #[error("cannot serialize the report: {0}")]
+    Serialize(#[from] serde_json::Error),
+}

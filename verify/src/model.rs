@@ -1,0 +1,244 @@
+//! The models the verifier knows, and the generated functions under test as values.
+//!
+//! A [`Model`] pairs the parsed spec of a model file (what each function derives from) with
+//! the functions under test, each an [`EvalFn`] closure writing its outputs flattened
+//! row-major. Tests wrap one of them ([`Model::map_outputs`]) to hand the verifier a
+//! deliberately wrong derivative.
+
+use crate::error::VerifyError;
+use crate::tape::Tape;
+use dynsurf_codegen::eval::Point;
+use dynsurf_codegen::{GeneratedFunction, ModelSpec};
+use std::sync::Arc;
+
+/// A generated function behind a uniform call: `eval(x, u, out)` writes every output,
+/// flattened row-major, into `out` (nominal parameters).
+pub type EvalFn = Arc<dyn Fn(&[f64], &[f64], &mut [f64]) + Send + Sync>;
+
+/// One returned block of a function: its name and shape (`[]`, `[n]` or `[rows, cols]`).
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct BlockShape {
+    /// Name (`f`, `G`, `H`, ...).
+    pub name: String,
+    /// Shape, row-major.
+    pub shape: Vec<usize>,
+}
+
+impl BlockShape {
+    fn len(&self) -> usize {
+        self.shape.iter().product()
+    }
+}
+
+/// A function under test.
+#[derive(Clone)]
+pub struct FunctionUnderTest {
+    /// Its name in the generated code.
+    pub name: String,
+    /// Its blocks, in order.
+    pub blocks: Vec<BlockShape>,
+    /// Evaluates it.
+    pub eval: EvalFn,
+}
+
+impl FunctionUnderTest {
+    /// Number of outputs, all blocks flattened.
+    pub fn len(&self) -> usize {
+        self.blocks.iter().map(BlockShape::len).sum()
+    }
+
+    /// True when the function returns nothing.
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+
+    /// Evaluates it at a point.
+    pub fn call(&self, at: &Point) -> Vec<f64> {
+        let mut out = vec![f64::NAN; self.len()];
+        (self.eval)(&at.x, &at.u, &mut out);
+        out
+    }
+
+    /// The label of the flattened entry `k`: `G[1][0]`, `grad[3]`, `lie`.
+    pub fn entry_label(&self, mut k: usize) -> String {
+        for b in &self.blocks {
+            let n = b.len();
+            if k < n {
+                return match b.shape.as_slice() {
+                    [] => b.name.clone(),
+                    [_] => format!("{}[{k}]", b.name),
+                    [_, cols] => format!("{}[{}][{}]", b.name, k / cols, k % cols),
+                    _ => format!("{}[{k}]", b.name),
+                };
+            }
+            k -= n;
+        }
+        format!("out[{k}]")
+    }
+}
+
+/// A model: its spec, the generator's derivation of it, and the functions under test.
+#[derive(Clone)]
+pub struct Model {
+    /// The model's name.
+    pub name: String,
+    /// The parsed model file: states, inputs, parameters with envelopes, the DAG of the
+    /// equations and the spec of each function.
+    pub spec: ModelSpec,
+    /// What the generator derives from the spec, in emission order (used for the layout of
+    /// each function and to bound its rounding error, never as a reference value).
+    pub derived: Vec<GeneratedFunction>,
+    /// The functions under test.
+    pub functions: Vec<FunctionUnderTest>,
+    /// Tape of each function's own DAG nodes (same order as `functions`), for rounding bounds.
+    pub(crate) own_tapes: Vec<Tape>,
+}
+
+/// The names of the built-in models.
+pub const MODELS: &[&str] = &["winged_cone"];
+
+impl Model {
+    /// A built-in model by name.
+    pub fn builtin(name: &str) -> Result<Model, VerifyError> {
+        match name {
+            "winged_cone" => Ok(winged_cone()?),
+            _ => Err(VerifyError::UnknownModel {
+                name: name.to_string(),
+                known: MODELS.join(", "),
+            }),
+        }
+    }
+
+    /// Builds a model from its source and its generated functions.
+    pub fn new(
+        source: &str,
+        path: &str,
+        functions: Vec<FunctionUnderTest>,
+    ) -> Result<Model, VerifyError> {
+        let spec = dynsurf_codegen::parse_str(source, path)
+            .map_err(|e| VerifyError::Model(e.to_string()))?;
+        let mut derived_spec = spec.clone();
+        let derived = dynsurf_codegen::derive::derive_all(&mut derived_spec)
+            .map_err(|d| VerifyError::Model(format!("{path}:{d}")))?;
+        let mismatch = |message: String| VerifyError::Mismatch {
+            model: spec.name.clone(),
+            message,
+        };
+        let mut own_tapes = Vec::new();
+        for f in &functions {
+            let Some(d) = derived.iter().find(|d| d.name == f.name) else {
+                return Err(mismatch(format!(
+                    "`{}` is not derived from the model file",
+                    f.name
+                )));
+            };
+            let shapes: Vec<BlockShape> = d
+                .blocks
+                .iter()
+                .map(|b| BlockShape {
+                    name: b.name.clone(),
+                    shape: b.shape.clone(),
+                })
+                .collect();
+            if shapes != f.blocks {
+                return Err(mismatch(format!(
+                    "`{}` has other blocks than its spec",
+                    f.name
+                )));
+            }
+            let roots: Vec<_> = d
+                .blocks
+                .iter()
+                .flat_map(|b| b.nodes.iter().copied())
+                .collect();
+            own_tapes.push(Tape::new(&derived_spec.graph, &roots));
+        }
+        // The derivation only adds nodes: the spec's graph is a prefix of the derived one, so
+        // every id of `spec` means the same node in `derived_spec`.
+        Ok(Model {
+            name: spec.name.clone(),
+            spec: derived_spec,
+            derived,
+            functions,
+            own_tapes,
+        })
+    }
+
+    /// The index of a function by name.
+    pub fn function_index(&self, name: &str) -> Result<usize, VerifyError> {
+        self.functions
+            .iter()
+            .position(|f| f.name == name)
+            .ok_or_else(|| VerifyError::UnknownFunction {
+                model: self.name.clone(),
+                name: name.to_string(),
+                known: self
+                    .functions
+                    .iter()
+                    .map(|f| f.name.as_str())
+                    .collect::<Vec<_>>()
+                    .join(", "),
+            })
+    }
+
+    /// Replaces a function by itself followed by `edit` on its flattened outputs: the way a
+    /// test plants a deliberate error in one entry.
+    pub fn map_outputs(
+        &mut self,
+        name: &str,
+        edit: impl Fn(&mut [f64]) + Send + Sync + 'static,
+    ) -> Result<(), VerifyError> {
+        let k = self.function_index(name)?;
+        let inner = self.functions[k].eval.clone();
+        self.functions[k].eval = Arc::new(move |x, u, out| {
+            inner(x, u, out);
+            edit(out);
+        });
+        Ok(())
+    }
+
+    /// The nominal point (the trim point of the model file), nominal parameters.
+    pub fn trim_point(&self) -> Point {
+        self.spec.nominal_point()
+    }
+
+    /// The rounding bound of a function's own evaluation at a point.
+    pub(crate) fn own_error(&self, k: usize, at: &Point) -> Vec<f64> {
+        self.own_error_with(k, at, &[])
+    }
+
+    /// As [`Model::own_error`], with the states known only to within `x_err`.
+    pub(crate) fn own_error_with(&self, k: usize, at: &Point, x_err: &[f64]) -> Vec<f64> {
+        self.own_tapes[k].eval_with_state_error(at, x_err).1
+    }
+}
+
+/// The winged cone of `dynsurf-generated`.
+fn winged_cone() -> Result<Model, VerifyError> {
+    use dynsurf_generated::winged_cone as wc;
+    let functions = wc::FUNCTIONS
+        .iter()
+        .map(|info| {
+            let eval = info.eval;
+            FunctionUnderTest {
+                name: info.name.to_string(),
+                blocks: info
+                    .blocks
+                    .iter()
+                    .map(|b| BlockShape {
+                        name: b.name.to_string(),
+                        shape: b.shape.to_vec(),
+                    })
+                    .collect(),
+                eval: Arc::new(move |x: &[f64], u: &[f64], out: &mut [f64]| {
+                    let x: [f64; wc::NX] =
+                        std::array::from_fn(|i| x.get(i).copied().unwrap_or(f64::NAN));
+                    let u: [f64; wc::NU] =
+                        std::array::from_fn(|i| u.get(i).copied().unwrap_or(f64::NAN));
+                    eval(&x, &u, &wc::Params::NOMINAL, out);
+                }),
+            }
+        })
+        .collect();
+    Model::new(wc::MODEL_SOURCE, wc::MODEL_PATH, functions)
+}

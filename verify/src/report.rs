@@ -1,0 +1,337 @@
+//! The verification report: a summary, then per function and entry the worst errors, as a
+//! Markdown page and a JSON file, written atomically (a temporary file in the target folder,
+//! then a rename), so a failed run leaves no partial report.
+
+use crate::error::VerifyError;
+use crate::plan::{CheckKind, Skipped};
+use serde::Serialize;
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+
+/// A point of the run: the trim point, boundary points, then the random points.
+#[derive(Clone, Debug, Serialize)]
+pub struct PointRecord {
+    /// `trim`, `boundary beta = 1`, `random 17`.
+    pub label: String,
+    /// States, in model order.
+    pub x: Vec<f64>,
+    /// Inputs, in model order.
+    pub u: Vec<f64>,
+}
+
+/// Where the worst sample of an entry was found, with its figures.
+#[derive(Clone, Debug, Serialize)]
+pub struct Worst {
+    /// Index into [`Report::points`] (absent for trajectory samples).
+    pub point: Option<usize>,
+    /// Time on the trajectory, s (trajectory samples only).
+    pub time: Option<f64>,
+    /// The generated value.
+    pub candidate: f64,
+    /// The reference value.
+    pub reference: f64,
+    /// `|candidate - reference|`.
+    pub abs_error: f64,
+    /// The tolerance there: `trunc + round`.
+    pub tolerance: f64,
+    /// Truncation error estimate of the reference there.
+    pub trunc: f64,
+    /// Rounding error bound of both sides there.
+    pub round: f64,
+}
+
+/// One entry of one function under one check, over all points.
+#[derive(Clone, Debug, Serialize)]
+pub struct EntryResult {
+    /// `G[1][0]`, `H[2][3]`, `dx[0]`.
+    pub entry: String,
+    /// Number of points where it was compared.
+    pub compared: usize,
+    /// Number of points where the derivative is undefined (reported, not compared).
+    pub undefined: usize,
+    /// Largest `|candidate - reference|`.
+    pub max_abs_error: f64,
+    /// Largest `|candidate - reference| / |reference|` over points with a non-zero reference.
+    pub max_rel_error: Option<f64>,
+    /// The sample with the largest error relative to its tolerance.
+    pub worst: Option<Worst>,
+    /// Every compared sample is within its tolerance (and finite).
+    pub passed: bool,
+}
+
+/// A point where a check is undefined, with the reason.
+#[derive(Clone, Debug, Serialize)]
+pub struct UndefinedAt {
+    /// Index into [`Report::points`] (absent on the trajectory).
+    pub point: Option<usize>,
+    /// Time on the trajectory, s.
+    pub time: Option<f64>,
+    /// The entries concerned.
+    pub entries: Vec<String>,
+    /// Why.
+    pub reason: String,
+}
+
+/// One check of one function.
+#[derive(Clone, Debug, Serialize)]
+pub struct CheckResult {
+    /// The function under test.
+    pub function: String,
+    /// The check.
+    pub check: CheckKind,
+    /// What it is compared with.
+    pub reference: String,
+    /// Per entry.
+    pub entries: Vec<EntryResult>,
+    /// Where it is undefined.
+    pub undefined: Vec<UndefinedAt>,
+    /// Every entry passed.
+    pub passed: bool,
+}
+
+impl CheckResult {
+    /// The entries that failed.
+    pub fn failed_entries(&self) -> impl Iterator<Item = &EntryResult> {
+        self.entries.iter().filter(|e| !e.passed)
+    }
+
+    fn worst_rel(&self) -> Option<f64> {
+        self.entries
+            .iter()
+            .filter_map(|e| e.max_rel_error)
+            .reduce(f64::max)
+    }
+
+    fn worst_ratio(&self) -> f64 {
+        self.entries
+            .iter()
+            .filter_map(|e| e.worst.as_ref())
+            .map(ratio)
+            .fold(0.0, f64::max)
+    }
+}
+
+fn ratio(w: &Worst) -> f64 {
+    if w.abs_error == 0.0 {
+        0.0
+    } else {
+        w.abs_error / w.tolerance
+    }
+}
+
+/// The whole report.
+#[derive(Clone, Debug, Serialize)]
+pub struct Report {
+    /// The model.
+    pub model: String,
+    /// The seed of the random points.
+    pub seed: u64,
+    /// Number of random points.
+    pub random_points: usize,
+    /// Names of the states and inputs, for reading the points.
+    pub state_names: Vec<String>,
+    /// Input names.
+    pub input_names: Vec<String>,
+    /// Every point, in order.
+    pub points: Vec<PointRecord>,
+    /// Every check.
+    pub checks: Vec<CheckResult>,
+    /// Checks that could not be made, and why.
+    pub skipped: Vec<Skipped>,
+    /// How tolerances are made.
+    pub method: Vec<String>,
+    /// Every check passed.
+    pub passed: bool,
+}
+
+impl Report {
+    /// The `(function, check, entry)` of every failed entry.
+    pub fn failures(&self) -> Vec<(String, CheckKind, String)> {
+        self.checks
+            .iter()
+            .flat_map(|c| {
+                c.failed_entries()
+                    .map(move |e| (c.function.clone(), c.check, e.entry.clone()))
+            })
+            .collect()
+    }
+
+    /// The report as pretty JSON.
+    pub fn to_json(&self) -> Result<String, VerifyError> {
+        Ok(serde_json::to_string_pretty(self)?)
+    }
+
+    /// The report as a Markdown page.
+    pub fn to_markdown(&self) -> String {
+        let mut md = String::new();
+        let verdict = if self.passed { "PASS" } else { "FAIL" };
+        let _ = writeln!(md, "# Verification of `{}`: {verdict}\n", self.model);
+        let _ = writeln!(
+            md,
+            "Trim point, {} boundary point(s) and {} random points of the envelope (seed {}); \
+             a simulated open-loop trajectory.\n",
+            self.points
+                .iter()
+                .filter(|p| p.label.starts_with("boundary"))
+                .count(),
+            self.random_points,
+            self.seed
+        );
+        let _ = writeln!(md, "## Summary\n");
+        let _ = writeln!(
+            md,
+            "| function | check | entries | failed | undefined samples | worst rel. error | worst error / tolerance | result |"
+        );
+        let _ = writeln!(md, "| --- | --- | ---: | ---: | ---: | ---: | ---: | --- |");
+        for c in &self.checks {
+            let failed = c.failed_entries().count();
+            let undefined: usize = c.entries.iter().map(|e| e.undefined).sum();
+            let _ = writeln!(
+                md,
+                "| `{}` | {} | {} | {} | {} | {} | {:.3} | {} |",
+                c.function,
+                c.check.name(),
+                c.entries.len(),
+                failed,
+                undefined,
+                c.worst_rel().map_or("-".into(), |r| format!("{r:.2e}")),
+                c.worst_ratio(),
+                if c.passed { "pass" } else { "**FAIL**" }
+            );
+        }
+        if !self.skipped.is_empty() {
+            let _ = writeln!(md, "\nNot checked:\n");
+            for s in &self.skipped {
+                let _ = writeln!(md, "- `{}`, {}: {}", s.function, s.check.name(), s.reason);
+            }
+        }
+        let _ = writeln!(md, "\n## Method\n");
+        for m in &self.method {
+            let _ = writeln!(md, "- {m}");
+        }
+        let _ = writeln!(md, "\n## Points\n");
+        let _ = writeln!(
+            md,
+            "| # | point | {} | {} |",
+            self.state_names.join(" | "),
+            self.input_names.join(" | ")
+        );
+        let _ = writeln!(
+            md,
+            "| ---: | --- |{}",
+            " ---: |".repeat(self.state_names.len() + self.input_names.len())
+        );
+        let mut shown: Vec<usize> = self
+            .points
+            .iter()
+            .enumerate()
+            .filter(|(_, p)| !p.label.starts_with("random"))
+            .map(|(i, _)| i)
+            .collect();
+        for c in &self.checks {
+            shown.extend(
+                c.entries
+                    .iter()
+                    .filter_map(|e| e.worst.as_ref().and_then(|w| w.point)),
+            );
+        }
+        shown.sort_unstable();
+        shown.dedup();
+        for i in shown {
+            let p = &self.points[i];
+            let values: Vec<String> = p.x.iter().chain(&p.u).map(|v| format!("{v:.6}")).collect();
+            let _ = writeln!(md, "| {i} | {} | {} |", p.label, values.join(" | "));
+        }
+        let _ = writeln!(
+            md,
+            "\n(Worst points only; the JSON file lists every point.)"
+        );
+        for c in &self.checks {
+            let _ = writeln!(md, "\n## `{}`: {}\n", c.function, c.check.name());
+            let _ = writeln!(md, "Reference: {}.\n", c.reference);
+            let _ = writeln!(
+                md,
+                "| entry | compared | undefined | max abs. error | max rel. error | worst at | candidate | reference | tolerance | = trunc. | + round. | result |"
+            );
+            let _ = writeln!(
+                md,
+                "| --- | ---: | ---: | ---: | ---: | --- | ---: | ---: | ---: | ---: | ---: | --- |"
+            );
+            for e in &c.entries {
+                let (at, cand, reference, tol, trunc, round) = match &e.worst {
+                    Some(w) => (
+                        match (w.point, w.time) {
+                            (Some(p), _) => format!("point {p}"),
+                            (None, Some(t)) => format!("t = {t:.3} s"),
+                            _ => "-".into(),
+                        },
+                        format!("{:.12e}", w.candidate),
+                        format!("{:.12e}", w.reference),
+                        format!("{:.2e}", w.tolerance),
+                        format!("{:.2e}", w.trunc),
+                        format!("{:.2e}", w.round),
+                    ),
+                    None => (
+                        "-".into(),
+                        "-".into(),
+                        "-".into(),
+                        "-".into(),
+                        "-".into(),
+                        "-".into(),
+                    ),
+                };
+                let _ = writeln!(
+                    md,
+                    "| {} | {} | {} | {:.2e} | {} | {at} | {cand} | {reference} | {tol} | {trunc} | {round} | {} |",
+                    e.entry,
+                    e.compared,
+                    e.undefined,
+                    e.max_abs_error,
+                    e.max_rel_error.map_or("-".into(), |r| format!("{r:.2e}")),
+                    if e.passed { "pass" } else { "**FAIL**" }
+                );
+            }
+            if !c.undefined.is_empty() {
+                let _ = writeln!(md, "\nUndefined:\n");
+                for u in &c.undefined {
+                    let at = match (u.point, u.time) {
+                        (Some(p), _) => format!("point {p} ({})", self.points[p].label),
+                        (None, Some(t)) => format!("t = {t:.3} s"),
+                        _ => "-".into(),
+                    };
+                    let _ = writeln!(md, "- {at}, {}: {}", u.entries.join(", "), u.reason);
+                }
+            }
+        }
+        md
+    }
+
+    /// Writes `verify_<model>.md` and `verify_<model>.json` into `dir` (created if missing),
+    /// each through a temporary file renamed into place. Returns the two paths.
+    pub fn write(&self, dir: &Path) -> Result<(PathBuf, PathBuf), VerifyError> {
+        let io = |source| VerifyError::Write {
+            dir: dir.to_path_buf(),
+            source,
+        };
+        let json = self.to_json()?;
+        let md = self.to_markdown();
+        std::fs::create_dir_all(dir).map_err(io)?;
+        let stem = format!("verify_{}", self.model);
+        let md_path = dir.join(format!("{stem}.md"));
+        let json_path = dir.join(format!("{stem}.json"));
+        let md_tmp = dir.join(format!(".{stem}.md.tmp"));
+        let json_tmp = dir.join(format!(".{stem}.json.tmp"));
+        let result = (|| {
+            std::fs::write(&json_tmp, json)?;
+            std::fs::write(&md_tmp, md)?;
+            std::fs::rename(&json_tmp, &json_path)?;
+            std::fs::rename(&md_tmp, &md_path)
+        })();
+        if let Err(e) = result {
+            let _ = std::fs::remove_file(&json_tmp);
+            let _ = std::fs::remove_file(&md_tmp);
+            return Err(io(e));
+        }
+        Ok((md_path, json_path))
+    }
+}
