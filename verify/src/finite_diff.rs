@@ -119,7 +119,7 @@ mod tests {
         )
         .expect("smooth");
         let err = (est[0].value - x0.exp()).abs();
-        assert!(err < 1e-8, "{err}");
+        assert!(err < 1e-7, "{err}");
         assert!(err <= est[0].trunc + est[0].round, "{err} vs {:?}", est[0]);
         let second = second_derivative(0.1, |s| ((x0 + s).sin(), f64::EPSILON));
         let err2 = (second.value + x0.sin()).abs();

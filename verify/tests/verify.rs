@@ -1,0 +1,192 @@
+//! The verifier on the winged cone: it passes the generated code, flags exactly the entry
+//! of a planted error, reports the thrust's kink as undefined, is deterministic, and refuses
+//! bad arguments without leaving a partial report.
+
+use dynsurf_verify::{CheckKind, Model, Report, Verification, VerifyError, VerifyOptions};
+use std::path::PathBuf;
+
+fn options(points: usize) -> VerifyOptions {
+    VerifyOptions {
+        points,
+        seed: 11,
+        functions: Vec::new(),
+        trajectory: true,
+    }
+}
+
+fn verify(model: Model, points: usize) -> Report {
+    match Verification::new(model, options(points)) {
+        Ok(v) => v.run(),
+        Err(e) => panic!("{e}"),
+    }
+}
+
+fn winged_cone() -> Model {
+    match Model::builtin("winged_cone") {
+        Ok(m) => m,
+        Err(e) => panic!("{e}"),
+    }
+}
+
+fn scratch(name: &str) -> PathBuf {
+    let dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join(name);
+    let _ = std::fs::remove_dir_all(&dir);
+    dir
+}
+
+#[test]
+fn the_generated_winged_cone_passes_every_check() {
+    let report = verify(winged_cone(), 24);
+    assert!(report.passed, "{:?}", report.failures());
+    let kinds: Vec<CheckKind> = report.checks.iter().map(|c| c.check).collect();
+    for kind in [
+        CheckKind::Value,
+        CheckKind::FiniteDifference,
+        CheckKind::Dual,
+        CheckKind::Routes,
+        CheckKind::Trajectory,
+    ] {
+        assert!(kinds.contains(&kind), "no {kind:?} check");
+    }
+    // Every entry of every function is compared somewhere.
+    for c in &report.checks {
+        for e in &c.entries {
+            assert!(e.compared > 0, "{} {} never compared", c.function, e.entry);
+        }
+    }
+    assert!(report.skipped.is_empty(), "{:?}", report.skipped);
+}
+
+#[test]
+fn a_flipped_sign_in_one_entry_of_omega2_is_flagged_alone() {
+    let mut model = winged_cone();
+    // Omega2[V][alpha] = d2 V' / dV dalpha, row-major in a 5 x 5 block; its mirror [2][0]
+    // stays right.
+    let result = model.map_outputs("omega2", |out| out[2] = -out[2]);
+    assert!(result.is_ok());
+    let failures = verify(model, 12).failures();
+    assert!(!failures.is_empty());
+    for (function, _, entry) in &failures {
+        assert_eq!((function.as_str(), entry.as_str()), ("omega2", "H[0][2]"), "{failures:?}");
+    }
+    let kinds: Vec<CheckKind> = failures.iter().map(|f| f.1).collect();
+    assert!(kinds.contains(&CheckKind::FiniteDifference) && kinds.contains(&CheckKind::Dual));
+}
+
+#[test]
+fn a_wrong_coefficient_in_one_entry_of_g_is_flagged_alone() {
+    let mut model = winged_cone();
+    // G[h_dot][beta_c] off by 0.1 %: flat layout f[0], f[1], G[0][0], G[0][1], G[1][0], G[1][1].
+    let result = model.map_outputs("f_g", |out| out[4] *= 1.001);
+    assert!(result.is_ok());
+    let mut failures = verify(model, 12).failures();
+    failures.sort_by(|a, b| format!("{a:?}").cmp(&format!("{b:?}")));
+    let expected = vec![
+        // The appendix route is right; its comparison with the direct route sees f_g's error.
+        ("appendix_f_g".to_string(), CheckKind::Routes, "G[1][0]".to_string()),
+        ("f_g".to_string(), CheckKind::Dual, "G[1][0]".to_string()),
+        ("f_g".to_string(), CheckKind::FiniteDifference, "G[1][0]".to_string()),
+    ];
+    assert_eq!(failures, expected);
+}
+
+#[test]
+fn the_thrust_kink_is_reported_undefined_not_averaged() {
+    let report = verify(winged_cone(), 4);
+    let boundary = report
+        .points
+        .iter()
+        .position(|p| p.label == "boundary beta = 1")
+        .unwrap_or_else(|| panic!("no boundary point: {:?}", report.points));
+    let w1_fd = report
+        .checks
+        .iter()
+        .find(|c| c.function == "w1" && c.check == CheckKind::FiniteDifference)
+        .unwrap_or_else(|| panic!("no finite-difference check of w1"));
+    // d V' / d beta: the stencil in beta crosses beta = 1; the other columns are defined.
+    let undefined: Vec<(&str, usize)> = w1_fd.entries.iter().map(|e| (e.entry.as_str(), e.undefined)).collect();
+    assert_eq!(
+        undefined,
+        vec![("grad[0]", 0), ("grad[1]", 0), ("grad[2]", 0), ("grad[3]", 1), ("grad[4]", 0)]
+    );
+    assert_eq!(w1_fd.undefined.len(), 1);
+    assert_eq!(w1_fd.undefined[0].point, Some(boundary));
+    assert!(w1_fd.undefined[0].reason.contains("undefined"));
+    assert!(report.passed, "{:?}", report.failures());
+}
+
+#[test]
+fn the_report_does_not_depend_on_the_thread_count() {
+    let run = |threads: usize| -> String {
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap_or_else(|e| panic!("{e}"));
+        let report = pool.install(|| verify(winged_cone(), 8));
+        report.to_json().unwrap_or_else(|e| panic!("{e}"))
+    };
+    assert_eq!(run(1), run(3));
+}
+
+#[test]
+fn bad_arguments_get_clear_errors() {
+    assert!(matches!(
+        Verification::new(winged_cone(), options(0)),
+        Err(VerifyError::NoPoints(0))
+    ));
+    let err = Model::builtin("space_shuttle").err().map(|e| e.to_string());
+    assert_eq!(err.as_deref(), Some("unknown model `space_shuttle` (known: winged_cone)"));
+    let mut opts = options(3);
+    opts.functions = vec!["omega3".into()];
+    let err = Verification::new(winged_cone(), opts).err().map(|e| e.to_string());
+    let message = err.unwrap_or_default();
+    assert!(message.starts_with("model `winged_cone` has no function `omega3`"), "{message}");
+    assert!(message.contains("omega2"), "{message}");
+}
+
+#[test]
+fn an_unwritable_folder_leaves_no_partial_report() {
+    let dir = scratch("unwritable");
+    assert!(std::fs::create_dir_all(&dir).is_ok());
+    let file = dir.join("a_file");
+    assert!(std::fs::write(&file, "not a folder").is_ok());
+    let mut opts = options(2);
+    opts.trajectory = false;
+    let report = Verification::new(winged_cone(), opts).map(|v| v.run());
+    let Ok(report) = report else { panic!("verification") };
+    let written = report.write(&file.join("report"));
+    assert!(matches!(written, Err(VerifyError::Write { .. })));
+    let left: Vec<_> = std::fs::read_dir(&dir)
+        .map(|d| d.filter_map(|e| e.ok().map(|e| e.file_name())).collect())
+        .unwrap_or_default();
+    assert_eq!(left, vec![std::ffi::OsString::from("a_file")]);
+}
+
+#[test]
+fn the_command_writes_both_files_and_fails_on_bad_arguments() {
+    let bin = env!("CARGO_BIN_EXE_dynsurf");
+    let dir = scratch("command");
+    let out = std::process::Command::new(bin)
+        .args(["verify", "--points", "3", "--function", "w1", "--no-trajectory", "--out"])
+        .arg(&dir)
+        .output();
+    let Ok(out) = out else { panic!("cannot run {bin}") };
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let md = std::fs::read_to_string(dir.join("verify_winged_cone.md")).unwrap_or_default();
+    assert!(md.starts_with("# Verification of `winged_cone`: PASS"), "{md}");
+    assert!(dir.join("verify_winged_cone.json").is_file());
+
+    let bad = scratch("command_bad");
+    for args in [
+        vec!["verify", "--points", "0"],
+        vec!["verify", "--model", "nope"],
+        vec!["verify", "--function", "nope", "--points", "2"],
+    ] {
+        let out = std::process::Command::new(bin).args(&args).arg("--out").arg(&bad).output();
+        let Ok(out) = out else { panic!("cannot run {bin}") };
+        assert!(!out.status.success(), "{args:?}");
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert!(stderr.contains("nope") || stderr.contains("at least 1"), "{args:?}: {stderr}");
+        assert!(!bad.exists(), "{args:?} left {}", bad.display());
+    }
+}
