@@ -244,11 +244,10 @@ pub(crate) fn run_check(model: &Model, plan: &Plan, check: &Check, at: &Point) -
                 let Some(est) = along_coordinate(model, plan, parent, at, v) else {
                     continue;
                 };
-                for i in 0..m {
+                for (i, d) in est.iter().enumerate().take(m) {
                     let k = i * wrt.len() + j;
                     let e = check.entries[k];
-                    samples[k] =
-                        compared(out[e], est[i].value, est[i].trunc, est[i].round + own[e]);
+                    samples[k] = compared(out[e], d.value, d.trunc, d.round + own[e]);
                 }
             }
             samples

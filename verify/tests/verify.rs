@@ -67,7 +67,11 @@ fn a_flipped_sign_in_one_entry_of_omega2_is_flagged_alone() {
     let failures = verify(model, 12).failures();
     assert!(!failures.is_empty());
     for (function, _, entry) in &failures {
-        assert_eq!((function.as_str(), entry.as_str()), ("omega2", "H[0][2]"), "{failures:?}");
+        assert_eq!(
+            (function.as_str(), entry.as_str()),
+            ("omega2", "H[0][2]"),
+            "{failures:?}"
+        );
     }
     let kinds: Vec<CheckKind> = failures.iter().map(|f| f.1).collect();
     assert!(kinds.contains(&CheckKind::FiniteDifference) && kinds.contains(&CheckKind::Dual));
@@ -83,9 +87,17 @@ fn a_wrong_coefficient_in_one_entry_of_g_is_flagged_alone() {
     failures.sort_by(|a, b| format!("{a:?}").cmp(&format!("{b:?}")));
     let expected = vec![
         // The appendix route is right; its comparison with the direct route sees f_g's error.
-        ("appendix_f_g".to_string(), CheckKind::Routes, "G[1][0]".to_string()),
+        (
+            "appendix_f_g".to_string(),
+            CheckKind::Routes,
+            "G[1][0]".to_string(),
+        ),
         ("f_g".to_string(), CheckKind::Dual, "G[1][0]".to_string()),
-        ("f_g".to_string(), CheckKind::FiniteDifference, "G[1][0]".to_string()),
+        (
+            "f_g".to_string(),
+            CheckKind::FiniteDifference,
+            "G[1][0]".to_string(),
+        ),
     ];
     assert_eq!(failures, expected);
 }
@@ -104,10 +116,20 @@ fn the_thrust_kink_is_reported_undefined_not_averaged() {
         .find(|c| c.function == "w1" && c.check == CheckKind::FiniteDifference)
         .unwrap_or_else(|| panic!("no finite-difference check of w1"));
     // d V' / d beta: the stencil in beta crosses beta = 1; the other columns are defined.
-    let undefined: Vec<(&str, usize)> = w1_fd.entries.iter().map(|e| (e.entry.as_str(), e.undefined)).collect();
+    let undefined: Vec<(&str, usize)> = w1_fd
+        .entries
+        .iter()
+        .map(|e| (e.entry.as_str(), e.undefined))
+        .collect();
     assert_eq!(
         undefined,
-        vec![("grad[0]", 0), ("grad[1]", 0), ("grad[2]", 0), ("grad[3]", 1), ("grad[4]", 0)]
+        vec![
+            ("grad[0]", 0),
+            ("grad[1]", 0),
+            ("grad[2]", 0),
+            ("grad[3]", 1),
+            ("grad[4]", 0)
+        ]
     );
     assert_eq!(w1_fd.undefined.len(), 1);
     assert_eq!(w1_fd.undefined[0].point, Some(boundary));
@@ -135,12 +157,20 @@ fn bad_arguments_get_clear_errors() {
         Err(VerifyError::NoPoints(0))
     ));
     let err = Model::builtin("space_shuttle").err().map(|e| e.to_string());
-    assert_eq!(err.as_deref(), Some("unknown model `space_shuttle` (known: winged_cone)"));
+    assert_eq!(
+        err.as_deref(),
+        Some("unknown model `space_shuttle` (known: winged_cone)")
+    );
     let mut opts = options(3);
     opts.functions = vec!["omega3".into()];
-    let err = Verification::new(winged_cone(), opts).err().map(|e| e.to_string());
+    let err = Verification::new(winged_cone(), opts)
+        .err()
+        .map(|e| e.to_string());
     let message = err.unwrap_or_default();
-    assert!(message.starts_with("model `winged_cone` has no function `omega3`"), "{message}");
+    assert!(
+        message.starts_with("model `winged_cone` has no function `omega3`"),
+        "{message}"
+    );
     assert!(message.contains("omega2"), "{message}");
 }
 
@@ -153,7 +183,9 @@ fn an_unwritable_folder_leaves_no_partial_report() {
     let mut opts = options(2);
     opts.trajectory = false;
     let report = Verification::new(winged_cone(), opts).map(|v| v.run());
-    let Ok(report) = report else { panic!("verification") };
+    let Ok(report) = report else {
+        panic!("verification")
+    };
     let written = report.write(&file.join("report"));
     assert!(matches!(written, Err(VerifyError::Write { .. })));
     let left: Vec<_> = std::fs::read_dir(&dir)
@@ -167,13 +199,30 @@ fn the_command_writes_both_files_and_fails_on_bad_arguments() {
     let bin = env!("CARGO_BIN_EXE_dynsurf");
     let dir = scratch("command");
     let out = std::process::Command::new(bin)
-        .args(["verify", "--points", "3", "--function", "w1", "--no-trajectory", "--out"])
+        .args([
+            "verify",
+            "--points",
+            "3",
+            "--function",
+            "w1",
+            "--no-trajectory",
+            "--out",
+        ])
         .arg(&dir)
         .output();
-    let Ok(out) = out else { panic!("cannot run {bin}") };
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let Ok(out) = out else {
+        panic!("cannot run {bin}")
+    };
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     let md = std::fs::read_to_string(dir.join("verify_winged_cone.md")).unwrap_or_default();
-    assert!(md.starts_with("# Verification of `winged_cone`: PASS"), "{md}");
+    assert!(
+        md.starts_with("# Verification of `winged_cone`: PASS"),
+        "{md}"
+    );
     assert!(dir.join("verify_winged_cone.json").is_file());
 
     let bad = scratch("command_bad");
@@ -182,11 +231,20 @@ fn the_command_writes_both_files_and_fails_on_bad_arguments() {
         vec!["verify", "--model", "nope"],
         vec!["verify", "--function", "nope", "--points", "2"],
     ] {
-        let out = std::process::Command::new(bin).args(&args).arg("--out").arg(&bad).output();
-        let Ok(out) = out else { panic!("cannot run {bin}") };
+        let out = std::process::Command::new(bin)
+            .args(&args)
+            .arg("--out")
+            .arg(&bad)
+            .output();
+        let Ok(out) = out else {
+            panic!("cannot run {bin}")
+        };
         assert!(!out.status.success(), "{args:?}");
         let stderr = String::from_utf8_lossy(&out.stderr);
-        assert!(stderr.contains("nope") || stderr.contains("at least 1"), "{args:?}: {stderr}");
+        assert!(
+            stderr.contains("nope") || stderr.contains("at least 1"),
+            "{args:?}: {stderr}"
+        );
         assert!(!bad.exists(), "{args:?} left {}", bad.display());
     }
 }
