@@ -26,8 +26,7 @@ pub struct Estimate {
     pub round: f64,
 }
 
-/// Values and rounding bounds of the differenced function at one stencil point, with the
-/// step actually taken (the difference of the rounded stencil coordinates, where known).
+/// Values and rounding bounds of the differenced function at one stencil point.
 pub struct Sample {
     /// Function values.
     pub values: Vec<f64>,
@@ -69,9 +68,10 @@ pub fn first_derivative(
     Some(combine(&d, &r))
 }
 
-/// Second derivatives of a sampled function at the centre of `y[0..=2k]`... from three levels
-/// of central second differences `(f(s) - 2 f(0) + f(-s)) / s^2`, Richardson as above.
-/// `f(s)` returns the value and rounding bound at offset `s`.
+/// The second derivative at `s = 0` from three levels of central second differences
+/// `(f(s) - 2 f(0) + f(-s)) / s^2` (also `f'' + O(s^2)`), combined as above; the rounding
+/// bound of one level is `(e(s) + 2 e(0) + e(-s)) / s^2`. `f(s)` returns the value and its
+/// rounding bound at offset `s`.
 pub fn second_derivative(h: f64, mut f: impl FnMut(f64) -> (f64, f64)) -> Estimate {
     let (f0, e0) = f(0.0);
     let mut d = Vec::with_capacity(3);

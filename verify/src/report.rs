@@ -180,17 +180,21 @@ impl Report {
         let _ = writeln!(md, "## Summary\n");
         let _ = writeln!(
             md,
-            "| function | check | entries | failed | undefined samples | worst rel. error | worst error / tolerance | result |"
+            "| function | check | against | entries | failed | undefined samples | worst rel. error | worst error / tolerance | result |"
         );
-        let _ = writeln!(md, "| --- | --- | ---: | ---: | ---: | ---: | ---: | --- |");
+        let _ = writeln!(
+            md,
+            "| --- | --- | --- | ---: | ---: | ---: | ---: | ---: | --- |"
+        );
         for c in &self.checks {
             let failed = c.failed_entries().count();
             let undefined: usize = c.entries.iter().map(|e| e.undefined).sum();
             let _ = writeln!(
                 md,
-                "| `{}` | {} | {} | {} | {} | {} | {:.3} | {} |",
+                "| `{}` | {} | {} | {} | {} | {} | {} | {:.3} | {} |",
                 c.function,
                 c.check.name(),
+                c.reference,
                 c.entries.len(),
                 failed,
                 undefined,
