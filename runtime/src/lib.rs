@@ -1,1 +1,72 @@
-//! dynsurf-runtime: the dynamic surface controller, plant, trim, references and scenarios.
+//! dynsurf-runtime: the robust adaptive dynamic surface controller (DSC) of the paper, driving a
+//! model's plant, with trim, references, scenarios and results.
+//!
+//! The crate is generic over any model with a square input-output linearization of relative
+//! degree (3, 3): [`ControlModel`]. It holds
+//! - the controllers on one interface ([`Controller`]): the DSC of paper eqs. (16)-(36)
+//!   ([`Dsc::new`]), the same without networks and robust terms ([`Dsc::plain`]), and exact
+//!   feedback linearization with the nominal model ([`FeedbackLinearization`]);
+//! - the plant ([`Plant`]: RK4 on the vector field with perturbed parameters and the pitch-torque
+//!   disturbance), [`trim`] by Newton's method on the model's Jacobian, prefiltered references
+//!   ([`Reference`]);
+//! - scenarios ([`Scenario`], built in or from TOML), closed-loop runs ([`run_scenario`],
+//!   [`run_study`]) and their CSV, JSON and SVG output ([`write_study`]).
+//!
+//! A closed-loop run on the crate's own test model, [`ToyChain`] (two outputs, each of relative
+//! degree 3):
+//!
+//! ```
+//! use dynsurf_runtime::{ControllerKind, Scenario, Step, ToyChain, run_scenario};
+//!
+//! // The scenario defaults are the winged cone's `xu2004`; this sets a toy run instead.
+//!
+//! let mut s = Scenario::default();
+//! s.name = "toy".into();
+//! s.duration = 20.0;
+//! s.dt = 0.01;
+//! s.trim = [("a1".to_string(), 0.0), ("b1".to_string(), 0.0)].into();
+//! s.reference.steps = [vec![Step { time: 0.0, amplitude: 1.0 }], vec![Step { time: 0.0, amplitude: -0.5 }]];
+//! for f in &mut s.reference.prefilter {
+//!     f.bandwidth = 1.0;
+//! }
+//! s.reference.settle_tolerance = [0.01, 0.01];
+//!
+//! let run = run_scenario::<ToyChain, 6>(&s, ControllerKind::Dsc)?;
+//! assert!(run.summary.complete);
+//! let settle = run.summary.channels[0].settling_time.expect("settles");
+//! assert!(settle < 20.0);
+//! # Ok::<(), dynsurf_runtime::SimulationError>(())
+//! ```
+
+mod control;
+mod dsc;
+mod feedback;
+mod filter;
+mod model;
+mod plant;
+mod plots;
+mod rbf;
+mod reference;
+mod results;
+mod scenario;
+mod simulate;
+mod study;
+mod toy;
+mod trim;
+
+pub use control::{ControlLaw, Controller, DEFAULT_SINGULAR_THRESHOLD, Measurement, solve_input};
+pub use dsc::{Dsc, DscConfig};
+pub use feedback::{FeedbackConfig, FeedbackLinearization};
+pub use filter::FirstOrderFilter;
+pub use model::{ControlModel, NETWORK_INPUTS, NU, NY, Uncertainty};
+pub use plant::{PAPER_TORQUE_AMPLITUDE_LBF_FT, PitchTorque, Plant};
+pub use rbf::{InputNormalisation, NetworkConfig, RbfNetwork};
+pub use reference::{CommandSignal, Prefilter, Reference, ReferenceSample, Step};
+pub use results::{WrittenFiles, csv_text, summary_json, write_study};
+pub use scenario::{
+    BUILTIN_SCENARIOS, BUILTIN_UNCERTAINTY, ReferenceSpec, Scenario, ScenarioError,
+};
+pub use simulate::{ChannelSummary, RunResult, RunSetup, Summary, Timing, run};
+pub use study::{ControllerKind, SimulationError, Study, run_scenario, run_study, setup};
+pub use toy::{ToyChain, ToyParams};
+pub use trim::{TrimError, TrimPoint, trim};

@@ -1,0 +1,3 @@
+//! Benchmarks of the controller step and a closed-loop run (filled in with the winged cone).
+
+fn main() {}

@@ -1,0 +1,231 @@
+//! The robust adaptive dynamic surface controller, paper eqs. (16)-(36) as fixed in DESIGN.md
+//! section 3, and its plain variant without networks and robust terms.
+//!
+//! ```text
+//! w1 = x1 - y_r          x2d = y_r' - k1 w1 - W_1^T phi_1(X) - v1      v_i = w_i eps_iH / (|w_i| + 1)
+//! tau2 z2' + z2 = x2d    w2 = x2 - z2      x3d = z2' - k2 w2 - w1 - W_2^T phi_2(X) - v2
+//! tau3 z3' + z3 = x3d    w3 = x3 - z3      u = -G^-1 (f - z3' + k3 w3 + w2 + W_3^T phi_3(X) + v3)
+//! W_i' = Gamma_i (phi_i w_i^T - eta_i W_i)
+//! ```
+//! Here `W_i` are the networks' weight estimates (`networks[i]`), not the appendix gradient
+//! `W1 = dV'/dx5` of the generated code.
+
+use crate::control::{
+    ControlLaw, Controller, DEFAULT_SINGULAR_THRESHOLD, Measurement, solve_input,
+};
+use crate::filter::FirstOrderFilter;
+use crate::model::{NETWORK_INPUTS, NY};
+use crate::rbf::{InputNormalisation, NetworkConfig, RbfNetwork};
+use crate::reference::ReferenceSample;
+use serde::{Deserialize, Serialize};
+
+/// Gains and networks of the DSC.
+///
+/// The defaults are the paper's (k_i = 3, Gamma = 10, 10, 8, widths 4, 3, 2, the paper's centre
+/// vectors and input) plus the values the paper leaves out:
+/// - `tau2 = tau3 = 0.05` s, as in DESIGN.md section 8;
+/// - `eta_i = 0.02`, so `alpha0 = min eta_i gamma_i / 2 = 0.08`;
+/// - `eps_iH = 0.1`;
+/// - three nodes per network (DESIGN.md section 8: with these widths every Gaussian is near 1
+///   and a network acts like an integrator of `w_i` with gain `nodes x gamma_i`; one to three
+///   nodes track well, seven diverge).
+///
+/// These satisfy DESIGN.md section 4: `k1 = 3 >= 2 + alpha0`, `k2 = 3 >= 2.25 + alpha0`,
+/// `k3 = 3 >= 0.25 + alpha0`, `1/tau = 20 >= 1.25 + alpha0` (checked by
+/// [`DscConfig::stability_margins`]).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct DscConfig {
+    /// `k1, k2, k3`.
+    pub k: [f64; 3],
+    /// Filter time constants `tau2, tau3` (s).
+    pub tau: [f64; 2],
+    /// Robust-term bounds `eps_1H, eps_2H, eps_3H`.
+    pub eps: [f64; 3],
+    /// The three networks.
+    pub networks: [NetworkConfig; 3],
+    /// The normalisation of the network input, shared by the three networks.
+    pub normalisation: InputNormalisation,
+    /// See [`solve_input`].
+    pub singular_threshold: f64,
+}
+
+impl Default for DscConfig {
+    fn default() -> Self {
+        let c12 = [0.2, 0.3, 0.2, 0.3, 0.1, 0.1];
+        let c3 = [2.1, 3.0, 2.1, 3.0, 0.1, 0.1];
+        let net = |centre, width, gamma| NetworkConfig {
+            nodes: 3,
+            centre,
+            spread: [0.5, 0.5, 0.5, 0.5, 0.0, 0.0],
+            centres: None,
+            width,
+            gamma,
+            eta: 0.02,
+        };
+        Self {
+            k: [3.0; 3],
+            tau: [0.05; 2],
+            eps: [0.1; 3],
+            networks: [net(c12, 4.0, 10.0), net(c12, 3.0, 10.0), net(c3, 2.0, 8.0)],
+            normalisation: InputNormalisation::default(),
+            singular_threshold: DEFAULT_SINGULAR_THRESHOLD,
+        }
+    }
+}
+
+impl DscConfig {
+    /// `alpha0 = min_i eta_i gamma_i / 2` of DESIGN.md section 4.
+    pub fn alpha0(&self) -> f64 {
+        self.networks
+            .iter()
+            .map(|n| n.eta * n.gamma / 2.0)
+            .fold(f64::INFINITY, f64::min)
+    }
+
+    /// The margins of the stability conditions of DESIGN.md section 4, in the order
+    /// `alpha0, k1 - 2 - a0, k2 - 2.25 - a0, k3 - 0.25 - a0, 1/tau2 - 1.25 - a0, 1/tau3 - 1.25 - a0`;
+    /// the conditions hold when every margin is `> 0` (the first) or `>= 0` (the others).
+    pub fn stability_margins(&self) -> [f64; 6] {
+        let a0 = self.alpha0();
+        [
+            a0,
+            self.k[0] - 2.0 - a0,
+            self.k[1] - 2.25 - a0,
+            self.k[2] - 0.25 - a0,
+            1.0 / self.tau[0] - 1.25 - a0,
+            1.0 / self.tau[1] - 1.25 - a0,
+        ]
+    }
+}
+
+/// The DSC, with networks and robust terms (`dsc`) or without (`dsc-plain`).
+#[derive(Debug, Clone)]
+pub struct Dsc {
+    k: [f64; 3],
+    eps: [f64; 3],
+    networks: Option<[RbfNetwork; 3]>,
+    normalisation: InputNormalisation,
+    singular_threshold: f64,
+    z2: FirstOrderFilter,
+    z3: FirstOrderFilter,
+}
+
+/// The robust term `v = w eps / (|w| + 1)`.
+fn robust_term(w: &[f64; NY], eps: f64) -> [f64; NY] {
+    let scale = eps / ((w[0] * w[0] + w[1] * w[1]).sqrt() + 1.0);
+    [w[0] * scale, w[1] * scale]
+}
+
+fn sub(a: &[f64; NY], b: &[f64; NY]) -> [f64; NY] {
+    [a[0] - b[0], a[1] - b[1]]
+}
+
+impl Dsc {
+    /// The full controller: networks and robust terms.
+    pub fn new(config: &DscConfig) -> Self {
+        Self {
+            k: config.k,
+            eps: config.eps,
+            networks: Some(std::array::from_fn(|i| {
+                RbfNetwork::new(&config.networks[i])
+            })),
+            normalisation: config.normalisation,
+            singular_threshold: config.singular_threshold,
+            z2: FirstOrderFilter::new(config.tau[0]),
+            z3: FirstOrderFilter::new(config.tau[1]),
+        }
+    }
+
+    /// The plain DSC: the same gains and filters, no networks and no robust terms.
+    pub fn plain(config: &DscConfig) -> Self {
+        Self {
+            networks: None,
+            eps: [0.0; 3],
+            ..Self::new(config)
+        }
+    }
+
+    /// The networks, if any.
+    pub fn networks(&self) -> Option<&[RbfNetwork; 3]> {
+        self.networks.as_ref()
+    }
+}
+
+impl<const NX: usize> Controller<NX> for Dsc {
+    fn name(&self) -> &'static str {
+        if self.networks.is_some() {
+            "dsc"
+        } else {
+            "dsc-plain"
+        }
+    }
+
+    fn control(&mut self, m: &Measurement<NX>, r: &ReferenceSample, dt: f64) -> ControlLaw {
+        let [x1, x2, x3] = m.xs;
+        let [k1, k2, k3] = self.k;
+        let input: [f64; NETWORK_INPUTS] = self.normalisation.apply(&m.network_input);
+        let mut net_out = [[0.0; NY]; 3];
+        if let Some(nets) = &mut self.networks {
+            for (o, n) in net_out.iter_mut().zip(nets.iter_mut()) {
+                *o = n.output(&input);
+            }
+        }
+
+        let w1 = sub(&x1, &r.y_r[0]);
+        let v1 = robust_term(&w1, self.eps[0]);
+        let x2d: [f64; NY] =
+            std::array::from_fn(|i| r.y_r[1][i] - k1 * w1[i] - net_out[0][i] - v1[i]);
+        let (z2, z2_rate) = self.z2.state_and_rate(&x2d);
+
+        let w2 = sub(&x2, &z2);
+        let v2 = robust_term(&w2, self.eps[1]);
+        let x3d: [f64; NY] =
+            std::array::from_fn(|i| z2_rate[i] - k2 * w2[i] - w1[i] - net_out[1][i] - v2[i]);
+        let (z3, z3_rate) = self.z3.state_and_rate(&x3d);
+
+        let w3 = sub(&x3, &z3);
+        let v3 = robust_term(&w3, self.eps[2]);
+        let rhs: [f64; NY] = std::array::from_fn(|i| {
+            m.f[i] - z3_rate[i] + k3 * w3[i] + w2[i] + net_out[2][i] + v3[i]
+        });
+        let (u, singular) = solve_input(&m.g, &rhs, self.singular_threshold);
+
+        let errors = [w1, w2, w3];
+        let mut weight_norms = [0.0; 3];
+        if let Some(nets) = &mut self.networks {
+            for ((n, w), norm) in nets.iter_mut().zip(&errors).zip(&mut weight_norms) {
+                n.adapt(w, dt);
+                *norm = n.weight_norm();
+            }
+        }
+        self.z2.advance(&x2d, dt);
+        self.z3.advance(&x3d, dt);
+        ControlLaw {
+            u,
+            singular,
+            errors,
+            filters: [z2, z3],
+            weight_norms,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn defaults_satisfy_the_stability_conditions() {
+        let m = DscConfig::default().stability_margins();
+        assert!(m[0] > 0.0, "alpha0 = {}", m[0]);
+        assert!(m.iter().all(|v| *v >= 0.0), "{m:?}");
+    }
+
+    #[test]
+    fn violated_conditions_show_as_negative_margins() {
+        let mut c = DscConfig::default();
+        c.k[1] = 2.0;
+        assert!(c.stability_margins()[2] < 0.0);
+    }
+}

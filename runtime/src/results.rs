@@ -1,0 +1,96 @@
+//! Writing runs: the CSV time series, the JSON summary and the SVG plots.
+
+use crate::plots;
+use crate::simulate::RunResult;
+use crate::study::{SimulationError, Study};
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+
+/// The time series as CSV text: a header of column names, then one row per record.
+pub fn csv_text(run: &RunResult) -> String {
+    let mut s = run.columns.join(",");
+    s.push('\n');
+    for row in run.values.chunks(run.columns.len().max(1)) {
+        for (k, v) in row.iter().enumerate() {
+            if k > 0 {
+                s.push(',');
+            }
+            let _ = write!(s, "{v}");
+        }
+        s.push('\n');
+    }
+    s
+}
+
+/// The JSON summary of a study.
+pub fn summary_json(study: &Study) -> serde_json::Value {
+    serde_json::json!({
+        "scenario": study.scenario.name,
+        "controller": study.controller.name(),
+        "run": study.main.summary,
+        "disturbance_toggled": study.toggled.summary,
+        "comparison": study.comparison.iter().map(|r| &r.summary).collect::<Vec<_>>(),
+        "settings": study.scenario,
+    })
+}
+
+/// The files [`write_study`] writes.
+#[derive(Debug, Clone)]
+pub struct WrittenFiles {
+    /// The time series of the chosen controller.
+    pub csv: PathBuf,
+    /// The summary.
+    pub summary: PathBuf,
+    /// The plots.
+    pub plots: Vec<PathBuf>,
+}
+
+/// Writes `timeseries.csv`, `summary.json`, `responses.svg` (with and without disturbance)
+/// and `comparison.svg` (the three controllers) into `dir`, creating it.
+pub fn write_study(dir: &Path, study: &Study) -> Result<WrittenFiles, SimulationError> {
+    let io = |path: &Path| {
+        let path = path.display().to_string();
+        move |source| SimulationError::Io { path, source }
+    };
+    std::fs::create_dir_all(dir).map_err(io(dir))?;
+    let csv = dir.join("timeseries.csv");
+    std::fs::write(&csv, csv_text(&study.main)).map_err(io(&csv))?;
+    let summary = dir.join("summary.json");
+    let json = serde_json::to_string_pretty(&summary_json(study)).unwrap_or_default();
+    std::fs::write(&summary, json + "\n").map_err(io(&summary))?;
+
+    let (with, without) = if study.scenario.disturbance.enabled {
+        (&study.main, &study.toggled)
+    } else {
+        (&study.toggled, &study.main)
+    };
+    let responses = dir.join("responses.svg");
+    plots::draw_runs(
+        &responses,
+        &format!(
+            "{}: {} with and without disturbance",
+            study.scenario.name,
+            study.controller.name()
+        ),
+        &[
+            (without, "no disturbance"),
+            (with, "pitch torque disturbance"),
+        ],
+    )?;
+    let comparison = dir.join("comparison.svg");
+    let labelled: Vec<(&RunResult, &str)> = study
+        .comparison
+        .iter()
+        .map(|r| (r, r.summary.controller.as_str()))
+        .collect();
+    plots::draw_runs(
+        &comparison,
+        &format!("{}: the three controllers", study.scenario.name),
+        &labelled,
+    )?;
+    Ok(WrittenFiles {
+        csv,
+        summary,
+        plots: vec![responses, comparison],
+    })
+}

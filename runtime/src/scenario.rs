@@ -1,0 +1,402 @@
+//! Scenarios: the built-in ones and users' TOML files.
+//!
+//! A scenario file may give any subset of the fields below; every missing field takes the
+//! value of the `xu2004` scenario (winged cone, US customary units), and an unknown field is
+//! an error that names it.
+//!
+//! ```toml
+//! name = "my-run"
+//! duration = 100.0          # s
+//! dt = 0.001                # plant RK4 step (s)
+//! control_every = 1         # controller period in plant steps
+//! record_every = 10         # a time-series row every this many plant steps
+//!
+//! [trim]                    # states held by the trim (name = value); the rest are solved
+//! V = 15060.0
+//! h = 110000.0
+//! gamma = 0.0
+//!
+//! [reference]
+//! hold_gain = 0.5           # k_H of H_dot_r = H_dot_d + k_H (H_d - h), 1/s
+//! prefilter = [{ order = 3, bandwidth = 0.3 }, { order = 4, bandwidth = 0.3 }]
+//! steps = [[{ time = 0.0, amplitude = 100.0 }], [{ time = 0.0, amplitude = 2000.0 }]]
+//! settle_tolerance = [1.0, 10.0]
+//!
+//! [disturbance]             # pitch torque amplitude sin(frequency t), lbf ft
+//! enabled = true
+//!
+//! [uncertainty]             # scale factors on the plant (the controller keeps nominal)
+//! lift = 0.8
+//! drag = 1.2
+//!
+//! [envelope]                # per-state [lo, hi] replacing the model's envelope
+//! V = [5000.0, 16000.0]
+//!
+//! [dsc]                     # see DscConfig
+//! k = [3.0, 3.0, 3.0]
+//!
+//! [feedback]                # see FeedbackConfig
+//! lambda = 3.0
+//! ```
+
+use crate::dsc::DscConfig;
+use crate::feedback::FeedbackConfig;
+use crate::model::{NY, Uncertainty};
+use crate::plant::PitchTorque;
+use crate::reference::{Prefilter, Step};
+use serde::{Deserialize, Serialize};
+use std::collections::BTreeMap;
+use std::path::Path;
+
+/// One foot in metres.
+const FT: f64 = 0.3048;
+
+/// Why a scenario could not be loaded.
+#[derive(Debug, thiserror::Error)]
+pub enum ScenarioError {
+    /// Neither a built-in name nor a readable file.
+    #[error("no built-in scenario or file named `{name}` (built-in scenarios: {builtins})")]
+    NotFound {
+        /// What was asked for.
+        name: String,
+        /// The built-in names.
+        builtins: String,
+    },
+    /// The file could not be read.
+    #[error("cannot read scenario file {path}: {source}")]
+    Read {
+        /// The file.
+        path: String,
+        /// The I/O error.
+        source: std::io::Error,
+    },
+    /// The file is not a valid scenario (the message names an unknown field).
+    #[error("invalid scenario file {path}: {message}")]
+    Parse {
+        /// The file.
+        path: String,
+        /// The parser's message.
+        message: String,
+    },
+    /// A field has a value the run cannot use.
+    #[error("invalid scenario `{scenario}`: {message}")]
+    Invalid {
+        /// The scenario.
+        scenario: String,
+        /// What is wrong.
+        message: String,
+    },
+}
+
+/// The reference part of a scenario.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct ReferenceSpec {
+    /// `k_H` of the climb-rate law (1/s).
+    pub hold_gain: f64,
+    /// Prefilter of each channel.
+    pub prefilter: [Prefilter; NY],
+    /// Steps of each channel.
+    pub steps: [Vec<Step>; NY],
+    /// Settling tolerance of each channel.
+    pub settle_tolerance: [f64; NY],
+}
+
+impl Default for ReferenceSpec {
+    /// `xu2004`: +100 ft/s and +2000 ft at t = 0 through `(0.3/(s+0.3))^3` and `(0.3/(s+0.3))^4`
+    /// (DESIGN.md section 8), `k_H = 0.5` 1/s.
+    fn default() -> Self {
+        Self {
+            hold_gain: 0.5,
+            prefilter: [
+                Prefilter {
+                    order: 3,
+                    bandwidth: 0.3,
+                },
+                Prefilter {
+                    order: 4,
+                    bandwidth: 0.3,
+                },
+            ],
+            steps: [
+                vec![Step {
+                    time: 0.0,
+                    amplitude: 100.0,
+                }],
+                vec![Step {
+                    time: 0.0,
+                    amplitude: 2000.0,
+                }],
+            ],
+            settle_tolerance: [1.0, 10.0],
+        }
+    }
+}
+
+/// A scenario (see the module docs for the file format).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Scenario {
+    /// Name, for reports.
+    pub name: String,
+    /// Length of the run (s).
+    pub duration: f64,
+    /// Plant step (s).
+    pub dt: f64,
+    /// Controller period, in plant steps.
+    pub control_every: usize,
+    /// Time-series row interval, in plant steps.
+    pub record_every: usize,
+    /// States held by the trim.
+    pub trim: BTreeMap<String, f64>,
+    /// The reference.
+    pub reference: ReferenceSpec,
+    /// The pitch torque.
+    pub disturbance: PitchTorque,
+    /// Plant scale factors.
+    pub uncertainty: Uncertainty,
+    /// Envelope overrides, per state name.
+    pub envelope: BTreeMap<String, [f64; 2]>,
+    /// DSC gains and networks.
+    pub dsc: DscConfig,
+    /// Feedback-linearization gains.
+    pub feedback: FeedbackConfig,
+}
+
+impl Default for Scenario {
+    fn default() -> Self {
+        Self {
+            name: "xu2004".into(),
+            duration: 100.0,
+            dt: 0.001,
+            control_every: 1,
+            record_every: 10,
+            trim: BTreeMap::from([
+                ("V".into(), 15060.0),
+                ("h".into(), 110_000.0),
+                ("gamma".into(), 0.0),
+            ]),
+            reference: ReferenceSpec::default(),
+            disturbance: PitchTorque::default(),
+            uncertainty: Uncertainty::default(),
+            envelope: BTreeMap::new(),
+            dsc: DscConfig::default(),
+            feedback: FeedbackConfig::default(),
+        }
+    }
+}
+
+/// The built-in scenario names.
+pub const BUILTIN_SCENARIOS: [&str; 8] = [
+    "xu2004",
+    "xu2004-dist",
+    "xu2004-unc",
+    "xu2004-dist-unc",
+    "paper",
+    "paper-dist",
+    "paper-unc",
+    "paper-dist-unc",
+];
+
+/// The uncertainty of the `-unc` variants: -20 % lift, +20 % drag.
+pub const BUILTIN_UNCERTAINTY: Uncertainty = Uncertainty {
+    lift: 0.8,
+    drag: 1.2,
+    thrust: 1.0,
+    moment: 1.0,
+    mass: 1.0,
+    inertia: 1.0,
+};
+
+impl Scenario {
+    /// A built-in scenario by name:
+    /// - `xu2004`: trim at 15060 ft/s and 110000 ft, steps of +100 ft/s and +2000 ft at t = 0;
+    /// - `paper`: the paper's Section 5 in ft: trim at 2100 m/s = 6889.8 ft/s and
+    ///   27 km = 88582.7 ft, steps of 30 m/s = 98.43 ft/s and 60 m = 196.85 ft; the velocity
+    ///   envelope is widened to [5000, 16000] ft/s because this trim lies below the model's
+    ///   verification envelope;
+    /// - suffix `-dist`: the paper's pitch torque on; `-unc`: [`BUILTIN_UNCERTAINTY`];
+    ///   `-dist-unc`: both.
+    pub fn builtin(name: &str) -> Option<Self> {
+        let (base, variant) = match name.split_once('-') {
+            Some((b, v)) => (b, v),
+            None => (name, ""),
+        };
+        let mut s = match base {
+            "xu2004" => Self::default(),
+            "paper" => {
+                let reference = ReferenceSpec {
+                    steps: [
+                        vec![Step {
+                            time: 0.0,
+                            amplitude: 30.0 / FT,
+                        }],
+                        vec![Step {
+                            time: 0.0,
+                            amplitude: 60.0 / FT,
+                        }],
+                    ],
+                    ..ReferenceSpec::default()
+                };
+                Self {
+                    trim: BTreeMap::from([
+                        ("V".into(), 2100.0 / FT),
+                        ("h".into(), 27_000.0 / FT),
+                        ("gamma".into(), 0.0),
+                    ]),
+                    reference,
+                    envelope: BTreeMap::from([("V".into(), [5000.0, 16000.0])]),
+                    ..Self::default()
+                }
+            }
+            _ => return None,
+        };
+        match variant {
+            "" => {}
+            "dist" => s.disturbance.enabled = true,
+            "unc" => s.uncertainty = BUILTIN_UNCERTAINTY,
+            "dist-unc" => {
+                s.disturbance.enabled = true;
+                s.uncertainty = BUILTIN_UNCERTAINTY;
+            }
+            _ => return None,
+        }
+        s.name = name.to_string();
+        Some(s)
+    }
+
+    /// Parses a scenario from TOML text; `origin` names the source in errors.
+    pub fn from_toml(text: &str, origin: &str) -> Result<Self, ScenarioError> {
+        toml::from_str(text).map_err(|e| ScenarioError::Parse {
+            path: origin.to_string(),
+            message: e.to_string(),
+        })
+    }
+
+    /// A built-in scenario by name, or else a TOML file at that path (its name defaults to
+    /// the file stem).
+    pub fn load(name_or_path: &str) -> Result<Self, ScenarioError> {
+        if let Some(s) = Self::builtin(name_or_path) {
+            return Ok(s);
+        }
+        let path = Path::new(name_or_path);
+        if !path.is_file() {
+            return Err(ScenarioError::NotFound {
+                name: name_or_path.to_string(),
+                builtins: BUILTIN_SCENARIOS.join(", "),
+            });
+        }
+        let text = std::fs::read_to_string(path).map_err(|source| ScenarioError::Read {
+            path: name_or_path.to_string(),
+            source,
+        })?;
+        let mut s = Self::from_toml(&text, name_or_path)?;
+        let names_itself = text
+            .parse::<toml::Table>()
+            .is_ok_and(|t| t.contains_key("name"));
+        if !names_itself {
+            s.name = path
+                .file_stem()
+                .map(|f| f.to_string_lossy().into_owned())
+                .unwrap_or_default();
+        }
+        Ok(s)
+    }
+
+    /// Checks the values a run cannot use.
+    pub fn validate(&self) -> Result<(), ScenarioError> {
+        let bad = |message: String| {
+            Err(ScenarioError::Invalid {
+                scenario: self.name.clone(),
+                message,
+            })
+        };
+        if !(self.dt > 0.0 && self.dt.is_finite()) {
+            return bad(format!("dt must be positive, got {}", self.dt));
+        }
+        if !(self.duration >= 0.0 && self.duration.is_finite()) {
+            return bad(format!(
+                "duration must be non-negative, got {}",
+                self.duration
+            ));
+        }
+        if self.control_every == 0 || self.record_every == 0 {
+            return bad("control_every and record_every must be at least 1".into());
+        }
+        if self.dsc.tau.iter().any(|t| *t <= 0.0) {
+            return bad("dsc.tau must be positive".into());
+        }
+        for (i, f) in self.reference.prefilter.iter().enumerate() {
+            if f.bandwidth <= 0.0 {
+                return bad(format!(
+                    "reference.prefilter[{i}].bandwidth must be positive"
+                ));
+            }
+        }
+        for (i, n) in self.dsc.networks.iter().enumerate() {
+            if n.width <= 0.0 {
+                return bad(format!("dsc.networks[{i}].width must be positive"));
+            }
+        }
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn every_builtin_loads() {
+        for name in BUILTIN_SCENARIOS {
+            let s = Scenario::builtin(name).expect(name);
+            assert_eq!(s.name, name);
+            s.validate().expect(name);
+        }
+        assert!(Scenario::builtin("xu2004-foo").is_none());
+        let s = Scenario::builtin("paper-dist-unc").expect("paper");
+        assert!(s.disturbance.enabled && s.uncertainty.drag == 1.2);
+        assert!((s.trim["V"] - 6889.763779527559).abs() < 1e-9);
+    }
+
+    #[test]
+    fn an_empty_file_is_xu2004() {
+        let s = Scenario::from_toml("", "empty.toml").expect("parse");
+        assert_eq!(s, Scenario::default());
+    }
+
+    #[test]
+    fn partial_tables_keep_their_defaults() {
+        let s = Scenario::from_toml(
+            "[uncertainty]\nlift = 0.8\n[dsc]\nk = [4.0, 4.0, 4.0]\n",
+            "f.toml",
+        )
+        .expect("parse");
+        assert_eq!(s.uncertainty.lift, 0.8);
+        assert_eq!(s.uncertainty.drag, 1.0);
+        assert_eq!(s.dsc.k, [4.0; 3]);
+        assert_eq!(s.dsc.tau, [0.05; 2]);
+    }
+
+    #[test]
+    fn unknown_fields_are_named() {
+        for (text, field) in [
+            ("durration = 3.0", "durration"),
+            ("[uncertainty]\nlfit = 0.8", "lfit"),
+            ("[dsc]\nkk = 1", "kk"),
+        ] {
+            let err = Scenario::from_toml(text, "f.toml")
+                .expect_err("must fail")
+                .to_string();
+            assert!(err.contains(field), "{err}");
+        }
+    }
+
+    #[test]
+    fn a_missing_scenario_lists_the_builtins() {
+        let err = Scenario::load("no-such-scenario")
+            .expect_err("must fail")
+            .to_string();
+        assert!(err.contains("xu2004-dist-unc"), "{err}");
+    }
+}

@@ -1,0 +1,220 @@
+//! Trim by Newton's method on the model's Jacobian.
+//!
+//! The unknowns are the entries `M::TRIM_FREE` of `[x, u]`; the equations set the state
+//! derivatives `M::TRIM_BALANCE` to zero. Every other entry keeps its given value (or the
+//! model's nominal one). For the winged cone the unknowns are `alpha, beta, beta_c, delta_e` and
+//! the equations `V' = gamma' = q' = beta_dot' = 0` at given `V, h, gamma` and `q = beta_dot = 0`.
+
+use crate::model::{ControlModel, NU};
+use serde::Serialize;
+
+/// Why a trim failed.
+#[derive(Debug, thiserror::Error, PartialEq)]
+pub enum TrimError {
+    /// A fixed value names no state of the model.
+    #[error("unknown state `{name}` (the states are {states})")]
+    UnknownState {
+        /// The name given.
+        name: String,
+        /// The model's state names.
+        states: String,
+    },
+    /// A fixed value was given for a trim unknown.
+    #[error("state `{0}` is solved for by the trim and cannot be fixed")]
+    FreeStateFixed(String),
+    /// The model's trim description is not a square system.
+    #[error("the model's trim has {free} unknowns but {balance} equations")]
+    NotSquare {
+        /// Number of unknowns.
+        free: usize,
+        /// Number of equations.
+        balance: usize,
+    },
+    /// The Jacobian of the trim equations is singular.
+    #[error("the trim Jacobian is singular at iteration {0}")]
+    SingularJacobian(usize),
+    /// Newton's method did not converge.
+    #[error("trim did not converge in {iterations} iterations (residual {residual:e})")]
+    NoConvergence {
+        /// Iterations taken.
+        iterations: usize,
+        /// Max-norm of the residual at the end.
+        residual: f64,
+    },
+}
+
+/// A trim point.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct TrimPoint<const NX: usize> {
+    /// The state.
+    #[serde(with = "serde_arrays")]
+    pub x: [f64; NX],
+    /// The input.
+    pub u: [f64; NU],
+    /// Max-norm of the balanced state derivatives at the solution.
+    pub residual: f64,
+    /// Newton iterations taken.
+    pub iterations: usize,
+}
+
+mod serde_arrays {
+    use serde::Serializer;
+    pub fn serialize<S: Serializer, const N: usize>(a: &[f64; N], s: S) -> Result<S::Ok, S::Error> {
+        s.collect_seq(a.iter())
+    }
+}
+
+/// Maximum Newton iterations.
+const MAX_ITERATIONS: usize = 50;
+
+/// Trims `M` with parameters `p`, holding the named states at the given values.
+pub fn trim<M: ControlModel<NX>, const NX: usize>(
+    fixed: &[(&str, f64)],
+    p: &M::Params,
+) -> Result<TrimPoint<NX>, TrimError> {
+    let free = M::TRIM_FREE;
+    let balance = M::TRIM_BALANCE;
+    let n = free.len();
+    if balance.len() != n {
+        return Err(TrimError::NotSquare {
+            free: n,
+            balance: balance.len(),
+        });
+    }
+    let mut xu = vec![0.0; NX + NU];
+    xu[..NX].copy_from_slice(&M::X_NOMINAL);
+    xu[NX..].copy_from_slice(&M::U_NOMINAL);
+    for (name, value) in fixed {
+        let i = M::state_index(name).ok_or_else(|| TrimError::UnknownState {
+            name: name.to_string(),
+            states: M::STATE_NAMES.join(", "),
+        })?;
+        if free.contains(&i) {
+            return Err(TrimError::FreeStateFixed(name.to_string()));
+        }
+        xu[i] = *value;
+    }
+    let split = |xu: &[f64]| -> ([f64; NX], [f64; NU]) {
+        (
+            std::array::from_fn(|i| xu[i]),
+            std::array::from_fn(|i| xu[NX + i]),
+        )
+    };
+    let residual = |xu: &[f64]| -> Vec<f64> {
+        let (x, u) = split(xu);
+        let dx = M::dynamics(&x, &u, p);
+        balance.iter().map(|&i| dx[i]).collect()
+    };
+    let max_norm = |r: &[f64]| r.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+
+    let mut r = residual(&xu);
+    for iteration in 0..MAX_ITERATIONS {
+        let (x, u) = split(&xu);
+        let (a, b) = M::jacobian(&x, &u, p);
+        let jac: Vec<Vec<f64>> = balance
+            .iter()
+            .map(|&row| {
+                free.iter()
+                    .map(|&col| {
+                        if col < NX {
+                            a[row][col]
+                        } else {
+                            b[row][col - NX]
+                        }
+                    })
+                    .collect()
+            })
+            .collect();
+        let step = solve_dense(jac, r.iter().map(|v| -v).collect())
+            .ok_or(TrimError::SingularJacobian(iteration))?;
+        // Backtrack while the step makes the residual worse (the first step is usually taken whole).
+        let before = max_norm(&r);
+        let mut scale = 1.0;
+        let mut trial = xu.clone();
+        loop {
+            for (k, &i) in free.iter().enumerate() {
+                trial[i] = xu[i] + scale * step[k];
+            }
+            let rt = residual(&trial);
+            if max_norm(&rt) <= before || scale < 1e-3 {
+                r = rt;
+                break;
+            }
+            scale *= 0.5;
+        }
+        let moved = free
+            .iter()
+            .map(|&i| (trial[i] - xu[i]).abs() / (1.0 + xu[i].abs()))
+            .fold(0.0, f64::max);
+        xu = trial;
+        if moved < 1e-14 || max_norm(&r) == 0.0 {
+            let (x, u) = split(&xu);
+            return Ok(TrimPoint {
+                x,
+                u,
+                residual: max_norm(&r),
+                iterations: iteration + 1,
+            });
+        }
+    }
+    Err(TrimError::NoConvergence {
+        iterations: MAX_ITERATIONS,
+        residual: max_norm(&r),
+    })
+}
+
+/// Solves `a s = b` by Gaussian elimination with partial pivoting; `None` if singular.
+fn solve_dense(mut a: Vec<Vec<f64>>, mut b: Vec<f64>) -> Option<Vec<f64>> {
+    let n = b.len();
+    let scale = a.iter().flatten().fold(0.0f64, |m, v| m.max(v.abs()));
+    for col in 0..n {
+        let pivot = (col..n).max_by(|&i, &j| a[i][col].abs().total_cmp(&a[j][col].abs()))?;
+        if a[pivot][col].abs() <= 1e-14 * scale || !a[pivot][col].is_finite() {
+            return None;
+        }
+        a.swap(col, pivot);
+        b.swap(col, pivot);
+        let (upper, lower) = a.split_at_mut(col + 1);
+        let pivot_row = &upper[col];
+        for (offset, row) in lower.iter_mut().enumerate() {
+            let factor = row[col] / pivot_row[col];
+            for (r, p) in row.iter_mut().zip(pivot_row).skip(col) {
+                *r -= factor * p;
+            }
+            b[col + 1 + offset] -= factor * b[col];
+        }
+    }
+    let mut s = vec![0.0; n];
+    for row in (0..n).rev() {
+        let tail: f64 = (row + 1..n).map(|k| a[row][k] * s[k]).sum();
+        s[row] = (b[row] - tail) / a[row][row];
+    }
+    Some(s)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::toy::{ToyChain, ToyParams};
+
+    #[test]
+    fn trims_the_toy_chain() {
+        let p = ToyParams::default();
+        let t = trim::<ToyChain, 6>(&[("a1", 0.4), ("b1", -0.3)], &p).expect("trim");
+        // Equilibrium: a2 = a3 = 0, b2 = -a1, b3 = 0; the inputs balance sin(a1) and b1 + b2.
+        assert!(t.residual < 1e-12, "{t:?}");
+        assert!((t.x[4] + 0.4).abs() < 1e-12);
+        let dx = ToyChain::dynamics(&t.x, &t.u, &p);
+        assert!(dx.iter().all(|v| v.abs() < 1e-12), "{dx:?}");
+    }
+
+    #[test]
+    fn names_an_unknown_state() {
+        let err =
+            trim::<ToyChain, 6>(&[("zz", 1.0)], &ToyParams::default()).expect_err("must fail");
+        assert!(err.to_string().contains("`zz`"), "{err}");
+        let err =
+            trim::<ToyChain, 6>(&[("a2", 1.0)], &ToyParams::default()).expect_err("must fail");
+        assert_eq!(err, TrimError::FreeStateFixed("a2".into()));
+    }
+}
