@@ -363,11 +363,14 @@ fn envelope_violation<M: ControlModel<NX>, const NX: usize>(
             return Some(format!("state `{}` became {}", M::STATE_NAMES[i], x[i]));
         }
         if x[i] < lo || x[i] > hi {
+            let unit = match M::STATE_UNITS[i] {
+                "" | "1" => String::new(),
+                u => format!(" {u}"),
+            };
             return Some(format!(
-                "state `{}` = {} {} left the envelope [{lo}, {hi}]",
+                "state `{}` = {}{unit} left the envelope [{lo}, {hi}]",
                 M::STATE_NAMES[i],
                 x[i],
-                M::STATE_UNITS[i]
             ));
         }
     }
