@@ -1,3 +1,52 @@
-//! Benchmarks of the controller step and a closed-loop run (filled in with the winged cone).
+//! Benchmarks: one DSC step on the winged cone (three networks, the default node count), and a
+//! 100 s `xu2004` closed-loop run at dt = 1 ms.
 
-fn main() {}
+use criterion::{Criterion, criterion_group, criterion_main};
+use dynsurf_runtime::{
+    ControlModel, Controller, ControllerKind, Dsc, DscConfig, Measurement, Scenario, WingedCone,
+    run, setup,
+};
+use std::hint::black_box;
+
+fn controller_step(c: &mut Criterion) {
+    let scenario = Scenario::builtin("xu2004").expect("built-in");
+    let (run_setup, trim) = setup::<WingedCone, 7>(&scenario).expect("setup");
+    let p = run_setup.nominal;
+    let mut dsc = Dsc::new(&DscConfig::default());
+    // A state a little off trim, so that every term is non-trivial.
+    let mut x = trim.x;
+    x[0] += 3.0;
+    x[3] += 1e-3;
+    c.bench_function("dsc_step_winged_cone", |b| {
+        b.iter(|| {
+            let x = black_box(&x);
+            let xs = WingedCone::transform(x, &p);
+            let r = run_setup.reference.sample(black_box(1.0), x, &xs);
+            let m = Measurement::new::<WingedCone>(x, xs, &p, &r.commands);
+            black_box(dsc.control(&m, &r, 1e-3))
+        })
+    });
+    let xs = WingedCone::transform(&x, &p);
+    let r = run_setup.reference.sample(1.0, &x, &xs);
+    let m = Measurement::new::<WingedCone>(&x, xs, &p, &r.commands);
+    c.bench_function("dsc_control_law_only", |b| {
+        b.iter(|| black_box(dsc.control(black_box(&m), &r, 1e-3)))
+    });
+}
+
+fn xu2004_run(c: &mut Criterion) {
+    let scenario = Scenario::builtin("xu2004").expect("built-in");
+    let (run_setup, _) = setup::<WingedCone, 7>(&scenario).expect("setup");
+    let mut group = c.benchmark_group("closed_loop");
+    group.sample_size(10);
+    group.bench_function("xu2004_100s_dt1ms_dsc", |b| {
+        b.iter(|| {
+            let mut dsc = ControllerKind::Dsc.build::<7>(&scenario);
+            black_box(run(&run_setup, dsc.as_mut()).summary.channels[0].rms_error)
+        })
+    });
+    group.finish();
+}
+
+criterion_group!(benches, controller_step, xu2004_run);
+criterion_main!(benches);

@@ -7,12 +7,18 @@ use crate::model::NY;
 pub struct FirstOrderFilter {
     tau: f64,
     z: Option<[f64; NY]>,
+    /// `(dt, exp(-dt / tau))` of the last advance, reused while `dt` stays the same.
+    decay: (f64, f64),
 }
 
 impl FirstOrderFilter {
     /// A filter with time constant `tau` (s), not yet started.
     pub fn new(tau: f64) -> Self {
-        Self { tau, z: None }
+        Self {
+            tau,
+            z: None,
+            decay: (0.0, 1.0),
+        }
     }
 
     /// The filter state `z`, starting it at `input` if this is the first call, and the rate
@@ -25,7 +31,10 @@ impl FirstOrderFilter {
     /// Advances the filter by `dt` with the input held: the exact solution
     /// `z(t + dt) = x_d + (z - x_d) exp(-dt / tau)`, stable at any `dt`.
     pub fn advance(&mut self, input: &[f64; NY], dt: f64) {
-        let decay = (-dt / self.tau).exp();
+        if self.decay.0 != dt {
+            self.decay = (dt, (-dt / self.tau).exp());
+        }
+        let decay = self.decay.1;
         let z = self.z.get_or_insert(*input);
         for (zk, xk) in z.iter_mut().zip(input) {
             *zk = xk + (*zk - xk) * decay;

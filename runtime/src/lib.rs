@@ -53,6 +53,7 @@ mod simulate;
 mod study;
 mod toy;
 mod trim;
+mod winged_cone;
 
 pub use control::{ControlLaw, Controller, DEFAULT_SINGULAR_THRESHOLD, Measurement, solve_input};
 pub use dsc::{Dsc, DscConfig};
@@ -70,3 +71,4 @@ pub use simulate::{ChannelSummary, RunResult, RunSetup, Summary, Timing, run};
 pub use study::{ControllerKind, SimulationError, Study, run_scenario, run_study, setup};
 pub use toy::{ToyChain, ToyParams};
 pub use trim::{TrimError, TrimPoint, trim};
+pub use winged_cone::{WINGED_CONE_NX, WingedCone};

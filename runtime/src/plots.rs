@@ -20,8 +20,11 @@ type Line = (Vec<(f64, f64)>, String, RGBColor, bool);
 
 /// One panel: a title and the column it plots, with the command column drawn dashed if any.
 struct Panel {
+    title: String,
     column: String,
     command: Option<String>,
+    /// A column subtracted from `column` (for tracking-error panels).
+    minus: Option<String>,
 }
 
 fn panels(run: &RunResult) -> Vec<Panel> {
@@ -31,13 +34,21 @@ fn panels(run: &RunResult) -> Vec<Panel> {
         .filter_map(|c| c.strip_suffix("_cmd").map(str::to_string))
         .filter(|c| cols.contains(c))
         .collect();
-    let mut p: Vec<Panel> = tracked
-        .iter()
-        .map(|c| Panel {
+    let mut p: Vec<Panel> = Vec::new();
+    for c in &tracked {
+        p.push(Panel {
+            title: c.clone(),
             column: c.clone(),
             command: Some(format!("{c}_cmd")),
-        })
-        .collect();
+            minus: None,
+        });
+        p.push(Panel {
+            title: format!("tracking error {c} - {c}_cmd"),
+            column: c.clone(),
+            command: None,
+            minus: Some(format!("{c}_cmd")),
+        });
+    }
     // States and applied inputs: the columns between `t` and the first `_demand` column.
     let end = cols
         .iter()
@@ -46,21 +57,39 @@ fn panels(run: &RunResult) -> Vec<Panel> {
     for c in cols.iter().take(end).skip(1) {
         if !tracked.contains(c) {
             p.push(Panel {
+                title: c.clone(),
                 column: c.clone(),
                 command: None,
+                minus: None,
             });
         }
     }
     p
 }
 
-fn series(run: &RunResult, column: &str) -> Vec<(f64, f64)> {
-    match (run.column("t"), run.column(column)) {
-        (Some(t), Some(v)) => t
-            .into_iter()
-            .zip(v)
-            .filter(|(_, v)| v.is_finite())
-            .collect(),
+/// Most points drawn per line; longer series are thinned to every k-th point (the last kept).
+const MAX_POINTS: usize = 2000;
+
+fn series(run: &RunResult, column: &str, minus: Option<&str>) -> Vec<(f64, f64)> {
+    let values = match minus {
+        None => run.column(column),
+        Some(m) => run
+            .column(column)
+            .zip(run.column(m))
+            .map(|(a, b)| a.iter().zip(b).map(|(a, b)| a - b).collect()),
+    };
+    match (run.column("t"), values) {
+        (Some(t), Some(v)) => {
+            let n = t.len();
+            let every = n.div_ceil(MAX_POINTS).max(1);
+            t.into_iter()
+                .zip(v)
+                .enumerate()
+                .filter(|(k, _)| k % every == 0 || *k + 1 == n)
+                .map(|(_, p)| p)
+                .filter(|(_, v)| v.is_finite())
+                .collect()
+        }
         _ => Vec::new(),
     }
 }
@@ -91,10 +120,15 @@ pub fn draw_runs(
         let mut lines: Vec<Line> = Vec::new();
         for (k, (run, label)) in runs.iter().enumerate() {
             let colour = COLOURS[k % COLOURS.len()];
-            lines.push((series(run, &panel.column), label.to_string(), colour, false));
+            lines.push((
+                series(run, &panel.column, panel.minus.as_deref()),
+                label.to_string(),
+                colour,
+                false,
+            ));
             if let (0, Some(cmd)) = (k, &panel.command) {
                 lines.push((
-                    series(run, cmd),
+                    series(run, cmd, None),
                     "command".to_string(),
                     RGBColor(0, 0, 0),
                     true,
@@ -122,7 +156,7 @@ pub fn draw_runs(
         }
         let pad = ((y1 - y0) * 0.05).max(1e-9 * (1.0 + y1.abs()));
         let mut chart = ChartBuilder::on(area)
-            .caption(&panel.column, ("sans-serif", 15))
+            .caption(&panel.title, ("sans-serif", 15))
             .margin(8)
             .x_label_area_size(28)
             .y_label_area_size(70)
@@ -148,6 +182,7 @@ pub fn draw_runs(
         }
         chart
             .configure_series_labels()
+            .position(SeriesLabelPosition::UpperRight)
             .background_style(WHITE.mix(0.8))
             .border_style(BLACK)
             .draw()

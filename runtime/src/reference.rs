@@ -49,37 +49,33 @@ impl Prefilter {
             }
             return out;
         }
-        let n = self.order as i32;
         let w = self.bandwidth;
         let s = w * elapsed;
-        let e = (-s).exp();
-        // p(m) = e^-s s^m / m!, zero for m < 0; d p(m) / ds = p(m - 1) - p(m).
-        let p = |m: i32| -> f64 {
-            if m < 0 {
-                return 0.0;
+        // p(m) = e^-s s^m / m! for m = 0 .. n-1, with d p(m) / ds = p(m - 1) - p(m) and
+        // p(m) = 0 for m < 0. `last[i]` keeps p(n - 1 - i).
+        let mut term = (-s).exp();
+        let mut tail = 0.0;
+        let mut last = [0.0; 4];
+        for m in 0..self.order {
+            if m > 0 {
+                term *= s / f64::from(m);
             }
-            let mut term = e;
-            for k in 1..=m {
-                term *= s / f64::from(k);
-            }
-            term
-        };
-        let tail: f64 = (0..n).map(p).sum();
+            tail += term;
+            last = [term, last[0], last[1], last[2]];
+        }
         out[0] = 1.0 - tail;
-        // d^k y / dt^k = w^k d^(k-1) p(n-1) / ds^(k-1), with
+        // d^k y / dt^k = w^k d^(k-1) p(n-1) / ds^(k-1), and
         // d^j p(m) / ds^j = sum_i C(j, i) (-1)^(j-i) p(m - i).
+        const COEFFS: [[f64; 4]; 4] = [
+            [1.0, 0.0, 0.0, 0.0],
+            [-1.0, 1.0, 0.0, 0.0],
+            [1.0, -2.0, 1.0, 0.0],
+            [-1.0, 3.0, -3.0, 1.0],
+        ];
         let mut wk = 1.0;
-        for (k, slot) in out.iter_mut().enumerate().skip(1) {
+        for (slot, c) in out.iter_mut().skip(1).zip(&COEFFS) {
             wk *= w;
-            let j = (k - 1) as i32;
-            let mut sum = 0.0;
-            let mut binom = 1.0;
-            for i in 0..=j {
-                let sign = if (j - i) % 2 == 0 { 1.0 } else { -1.0 };
-                sum += binom * sign * p(n - 1 - i);
-                binom = binom * f64::from(j - i) / f64::from(i + 1);
-            }
-            *slot = wk * sum;
+            *slot = wk * (c[0] * last[0] + c[1] * last[1] + c[2] * last[2] + c[3] * last[3]);
         }
         out
     }

@@ -15,11 +15,22 @@ pub fn csv_text(run: &RunResult) -> String {
             if k > 0 {
                 s.push(',');
             }
-            let _ = write!(s, "{v}");
+            push_number(&mut s, *v);
         }
         s.push('\n');
     }
     s
+}
+
+/// Appends `v` in the shortest form that reads back exactly: plain decimals for moderate
+/// magnitudes, scientific notation for very small or large ones.
+fn push_number(s: &mut String, v: f64) {
+    let a = v.abs();
+    let _ = if v == 0.0 || !v.is_finite() || (1e-4..1e15).contains(&a) {
+        write!(s, "{v}")
+    } else {
+        write!(s, "{v:e}")
+    };
 }
 
 /// The JSON summary of a study.

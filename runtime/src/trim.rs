@@ -125,10 +125,12 @@ pub fn trim<M: ControlModel<NX>, const NX: usize>(
                     .collect()
             })
             .collect();
-        let step = solve_dense(jac, r.iter().map(|v| -v).collect())
+        let step = solve_dense(jac.clone(), r.iter().map(|v| -v).collect())
             .ok_or(TrimError::SingularJacobian(iteration))?;
-        // Backtrack while the step makes the residual worse (the first step is usually taken whole).
-        let before = max_norm(&r);
+        // Damp the step by the natural monotonicity test, which is invariant to the scaling of
+        // the equations: accept scale s when the simplified Newton correction at the trial
+        // point, J^-1 r(trial), is shorter than (1 - s/2) times the step.
+        let step_norm = euclid(&step);
         let mut scale = 1.0;
         let mut trial = xu.clone();
         loop {
@@ -136,7 +138,10 @@ pub fn trim<M: ControlModel<NX>, const NX: usize>(
                 trial[i] = xu[i] + scale * step[k];
             }
             let rt = residual(&trial);
-            if max_norm(&rt) <= before || scale < 1e-3 {
+            let correction = solve_dense(jac.clone(), rt.iter().map(|v| -v).collect());
+            let ok = rt.iter().all(|v| v.is_finite())
+                && correction.is_some_and(|c| euclid(&c) <= (1.0 - scale / 2.0) * step_norm);
+            if ok || scale < 1e-4 {
                 r = rt;
                 break;
             }
@@ -161,6 +166,10 @@ pub fn trim<M: ControlModel<NX>, const NX: usize>(
         iterations: MAX_ITERATIONS,
         residual: max_norm(&r),
     })
+}
+
+fn euclid(v: &[f64]) -> f64 {
+    v.iter().map(|x| x * x).sum::<f64>().sqrt()
 }
 
 /// Solves `a s = b` by Gaussian elimination with partial pivoting; `None` if singular.

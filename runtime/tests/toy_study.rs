@@ -1,6 +1,8 @@
 //! The whole study path on the toy chain: runs, files, divergence handling.
 
-use dynsurf_runtime::{ControllerKind, Scenario, Step, ToyChain, run_scenario, run_study, write_study};
+use dynsurf_runtime::{
+    ControllerKind, Scenario, Step, ToyChain, run_scenario, run_study, write_study,
+};
 
 fn toy_scenario() -> Scenario {
     let mut s = Scenario {
@@ -10,7 +12,16 @@ fn toy_scenario() -> Scenario {
         trim: [("a1".to_string(), 0.0), ("b1".to_string(), 0.0)].into(),
         ..Scenario::default()
     };
-    s.reference.steps = [vec![Step { time: 0.0, amplitude: 1.0 }], vec![Step { time: 1.0, amplitude: -0.5 }]];
+    s.reference.steps = [
+        vec![Step {
+            time: 0.0,
+            amplitude: 1.0,
+        }],
+        vec![Step {
+            time: 1.0,
+            amplitude: -0.5,
+        }],
+    ];
     for f in &mut s.reference.prefilter {
         f.bandwidth = 1.0;
     }
@@ -27,17 +38,35 @@ fn a_study_writes_its_files() {
     let files = write_study(&dir, &study).expect("write");
     let csv = std::fs::read_to_string(&files.csv).expect("csv");
     let header = csv.lines().next().unwrap_or_default();
-    for col in ["t", "a1", "u1_demand", "a1_cmd", "w1_a1", "w3_b1", "z2_a1", "net3_weight_norm", "pitch_torque"] {
-        assert!(header.split(',').any(|c| c == col), "missing {col} in {header}");
+    for col in [
+        "t",
+        "a1",
+        "u1_demand",
+        "a1_cmd",
+        "w1_a1",
+        "w3_b1",
+        "z2_a1",
+        "net3_weight_norm",
+        "pitch_torque",
+    ] {
+        assert!(
+            header.split(',').any(|c| c == col),
+            "missing {col} in {header}"
+        );
     }
     assert_eq!(csv.lines().count(), study.main.rows() + 1);
     let summary: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(&files.summary).expect("json")).expect("parse");
+        serde_json::from_str(&std::fs::read_to_string(&files.summary).expect("json"))
+            .expect("parse");
     assert_eq!(summary["comparison"].as_array().map(Vec::len), Some(3));
     assert_eq!(summary["run"]["complete"], true);
     for plot in &files.plots {
         let svg = std::fs::read_to_string(plot).expect("svg");
-        assert!(svg.contains("<svg") && svg.contains("polyline"), "{}", plot.display());
+        assert!(
+            svg.contains("<svg") && svg.contains("polyline"),
+            "{}",
+            plot.display()
+        );
     }
     let _ = std::fs::remove_dir_all(&dir);
 }
@@ -46,12 +75,18 @@ fn a_study_writes_its_files() {
 fn divergence_stops_the_run_and_keeps_what_was_simulated() {
     // A huge step drives a1 out of its envelope [-10, 10].
     let mut s = toy_scenario();
-    s.reference.steps[0] = vec![Step { time: 0.0, amplitude: 40.0 }];
+    s.reference.steps[0] = vec![Step {
+        time: 0.0,
+        amplitude: 40.0,
+    }];
     let run = run_scenario::<ToyChain, 6>(&s, ControllerKind::FeedbackLinearization).expect("run");
     let summary = &run.summary;
     assert!(!summary.complete);
     let reason = summary.stop_reason.as_deref().unwrap_or_default();
-    assert!(reason.starts_with("state `") && reason.contains("left the envelope"), "{reason}");
+    assert!(
+        reason.starts_with("state `") && reason.contains("left the envelope"),
+        "{reason}"
+    );
     assert!(summary.simulated_time > 0.0 && summary.simulated_time < s.duration);
     assert!(run.rows() > 1);
     assert!(summary.channels.iter().all(|c| c.settling_time.is_none()));

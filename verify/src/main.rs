@@ -23,6 +23,10 @@ enum Command {
     Gains(Box<cmd::gains::Args>),
     /// Verify the generated derivatives and write a report.
     Verify(cmd::verify::Args),
+    /// Trim the winged cone at a given airspeed, altitude and flight-path angle.
+    Trim(cmd::trim::Args),
+    /// Run a closed-loop scenario and write its time series, summary and plots.
+    Simulate(cmd::simulate::Args),
 }
 
 /// Exit code of a command that failed: bad input, or a result that does not hold.
@@ -35,6 +39,8 @@ fn main() -> ExitCode {
         Command::Eval(args) => cmd::eval::run(args),
         Command::Gains(args) => cmd::gains::run(*args),
         Command::Verify(args) => cmd::verify::run(args),
+        Command::Trim(args) => cmd::trim::run(args),
+        Command::Simulate(args) => cmd::simulate::run(args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

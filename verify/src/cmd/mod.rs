@@ -4,3 +4,5 @@ pub mod eval;
 pub mod gains;
 pub mod generate;
 pub mod verify;
+pub mod simulate;
+pub mod trim;

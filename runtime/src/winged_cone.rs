@@ -1,0 +1,85 @@
+//! The generated winged cone (`dynsurf_generated::winged_cone`) as a [`ControlModel`].
+//!
+//! State `x = [V, gamma, h, alpha, q, beta, beta_dot]` (ft/s, rad, ft, rad, rad/s, 1, 1/s), input
+//! `u = [beta_c, delta_e]`, outputs `y = [V, h_dot]`; the climb rate is held through the
+//! altitude `h` (state 2).
+//!
+//! Actuator limits (the model's declared input ranges): throttle command
+//! `0.05 <= beta_c <= 0.95` (below the C_T branch point at 1) and elevator
+//! `|delta_e| <= 0.35` rad (20 deg).
+
+use crate::model::{ControlModel, NETWORK_INPUTS, NU, NY, Uncertainty};
+use dynsurf_generated::winged_cone as wc;
+
+/// The winged-cone longitudinal model of DESIGN.md section 1.
+#[derive(Debug, Clone, Copy)]
+pub struct WingedCone;
+
+/// Number of states of the winged cone.
+pub const WINGED_CONE_NX: usize = wc::NX;
+
+impl ControlModel<{ wc::NX }> for WingedCone {
+    type Params = wc::Params;
+    const NAME: &'static str = wc::MODEL_NAME;
+    const STATE_NAMES: [&'static str; wc::NX] = wc::STATE_NAMES;
+    const STATE_UNITS: [&'static str; wc::NX] = wc::STATE_UNITS;
+    const INPUT_NAMES: [&'static str; NU] = wc::INPUT_NAMES;
+    const OUTPUT_NAMES: [&'static str; NY] = wc::OUTPUT_NAMES;
+    const X_NOMINAL: [f64; wc::NX] = wc::X_NOMINAL;
+    const U_NOMINAL: [f64; NU] = wc::U_NOMINAL;
+    const X_MIN: [f64; wc::NX] = wc::X_MIN;
+    const X_MAX: [f64; wc::NX] = wc::X_MAX;
+    const U_MIN: [f64; NU] = wc::U_MIN;
+    const U_MAX: [f64; NU] = wc::U_MAX;
+    const OUTPUT_INTEGRAL: [Option<usize>; NY] = [None, Some(2)];
+    // Unknowns alpha, beta, beta_c, delta_e; equations V' = gamma' = q' = beta_dot' = 0.
+    const TRIM_FREE: &'static [usize] = &[3, 5, wc::NX, wc::NX + 1];
+    const TRIM_BALANCE: &'static [usize] = &[0, 1, 4, 6];
+
+    fn dynamics(x: &[f64; wc::NX], u: &[f64; NU], p: &wc::Params) -> [f64; wc::NX] {
+        wc::dynamics(x, u, p)
+    }
+
+    fn jacobian(
+        x: &[f64; wc::NX],
+        u: &[f64; NU],
+        p: &wc::Params,
+    ) -> ([[f64; wc::NX]; wc::NX], [[f64; NU]; wc::NX]) {
+        let j = wc::dynamics_jacobian(x, u, p);
+        (
+            std::array::from_fn(|i| std::array::from_fn(|k| j[i][k])),
+            std::array::from_fn(|i| std::array::from_fn(|k| j[i][wc::NX + k])),
+        )
+    }
+
+    fn f_g(x: &[f64; wc::NX], p: &wc::Params) -> ([f64; NY], [[f64; NU]; NY]) {
+        wc::f_g(x, p)
+    }
+
+    fn transform(x: &[f64; wc::NX], p: &wc::Params) -> [[f64; NY]; 3] {
+        wc::f_g_transform(x, p)
+    }
+
+    /// `[V, h, V_c, H_c, alpha, gamma]` (ft/s, ft, ft/s, ft, rad, rad): the paper's network input
+    /// before its scaling.
+    fn network_input(x: &[f64; wc::NX], commands: &[f64; NY]) -> [f64; NETWORK_INPUTS] {
+        [x[0], x[2], commands[0], commands[1], x[3], x[1]]
+    }
+
+    fn perturbed(nominal: &wc::Params, s: &Uncertainty) -> wc::Params {
+        wc::Params {
+            k_L: nominal.k_L * s.lift,
+            k_D: nominal.k_D * s.drag,
+            k_T: nominal.k_T * s.thrust,
+            k_M: nominal.k_M * s.moment,
+            m: nominal.m * s.mass,
+            I_yy: nominal.I_yy * s.inertia,
+            ..nominal.clone()
+        }
+    }
+
+    /// `q' += torque / I_yy` (torque in lbf ft).
+    fn add_pitch_torque(p: &wc::Params, torque: f64, dx: &mut [f64; wc::NX]) {
+        dx[4] += torque / p.I_yy;
+    }
+}

@@ -1,0 +1,88 @@
+//! `dynsurf simulate --scenario NAME|FILE [--controller dsc|dsc-plain|feedback-linearization]
+//! [--out DIR] [--json]`: closed-loop runs of the winged cone with CSV, JSON and SVG results.
+
+use anyhow::Result;
+use dynsurf_runtime::{
+    ControllerKind, Scenario, Summary, WingedCone, run_study, summary_json, write_study,
+};
+use std::path::PathBuf;
+
+/// Arguments of `dynsurf simulate`.
+#[derive(clap::Args)]
+pub struct Args {
+    /// A built-in scenario (xu2004, paper, with suffix -dist, -unc or -dist-unc) or a TOML file.
+    #[arg(long)]
+    pub scenario: String,
+    /// The controller whose run is written as the time series.
+    #[arg(long, default_value = "dsc")]
+    pub controller: ControllerKind,
+    /// Output folder (default: report/simulate/SCENARIO).
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Print the JSON summary instead of text.
+    #[arg(long)]
+    pub json: bool,
+}
+
+fn print_summary(s: &Summary) {
+    let status = match &s.stop_reason {
+        None => "complete".to_string(),
+        Some(reason) => format!("INCOMPLETE: {reason}"),
+    };
+    println!("{} on {}: {status}", s.controller, s.scenario);
+    for c in &s.channels {
+        let settle = c
+            .settling_time
+            .map_or("not settled".to_string(), |t| format!("{t:.2} s"));
+        println!(
+            "  {:<3} rms {:.4} {u}, max {:.4} {u}, settling to {} {u}: {settle}",
+            c.name,
+            c.rms_error,
+            c.max_error,
+            c.settle_tolerance,
+            u = c.unit
+        );
+    }
+    println!(
+        "  saturated steps {:?} of {}, near-singular G {}, max weight norms {:.3?}",
+        s.saturated_steps, s.control_steps, s.singular_steps, s.max_weight_norms
+    );
+}
+
+/// Runs `dynsurf simulate`.
+pub fn run(args: Args) -> Result<()> {
+    let scenario = Scenario::load(&args.scenario)?;
+    let study = run_study::<WingedCone, 7>(&scenario, args.controller)?;
+    let out = args
+        .out
+        .unwrap_or_else(|| PathBuf::from("report/simulate").join(&scenario.name));
+    let files = write_study(&out, &study)?;
+    if args.json {
+        println!("{}", serde_json::to_string_pretty(&summary_json(&study))?);
+    } else {
+        for r in &study.comparison {
+            print_summary(&r.summary);
+        }
+        println!("with the disturbance toggled:");
+        print_summary(&study.toggled.summary);
+        println!(
+            "wrote {}, {} and {}",
+            files.csv.display(),
+            files.summary.display(),
+            files
+                .plots
+                .iter()
+                .map(|p| p.display().to_string())
+                .collect::<Vec<_>>()
+                .join(", ")
+        );
+    }
+    if let Some(reason) = &study.main.summary.stop_reason {
+        anyhow::bail!(
+            "the {} run stopped early: {reason}; what was simulated is in {} (marked incomplete)",
+            study.controller.name(),
+            out.display()
+        );
+    }
+    Ok(())
+}
