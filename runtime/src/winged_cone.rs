@@ -74,7 +74,7 @@ impl ControlModel<{ wc::NX }> for WingedCone {
             k_M: nominal.k_M * s.moment,
             m: nominal.m * s.mass,
             I_yy: nominal.I_yy * s.inertia,
-            ..nominal.clone()
+            ..*nominal
         }
     }
 
