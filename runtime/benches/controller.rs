@@ -1,6 +1,9 @@
 //! Benchmarks: one DSC step on the winged cone (three networks, the default node count), and a
 //! 100 s `xu2004` closed-loop run at dt = 1 ms.
 
+// criterion_group! defines an undocumented public function.
+#![allow(missing_docs)]
+
 use criterion::{Criterion, criterion_group, criterion_main};
 use dynsurf_runtime::{
     ControlModel, Controller, ControllerKind, Dsc, DscConfig, Measurement, Scenario, WingedCone,

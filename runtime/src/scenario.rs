@@ -104,7 +104,11 @@ pub struct ReferenceSpec {
 
 impl Default for ReferenceSpec {
     /// `xu2004`: +100 ft/s and +2000 ft at t = 0 through `(0.3/(s+0.3))^3` and `(0.3/(s+0.3))^4`
-    /// (DESIGN.md section 8), `k_H = 0.5` 1/s.
+    /// (DESIGN.md section 8: the orders are the least that keep `y_r'` and the next derivative,
+    /// which `z2'` carries, continuous), and `k_H = 0.5` 1/s. With the climb rate tracked,
+    /// the altitude error obeys `e_h' = -k_H e_h + (climb-rate error)`: a 2 s time constant,
+    /// six times slower than the inner loop's poles near -3 1/s (k_i = 3) and faster than the
+    /// prefilter, so the altitude loop neither fights the DSC nor lags the command.
     fn default() -> Self {
         Self {
             hold_gain: 0.5,

@@ -1,0 +1,86 @@
+//! `dynsurf trim` and `dynsurf simulate` end to end.
+
+use std::process::Command;
+
+fn dynsurf(args: &[&str]) -> std::process::Output {
+    Command::new(env!("CARGO_BIN_EXE_dynsurf"))
+        .args(args)
+        .env("RUST_BACKTRACE", "0")
+        .output()
+        .expect("run dynsurf")
+}
+
+#[test]
+fn trim_prints_the_reference_trim_as_json() {
+    let out = dynsurf(&["trim", "--V", "15060", "--h", "110000", "--json"]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).expect("json");
+    let get = |k: &str| v[k].as_f64().unwrap_or(f64::NAN);
+    assert!((get("alpha") - 0.0312267).abs() < 1e-6);
+    assert!((get("beta") - 0.176188).abs() < 1e-6);
+    assert!((get("delta_e") + 0.0069454).abs() < 1e-6);
+    assert!(get("residual") < 1e-12);
+}
+
+#[test]
+fn simulate_writes_results_for_a_scenario_file() {
+    let dir = std::env::temp_dir().join(format!("dynsurf-cli-simulate-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).expect("dir");
+    let file = dir.join("short.toml");
+    std::fs::write(
+        &file,
+        "duration = 2.0\ndt = 0.002\n[disturbance]\nenabled = true\n",
+    )
+    .expect("write");
+    let out_dir = dir.join("out");
+    let out = dynsurf(&[
+        "simulate",
+        "--scenario",
+        file.to_str().unwrap_or_default(),
+        "--controller",
+        "dsc-plain",
+        "--out",
+        out_dir.to_str().unwrap_or_default(),
+        "--json",
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).expect("json");
+    assert_eq!(v["scenario"], "short");
+    assert_eq!(v["controller"], "dsc-plain");
+    assert_eq!(v["run"]["complete"], true);
+    for f in [
+        "timeseries.csv",
+        "summary.json",
+        "responses.svg",
+        "comparison.svg",
+    ] {
+        assert!(out_dir.join(f).is_file(), "{f} missing");
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn simulate_names_an_unknown_field() {
+    let dir = std::env::temp_dir().join(format!("dynsurf-cli-unknown-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).expect("dir");
+    let file = dir.join("bad.toml");
+    std::fs::write(&file, "[uncertainty]\nlfit = 0.8\n").expect("write");
+    let out = dynsurf(&[
+        "simulate",
+        "--scenario",
+        file.to_str().unwrap_or_default(),
+        "--out",
+        dir.to_str().unwrap_or_default(),
+    ]);
+    assert!(!out.status.success());
+    assert!(String::from_utf8_lossy(&out.stderr).contains("unknown field `lfit`"));
+    let _ = std::fs::remove_dir_all(&dir);
+}
