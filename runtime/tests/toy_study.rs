@@ -91,3 +91,32 @@ fn divergence_stops_the_run_and_keeps_what_was_simulated() {
     assert!(run.rows() > 1);
     assert!(summary.channels.iter().all(|c| c.settling_time.is_none()));
 }
+
+#[test]
+fn a_slower_controller_holds_its_input_between_steps() {
+    let mut s = toy_scenario();
+    s.control_every = 5;
+    s.record_every = 1;
+    let run = run_scenario::<ToyChain, 6>(&s, ControllerKind::Dsc).expect("run");
+    assert!(run.summary.complete, "{:?}", run.summary.stop_reason);
+    assert_eq!(run.summary.control_steps, 1000 / 5 + 1);
+    let u1 = run.column("u1").expect("u1");
+    // Rows 1..4 repeat the input decided at row 0 (and so on), and the input does change.
+    assert!(u1.chunks(5).all(|c| c.iter().all(|v| *v == c[0])));
+    assert!(u1.iter().any(|v| *v != u1[0]));
+}
+
+#[test]
+fn actuator_limits_clip_and_count() {
+    let mut s = toy_scenario();
+    s.reference.steps[0] = vec![Step { time: 0.0, amplitude: 5.0 }];
+    for f in &mut s.reference.prefilter {
+        f.bandwidth = 5.0;
+    }
+    let run = run_scenario::<ToyChain, 6>(&s, ControllerKind::FeedbackLinearization).expect("run");
+    let demand = run.column("u1_demand").expect("demand");
+    let applied = run.column("u1").expect("u1");
+    assert!(run.summary.saturated_steps[0] > 0, "{:?}", run.summary);
+    assert!(applied.iter().all(|u| u.abs() <= 50.0));
+    assert!(demand.iter().any(|u| u.abs() > 50.0));
+}
