@@ -109,7 +109,10 @@ fn a_slower_controller_holds_its_input_between_steps() {
 #[test]
 fn actuator_limits_clip_and_count() {
     let mut s = toy_scenario();
-    s.reference.steps[0] = vec![Step { time: 0.0, amplitude: 5.0 }];
+    s.reference.steps[0] = vec![Step {
+        time: 0.0,
+        amplitude: 5.0,
+    }];
     for f in &mut s.reference.prefilter {
         f.bandwidth = 5.0;
     }
