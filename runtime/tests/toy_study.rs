@@ -60,6 +60,7 @@ fn a_study_writes_its_files() {
             .expect("parse");
     assert_eq!(summary["comparison"].as_array().map(Vec::len), Some(3));
     assert_eq!(summary["run"]["complete"], true);
+    assert_eq!(summary["stability_conditions"]["satisfied"], true);
     for plot in &files.plots {
         let svg = std::fs::read_to_string(plot).expect("svg");
         assert!(
