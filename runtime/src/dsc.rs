@@ -195,8 +195,7 @@ impl<const NX: usize> Controller<NX> for Dsc {
         let mut weight_norms = [0.0; 3];
         if let Some(nets) = &mut self.networks {
             for ((n, w), norm) in nets.iter_mut().zip(&errors).zip(&mut weight_norms) {
-                n.adapt(w, dt);
-                *norm = n.weight_norm();
+                *norm = n.adapt(w, dt);
             }
         }
         self.z2.advance(&x2d, dt);

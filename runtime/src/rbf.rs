@@ -142,14 +142,17 @@ impl RbfNetwork {
     }
 
     /// One Euler step of `W' = gamma (phi w^T - eta W)` with the basis of the last
-    /// [`output`](Self::output) call.
-    pub fn adapt(&mut self, error: &[f64; NY], dt: f64) {
+    /// [`output`](Self::output) call; returns the Frobenius norm of the updated weights.
+    pub fn adapt(&mut self, error: &[f64; NY], dt: f64) -> f64 {
         let g = self.gamma * dt;
+        let mut norm_sq = 0.0;
         for (w, phi) in self.weights.iter_mut().zip(&self.phi) {
             for (wk, ek) in w.iter_mut().zip(error) {
                 *wk += g * (phi * ek - self.eta * *wk);
+                norm_sq += *wk * *wk;
             }
         }
+        norm_sq.sqrt()
     }
 
     /// Frobenius norm of the weight estimates.
@@ -210,10 +213,12 @@ mod tests {
         // With a constant error the law settles at W = phi w^T / eta.
         let mut net = RbfNetwork::new(&config(1));
         let x = [0.0; NETWORK_INPUTS];
+        let mut norm = 0.0;
         for _ in 0..20_000 {
             net.output(&x);
-            net.adapt(&[0.3, -0.2], 1e-3);
+            norm = net.adapt(&[0.3, -0.2], 1e-3);
         }
+        assert_eq!(norm, net.weight_norm());
         assert!((net.weights()[0][0] - 3.0).abs() < 1e-6);
         assert!((net.weights()[0][1] + 2.0).abs() < 1e-6);
         assert!((net.weight_norm() - 13f64.sqrt()).abs() < 1e-6);
