@@ -43,6 +43,24 @@ fn trim_matches_the_reference_derivation() {
 }
 
 #[test]
+fn trim_converges_across_the_envelope() {
+    let p = Params::default();
+    for v in [7000.0, 10000.0, 13000.0, 16000.0] {
+        for h in [70_000.0, 90_000.0, 110_000.0, 135_000.0] {
+            for gamma in [-0.02, 0.0, 0.02] {
+                let t = trim::<WingedCone, 7>(&[("V", v), ("h", h), ("gamma", gamma)], &p)
+                    .unwrap_or_else(|e| panic!("V {v} h {h} gamma {gamma}: {e}"));
+                assert!(
+                    t.residual < 1e-9,
+                    "V {v} h {h} gamma {gamma}: residual {}",
+                    t.residual
+                );
+            }
+        }
+    }
+}
+
+#[test]
 fn a_climbing_trim_balances_the_same_equations() {
     let p = Params::default();
     let t = trim::<WingedCone, 7>(&[("V", 15060.0), ("h", 110_000.0), ("gamma", 0.01)], &p)
