@@ -2,7 +2,8 @@
 //!
 //! A scenario file may give any subset of the fields below; every missing field takes the
 //! value of the `xu2004` scenario (winged cone, US customary units), and an unknown field is
-//! an error that names it.
+//! an error that names it. `runtime/scenarios/example.toml` spells out every field (it is the
+//! built-in `xu2004-dist-unc`); in short:
 //!
 //! ```toml
 //! name = "my-run"
@@ -394,6 +395,30 @@ mod tests {
                 .to_string();
             assert!(err.contains(field), "{err}");
         }
+    }
+
+    #[test]
+    fn the_example_file_spells_out_xu2004_dist_unc() {
+        let path = concat!(env!("CARGO_MANIFEST_DIR"), "/scenarios/example.toml");
+        let mut s = Scenario::load(path).expect("example");
+        assert_eq!(s.name, "example");
+        s.name = "xu2004-dist-unc".into();
+        let mut builtin = Scenario::builtin("xu2004-dist-unc").expect("built-in");
+        // The file's decimal scale factors and torque amplitude differ from the defaults'
+        // products in the last bits only.
+        for (a, b) in s
+            .dsc
+            .normalisation
+            .scale
+            .iter()
+            .zip(&builtin.dsc.normalisation.scale)
+        {
+            assert!((a - b).abs() <= 1e-15 * b.abs(), "{a} vs {b}");
+        }
+        assert!((s.disturbance.amplitude - builtin.disturbance.amplitude).abs() < 1e-9);
+        builtin.dsc.normalisation.scale = s.dsc.normalisation.scale;
+        builtin.disturbance.amplitude = s.disturbance.amplitude;
+        assert_eq!(s, builtin);
     }
 
     #[test]
