@@ -3,6 +3,6 @@
 pub mod eval;
 pub mod gains;
 pub mod generate;
-pub mod verify;
 pub mod simulate;
 pub mod trim;
+pub mod verify;
