@@ -15,6 +15,8 @@ struct Cli {
 
 #[derive(Subcommand)]
 enum Command {
+    /// The main job: verification, gain query, scenarios and comparison into one report.
+    Report(cmd::report::Args),
     /// Generate flat Rust code from a model file.
     Generate(cmd::generate::Args),
     /// Evaluate every generated function of the built-in model at a state and input.
@@ -35,6 +37,7 @@ const FAILURE: u8 = 1;
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
+        Command::Report(args) => cmd::report::run(args),
         Command::Generate(args) => cmd::generate::run(args),
         Command::Eval(args) => cmd::eval::run(args),
         Command::Gains(args) => cmd::gains::run(*args),

@@ -3,6 +3,7 @@
 pub mod eval;
 pub mod gains;
 pub mod generate;
+pub mod report;
 pub mod simulate;
 pub mod trim;
 pub mod verify;
