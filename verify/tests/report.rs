@@ -1,0 +1,108 @@
+//! `dynsurf report` end to end: every section written and linked, nothing left on failure.
+
+use std::path::Path;
+use std::process::Command;
+
+fn dynsurf() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_dynsurf"))
+}
+
+fn scratch(name: &str) -> std::path::PathBuf {
+    let dir = std::env::temp_dir().join(format!("dynsurf-report-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).expect("scratch folder");
+    dir
+}
+
+/// The targets of the Markdown links `](target)` of a page.
+fn links(md: &str) -> Vec<String> {
+    md.split("](")
+        .skip(1)
+        .filter_map(|rest| rest.split(')').next().map(str::to_string))
+        .collect()
+}
+
+#[test]
+fn report_writes_every_section_and_links_only_files_it_wrote() {
+    let dir = scratch("full");
+    let out = dir.join("report");
+    let run = dynsurf()
+        .args(["report", "--points", "20", "--out"])
+        .arg(&out)
+        .output()
+        .expect("dynsurf runs");
+    let stderr = String::from_utf8_lossy(&run.stderr);
+    assert!(run.status.success(), "report failed: {stderr}");
+    assert!(
+        stderr.contains("[1/6]") && stderr.contains("[6/6]"),
+        "progress: {stderr}"
+    );
+    assert!(
+        stderr.contains(&out.join("index.md").display().to_string()),
+        "{stderr}"
+    );
+    let index = std::fs::read_to_string(out.join("index.md")).expect("index.md");
+    for section in [
+        "Generated derivatives",
+        "Derivative verification",
+        "Gain feasibility",
+        "Scenario `xu2004`",
+        "Scenario `paper`",
+        "Scenario `xu2004-dist-unc`",
+        "Controller comparison",
+        "How to read this report",
+    ] {
+        assert!(index.contains(section), "index lacks {section}");
+    }
+    assert!(
+        index.contains("| pass (21 checks) |"),
+        "verification verdict:\n{index}"
+    );
+    let targets = links(&index);
+    assert!(targets.len() >= 15, "{targets:?}");
+    for t in targets {
+        assert!(
+            Path::new(&out).join(&t).is_file(),
+            "index links {t}, which is not there"
+        );
+    }
+    // Nothing of the staging folder is left beside the report.
+    let leftovers: Vec<_> = std::fs::read_dir(&dir)
+        .expect("list")
+        .filter_map(|e| e.ok())
+        .map(|e| e.file_name().to_string_lossy().into_owned())
+        .filter(|n| n != "report")
+        .collect();
+    assert!(leftovers.is_empty(), "{leftovers:?}");
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
+fn bad_arguments_fail_clearly_and_write_nothing() {
+    let dir = scratch("bad");
+    let missing = dir.join("no-such-folder").join("report");
+    let run = dynsurf()
+        .args(["report", "--out"])
+        .arg(&missing)
+        .output()
+        .expect("dynsurf runs");
+    assert!(!run.status.success());
+    let stderr = String::from_utf8_lossy(&run.stderr);
+    assert!(stderr.contains("no such folder"), "{stderr}");
+    assert!(!missing.exists());
+
+    let out = dir.join("report");
+    let run = dynsurf()
+        .args(["report", "--points", "0", "--out"])
+        .arg(&out)
+        .output()
+        .expect("dynsurf runs");
+    assert!(!run.status.success());
+    assert!(String::from_utf8_lossy(&run.stderr).contains("--points must be at least 1"));
+    assert_eq!(
+        std::fs::read_dir(&dir).expect("list").count(),
+        0,
+        "something was written"
+    );
+    std::fs::remove_dir_all(&dir).ok();
+}
