@@ -174,6 +174,11 @@ impl Default for Graph {
     }
 }
 
+/// The node of the constant 0 in every graph.
+const ZERO: NodeId = NodeId(0);
+/// The node of the constant 1 in every graph.
+const ONE: NodeId = NodeId(1);
+
 fn canonical_bits(v: f64) -> u64 {
     if v == 0.0 { 0 } else { v.to_bits() }
 }
@@ -181,14 +186,17 @@ fn canonical_bits(v: f64) -> u64 {
 impl Graph {
     /// An empty graph holding at most `limit` nodes.
     pub fn with_limit(limit: usize) -> Self {
-        Graph {
+        let mut g = Graph {
             nodes: Vec::new(),
             inputs: Vec::new(),
 
             index: FxHashMap::default(),
             limit,
             over_budget: false,
-        }
+        };
+        g.constant(0.0);
+        g.constant(1.0);
+        g
     }
 
     /// Number of nodes.
@@ -255,6 +263,14 @@ impl Graph {
     /// A constant. Non-finite values are allowed only through folding-free paths; callers
     /// fold only finite results.
     pub fn constant(&mut self, v: f64) -> NodeId {
+        // 0 and 1 are the first two nodes of every graph: the differentiator asks for them
+        // constantly.
+        if v == 0.0 && self.nodes.len() > ZERO.index() {
+            return ZERO;
+        }
+        if v == 1.0 && self.nodes.len() > ONE.index() {
+            return ONE;
+        }
         let node = Node::Const(canonical_bits(v));
         if let Some(&id) = self.index.get(&node) {
             return id;
