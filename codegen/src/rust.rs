@@ -529,7 +529,7 @@ pub fn emit(spec: &ModelSpec, functions: &[Lowered]) -> Result<String, crate::Er
     let model_doc = format!(" {}", spec.doc);
     let fields = spec.params.iter().map(|s| {
         let f = ident(&s.name);
-        let d = format!(" {} [{}]", s.doc, s.unit);
+        let d = format!(" {} (`{}`)", s.doc, s.unit);
         quote!(#[doc = #d] pub #f: f64)
     });
     let nominal = spec.params.iter().map(|s| {

@@ -126,35 +126,35 @@ pub const U_MAX: [f64; NU] = [0.95, 0.35];
 #[derive(Clone, Copy, Debug, PartialEq)]
 #[allow(non_snake_case)]
 pub struct Params {
-    /// Vehicle mass [slug]
+    /// Vehicle mass (`slug`)
     pub m: f64,
-    /// Pitch moment of inertia [slug ft^2]
+    /// Pitch moment of inertia (`slug ft^2`)
     pub I_yy: f64,
-    /// Reference area [ft^2]
+    /// Reference area (`ft^2`)
     pub S: f64,
-    /// Mean aerodynamic chord [ft]
+    /// Mean aerodynamic chord (`ft`)
     pub cbar: f64,
-    /// Elevator effectiveness [1/rad]
+    /// Elevator effectiveness (`1/rad`)
     pub c_e: f64,
-    /// Earth radius [ft]
+    /// Earth radius (`ft`)
     pub R_E: f64,
-    /// Gravitational constant [ft^3/s^2]
+    /// Gravitational constant (`ft^3/s^2`)
     pub mu: f64,
-    /// Sea-level air density [slug/ft^3]
+    /// Sea-level air density (`slug/ft^3`)
     pub rho0: f64,
-    /// Density scale height [ft]
+    /// Density scale height (`ft`)
     pub hs: f64,
-    /// Throttle actuator damping ratio [1]
+    /// Throttle actuator damping ratio (`1`)
     pub zeta: f64,
-    /// Throttle actuator natural frequency [rad/s]
+    /// Throttle actuator natural frequency (`rad/s`)
     pub omega_n: f64,
-    /// Lift coefficient scale factor (1 is nominal; for parametric uncertainty) [1]
+    /// Lift coefficient scale factor (1 is nominal; for parametric uncertainty) (`1`)
     pub k_L: f64,
-    /// Drag coefficient scale factor (1 is nominal) [1]
+    /// Drag coefficient scale factor (1 is nominal) (`1`)
     pub k_D: f64,
-    /// Thrust coefficient scale factor (1 is nominal) [1]
+    /// Thrust coefficient scale factor (1 is nominal) (`1`)
     pub k_T: f64,
-    /// Pitching-moment coefficient scale factor (1 is nominal) [1]
+    /// Pitching-moment coefficient scale factor (1 is nominal) (`1`)
     pub k_M: f64,
 }
 impl Params {

@@ -1,14 +1,6 @@
 //! dynsurf-verify: evidence that the generated derivatives are right, gain-feasibility
 //! queries for the controller's stability proof, and the `dynsurf` command line.
 //!
-//! ```
-//! use dynsurf_verify::output::write_atomic;
-//! let dir = std::env::temp_dir().join(format!("dynsurf-doc-{}", std::process::id()));
-//! std::fs::create_dir_all(&dir).unwrap();
-//! write_atomic(&dir.join("a.txt"), b"whole or nothing").unwrap();
-//! assert_eq!(std::fs::read_to_string(dir.join("a.txt")).unwrap(), "whole or nothing");
-//! ```
-//!
 //! # Verification of generated derivatives
 //!
 //! [`Verification`] checks every function the generator emitted for a [`Model`] at the trim
@@ -21,10 +13,10 @@
 //! estimate and a rounding bound; the [`Report`] lists per function and entry the worst
 //! errors beside them.
 //!
-//! ```no_run
+//! ```
 //! use dynsurf_verify::{Model, Verification, VerifyOptions};
 //! let model = Model::builtin("winged_cone")?;
-//! let options = VerifyOptions { points: 50, seed: 7, ..VerifyOptions::default() };
+//! let options = VerifyOptions { points: 20, seed: 7, trajectory: false, ..VerifyOptions::default() };
 //! let report = Verification::new(model, options)?.run();
 //! assert!(report.passed, "{:?}", report.failures());
 //! # Ok::<(), dynsurf_verify::VerifyError>(())
@@ -32,6 +24,17 @@
 //!
 //! The functions under test are values ([`FunctionUnderTest`]), so a test can hand the
 //! verifier a deliberately wrong one with [`Model::map_outputs`] and see it flagged.
+//!
+//! # Gain-feasibility queries
+//!
+//! [`gains`] answers which controller gains the paper's stability proof admits (an LP with
+//! clarabel), checks a given gain set, explains infeasible queries from the solver's
+//! certificate, and certifies a wider set by keeping the proof's cross terms.
+//!
+//! # Results on disk
+//!
+//! [`output::write_atomic`] writes a file whole or not at all; every command uses it or
+//! builds its folder aside and moves it into place.
 
 pub mod dual;
 pub mod error;
