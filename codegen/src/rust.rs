@@ -5,7 +5,9 @@
 //! - every function takes `x: &[f64; NX]`, then `u: &[f64; NU]` if it reads the inputs, then
 //!   `p: &Params`, and returns fixed-size arrays: `f64` for a scalar, `[f64; n]` for a vector,
 //!   `[[f64; cols]; rows]` for a matrix (row-major), a tuple when it has several blocks;
-//! - no allocation, no panic, no `unsafe`, no dependency beyond `core` float methods;
+//! - no allocation, no panic, no `unsafe`; the float functions go through a private
+//!   `mod math` of `f64` methods (`std`), or of the `libm` crate when the including crate
+//!   enables its feature `libm` (`no_std`);
 //! - constants are printed with the shortest representation that reads back to the same
 //!   `f64` (Rust's `{:?}`), so the code is exact and byte-for-byte deterministic.
 
@@ -125,16 +127,152 @@ fn index_expr(base: &str, i: usize) -> syn::Expr {
     })
 }
 
-fn method_expr(recv: syn::Expr, name: &str, args: Vec<syn::Expr>) -> syn::Expr {
-    syn::Expr::MethodCall(syn::ExprMethodCall {
+/// `math::name(args)`: every float function goes through the emitted `mod math`.
+fn math_call(name: &str, args: Vec<syn::Expr>) -> syn::Expr {
+    let mut path: syn::Path = ident("math").into();
+    path.segments.push(ident(name).into());
+    syn::Expr::Call(syn::ExprCall {
         attrs: Vec::new(),
-        receiver: Box::new(recv),
-        dot_token: Default::default(),
-        method: ident(name),
-        turbofish: None,
+        func: Box::new(syn::Expr::Path(syn::ExprPath {
+            attrs: Vec::new(),
+            qself: None,
+            path,
+        })),
         paren_token: Default::default(),
         args: args.into_iter().collect(),
     })
+}
+
+/// The name of a one-argument function in the emitted `mod math` (Rust's method names).
+fn func_name(f: Func) -> &'static str {
+    match f {
+        Func::Sqrt => "sqrt",
+        Func::Exp => "exp",
+        Func::Ln => "ln",
+        Func::Sin => "sin",
+        Func::Cos => "cos",
+        Func::Tan => "tan",
+        Func::Tanh => "tanh",
+        Func::Abs => "abs",
+    }
+}
+
+/// The name of a two-argument function in the emitted `mod math`.
+fn func2_name(f: Func2) -> &'static str {
+    match f {
+        Func2::Powf => "powf",
+        Func2::Atan2 => "atan2",
+        Func2::Min => "min",
+        Func2::Max => "max",
+    }
+}
+
+/// The functions of `mod math`: (name, arity, the `libm` function).
+const MATH: [(&str, usize, &str); 13] = [
+    ("sqrt", 1, "sqrt"),
+    ("exp", 1, "exp"),
+    ("ln", 1, "log"),
+    ("sin", 1, "sin"),
+    ("cos", 1, "cos"),
+    ("tan", 1, "tan"),
+    ("tanh", 1, "tanh"),
+    ("abs", 1, "fabs"),
+    ("sin_cos", 1, "sincos"),
+    ("powf", 2, "pow"),
+    ("atan2", 2, "atan2"),
+    ("min", 2, "fmin"),
+    ("max", 2, "fmax"),
+];
+
+/// The names of `mod math` the programs call.
+fn math_used(functions: &[Lowered]) -> Vec<&'static str> {
+    fn walk(e: &Ex, used: &mut Vec<&'static str>) {
+        let mut add = |n: &'static str| {
+            if !used.contains(&n) {
+                used.push(n);
+            }
+        };
+        match e {
+            Ex::Const(_) | Ex::Var(_) | Ex::Tmp(_) => {}
+            Ex::Add(a, b) | Ex::Sub(a, b) | Ex::Mul(a, b) | Ex::Div(a, b) => {
+                walk(a, used);
+                walk(b, used);
+            }
+            Ex::Neg(a) => walk(a, used),
+            Ex::Call(f, a) => {
+                add(func_name(*f));
+                walk(a, used);
+            }
+            Ex::Call2(f, a, b) => {
+                add(func2_name(*f));
+                walk(a, used);
+                walk(b, used);
+            }
+            Ex::Select(_, parts) => parts.iter().for_each(|p| walk(p, used)),
+        }
+    }
+    let mut used = Vec::new();
+    for l in functions {
+        for s in &l.program.stmts {
+            match s {
+                Stmt::Let(_, e) => walk(e, &mut used),
+                Stmt::SinCos(_, _, e) => {
+                    if !used.contains(&"sin_cos") {
+                        used.push("sin_cos");
+                    }
+                    walk(e, &mut used);
+                }
+            }
+        }
+        l.program.outputs.iter().for_each(|e| walk(e, &mut used));
+    }
+    used
+}
+
+/// `mod math`: the float functions the programs call, through `f64` methods (`std`) or, when
+/// the crate that includes the code has the feature `libm`, through the `libm` crate
+/// (`no_std`). Always inlined, so the indirection costs nothing.
+fn math_module(functions: &[Lowered]) -> TokenStream {
+    let used = math_used(functions);
+    let items = MATH.iter().filter(|m| used.contains(&m.0)).map(|&(name, arity, libm)| {
+        let f = ident(name);
+        let l = ident(libm);
+        let (args, ret, via_libm, via_std) = match (name, arity) {
+            ("sin_cos", _) => (
+                quote!(x: f64),
+                quote!((f64, f64)),
+                quote!(libm::#l(x)),
+                quote!(x.#f()),
+            ),
+            (_, 1) => (quote!(x: f64), quote!(f64), quote!(libm::#l(x)), quote!(x.#f())),
+            _ => (
+                quote!(x: f64, y: f64),
+                quote!(f64),
+                quote!(libm::#l(x, y)),
+                quote!(x.#f(y)),
+            ),
+        };
+        quote! {
+            #[cfg(feature = "libm")]
+            #[inline(always)]
+            pub fn #f(#args) -> #ret {
+                #via_libm
+            }
+            #[cfg(not(feature = "libm"))]
+            #[inline(always)]
+            pub fn #f(#args) -> #ret {
+                #via_std
+            }
+        }
+    });
+    quote! {
+        /// The float functions of the generated code: `f64` methods (`std`), or the `libm`
+        /// crate when the including crate enables its feature `libm` (for `no_std`).
+        #[allow(unexpected_cfgs)]
+        mod math {
+            #(#items)*
+        }
+    }
 }
 
 fn block_of(e: syn::Expr) -> syn::Block {
@@ -244,35 +382,14 @@ impl Printer<'_> {
                 expr: neg_expr(self.code(a).at_least(3)),
                 prec: 2,
             },
-            Ex::Call(f, a) => {
-                let name = match f {
-                    Func::Sqrt => "sqrt",
-                    Func::Exp => "exp",
-                    Func::Ln => "ln",
-                    Func::Sin => "sin",
-                    Func::Cos => "cos",
-                    Func::Tan => "tan",
-                    Func::Tanh => "tanh",
-                    Func::Abs => "abs",
-                };
-                Code {
-                    expr: method_expr(self.code(a).at_least(3), name, Vec::new()),
-                    prec: 3,
-                }
-            }
-            Ex::Call2(f, a, b) => {
-                let name = match f {
-                    Func2::Powf => "powf",
-                    Func2::Atan2 => "atan2",
-                    Func2::Min => "min",
-                    Func2::Max => "max",
-                };
-                let arg = self.code(b).expr;
-                Code {
-                    expr: method_expr(self.code(a).at_least(3), name, vec![arg]),
-                    prec: 3,
-                }
-            }
+            Ex::Call(f, a) => Code {
+                expr: math_call(func_name(*f), vec![self.code(a).expr]),
+                prec: 3,
+            },
+            Ex::Call2(f, a, b) => Code {
+                expr: math_call(func2_name(*f), vec![self.code(a).expr, self.code(b).expr]),
+                prec: 3,
+            },
             Ex::Select(c, parts) => {
                 let [a, b, t, e] = &**parts;
                 let op = match c {
@@ -317,10 +434,7 @@ impl Printer<'_> {
                         .into_iter()
                         .collect(),
                 });
-                let_stmt(
-                    pat,
-                    method_expr(self.code(e).at_least(3), "sin_cos", Vec::new()),
-                )
+                let_stmt(pat, math_call("sin_cos", vec![self.code(e).expr]))
             }
         }
     }
@@ -658,6 +772,7 @@ pub fn emit(spec: &ModelSpec, functions: &[Lowered]) -> Result<String, crate::Er
             .map_err(|e| crate::Error::Internal(format!("emitted tokens do not parse: {e}")))
     };
     let mut file = parse(tokens)?;
+    file.items.extend(parse(math_module(functions))?.items);
     file.items.extend(fns);
     file.items.extend(parse(tail)?.items);
     let body = prettyplease::unparse(&file);

@@ -182,6 +182,31 @@ impl Default for Params {
         Self::NOMINAL
     }
 }
+/// The float functions of the generated code: `f64` methods (`std`), or the `libm`
+/// crate when the including crate enables its feature `libm` (for `no_std`).
+#[allow(unexpected_cfgs)]
+mod math {
+    #[cfg(feature = "libm")]
+    #[inline(always)]
+    pub fn exp(x: f64) -> f64 {
+        libm::exp(x)
+    }
+    #[cfg(not(feature = "libm"))]
+    #[inline(always)]
+    pub fn exp(x: f64) -> f64 {
+        x.exp()
+    }
+    #[cfg(feature = "libm")]
+    #[inline(always)]
+    pub fn sin_cos(x: f64) -> (f64, f64) {
+        libm::sincos(x)
+    }
+    #[cfg(not(feature = "libm"))]
+    #[inline(always)]
+    pub fn sin_cos(x: f64) -> (f64, f64) {
+        x.sin_cos()
+    }
+}
 /// The vector field x' = F(x, u).
 ///
 /// - `dx`: `[V', gamma', h', alpha', q', beta', beta_dot']`.
@@ -194,10 +219,10 @@ pub fn dynamics(x: &[f64; NX], u: &[f64; NU], p: &Params) -> [f64; 7] {
     let t1 = x[0] * x[0];
     let t2 = x[3] * x[3];
     let t3 = if x[5] < 1.0 { 0.02576 * x[5] } else { 0.0224 + 0.00336 * x[5] };
-    let t4 = p.S * (p.rho0 * (-(x[2] / p.hs)).exp() * t1);
+    let t4 = p.S * (p.rho0 * math::exp(-(x[2] / p.hs)) * t1);
     let t5 = t3 * (p.k_T * t4);
-    let (t6, t7) = x[3].sin_cos();
-    let (t8, t9) = x[1].sin_cos();
+    let (t6, t7) = math::sin_cos(x[3]);
+    let (t8, t9) = math::sin_cos(x[1]);
     let t10 = t0 * t0;
     let t11 = (0.31015 * (x[3] * (p.k_L * t4)) + 0.5 * (t5 * t6)) / (x[0] * p.m)
         - (p.mu - t0 * t1) * t9 / (x[0] * t10);
@@ -228,7 +253,7 @@ pub fn dynamics(x: &[f64; NX], u: &[f64; NU], p: &Params) -> [f64; 7] {
 pub fn dynamics_jacobian(x: &[f64; NX], u: &[f64; NU], p: &Params) -> [[f64; 9]; 7] {
     let t0 = x[2] + p.R_E;
     let t1 = 1.0 / p.hs;
-    let t2 = (-(x[2] * t1)).exp();
+    let t2 = math::exp(-(x[2] * t1));
     let t3 = p.rho0 * t2;
     let t4 = x[0] * x[0];
     let t5 = x[3] * x[3];
@@ -246,8 +271,8 @@ pub fn dynamics_jacobian(x: &[f64; NX], u: &[f64; NU], p: &Params) -> [[f64; 9];
     let t17 = p.k_M * (p.cbar * t13);
     let t18 = p.c_e * (u[1] - x[3])
         + (-0.035 * t5 + 0.036617 * x[3] + 5.3261e-6 + t11 * t12);
-    let (t19, t20) = x[3].sin_cos();
-    let (t21, t22) = x[1].sin_cos();
+    let (t19, t20) = math::sin_cos(x[3]);
+    let (t21, t22) = math::sin_cos(x[1]);
     let t23 = t0 * t0;
     let t24 = t16 * t19;
     let t25 = x[0] * p.m;
@@ -321,7 +346,7 @@ pub fn dynamics_jacobian(x: &[f64; NX], u: &[f64; NU], p: &Params) -> [[f64; 9];
 pub fn w1(x: &[f64; NX], p: &Params) -> [f64; 5] {
     let t0 = x[2] + p.R_E;
     let t1 = 1.0 / p.hs;
-    let t2 = (-(x[2] * t1)).exp();
+    let t2 = math::exp(-(x[2] * t1));
     let t3 = p.rho0 * t2;
     let t4 = x[0] * x[0];
     let t5 = x[3] * x[3];
@@ -329,8 +354,8 @@ pub fn w1(x: &[f64; NX], p: &Params) -> [f64; 5] {
     let t7 = if x[5] < 1.0 { 0.02576 * x[5] } else { 0.0224 + 0.00336 * x[5] };
     let t8 = p.S * (t3 * t4);
     let t9 = p.k_T * t8;
-    let (t10, t11) = x[3].sin_cos();
-    let (t12, t13) = x[1].sin_cos();
+    let (t10, t11) = math::sin_cos(x[3]);
+    let (t12, t13) = math::sin_cos(x[1]);
     let t14 = t0 * t0;
     let t15 = p.S * (x[0] * t3);
     let t16 = p.S * (t4 * (p.rho0 * (t2 * t1)));
@@ -356,7 +381,7 @@ pub fn w1(x: &[f64; NX], p: &Params) -> [f64; 5] {
 pub fn omega2(x: &[f64; NX], p: &Params) -> [[f64; 5]; 5] {
     let t0 = x[2] + p.R_E;
     let t1 = 1.0 / p.hs;
-    let t2 = (-(x[2] * t1)).exp();
+    let t2 = math::exp(-(x[2] * t1));
     let t3 = p.rho0 * t2;
     let t4 = x[0] * x[0];
     let t5 = x[3] * x[3];
@@ -364,8 +389,8 @@ pub fn omega2(x: &[f64; NX], p: &Params) -> [[f64; 5]; 5] {
     let t7 = if x[5] < 1.0 { 0.02576 * x[5] } else { 0.0224 + 0.00336 * x[5] };
     let t8 = p.S * (t3 * t4);
     let t9 = p.k_T * t8;
-    let (t10, t11) = x[3].sin_cos();
-    let (t12, t13) = x[1].sin_cos();
+    let (t10, t11) = math::sin_cos(x[3]);
+    let (t12, t13) = math::sin_cos(x[1]);
     let t14 = t0 * t0;
     let t15 = 1.0 / t14;
     let t16 = p.mu * t12 * t15;
@@ -413,7 +438,7 @@ pub fn omega2(x: &[f64; NX], p: &Params) -> [[f64; 5]; 5] {
 pub fn pi1(x: &[f64; NX], p: &Params) -> [f64; 5] {
     let t0 = x[2] + p.R_E;
     let t1 = 1.0 / p.hs;
-    let t2 = (-(x[2] * t1)).exp();
+    let t2 = math::exp(-(x[2] * t1));
     let t3 = p.rho0 * t2;
     let t4 = x[0] * x[0];
     let t5 = if x[5] < 1.0 { 0.02576 * x[5] } else { 0.0224 + 0.00336 * x[5] };
@@ -421,8 +446,8 @@ pub fn pi1(x: &[f64; NX], p: &Params) -> [f64; 5] {
     let t7 = p.k_L * t6;
     let t8 = p.k_T * t6;
     let t9 = t5 * t8;
-    let (t10, t11) = x[3].sin_cos();
-    let (t12, t13) = x[1].sin_cos();
+    let (t10, t11) = math::sin_cos(x[3]);
+    let (t12, t13) = math::sin_cos(x[1]);
     let t14 = t0 * t0;
     let t15 = x[0] * p.m;
     let t16 = p.mu - t0 * t4;
@@ -455,7 +480,7 @@ pub fn pi1(x: &[f64; NX], p: &Params) -> [f64; 5] {
 pub fn pi2(x: &[f64; NX], p: &Params) -> [[f64; 5]; 5] {
     let t0 = x[2] + p.R_E;
     let t1 = 1.0 / p.hs;
-    let t2 = (-(x[2] * t1)).exp();
+    let t2 = math::exp(-(x[2] * t1));
     let t3 = p.rho0 * t2;
     let t4 = x[0] * x[0];
     let t5 = if x[5] < 1.0 { 0.02576 * x[5] } else { 0.0224 + 0.00336 * x[5] };
@@ -463,8 +488,8 @@ pub fn pi2(x: &[f64; NX], p: &Params) -> [[f64; 5]; 5] {
     let t7 = p.k_L * t6;
     let t8 = p.k_T * t6;
     let t9 = t5 * t8;
-    let (t10, t11) = x[3].sin_cos();
-    let (t12, t13) = x[1].sin_cos();
+    let (t10, t11) = math::sin_cos(x[3]);
+    let (t12, t13) = math::sin_cos(x[1]);
     let t14 = t0 * t0;
     let t15 = t9 * t10;
     let t16 = x[0] * p.m;
@@ -542,7 +567,7 @@ pub fn pi2(x: &[f64; NX], p: &Params) -> [[f64; 5]; 5] {
 pub fn f_g(x: &[f64; NX], p: &Params) -> ([f64; 2], [[f64; 2]; 2]) {
     let t0 = x[2] + p.R_E;
     let t1 = 1.0 / p.hs;
-    let t2 = (-(x[2] * t1)).exp();
+    let t2 = math::exp(-(x[2] * t1));
     let t3 = p.rho0 * t2;
     let t4 = x[0] * x[0];
     let t5 = x[3] * x[3];
@@ -554,8 +579,8 @@ pub fn f_g(x: &[f64; NX], p: &Params) -> ([f64; 2], [[f64; 2]; 2]) {
     let t11 = p.k_T * t8;
     let t12 = t7 * t11;
     let t13 = p.k_M * (p.cbar * t8);
-    let (t14, t15) = x[3].sin_cos();
-    let (t16, t17) = x[1].sin_cos();
+    let (t14, t15) = math::sin_cos(x[3]);
+    let (t16, t17) = math::sin_cos(x[1]);
     let t18 = t0 * t0;
     let t19 = 1.0 / t18;
     let t20 = p.mu * t16 * t19;
@@ -669,7 +694,7 @@ pub fn f_g(x: &[f64; NX], p: &Params) -> ([f64; 2], [[f64; 2]; 2]) {
 pub fn f_g_transform(x: &[f64; NX], p: &Params) -> [[f64; 2]; 3] {
     let t0 = x[2] + p.R_E;
     let t1 = 1.0 / p.hs;
-    let t2 = (-(x[2] * t1)).exp();
+    let t2 = math::exp(-(x[2] * t1));
     let t3 = p.rho0 * t2;
     let t4 = x[0] * x[0];
     let t5 = x[3] * x[3];
@@ -680,8 +705,8 @@ pub fn f_g_transform(x: &[f64; NX], p: &Params) -> [[f64; 2]; 3] {
     let t10 = p.k_D * t8;
     let t11 = p.k_T * t8;
     let t12 = t7 * t11;
-    let (t13, t14) = x[3].sin_cos();
-    let (t15, t16) = x[1].sin_cos();
+    let (t13, t14) = math::sin_cos(x[3]);
+    let (t15, t16) = math::sin_cos(x[1]);
     let t17 = t0 * t0;
     let t18 = 1.0 / t17;
     let t19 = p.mu * t15 * t18;
@@ -736,7 +761,7 @@ pub fn f_g_transform(x: &[f64; NX], p: &Params) -> [[f64; 2]; 3] {
 pub fn appendix_f_g(x: &[f64; NX], p: &Params) -> ([f64; 2], [[f64; 2]; 2]) {
     let t0 = x[2] + p.R_E;
     let t1 = 1.0 / p.hs;
-    let t2 = (-(x[2] * t1)).exp();
+    let t2 = math::exp(-(x[2] * t1));
     let t3 = p.rho0 * t2;
     let t4 = x[0] * x[0];
     let t5 = x[3] * x[3];
@@ -748,9 +773,9 @@ pub fn appendix_f_g(x: &[f64; NX], p: &Params) -> ([f64; 2], [[f64; 2]; 2]) {
     let t11 = p.k_T * t8;
     let t12 = t7 * t11;
     let t13 = p.k_M * (p.cbar * t8);
-    let (t14, t15) = x[3].sin_cos();
+    let (t14, t15) = math::sin_cos(x[3]);
     let t16 = t12 * t15;
-    let (t17, t18) = x[1].sin_cos();
+    let (t17, t18) = math::sin_cos(x[1]);
     let t19 = t0 * t0;
     let t20 = 1.0 / t19;
     let t21 = p.mu * t17 * t20;

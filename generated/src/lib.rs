@@ -5,11 +5,19 @@
 //! beside it as `MODEL_SOURCE`, so that tools can re-read its spec. Adding a model is adding a
 //! file to `models/`.
 //!
+//! The crate is `no_std` without its default feature `std`; the math then comes from the
+//! `libm` crate (feature `libm`): `default-features = false, features = ["libm"]`.
+//!
 //! ```
 //! use dynsurf_generated::winged_cone::{self as wc, Params};
 //! let (f, g) = wc::f_g(&wc::X_NOMINAL, &Params::default());
 //! assert!((f[0] + 121.326268742).abs() < 1e-6);
 //! assert!((g[1][1] - 2197.14854888).abs() < 1e-6);
 //! ```
+
+#![cfg_attr(not(feature = "std"), no_std)]
+
+#[cfg(not(any(feature = "std", feature = "libm")))]
+compile_error!("dynsurf-generated needs a source of math: enable its feature `std` or `libm`");
 
 include!(concat!(env!("OUT_DIR"), "/models.rs"));
