@@ -21,6 +21,10 @@ pub enum Error {
     /// A bug in the generator itself: emitted code that does not parse.
     #[error("internal error of the generator: {0}")]
     Internal(String),
+    /// A model the chosen output cannot express (a name that is a C keyword, a constant
+    /// past the range of `float`).
+    #[error("{0}")]
+    Unsupported(String),
     /// A model file that could not be read.
     #[error("{path}: cannot read the model file: {source}")]
     Read {
@@ -45,7 +49,7 @@ impl Error {
     pub fn position(&self) -> Option<(usize, usize)> {
         match self {
             Error::Model { line, column, .. } => Some((*line, *column)),
-            Error::Read { .. } | Error::Internal(_) => None,
+            Error::Read { .. } | Error::Internal(_) | Error::Unsupported(_) => None,
         }
     }
 }

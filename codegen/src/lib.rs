@@ -53,6 +53,7 @@
 //! ```
 
 mod ast;
+pub mod c;
 pub mod derive;
 pub mod diff;
 pub mod error;
@@ -62,6 +63,7 @@ pub mod model;
 pub mod program;
 pub mod rust;
 
+pub use c::{CFloat, COptions, GeneratedC};
 pub use derive::{Block, GeneratedFunction, LieDerivative};
 pub use error::{Diag, Error, Pos};
 pub use expr::{Graph, Node, NodeId, Var};
@@ -119,28 +121,8 @@ pub fn generate_str(src: &str, path: &str) -> Result<Generated, Error> {
 
 /// [`generate_str`] with explicit limits.
 pub fn generate_str_with(src: &str, path: &str, options: Options) -> Result<Generated, Error> {
-    let (model, functions) = on_big_stack(|| {
-        let ast = ast::parse_file(src)?;
-        let mut model = model::build(&ast, options.node_limit)?;
-        check_names(&model)?;
-        let functions = derive::derive_all(&mut model)?;
-        Ok((model, functions))
-    })
-    .map_err(|d: Diag| d.in_file(path))?;
-    let lowered: Vec<rust::Lowered> = functions
-        .iter()
-        .map(|f| {
-            let roots: Vec<NodeId> = f
-                .blocks
-                .iter()
-                .flat_map(|b| b.nodes.iter().copied())
-                .collect();
-            rust::Lowered {
-                function: f,
-                program: program::lower(&model.graph, &roots),
-            }
-        })
-        .collect();
+    let (model, functions, programs) = derive_and_lower(src, path, options)?;
+    let lowered = pair(&functions, programs);
     let code = rust::emit(&model, &lowered)?;
     let operations = lowered.iter().map(|l| l.program.ops).collect();
     Ok(Generated {
@@ -149,6 +131,79 @@ pub fn generate_str_with(src: &str, path: &str, options: Options) -> Result<Gene
         functions,
         operations,
     })
+}
+
+/// Generates the C code of a model from source text (a header and a source, see [`c`]);
+/// `path` names it in errors. The bodies are the same programs as [`generate_str`] prints.
+///
+/// ```
+/// let src = "model! { name = m; state a: \"1\" = 0.0; param k: \"1\" = 2.0;
+///     der a = -k * a.sin(); fn field = vector_field(); }";
+/// let c = dynsurf_codegen::generate_c_str(src, "m.rs", &Default::default()).unwrap();
+/// assert!(c.header.contains("void m_field(const double *x, const m_params *p, double *dx);"));
+/// assert!(c.source.contains("    dx[0] = -(p->k * sin(x[0]));\n"));
+/// assert!(c.header.contains("#define M_PARAMS_DEFAULT {2.0}"));
+/// ```
+pub fn generate_c_str(src: &str, path: &str, options: &COptions) -> Result<GeneratedC, Error> {
+    let (model, functions, programs) = derive_and_lower(src, path, options.limits)?;
+    let lowered = pair(&functions, programs);
+    let (header, source, header_name) = c::emit(&model, &lowered, options)?;
+    let operations = lowered.iter().map(|l| l.program.ops).collect();
+    Ok(GeneratedC {
+        header,
+        source,
+        header_name,
+        model,
+        functions,
+        operations,
+    })
+}
+
+/// Reads a model file and generates its C code.
+pub fn generate_c_file(path: impl AsRef<Path>, options: &COptions) -> Result<GeneratedC, Error> {
+    let path = path.as_ref();
+    let shown = path.display().to_string();
+    let src = std::fs::read_to_string(path).map_err(|source| Error::Read {
+        path: shown.clone(),
+        source,
+    })?;
+    generate_c_str(&src, &shown, options)
+}
+
+/// Parses, derives and lowers every function of a model: what every emitter prints.
+fn derive_and_lower(
+    src: &str,
+    path: &str,
+    options: Options,
+) -> Result<(ModelSpec, Vec<GeneratedFunction>, Vec<Program>), Error> {
+    let (model, functions) = on_big_stack(|| {
+        let ast = ast::parse_file(src)?;
+        let mut model = model::build(&ast, options.node_limit)?;
+        check_names(&model)?;
+        let functions = derive::derive_all(&mut model)?;
+        Ok((model, functions))
+    })
+    .map_err(|d: Diag| d.in_file(path))?;
+    let programs = functions
+        .iter()
+        .map(|f| {
+            let roots: Vec<NodeId> = f
+                .blocks
+                .iter()
+                .flat_map(|b| b.nodes.iter().copied())
+                .collect();
+            program::lower(&model.graph, &roots)
+        })
+        .collect();
+    Ok((model, functions, programs))
+}
+
+fn pair(functions: &[GeneratedFunction], programs: Vec<Program>) -> Vec<rust::Lowered<'_>> {
+    functions
+        .iter()
+        .zip(programs)
+        .map(|(function, program)| rust::Lowered { function, program })
+        .collect()
 }
 
 /// Reads a model file and generates its Rust code.

@@ -234,37 +234,45 @@ fn math_used(functions: &[Lowered]) -> Vec<&'static str> {
 /// (`no_std`). Always inlined, so the indirection costs nothing.
 fn math_module(functions: &[Lowered]) -> TokenStream {
     let used = math_used(functions);
-    let items = MATH.iter().filter(|m| used.contains(&m.0)).map(|&(name, arity, libm)| {
-        let f = ident(name);
-        let l = ident(libm);
-        let (args, ret, via_libm, via_std) = match (name, arity) {
-            ("sin_cos", _) => (
-                quote!(x: f64),
-                quote!((f64, f64)),
-                quote!(libm::#l(x)),
-                quote!(x.#f()),
-            ),
-            (_, 1) => (quote!(x: f64), quote!(f64), quote!(libm::#l(x)), quote!(x.#f())),
-            _ => (
-                quote!(x: f64, y: f64),
-                quote!(f64),
-                quote!(libm::#l(x, y)),
-                quote!(x.#f(y)),
-            ),
-        };
-        quote! {
-            #[cfg(feature = "libm")]
-            #[inline(always)]
-            pub fn #f(#args) -> #ret {
-                #via_libm
+    let items = MATH
+        .iter()
+        .filter(|m| used.contains(&m.0))
+        .map(|&(name, arity, libm)| {
+            let f = ident(name);
+            let l = ident(libm);
+            let (args, ret, via_libm, via_std) = match (name, arity) {
+                ("sin_cos", _) => (
+                    quote!(x: f64),
+                    quote!((f64, f64)),
+                    quote!(libm::#l(x)),
+                    quote!(x.#f()),
+                ),
+                (_, 1) => (
+                    quote!(x: f64),
+                    quote!(f64),
+                    quote!(libm::#l(x)),
+                    quote!(x.#f()),
+                ),
+                _ => (
+                    quote!(x: f64, y: f64),
+                    quote!(f64),
+                    quote!(libm::#l(x, y)),
+                    quote!(x.#f(y)),
+                ),
+            };
+            quote! {
+                #[cfg(feature = "libm")]
+                #[inline(always)]
+                pub fn #f(#args) -> #ret {
+                    #via_libm
+                }
+                #[cfg(not(feature = "libm"))]
+                #[inline(always)]
+                pub fn #f(#args) -> #ret {
+                    #via_std
+                }
             }
-            #[cfg(not(feature = "libm"))]
-            #[inline(always)]
-            pub fn #f(#args) -> #ret {
-                #via_std
-            }
-        }
-    });
+        });
     quote! {
         /// The float functions of the generated code: `f64` methods (`std`), or the `libm`
         /// crate when the including crate enables its feature `libm` (for `no_std`).

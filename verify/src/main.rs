@@ -17,7 +17,7 @@ struct Cli {
 enum Command {
     /// The main job: verification, gain query, scenarios and comparison into one report.
     Report(cmd::report::Args),
-    /// Generate flat Rust code from a model file.
+    /// Generate flat Rust code (or a C99 header and source pair) from a model file.
     Generate(cmd::generate::Args),
     /// Evaluate every generated function of the built-in model at a state and input.
     Eval(cmd::eval::Args),

@@ -1,32 +1,118 @@
-//! `dynsurf generate MODEL -o FILE`: the same code `cargo build` emits, for use elsewhere.
+//! `dynsurf generate MODEL -o FILE [--lang rust|c] [--float f64|f32]`: the same code
+//! `cargo build` emits, for use elsewhere; or a C99 header and source pair.
 
-use anyhow::{Context, Result};
+use anyhow::{Context, Result, bail};
+use dynsurf_codegen::{CFloat, COptions, OpCount};
 use dynsurf_verify::output::write_atomic;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
+
+/// The language of the output.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum Lang {
+    /// One Rust file (the same as `cargo build` emits into dynsurf-generated).
+    Rust,
+    /// A C99 header and source pair.
+    C,
+}
+
+/// The floating-point type of the output.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum Float {
+    /// Double precision.
+    F64,
+    /// Single precision (C only): `float`, `sinf`, `expf`, ...
+    F32,
+}
 
 /// Arguments of `dynsurf generate`.
 #[derive(clap::Args)]
 pub struct Args {
     /// The model file (Rust syntax, a `model! { ... }` invocation).
     pub model: PathBuf,
-    /// Where to write the generated Rust file.
+    /// Where to write: the Rust file; for C the `.c` file, with the `.h` written beside it
+    /// under the same stem (`-o out/wc.c` writes `out/wc.c` and `out/wc.h`; a name without
+    /// `.c` is taken as the stem).
     #[arg(short, long)]
     pub out: PathBuf,
+    /// The language of the output.
+    #[arg(long, value_enum, default_value = "rust")]
+    pub lang: Lang,
+    /// The floating-point type; `f32` is for C only.
+    #[arg(long, value_enum, default_value = "f64")]
+    pub float: Float,
 }
 
-/// Generates and writes the file, then prints what it holds.
+/// Generates and writes the file(s), then prints what they hold.
 pub fn run(args: Args) -> Result<()> {
-    let generated = dynsurf_codegen::generate_file(&args.model)?;
-    write_atomic(&args.out, generated.code.as_bytes())
-        .with_context(|| format!("cannot write {}", args.out.display()))?;
+    let (written, model, rows) = match args.lang {
+        Lang::Rust => {
+            if args.float == Float::F32 {
+                bail!("--float f32 is for --lang c only; the Rust output is f64");
+            }
+            let generated = dynsurf_codegen::generate_file(&args.model)?;
+            write(&args.out, &generated.code)?;
+            let rows = names_and_ops(&generated.functions, &generated.operations);
+            (vec![args.out.clone()], generated.model.name, rows)
+        }
+        Lang::C => {
+            let (source, header) = c_paths(&args.out);
+            let header_name = header
+                .file_name()
+                .map(|n| n.to_string_lossy().into_owned())
+                .context("the output needs a file name")?;
+            let options = COptions {
+                float: match args.float {
+                    Float::F64 => CFloat::F64,
+                    Float::F32 => CFloat::F32,
+                },
+                header_name: Some(header_name),
+                ..COptions::default()
+            };
+            let generated = dynsurf_codegen::generate_c_file(&args.model, &options)?;
+            write(&header, &generated.header)?;
+            write(&source, &generated.source)?;
+            let rows = names_and_ops(&generated.functions, &generated.operations);
+            (vec![source, header], generated.model.name, rows)
+        }
+    };
+    let shown: Vec<String> = written.iter().map(|p| p.display().to_string()).collect();
     println!(
-        "wrote {} ({} functions of model `{}`)",
-        args.out.display(),
-        generated.functions.len(),
-        generated.model.name
+        "wrote {} ({} functions of model `{model}`)",
+        shown.join(" and "),
+        rows.len()
     );
-    for (f, ops) in generated.functions.iter().zip(&generated.operations) {
-        println!("  {:<24} {:>5} operations", f.name, ops.total());
+    for (name, ops) in rows {
+        println!("  {name:<24} {ops:>5} operations");
     }
     Ok(())
+}
+
+fn names_and_ops(
+    functions: &[dynsurf_codegen::GeneratedFunction],
+    ops: &[OpCount],
+) -> Vec<(String, usize)> {
+    functions
+        .iter()
+        .zip(ops)
+        .map(|(f, o)| (f.name.clone(), o.total()))
+        .collect()
+}
+
+/// The `.c` and `.h` paths of `-o`: `x.c` gives `x.c` and `x.h`, a stem `x` the same.
+fn c_paths(out: &Path) -> (PathBuf, PathBuf) {
+    let stem = if out.extension().is_some_and(|e| e == "c") {
+        out.with_extension("")
+    } else {
+        out.to_path_buf()
+    };
+    let with = |ext: &str| {
+        let mut s = stem.clone().into_os_string();
+        s.push(ext);
+        PathBuf::from(s)
+    };
+    (with(".c"), with(".h"))
+}
+
+fn write(path: &Path, text: &str) -> Result<()> {
+    write_atomic(path, text.as_bytes()).with_context(|| format!("cannot write {}", path.display()))
 }

@@ -1,0 +1,692 @@
+//! The C emitter: a C99 header and source pair printing the same [`Program`]s as the Rust
+//! emitter, so the bodies and operation counts are the same.
+//!
+//! Conventions of the emitted code:
+//! - every function is `void <model>_<name>(const double *x, [const double *u,] const
+//!   <model>_params *p, double *<block>...)`: inputs through `const` pointers, one
+//!   caller-owned output array per block, matrices row-major (`G[i * cols + j]`);
+//! - no allocation, no global state (the name and nominal tables are `const` data), no
+//!   dependency beyond `<math.h>`: link with `-lm`;
+//! - a `sin_cos` pair of the program is a `sin` and a `cos` call (plain C99 has no `sincos`);
+//!   a piecewise node is a `? :` expression;
+//! - constants are printed with the shortest representation that reads back to the same
+//!   value (Rust's `{:?}`, which is valid C for finite values), `f`-suffixed in single
+//!   precision, so the code is exact and byte-for-byte deterministic;
+//! - the parameters are a struct with its nominal values as an initializer macro
+//!   (`<MODEL>_PARAMS_DEFAULT`) and a function (`<model>_params_default()`).
+//!
+//! In single precision ([`CFloat::F32`]) the API is the same with `float` for `double` and
+//! the `f`-suffixed math functions (`sinf`, `expf`, ...).
+
+use crate::derive::Block;
+use crate::expr::{Cmp, Func, Func2, Var};
+use crate::model::{ModelSpec, Symbol};
+use crate::program::{Ex, OpCount, Stmt};
+use crate::rust::Lowered;
+use crate::{Error, GeneratedFunction};
+use std::fmt::Write as _;
+
+/// The floating-point type of the emitted C.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum CFloat {
+    /// `double`, with `sin`, `exp`, ... (the same arithmetic as the Rust output).
+    #[default]
+    F64,
+    /// `float`, with `sinf`, `expf`, ... and `f`-suffixed literals.
+    F32,
+}
+
+impl CFloat {
+    fn ty(self) -> &'static str {
+        match self {
+            CFloat::F64 => "double",
+            CFloat::F32 => "float",
+        }
+    }
+}
+
+/// Options of the C output.
+#[derive(Clone, Debug, Default, PartialEq, Eq)]
+pub struct COptions {
+    /// `double` or `float`.
+    pub float: CFloat,
+    /// The file name the source includes (`#include "<header_name>"`); `<model>.h` when
+    /// `None`.
+    pub header_name: Option<String>,
+    /// Limits of the generation.
+    pub limits: crate::Options,
+}
+
+/// The result of generating the C code of one model.
+#[derive(Debug)]
+pub struct GeneratedC {
+    /// The header: types, metadata macros and the declarations, with the layouts documented.
+    pub header: String,
+    /// The source: the function bodies and the `const` tables.
+    pub source: String,
+    /// The file name the source includes for its header.
+    pub header_name: String,
+    /// The resolved model; its graph holds every derived node.
+    pub model: ModelSpec,
+    /// The derived functions, in emission order.
+    pub functions: Vec<GeneratedFunction>,
+    /// Operation count of each function, in the same order (the same as the Rust output).
+    pub operations: Vec<OpCount>,
+}
+
+/// C99 keywords and the identifiers `<math.h>` defines as macros, which no emitted name may be.
+const RESERVED: [&str; 54] = [
+    "auto",
+    "break",
+    "case",
+    "char",
+    "const",
+    "continue",
+    "default",
+    "do",
+    "double",
+    "else",
+    "enum",
+    "extern",
+    "float",
+    "for",
+    "goto",
+    "if",
+    "inline",
+    "int",
+    "long",
+    "register",
+    "restrict",
+    "return",
+    "short",
+    "signed",
+    "sizeof",
+    "static",
+    "struct",
+    "switch",
+    "typedef",
+    "union",
+    "unsigned",
+    "void",
+    "volatile",
+    "while",
+    "asm",
+    "bool",
+    "true",
+    "false",
+    "HUGE_VAL",
+    "HUGE_VALF",
+    "INFINITY",
+    "NAN",
+    "fpclassify",
+    "isfinite",
+    "isinf",
+    "isnan",
+    "isnormal",
+    "signbit",
+    "isgreater",
+    "isgreaterequal",
+    "isless",
+    "islessequal",
+    "islessgreater",
+    "isunordered",
+];
+
+/// A name is usable in C when it is an ASCII identifier, not a keyword or a `<math.h>`
+/// macro, and not reserved to the implementation (`_X...`, `__...`).
+fn check_name(name: &str, what: &str) -> Result<(), Error> {
+    let ascii = !name.is_empty()
+        && name.chars().all(|c| c.is_ascii_alphanumeric() || c == '_')
+        && !name.starts_with(|c: char| c.is_ascii_digit());
+    let reserved = RESERVED.contains(&name)
+        || name.starts_with("__")
+        || (name.starts_with('_') && name[1..].starts_with(|c: char| c.is_ascii_uppercase()));
+    if !ascii || reserved {
+        return Err(Error::Unsupported(format!(
+            "the {what} `{name}` is not a usable C identifier"
+        )));
+    }
+    Ok(())
+}
+
+/// Text safe inside a `/* */` comment, continued lines starting with ` * `.
+fn comment(text: &str) -> String {
+    text.replace("*/", "* /").replace('\n', "\n * ")
+}
+
+/// A C string literal: printable ASCII as is, everything else as octal escapes of its UTF-8
+/// bytes (octal escapes end after three digits, so no following character is swallowed).
+fn string_literal(text: &str) -> String {
+    let mut out = String::from("\"");
+    for b in text.bytes() {
+        match b {
+            b'"' => out.push_str("\\\""),
+            b'\\' => out.push_str("\\\\"),
+            b'?' => out.push_str("\\?"), // no trigraphs
+            0x20..=0x7e => out.push(b as char),
+            _ => {
+                let _ = write!(out, "\\{b:03o}");
+            }
+        }
+    }
+    out.push('"');
+    out
+}
+
+/// Precedence levels of C: 0 conditional, 1 additive, 2 multiplicative, 3 unary, 4 postfix
+/// and primary.
+struct Code {
+    text: String,
+    prec: u8,
+}
+
+impl Code {
+    fn at_least(self, prec: u8) -> String {
+        if self.prec < prec {
+            format!("({})", self.text)
+        } else {
+            self.text
+        }
+    }
+}
+
+struct Printer<'a> {
+    spec: &'a ModelSpec,
+    float: CFloat,
+}
+
+impl Printer<'_> {
+    /// A non-negative finite constant as a C literal that reads back to the same value.
+    fn literal(&self, v: f64) -> Result<String, Error> {
+        match self.float {
+            CFloat::F64 if v.is_finite() => Ok(format!("{v:?}")),
+            CFloat::F32 if (v as f32).is_finite() => Ok(format!("{:?}f", v as f32)),
+            _ => Err(Error::Unsupported(format!(
+                "the constant {v:?} has no finite {} value",
+                self.float.ty()
+            ))),
+        }
+    }
+
+    /// A constant, with `INFINITY` for the open ends of ranges.
+    fn value(&self, v: f64) -> Result<String, Error> {
+        if v == f64::INFINITY {
+            return Ok("INFINITY".into());
+        }
+        if v == f64::NEG_INFINITY {
+            return Ok("-INFINITY".into());
+        }
+        let lit = self.literal(v.abs())?;
+        Ok(if v.is_sign_negative() {
+            format!("-{lit}")
+        } else {
+            lit
+        })
+    }
+
+    fn math(&self, name: &str) -> String {
+        match self.float {
+            CFloat::F64 => name.to_string(),
+            CFloat::F32 => format!("{name}f"),
+        }
+    }
+
+    fn var(&self, v: Var) -> String {
+        match v {
+            Var::State(i) => format!("x[{i}]"),
+            Var::Input(i) => format!("u[{i}]"),
+            Var::Param(i) => format!("p->{}", self.spec.params[i].name),
+        }
+    }
+
+    fn code(&self, e: &Ex) -> Result<Code, Error> {
+        let bin = |a: &Ex, b: &Ex, op: &str, prec: u8| -> Result<Code, Error> {
+            let l = self.code(a)?.at_least(prec);
+            let r = self.code(b)?.at_least(prec + 1);
+            Ok(Code {
+                text: format!("{l} {op} {r}"),
+                prec,
+            })
+        };
+        Ok(match e {
+            Ex::Const(v) => Code {
+                text: self.value(*v)?,
+                prec: if v.is_sign_negative() { 3 } else { 4 },
+            },
+            Ex::Var(v) => Code {
+                text: self.var(*v),
+                prec: 4,
+            },
+            Ex::Tmp(t) => Code {
+                text: format!("t{t}"),
+                prec: 4,
+            },
+            Ex::Add(a, b) => bin(a, b, "+", 1)?,
+            Ex::Sub(a, b) => bin(a, b, "-", 1)?,
+            Ex::Mul(a, b) => bin(a, b, "*", 2)?,
+            Ex::Div(a, b) => bin(a, b, "/", 2)?,
+            Ex::Neg(a) => Code {
+                text: format!("-{}", self.code(a)?.at_least(4)),
+                prec: 3,
+            },
+            Ex::Call(f, a) => {
+                let name = match f {
+                    Func::Sqrt => "sqrt",
+                    Func::Exp => "exp",
+                    Func::Ln => "log",
+                    Func::Sin => "sin",
+                    Func::Cos => "cos",
+                    Func::Tan => "tan",
+                    Func::Tanh => "tanh",
+                    Func::Abs => "fabs",
+                };
+                Code {
+                    text: format!("{}({})", self.math(name), self.code(a)?.text),
+                    prec: 4,
+                }
+            }
+            Ex::Call2(f, a, b) => {
+                let name = match f {
+                    Func2::Powf => "pow",
+                    Func2::Atan2 => "atan2",
+                    Func2::Min => "fmin",
+                    Func2::Max => "fmax",
+                };
+                Code {
+                    text: format!(
+                        "{}({}, {})",
+                        self.math(name),
+                        self.code(a)?.text,
+                        self.code(b)?.text
+                    ),
+                    prec: 4,
+                }
+            }
+            Ex::Select(c, parts) => {
+                let [a, b, t, e] = &**parts;
+                let op = match c {
+                    Cmp::Lt => "<",
+                    Cmp::Le => "<=",
+                    Cmp::Gt => ">",
+                    Cmp::Ge => ">=",
+                };
+                Code {
+                    text: format!(
+                        "{} {op} {} ? {} : {}",
+                        self.code(a)?.at_least(1),
+                        self.code(b)?.at_least(1),
+                        self.code(t)?.at_least(1),
+                        self.code(e)?.at_least(1)
+                    ),
+                    prec: 0,
+                }
+            }
+        })
+    }
+
+    /// The declaration of a function, without the final `;` or body.
+    fn signature(&self, f: &GeneratedFunction) -> String {
+        let ty = self.float.ty();
+        let model = &self.spec.name;
+        let mut args = vec![format!("const {ty} *x")];
+        if f.uses_input {
+            args.push(format!("const {ty} *u"));
+        }
+        args.push(format!("const {model}_params *p"));
+        for b in &f.blocks {
+            args.push(format!("{ty} *{}", b.name));
+        }
+        format!("void {model}_{}({})", f.name, args.join(", "))
+    }
+
+    fn block_doc(b: &Block) -> String {
+        let n = b.nodes.len();
+        match b.shape.as_slice() {
+            [r, c] => format!(
+                "{}[{n}], row-major {r} x {c} (`{}[i][j]` is `{}[i * {c} + j]`): {}.",
+                b.name,
+                b.name,
+                b.name,
+                comment(&b.layout)
+            ),
+            [_] => format!("{}[{n}]: {}.", b.name, comment(&b.layout)),
+            _ => format!("{}[1]: {}.", b.name, comment(&b.layout)),
+        }
+    }
+
+    fn declaration(&self, l: &Lowered, out: &mut String) {
+        let f = l.function;
+        let upper = format!("{}_{}", self.spec.name, f.name).to_uppercase();
+        out.push_str("/*\n");
+        let _ = writeln!(out, " * {}_{}", self.spec.name, f.name);
+        for d in &f.doc {
+            let _ = writeln!(out, " * {}", comment(d));
+        }
+        out.push_str(" *\n * Writes:\n");
+        for b in &f.blocks {
+            let _ = writeln!(out, " * - {}", Self::block_doc(b));
+        }
+        let _ = writeln!(
+            out,
+            " *\n * {} operations ({}).\n */",
+            l.program.ops.total(),
+            ops_detail(&l.program.ops)
+        );
+        for b in &f.blocks {
+            let _ = writeln!(
+                out,
+                "#define {upper}_{}_LEN {}",
+                b.name.to_uppercase(),
+                b.nodes.len()
+            );
+        }
+        let _ = writeln!(out, "{};\n", self.signature(f));
+    }
+
+    fn definition(&self, l: &Lowered, out: &mut String) -> Result<(), Error> {
+        let f = l.function;
+        let ty = self.float.ty();
+        let _ = writeln!(out, "{}\n{{", self.signature(f));
+        let (mut reads_x, mut reads_u, mut reads_p) = (false, false, false);
+        let mut mark = |e: &Ex| {
+            visit_vars(e, &mut |v| match v {
+                Var::State(_) => reads_x = true,
+                Var::Input(_) => reads_u = true,
+                Var::Param(_) => reads_p = true,
+            })
+        };
+        for s in &l.program.stmts {
+            match s {
+                Stmt::Let(_, e) | Stmt::SinCos(_, _, e) => mark(e),
+            }
+        }
+        l.program.outputs.iter().for_each(&mut mark);
+        for (name, used, present) in [
+            ("x", reads_x, true),
+            ("u", reads_u, f.uses_input),
+            ("p", reads_p, true),
+        ] {
+            if present && !used {
+                let _ = writeln!(out, "    (void){name};");
+            }
+        }
+        for s in &l.program.stmts {
+            match s {
+                Stmt::Let(t, e) => {
+                    let _ = writeln!(out, "    const {ty} t{t} = {};", self.code(e)?.text);
+                }
+                Stmt::SinCos(ts, tc, e) => {
+                    let arg = self.code(e)?.text;
+                    let (sin, cos) = (self.math("sin"), self.math("cos"));
+                    let _ = writeln!(out, "    const {ty} t{ts} = {sin}({arg});");
+                    let _ = writeln!(out, "    const {ty} t{tc} = {cos}({arg});");
+                }
+            }
+        }
+        let mut outputs = l.program.outputs.iter();
+        for b in &f.blocks {
+            for (k, e) in outputs.by_ref().take(b.nodes.len()).enumerate() {
+                let _ = writeln!(out, "    {}[{k}] = {};", b.name, self.code(e)?.text);
+            }
+        }
+        out.push_str("}\n\n");
+        Ok(())
+    }
+}
+
+fn visit_vars(e: &Ex, f: &mut impl FnMut(Var)) {
+    match e {
+        Ex::Const(_) | Ex::Tmp(_) => {}
+        Ex::Var(v) => f(*v),
+        Ex::Add(a, b) | Ex::Sub(a, b) | Ex::Mul(a, b) | Ex::Div(a, b) | Ex::Call2(_, a, b) => {
+            visit_vars(a, f);
+            visit_vars(b, f);
+        }
+        Ex::Neg(a) | Ex::Call(_, a) => visit_vars(a, f),
+        Ex::Select(_, parts) => parts.iter().for_each(|p| visit_vars(p, f)),
+    }
+}
+
+fn ops_detail(ops: &OpCount) -> String {
+    format!(
+        "{} add/sub, {} mul, {} div, {} neg, {} calls, {} comparisons",
+        ops.add, ops.mul, ops.div, ops.neg, ops.call, ops.cmp
+    )
+}
+
+/// The `const` tables of one kind of symbol: names, units, doc lines.
+fn symbol_tables(
+    model: &str,
+    kind: &str,
+    len: &str,
+    names: &[(&str, &str, &str)],
+    header: &mut String,
+    source: &mut String,
+) {
+    for (what, pick) in [("names", 0), ("units", 1), ("docs", 2)] {
+        let decl = format!("const char *const {model}_{kind}_{what}[{len}]");
+        let _ = writeln!(header, "extern {decl};");
+        let items: Vec<String> = names
+            .iter()
+            .map(|n| string_literal([n.0, n.1, n.2][pick]))
+            .collect();
+        let _ = writeln!(source, "{decl} = {{{}}};", items.join(", "));
+    }
+}
+
+/// The header and the source of a model.
+pub fn emit(
+    spec: &ModelSpec,
+    functions: &[Lowered],
+    options: &COptions,
+) -> Result<(String, String, String), Error> {
+    let model = spec.name.as_str();
+    check_name(model, "model name")?;
+    for s in &spec.params {
+        check_name(&s.name, "parameter name")?;
+    }
+    for l in functions {
+        check_name(&l.function.name, "function name")?;
+    }
+    let p = Printer {
+        spec,
+        float: options.float,
+    };
+    let ty = options.float.ty();
+    let upper = model.to_uppercase();
+    let header_name = options
+        .header_name
+        .clone()
+        .unwrap_or_else(|| format!("{model}.h"));
+
+    let mut banner = String::new();
+    let _ = writeln!(
+        banner,
+        "/*\n * Generated by dynsurf-codegen from the model `{model}`. Do not edit: edit the model.\n *"
+    );
+    let _ = writeln!(banner, " * {}\n *", comment(&spec.doc));
+    let _ = writeln!(
+        banner,
+        " * C99, `{ty}` throughout. No allocation and no global state: every function reads\n \
+         * `const {ty} *` inputs and a parameter struct and writes caller-owned output arrays\n \
+         * (matrices row-major), which must not overlap the inputs. Link with -lm.\n *"
+    );
+    let _ = writeln!(
+        banner,
+        " * Operation counts after common-subexpression elimination (the same program as the\n \
+         * Rust output; a sin/cos pair counts as one call there and is two calls here):"
+    );
+    for l in functions {
+        let _ = writeln!(
+            banner,
+            " *   {:<24} {:>5}  ({})",
+            l.function.name,
+            l.program.ops.total(),
+            ops_detail(&l.program.ops)
+        );
+    }
+    banner.push_str(" */\n\n");
+
+    let mut h = banner.clone();
+    let _ = writeln!(h, "#ifndef {upper}_H\n#define {upper}_H\n");
+    h.push_str("#ifdef __cplusplus\nextern \"C\" {\n#endif\n\n");
+    let counts = [
+        ("NX", "states", spec.states.len()),
+        ("NU", "inputs", spec.inputs.len()),
+        ("NY", "outputs", spec.outputs.len()),
+        ("NP", "parameters", spec.params.len()),
+    ];
+    for (n, what, v) in counts {
+        let _ = writeln!(h, "/* Number of {what}. */\n#define {upper}_{n} {v}");
+    }
+    let list = |h: &mut String, what: &str, syms: &[Symbol]| {
+        let _ = writeln!(h, "/*\n * The {what}, in order:");
+        for (i, s) in syms.iter().enumerate() {
+            let range = match s.range {
+                Some((a, b)) => format!(", in {a:?}..{b:?}"),
+                None => String::new(),
+            };
+            let _ = writeln!(
+                h,
+                " *   {i:>2}  {} [{}]: {}{range}",
+                s.name,
+                comment(&s.unit),
+                comment(&s.doc)
+            );
+        }
+        h.push_str(" */\n");
+    };
+    h.push('\n');
+    list(&mut h, "states x", &spec.states);
+    list(&mut h, "inputs u", &spec.inputs);
+    let _ = writeln!(h, "/*\n * The outputs y, in order:");
+    for (i, o) in spec.outputs.iter().enumerate() {
+        let _ = writeln!(
+            h,
+            " *   {i:>2}  {} [{}]: {}",
+            o.name,
+            comment(&o.unit),
+            comment(&o.doc)
+        );
+    }
+    h.push_str(" */\n\n");
+
+    // The parameters.
+    let _ = writeln!(
+        h,
+        "/* Model parameters; the nominal values are {upper}_PARAMS_DEFAULT. */"
+    );
+    let _ = writeln!(h, "typedef struct {model}_params {{");
+    for s in &spec.params {
+        let _ = writeln!(
+            h,
+            "    {ty} {}; /* {} [{}] */",
+            s.name,
+            comment(&s.doc),
+            comment(&s.unit)
+        );
+    }
+    let _ = writeln!(h, "}} {model}_params;\n");
+    let nominal = spec
+        .params
+        .iter()
+        .map(|s| p.value(s.nominal))
+        .collect::<Result<Vec<_>, _>>()?;
+    let _ = writeln!(
+        h,
+        "/* The nominal parameters as an initializer: `{model}_params p = {upper}_PARAMS_DEFAULT;`. */"
+    );
+    let _ = writeln!(
+        h,
+        "#define {upper}_PARAMS_DEFAULT {{{}}}\n",
+        nominal.join(", ")
+    );
+    let _ = writeln!(h, "/* The nominal parameters. */");
+    let _ = writeln!(h, "{model}_params {model}_params_default(void);\n");
+
+    let mut c = banner;
+    let _ = writeln!(c, "#include \"{header_name}\"\n\n#include <math.h>\n");
+    let _ = writeln!(
+        c,
+        "{model}_params {model}_params_default(void)\n{{\n    const {model}_params p = {upper}_PARAMS_DEFAULT;\n    return p;\n}}\n"
+    );
+
+    // Metadata tables.
+    let _ = writeln!(
+        h,
+        "/* Names, units and doc lines of the states, inputs, outputs and parameters. */"
+    );
+    let syms = |s: &[Symbol]| -> Vec<(String, String, String)> {
+        s.iter()
+            .map(|s| (s.name.clone(), s.unit.clone(), s.doc.clone()))
+            .collect()
+    };
+    let outs: Vec<(String, String, String)> = spec
+        .outputs
+        .iter()
+        .map(|o| (o.name.clone(), o.unit.clone(), o.doc.clone()))
+        .collect();
+    for (kind, len, rows) in [
+        ("state", format!("{upper}_NX"), syms(&spec.states)),
+        ("input", format!("{upper}_NU"), syms(&spec.inputs)),
+        ("output", format!("{upper}_NY"), outs),
+        ("param", format!("{upper}_NP"), syms(&spec.params)),
+    ] {
+        let rows: Vec<(&str, &str, &str)> = rows
+            .iter()
+            .map(|(a, b, c)| (a.as_str(), b.as_str(), c.as_str()))
+            .collect();
+        symbol_tables(model, kind, &len, &rows, &mut h, &mut c);
+    }
+    h.push('\n');
+    c.push('\n');
+    let _ = writeln!(
+        h,
+        "/* The nominal state and input (the trim point) and the envelope (+-INFINITY where none is declared). */"
+    );
+    let range = |syms: &[Symbol], lo: bool| -> Vec<f64> {
+        syms.iter()
+            .map(|s| match s.range {
+                Some((a, b)) => {
+                    if lo {
+                        a
+                    } else {
+                        b
+                    }
+                }
+                None if lo => f64::NEG_INFINITY,
+                None => f64::INFINITY,
+            })
+            .collect()
+    };
+    let nominal = |syms: &[Symbol]| syms.iter().map(|s| s.nominal).collect::<Vec<f64>>();
+    for (name, len, values) in [
+        ("x_nominal", "NX", nominal(&spec.states)),
+        ("u_nominal", "NU", nominal(&spec.inputs)),
+        ("x_min", "NX", range(&spec.states, true)),
+        ("x_max", "NX", range(&spec.states, false)),
+        ("u_min", "NU", range(&spec.inputs, true)),
+        ("u_max", "NU", range(&spec.inputs, false)),
+    ] {
+        let decl = format!("const {ty} {model}_{name}[{upper}_{len}]");
+        let _ = writeln!(h, "extern {decl};");
+        let values = values
+            .iter()
+            .map(|&v| p.value(v))
+            .collect::<Result<Vec<_>, _>>()?;
+        let _ = writeln!(c, "{decl} = {{{}}};", values.join(", "));
+    }
+    h.push('\n');
+    c.push('\n');
+
+    for l in functions {
+        p.declaration(l, &mut h);
+        p.definition(l, &mut c)?;
+    }
+    h.push_str("#ifdef __cplusplus\n}\n#endif\n\n");
+    let _ = writeln!(h, "#endif /* {upper}_H */");
+    while c.ends_with("\n\n") {
+        c.pop();
+    }
+    Ok((h, c, header_name))
+}
