@@ -463,6 +463,10 @@ fn symbol_tables(
     header: &mut String,
     source: &mut String,
 ) {
+    if names.is_empty() {
+        // ISO C has no arrays of size zero.
+        return;
+    }
     for (what, pick) in [("names", 0), ("units", 1), ("docs", 2)] {
         let decl = format!("const char *const {model}_{kind}_{what}[{len}]");
         let _ = writeln!(header, "extern {decl};");
@@ -586,12 +590,17 @@ pub fn emit(
             comment(&s.unit)
         );
     }
-    let _ = writeln!(h, "}} {model}_params;\n");
-    let nominal = spec
+    let mut nominal = spec
         .params
         .iter()
         .map(|s| p.value(s.nominal))
         .collect::<Result<Vec<_>, _>>()?;
+    if spec.params.is_empty() {
+        // ISO C has no empty structs.
+        h.push_str("    int none; /* the model has no parameters */\n");
+        nominal.push("0".into());
+    }
+    let _ = writeln!(h, "}} {model}_params;\n");
     let _ = writeln!(
         h,
         "/* The nominal parameters as an initializer: `{model}_params p = {upper}_PARAMS_DEFAULT;`. */"
@@ -668,6 +677,9 @@ pub fn emit(
         ("u_min", "NU", range(&spec.inputs, true)),
         ("u_max", "NU", range(&spec.inputs, false)),
     ] {
+        if values.is_empty() {
+            continue; // ISO C has no arrays of size zero
+        }
         let decl = format!("const {ty} {model}_{name}[{upper}_{len}]");
         let _ = writeln!(h, "extern {decl};");
         let values = values
@@ -689,4 +701,116 @@ pub fn emit(
         c.pop();
     }
     Ok((h, c, header_name))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn emit_c(src: &str, float: CFloat) -> Result<GeneratedC, Error> {
+        let options = COptions {
+            float,
+            ..COptions::default()
+        };
+        crate::generate_c_str(src, "m.rs", &options)
+    }
+
+    fn model(param: &str, value: &str) -> String {
+        format!(
+            "model! {{ name = m; state a: \"1\" = 0.0; param {param}: \"1\" = {value};
+             der a = {param} * a + 0.1; fn field = vector_field(); }}"
+        )
+    }
+
+    #[test]
+    fn constants_read_back_exactly() {
+        for (value, f64_text, f32_text) in [
+            ("1e16", "1e16", "1e16f"),
+            ("2.0", "2.0", "2.0f"),
+            ("5.3261e-6", "5.3261e-6", "5.3261e-6f"),
+            ("20903500.0", "20903500.0", "20903500.0f"),
+            ("0.1", "0.1", "0.1f"),
+        ] {
+            let src = model("k", value);
+            let c = emit_c(&src, CFloat::F64).map(|g| g.header);
+            assert_eq!(
+                c.ok()
+                    .as_deref()
+                    .map(|h| h.contains(&format!("DEFAULT {{{f64_text}}}"))),
+                Some(true),
+                "{value}"
+            );
+            let c = emit_c(&src, CFloat::F32).map(|g| g.header);
+            assert_eq!(
+                c.ok()
+                    .as_deref()
+                    .map(|h| h.contains(&format!("DEFAULT {{{f32_text}}}"))),
+                Some(true),
+                "{value} in f32"
+            );
+        }
+        let p = Printer {
+            spec: &crate::parse_str(&model("k", "1.0"), "m.rs").expect("parses"),
+            float: CFloat::F64,
+        };
+        for v in [0.1, 1.0 / 3.0, 6.02214076e23, 5e-324, f64::MAX, 123456789.0] {
+            let text = p.value(v).expect("finite");
+            assert_eq!(text.parse::<f64>().ok(), Some(v), "{text}");
+        }
+        assert_eq!(p.value(-2.5).ok().as_deref(), Some("-2.5"));
+        assert_eq!(
+            p.value(f64::NEG_INFINITY).ok().as_deref(),
+            Some("-INFINITY")
+        );
+    }
+
+    #[test]
+    fn a_constant_past_the_range_of_float_is_an_error() {
+        let src = model("k", "1e300");
+        assert!(emit_c(&src, CFloat::F64).is_ok());
+        let err = emit_c(&src, CFloat::F32)
+            .map(|_| ())
+            .err()
+            .map(|e| e.to_string());
+        assert_eq!(
+            err.as_deref(),
+            Some("the constant 1e300 has no finite float value")
+        );
+    }
+
+    #[test]
+    fn names_that_c_cannot_take_are_errors() {
+        for name in ["int", "restrict", "INFINITY", "_Bool", "__x"] {
+            let err = emit_c(&model(name, "1.0"), CFloat::F64).map(|_| ()).err();
+            assert_eq!(
+                err.map(|e| e.to_string()),
+                Some(format!(
+                    "the parameter name `{name}` is not a usable C identifier"
+                ))
+            );
+        }
+        assert!(emit_c(&model("_k", "1.0"), CFloat::F64).is_ok());
+    }
+
+    #[test]
+    fn strings_and_comments_are_escaped() {
+        assert_eq!(string_literal("a\"b\\c"), "\"a\\\"b\\\\c\"");
+        assert_eq!(string_literal("??="), "\"\\?\\?=\"");
+        assert_eq!(string_literal("µ1"), "\"\\302\\2651\"");
+        assert_eq!(comment("a */ b\nc"), "a * / b\n * c");
+    }
+
+    #[test]
+    fn a_model_without_parameters_still_has_a_params_struct() {
+        let src =
+            "model! { name = m; state a: \"1\" = 0.0; der a = -a; fn field = vector_field(); }";
+        let c = emit_c(src, CFloat::F64).expect("generates");
+        assert!(
+            c.header
+                .contains("    int none; /* the model has no parameters */\n")
+        );
+        assert!(c.header.contains("#define M_PARAMS_DEFAULT {0}"));
+        assert!(!c.source.contains("m_param_names"));
+        assert!(c.source.contains("    (void)p;\n"));
+    }
 }

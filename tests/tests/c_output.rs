@@ -205,3 +205,140 @@ fn generating_twice_gives_the_same_bytes() {
         assert_eq!(first, gen_c(), "C output ({float:?})");
     }
 }
+
+/// A model calling every function, comparison and operator of the model language.
+const EVERY: &str = r#"
+model! {
+    //! Every function of the model language.
+    name = every;
+    /// First
+    state a: "1" = 0.7 in 0.1..2.0;
+    /// Second
+    state b: "1" = -0.3 in -1.0..1.0;
+    /// Input
+    input w: "1" = 0.5 in -1.0..1.0;
+    /// Large
+    param k: "1" = 1e16;
+    /// Two
+    param c: "1" = 2.0;
+    let s1 = if b < 0.0 { a } else { -b };
+    let s2 = if a <= b { 1.0 } else { 2.0 };
+    let s3 = if a > 1.0 { a * a } else { a };
+    let s4 = if b >= 0.5 { b } else { 0.25 };
+    der a = a.sqrt() + a.exp() + a.ln() + b.sin() * b.cos() + b.tan() + b.tanh() + b.abs()
+        + a.powf(c) + b.atan2(a) + a.min(b) + a.max(b) + s1 + s2 + s3 + s4 + a.powi(-3) + w / k
+        + w * w * a;
+    der b = -(-a * b) - 1.5e-7 * a.powi(5) / (1.0 + b * b) + w * c;
+    fn field = vector_field();
+    fn jac = jacobian(vector_field, [x, u]);
+}
+"#;
+
+const EVERY_DRIVER: &str = r#"
+#include <stdio.h>
+#include "every.h"
+
+#ifndef REAL
+#define REAL double
+#endif
+
+int main(void)
+{
+    const every_params p = EVERY_PARAMS_DEFAULT;
+    REAL x[EVERY_NX], u[EVERY_NU], dx[EVERY_FIELD_DX_LEN], J[EVERY_JAC_J_LEN];
+    double v;
+    int i;
+    for (;;) {
+        for (i = 0; i < EVERY_NX + EVERY_NU; i++) {
+            if (scanf("%lf", &v) != 1) {
+                return 0;
+            }
+            if (i < EVERY_NX) {
+                x[i] = (REAL)v;
+            } else {
+                u[i - EVERY_NX] = (REAL)v;
+            }
+        }
+        every_field(x, u, &p, dx);
+        every_jac(x, u, &p, J);
+        for (i = 0; i < EVERY_FIELD_DX_LEN; i++) {
+            printf("%.17g ", (double)dx[i]);
+        }
+        for (i = 0; i < EVERY_JAC_J_LEN; i++) {
+            printf("%.17g ", (double)J[i]);
+        }
+        printf("\n");
+    }
+}
+"#;
+
+/// Every function of the model language compiles in strict C99 in both precisions, and in
+/// double precision agrees with the generator's own interpreter of the expression graph
+/// (which evaluates the unscheduled expressions, so not bit for bit: 1e-14 relative).
+#[test]
+fn every_function_compiles_and_agrees_with_the_interpreter() {
+    for (float, extra) in [
+        (CFloat::F64, vec![]),
+        (
+            CFloat::F32,
+            vec!["-DREAL=float", "-Wdouble-promotion", "-Wfloat-conversion"],
+        ),
+    ] {
+        let dir = fresh_dir(env!("CARGO_TARGET_TMPDIR"), &format!("every_{float:?}"));
+        let options = COptions {
+            float,
+            ..COptions::default()
+        };
+        let generated = match dynsurf_codegen::generate_c_str(EVERY, "every.rs", &options) {
+            Ok(g) => g,
+            Err(e) => panic!("{e}"),
+        };
+        write(&dir, "every.h", &generated.header);
+        let source = write(&dir, "every.c", &generated.source);
+        let driver = write(&dir, "driver.c", EVERY_DRIVER);
+        let exe = dir.join("driver");
+        let mut flags: Vec<&str> = STRICT.to_vec();
+        flags.extend_from_slice(&extra);
+        cc(&exe, &[&driver, &source], &flags);
+        if float == CFloat::F32 {
+            continue;
+        }
+        let model = &generated.model;
+        let mut rng = ChaCha8Rng::seed_from_u64(7);
+        let mut input = String::new();
+        let mut expected = Vec::new();
+        for _ in 0..50 {
+            let mut at = model.nominal_point();
+            for (v, s) in
+                at.x.iter_mut()
+                    .zip(&model.states)
+                    .chain(at.u.iter_mut().zip(&model.inputs))
+            {
+                if let Some((lo, hi)) = s.range {
+                    *v = rng.random_range(lo..hi);
+                }
+                input.push_str(&format!("{v:?} "));
+            }
+            input.push('\n');
+            let mut values = Vec::new();
+            for f in &generated.functions {
+                for b in &f.blocks {
+                    values.extend(dynsurf_codegen::eval::evaluate(&model.graph, &b.nodes, &at));
+                }
+            }
+            expected.push(values);
+        }
+        let out = run(&exe, &input);
+        let rows: Vec<Vec<f64>> = out.lines().map(floats).collect();
+        assert_eq!(rows.len(), expected.len());
+        for (c, r) in rows.iter().zip(&expected) {
+            assert_eq!(c.len(), r.len());
+            for (i, (c, r)) in c.iter().zip(r).enumerate() {
+                assert!(
+                    (c - r).abs() <= 1e-14 * r.abs(),
+                    "entry {i}: C {c} vs interpreter {r}"
+                );
+            }
+        }
+    }
+}

@@ -1,0 +1,104 @@
+//! `dynsurf generate`: the files it writes for each language.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+const MODEL: &str = concat!(
+    env!("CARGO_MANIFEST_DIR"),
+    "/../generated/models/winged_cone.rs"
+);
+
+fn dynsurf(args: &[&str]) -> Output {
+    match Command::new(env!("CARGO_BIN_EXE_dynsurf"))
+        .args(args)
+        .output()
+    {
+        Ok(o) => o,
+        Err(e) => panic!("cannot run dynsurf: {e}"),
+    }
+}
+
+fn dir(name: &str) -> PathBuf {
+    let d = Path::new(env!("CARGO_TARGET_TMPDIR")).join(name);
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).expect("create the test directory");
+    d
+}
+
+fn read(p: &Path) -> String {
+    std::fs::read_to_string(p).unwrap_or_else(|e| panic!("{}: {e}", p.display()))
+}
+
+#[test]
+fn c_writes_the_source_and_the_header_beside_it() {
+    let d = dir("generate_c");
+    for out in ["wc.c", "stem"] {
+        let target = d.join(out);
+        let o = dynsurf(&[
+            "generate",
+            MODEL,
+            "--lang",
+            "c",
+            "-o",
+            &target.to_string_lossy(),
+        ]);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        let stem = out.trim_end_matches(".c");
+        let (c, h) = (d.join(format!("{stem}.c")), d.join(format!("{stem}.h")));
+        let expected = dynsurf_codegen::generate_c_file(
+            MODEL,
+            &dynsurf_codegen::COptions {
+                header_name: Some(format!("{stem}.h")),
+                ..Default::default()
+            },
+        )
+        .expect("generate");
+        assert_eq!(read(&c), expected.source);
+        assert_eq!(read(&h), expected.header);
+        assert!(read(&c).contains(&format!("#include \"{stem}.h\"")));
+    }
+}
+
+#[test]
+fn f32_writes_float_code_and_is_refused_for_rust() {
+    let d = dir("generate_f32");
+    let target = d.join("wc.c");
+    let o = dynsurf(&[
+        "generate",
+        MODEL,
+        "--lang",
+        "c",
+        "--float",
+        "f32",
+        "-o",
+        &target.to_string_lossy(),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(read(&d.join("wc.h")).contains(
+        "void winged_cone_f_g(const float *x, const winged_cone_params *p, float *f, float *G);"
+    ));
+    let rs = d.join("wc.rs");
+    let o = dynsurf(&[
+        "generate",
+        MODEL,
+        "--float",
+        "f32",
+        "-o",
+        &rs.to_string_lossy(),
+    ]);
+    assert!(!o.status.success());
+    assert!(String::from_utf8_lossy(&o.stderr).contains("--float f32 is for --lang c only"));
+    assert!(!rs.exists());
+}
+
+#[test]
+fn rust_is_the_default() {
+    let d = dir("generate_rust");
+    let rs = d.join("wc.rs");
+    let o = dynsurf(&["generate", MODEL, "-o", &rs.to_string_lossy()]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let expected = dynsurf_codegen::generate_file(MODEL)
+        .expect("generate")
+        .code;
+    assert_eq!(read(&rs), expected);
+}
