@@ -1,4 +1,4 @@
-//! The C emitter: a C99 header and source pair printing the same [`Program`]s as the Rust
+//! The C emitter: a C99 header and source pair printing the same [`Program`](crate::Program)s as the Rust
 //! emitter, so the bodies and operation counts are the same.
 //!
 //! Conventions of the emitted code:

@@ -7,7 +7,8 @@
 //! Hessians, Lie derivatives, input-output linearization). The generator parses it with syn,
 //! lowers every expression into one hash-consed DAG ([`expr`]), differentiates there
 //! ([`diff`]), derives the spec ([`derive`]), schedules each function as a straight-line
-//! program with shared subexpressions ([`program`]) and prints Rust ([`rust`]).
+//! program with shared subexpressions ([`program`]) and prints Rust ([`rust`])
+//! or C ([`c`], through [`generate_c_str`]).
 //!
 //! ```
 //! let src = r#"
