@@ -4,7 +4,8 @@
 //! interleaved rounds). The C is timed by a harness program this bench writes and compiles,
 //! once calling the generated function in its own translation unit (a library call, as a
 //! user links it) and once with the generated source included into the harness (so the
-//! compiler may inline it, as Rust does with the `#[inline]` generated function).
+//! compiler may inline it, as Rust does with the `#[inline]` generated function), and once
+//! with `-fno-math-errno` (the math functions then need not set `errno`, as in Rust).
 //!
 //! `cargo bench -p dynsurf-tests --bench c_vs_rust`; without `--bench` (as `cargo test
 //! --all-targets` runs it) it makes a few calls only, as a smoke test.
@@ -142,6 +143,7 @@ fn main() {
     let lib = dir.join("bench_lib");
     let same = dir.join("bench_same_unit");
     let lib32 = dir32.join("bench_lib");
+    let no_errno = dir.join("bench_no_errno");
     let include = format!("-I{}", dir.display());
     let include32 = format!("-I{}", dir32.display());
     cc(&lib, &[&harness, &dir.join("winged_cone.c")], &flags);
@@ -151,14 +153,19 @@ fn main() {
         &[&flags[..], &["-DSAME_UNIT", &include]].concat(),
     );
     cc(
+        &no_errno,
+        &[&harness, &dir.join("winged_cone.c")],
+        &[&flags[..], &["-fno-math-errno"]].concat(),
+    );
+    cc(
         &lib32,
         &[&harness32, &dir32.join("winged_cone.c")],
         &[&flags[..], &["-DREAL=float", &include32]].concat(),
     );
 
     let input = format!("{n} 1\n{points}");
-    let (mut rust, mut c_lib, mut c_same, mut c_f32) =
-        (Vec::new(), Vec::new(), Vec::new(), Vec::new());
+    let (mut rust, mut c_lib, mut c_same, mut c_f32, mut c_no_errno) =
+        (Vec::new(), Vec::new(), Vec::new(), Vec::new(), Vec::new());
     let (mut rust_sum, mut c_sum) = (0.0, String::new());
     // Interleaved rounds, so that a change of machine load hits every variant alike.
     for _ in 0..rounds {
@@ -170,6 +177,7 @@ fn main() {
         c_sum = r.checksum;
         c_same.extend(c_round(&same, &input).ns);
         c_f32.extend(c_round(&lib32, &input).ns);
+        c_no_errno.extend(c_round(&no_errno, &input).ns);
     }
     let cc_name = std::env::var("CC").unwrap_or_else(|_| "cc".into());
     println!(
@@ -184,6 +192,10 @@ fn main() {
         (
             format!("C f64, {cc_name} -O3, same translation unit"),
             c_same,
+        ),
+        (
+            format!("C f64, {cc_name} -O3 -fno-math-errno, separate unit"),
+            c_no_errno,
         ),
         (
             format!("C f32, {cc_name} -O3, separate translation unit"),
