@@ -3,7 +3,10 @@ use dynsurf_generated::winged_cone::{self as wc, Params};
 use std::hint::black_box;
 
 fn main() {
-    let n: usize = std::env::args().nth(1).and_then(|a| a.parse().ok()).unwrap_or(1000);
+    let n: usize = std::env::args()
+        .nth(1)
+        .and_then(|a| a.parse().ok())
+        .unwrap_or(1000);
     let p = Params::default();
     let mut x = wc::X_NOMINAL;
     let mut acc = 0.0;
