@@ -686,13 +686,11 @@ fn format_functions(spec: &ModelSpec, functions: &[Lowered]) -> Result<Vec<Strin
             })
             .collect();
         for h in handles {
-            match h.join() {
-                Ok(done) => {
-                    for (i, text) in done {
-                        texts[i] = Some(text);
-                    }
+            // A worker that panicked leaves its entries empty: reported below.
+            if let Ok(done) = h.join() {
+                for (i, text) in done {
+                    texts[i] = Some(text);
                 }
-                Err(_) => {}
             }
         }
     });
