@@ -843,10 +843,13 @@ pub fn emit(spec: &ModelSpec, functions: &[Lowered]) -> Result<String, crate::Er
     };
     let mut file = parse(tokens)?;
     file.items.extend(parse(math_module(functions))?.items);
+    // Sections and functions are separated by a blank line, which prettyplease leaves out.
     let mut body = prettyplease::unparse(&file);
     for f in fns {
+        body.push('\n');
         body.push_str(&f);
     }
+    body.push('\n');
     body.push_str(&prettyplease::unparse(&parse(tail)?));
     let mut header = String::new();
     header.push_str(&format!(

@@ -207,6 +207,7 @@ mod math {
         x.sin_cos()
     }
 }
+
 /// The vector field x' = F(x, u).
 ///
 /// - `dx`: `[V', gamma', h', alpha', q', beta', beta_dot']`.
@@ -243,6 +244,7 @@ pub fn dynamics(x: &[f64; NX], u: &[f64; NU], p: &Params) -> [f64; 7] {
         -2.0 * (x[6] * (p.zeta * p.omega_n)) - x[5] * t12 + u[0] * t12,
     ]
 }
+
 /// Jacobian of the vector field: rows are state derivatives, columns the states then the inputs.
 ///
 /// - `J`: `J[i][j] = d row_i / d col_j`, rows `[V', gamma', h', alpha', q', beta', beta_dot']`, columns `[V, gamma, h, alpha, q, beta, beta_dot, beta_c, delta_e]`.
@@ -336,6 +338,7 @@ pub fn dynamics_jacobian(x: &[f64; NX], u: &[f64; NU], p: &Params) -> [[f64; 9];
         [0.0, 0.0, 0.0, 0.0, 0.0, -t30, -2.0 * (p.zeta * p.omega_n), t30, 0.0],
     ]
 }
+
 /// W1 = dV'/dx5 over x5 = [V, gamma, alpha, beta, h] (the paper's appendix, unscaled by M).
 ///
 /// - `grad`: `d(der (V)) / d[V, gamma, alpha, beta, h]`.
@@ -371,6 +374,7 @@ pub fn w1(x: &[f64; NX], p: &Params) -> [f64; 5] {
             - -2.0 * (t0 * (p.mu * t12 * t19)) * t19,
     ]
 }
+
 /// Omega2 = d2V'/dx5^2 over x5 = [V, gamma, alpha, beta, h].
 ///
 /// - `H`: `H[i][j] = d2(der (V)) / d v_i d v_j` (symmetric), v = `[V, gamma, alpha, beta, h]`.
@@ -428,6 +432,7 @@ pub fn omega2(x: &[f64; NX], p: &Params) -> [[f64; 5]; 5] {
         ],
     ]
 }
+
 /// pi1 = dgamma'/dx5 over x5 = [V, gamma, alpha, beta, h].
 ///
 /// - `grad`: `d(der (gamma)) / d[V, gamma, alpha, beta, h]`.
@@ -470,6 +475,7 @@ pub fn pi1(x: &[f64; NX], p: &Params) -> [f64; 5] {
             - (-(t4 * t13) - 2.0 * (t19 * t23)) * t18,
     ]
 }
+
 /// Pi2 = d2gamma'/dx5^2 over x5 = [V, gamma, alpha, beta, h].
 ///
 /// - `H`: `H[i][j] = d2(der (gamma)) / d v_i d v_j` (symmetric), v = `[V, gamma, alpha, beta, h]`.
@@ -555,6 +561,7 @@ pub fn pi2(x: &[f64; NX], p: &Params) -> [[f64; 5]; 5] {
         ],
     ]
 }
+
 /// Input-output linearization of y = [V, h_dot]: y''' = f(x) + G(x) u, by direct Lie derivatives.
 /// Outputs y = `[V, h_dot]` with relative degrees `[3, 3]`: `y^(r) = f(x) + G(x) u`.
 ///
@@ -684,6 +691,7 @@ pub fn f_g(x: &[f64; NX], p: &Params) -> ([f64; 2], [[f64; 2]; 2]) {
         ],
     )
 }
+
 /// The coordinates of the input-output linearization `f_g`: `y`, `y'`, ... up to `y^(r-1)`.
 ///
 /// - `xi`: `xi[k][i] = y_i^(k)` (k-th time derivative), outputs `[V, h_dot]`.
@@ -749,6 +757,7 @@ pub fn f_g_transform(x: &[f64; NX], p: &Params) -> [[f64; 2]; 3] {
         ],
     ]
 }
+
 /// The same [V''', H''''] = f + G u by the paper's appendix route through W1, Omega2, pi1, Pi2.
 /// Rows: `V'''` and `(V sin gamma)'''`, from `V''' = W1 . x5'' + x5'^T Omega2 x5'` and the product rule for `V sin gamma`, x5 = `[V, gamma, alpha, beta, h]`.
 ///
@@ -932,6 +941,7 @@ pub fn appendix_f_g(x: &[f64; NX], p: &Params) -> ([f64; 2], [[f64; 2]; 2]) {
         ],
     )
 }
+
 /// One returned block of a generated function.
 #[derive(Clone, Copy, Debug)]
 pub struct BlockInfo {
