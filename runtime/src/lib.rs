@@ -10,7 +10,9 @@
 //!   disturbance), [`trim`] by Newton's method on the model's Jacobian, prefiltered references
 //!   ([`Reference`]);
 //! - scenarios ([`Scenario`], built in or from TOML), closed-loop runs ([`run_scenario`],
-//!   [`run_study`]) and their CSV, JSON and SVG output ([`write_study`]).
+//!   [`run_study`]) and their CSV, JSON and SVG output ([`write_study`]);
+//! - Monte Carlo campaigns over the plant's scale factors ([`run_campaign`], [`Spread`],
+//!   [`write_campaign`]).
 //!
 //! A closed-loop run on the crate's own test model, [`ToyChain`] (two outputs, each of relative
 //! degree 3):
@@ -38,6 +40,7 @@
 //! # Ok::<(), dynsurf_runtime::SimulationError>(())
 //! ```
 
+mod campaign;
 mod control;
 mod dsc;
 mod feedback;
@@ -55,6 +58,11 @@ mod toy;
 mod trim;
 mod winged_cone;
 
+pub use campaign::{
+    Campaign, CampaignError, CampaignOptions, CampaignStatistics, ChannelStatistics, Criteria,
+    Distribution, Failure, PARAMETERS, RunRecord, Spread, SpreadError, Stats, WrittenCampaign,
+    campaign_json, judge, run_campaign, run_rng, runs_csv, write_campaign,
+};
 pub use control::{ControlLaw, Controller, DEFAULT_SINGULAR_THRESHOLD, Measurement, solve_input};
 pub use dsc::{Dsc, DscConfig};
 pub use feedback::{FeedbackConfig, FeedbackLinearization};

@@ -29,6 +29,8 @@ enum Command {
     Trim(cmd::trim::Args),
     /// Run a closed-loop scenario and write its time series, summary and plots.
     Simulate(cmd::simulate::Args),
+    /// Run a Monte Carlo campaign over the plant's parameters and summarise it.
+    Campaign(cmd::campaign::Args),
 }
 
 /// Exit code of a command that failed: bad input, or a result that does not hold.
@@ -44,6 +46,7 @@ fn main() -> ExitCode {
         Command::Verify(args) => cmd::verify::run(args),
         Command::Trim(args) => cmd::trim::run(args),
         Command::Simulate(args) => cmd::simulate::run(args),
+        Command::Campaign(args) => cmd::campaign::run(args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -1,13 +1,27 @@
-//! `dynsurf gains [--query FILE] [--check FILE] [--json] [flags]`: gain-feasibility queries.
+//! `dynsurf gains [--query FILE] [--check FILE] [--simulate SCENARIO] [--json] [flags]`:
+//! gain-feasibility queries, and their closed-loop confirmation.
 //!
-//! Exit codes: 0 feasible (a query has an answer; a checked gain set is admissible),
-//! 1 infeasible (no answer; not admissible), 2 bad input (unreadable or malformed file, bad
-//! flag), 3 the solver failed.
+//! Exit codes: 0 feasible (a query has an answer; a checked gain set is admissible; with
+//! `--simulate`, also: the run is complete and its tracking error ends inside the predicted
+//! bound), 1 infeasible (no answer; not admissible; with `--simulate`: the run stopped early or
+//! the error does not end inside the bound), 2 bad input (unreadable or malformed file, bad
+//! flag, gains the runtime's controller cannot take), 3 the solver failed.
+//!
+//! `--simulate SCENARIO` runs the winged cone's DSC on the scenario with the answer's gains
+//! (`k_i`, `tau_i`, `eps_iH`, and `eta_i`, `Gamma_i = gamma_i I` of each network; the node
+//! layout, widths and input normalisation stay the scenario's) and passes the tracking error
+//! `|w1| = |x1 - y_r|` (the first surface: the errors of `V` and of the climb-rate reference
+//! `h_dot_r`, both ft/s) to `gains::confirm` with the certificate's bound `sqrt(rho/alpha0)`
+//! and `alpha0`. The bound needs the user's estimates of `|W_i*|_F` and `B_{i+1}`
+//! (`[estimates]` or `--w-star` and `--b`). The surface norm `|(w1, w2, w3)|` is confirmed as
+//! well; it is a lower bound on the proof's `|(w1, w2, w3, y2, y3)|` (the filter errors `y_i`
+//! are not recorded), so it can refute the prediction but not prove it.
 
 use anyhow::Result;
+use dynsurf_runtime::{ControllerKind, DscConfig, RunResult, Scenario, Summary, WingedCone};
 use dynsurf_verify::gains::{
-    self, Certificate, CheckFile, Estimates, GainCheck, GainError, GainOutcome, Objective, Range,
-    RawController, RawGains, RawNetwork, RawQuery,
+    self, Certificate, CheckFile, Confirmation, Estimates, GainCheck, GainError, GainOutcome,
+    GainSet, Objective, Range, RawController, RawGains, RawNetwork, RawQuery,
 };
 use std::path::PathBuf;
 
@@ -30,6 +44,10 @@ pub struct Args {
     /// A complete (or partial: tau_i, eta_i may be left out) gain set to check (TOML).
     #[arg(long, value_name = "FILE")]
     pub check: Option<PathBuf>,
+    /// Run the DSC with the answer's (or the checked) gains on this scenario (a built-in name or
+    /// a TOML file) and confirm the predicted bound and decay; needs the estimates.
+    #[arg(long, value_name = "SCENARIO")]
+    pub simulate: Option<String>,
     /// Print JSON instead of text.
     #[arg(long)]
     pub json: bool,
@@ -100,7 +118,7 @@ fn read(path: &PathBuf) -> Result<String, GainError> {
 
 fn body(args: &Args) -> Result<i32, GainError> {
     if let Some(path) = &args.check {
-        return check_mode(&read(path)?, args.json);
+        return check_mode(&read(path)?, args);
     }
     let mut raw: RawQuery = match &args.query {
         Some(path) => toml::from_str(&read(path)?).map_err(|e| GainError::Toml(e.to_string()))?,
@@ -109,15 +127,219 @@ fn body(args: &Args) -> Result<i32, GainError> {
     apply_flags(&mut raw, args)?;
     let query = raw.into_query()?;
     let outcome = gains::solve(&query)?;
+    let closed_loop = match (&args.simulate, &outcome) {
+        (Some(name), GainOutcome::Feasible(a)) => Some(closed_loop(
+            name,
+            &a.gain_set(),
+            std::slice::from_ref(&a.check),
+        )?),
+        _ => None,
+    };
     if args.json {
-        println!("{}", to_json(&outcome));
+        match &closed_loop {
+            Some(c) => println!(
+                "{}",
+                to_json(&serde_json::json!({"outcome": outcome, "closed_loop": c}))
+            ),
+            None => println!("{}", to_json(&outcome)),
+        }
     } else {
         print_outcome(&outcome);
+        if let Some(c) = &closed_loop {
+            print_closed_loop(c);
+        }
     }
     Ok(match outcome {
-        GainOutcome::Feasible(_) => FEASIBLE,
-        GainOutcome::Infeasible(_) => INFEASIBLE,
+        GainOutcome::Feasible(_) if closed_loop.as_ref().is_none_or(|c| c.confirmed) => FEASIBLE,
+        _ => INFEASIBLE,
     })
+}
+
+/// The closed-loop confirmation of a gain set on a scenario.
+#[derive(Debug, serde::Serialize)]
+struct ClosedLoop {
+    /// The scenario's name.
+    scenario: String,
+    /// What `error` is.
+    signal: &'static str,
+    /// The run's summary.
+    run: Summary,
+    /// The largest tracking error |w1| (ft/s) over the run.
+    max_tracking_error: f64,
+    /// |w1| at the end of the run (ft/s).
+    final_tracking_error: f64,
+    /// One confirmation per certificate with a bound: of |w1|, and of |(w1, w2, w3)|.
+    confirmations: Vec<CertificateConfirmation>,
+    /// The run is complete and |w1| ends inside the first certificate's bound.
+    confirmed: bool,
+}
+
+#[derive(Debug, serde::Serialize)]
+struct CertificateConfirmation {
+    certificate: Certificate,
+    tracking_error: Confirmation,
+    surface_errors: Confirmation,
+}
+
+/// The runtime's scalar from a gain that must be a multiple of the identity.
+fn scalar_gain(field: &str, m: &nalgebra::DMatrix<f64>) -> Result<f64, GainError> {
+    let v = m[(0, 0)];
+    let multiple_of_identity = m.nrows() == m.ncols()
+        && (0..m.nrows()).all(|r| (0..m.ncols()).all(|c| m[(r, c)] == if r == c { v } else { 0.0 }));
+    if multiple_of_identity {
+        Ok(v)
+    } else {
+        Err(GainError::field(
+            field,
+            "the runtime's DSC takes a scalar gain (a multiple of the identity); \
+             this one is a general matrix, so --simulate cannot run it",
+        ))
+    }
+}
+
+/// The scenario's DSC settings with the gain set's `k_i`, `tau_i`, `eps_iH`, `eta_i` and
+/// `Gamma_i = gamma_i I`.
+fn dsc_with(base: &DscConfig, g: &GainSet) -> Result<DscConfig, GainError> {
+    let mut c = base.clone();
+    for i in 0..3 {
+        c.k[i] = scalar_gain(&format!("k{}", i + 1), &g.k[i])?;
+        c.eps[i] = g.eps[i];
+        c.networks[i].eta = g.eta[i];
+        c.networks[i].gamma = scalar_gain(&format!("network{}.gamma", i + 1), &g.gamma[i])?;
+    }
+    c.tau = g.tau;
+    Ok(c)
+}
+
+/// The norm of the named pairs of columns, row by row.
+fn norm_trace(run: &RunResult, pairs: &[[&str; 2]]) -> Result<Vec<f64>, GainError> {
+    let mut sq: Vec<f64> = vec![0.0; run.rows()];
+    for pair in pairs {
+        for name in pair {
+            let col = run.column(name).ok_or_else(|| {
+                GainError::field("--simulate", format!("the run has no column `{name}`"))
+            })?;
+            for (s, v) in sq.iter_mut().zip(col) {
+                *s += v * v;
+            }
+        }
+    }
+    Ok(sq.into_iter().map(f64::sqrt).collect())
+}
+
+/// Runs the DSC with `gains` on the scenario and confirms each check's bound and rate.
+fn closed_loop(
+    scenario: &str,
+    gains: &GainSet,
+    checks: &[GainCheck],
+) -> Result<ClosedLoop, GainError> {
+    let sim = |e: String| GainError::field("--simulate", e);
+    let mut s = Scenario::load(scenario).map_err(|e| sim(e.to_string()))?;
+    s.dsc = dsc_with(&s.dsc, gains)?;
+    let with_bounds: Vec<&GainCheck> = checks
+        .iter()
+        .filter(|c| c.ultimate_bound.is_some())
+        .collect();
+    if with_bounds.is_empty() {
+        return Err(GainError::field(
+            "estimates",
+            "--simulate compares the error with the bound sqrt(rho/alpha0), which needs \
+             estimates of |W_i*|_F and B_{i+1}: give an [estimates] table or --w-star and --b \
+             (and an admissible gain set)",
+        ));
+    }
+    let run = dynsurf_runtime::run_scenario::<WingedCone, 7>(&s, ControllerKind::Dsc)
+        .map_err(|e| sim(e.to_string()))?;
+    let t = run.column("t").ok_or_else(|| sim("the run has no time column".into()))?;
+    let tracking = norm_trace(&run, &[["w1_V", "w1_h_dot"]])?;
+    let surfaces = norm_trace(
+        &run,
+        &[
+            ["w1_V", "w1_h_dot"],
+            ["w2_V", "w2_h_dot"],
+            ["w3_V", "w3_h_dot"],
+        ],
+    )?;
+    let confirmations: Vec<CertificateConfirmation> = with_bounds
+        .iter()
+        .filter_map(|c| {
+            let bound = c.ultimate_bound?;
+            Some(CertificateConfirmation {
+                certificate: c.certificate,
+                tracking_error: gains::confirm(bound, c.alpha0, &t, &tracking),
+                surface_errors: gains::confirm(bound, c.alpha0, &t, &surfaces),
+            })
+        })
+        .collect();
+    let confirmed = run.summary.complete
+        && confirmations
+            .first()
+            .is_some_and(|c| c.tracking_error.entered_at.is_some());
+    Ok(ClosedLoop {
+        scenario: s.name.clone(),
+        signal: "|w1| = |x1 - y_r| (V and h_dot errors, ft/s)",
+        max_tracking_error: tracking.iter().copied().fold(0.0, f64::max),
+        final_tracking_error: tracking.last().copied().unwrap_or(f64::NAN),
+        run: run.summary,
+        confirmations,
+        confirmed,
+    })
+}
+
+fn describe(c: &Confirmation) -> String {
+    let entry = match (c.entered_at, c.peak_after_entry) {
+        (Some(t), Some(p)) if t <= 0.0 => {
+            format!("inside the bound throughout (peak {:.4} of the bound)", p)
+        }
+        (Some(t), Some(p)) => format!(
+            "enters the bound at t = {t:.3} s and stays (peak after entry {p:.4} of the bound)"
+        ),
+        _ => "does NOT end inside the bound".to_string(),
+    };
+    let decay = match (c.decay_rate, c.decay_over_alpha0) {
+        (Some(r), Some(q)) => format!(
+            "; while above it, its envelope decays at {r:.4} 1/s = {q:.3} alpha0 \
+             (the proof promises at least exp(-alpha0 t) for the excess)"
+        ),
+        _ => "; no excess over the bound to fit a decay to".to_string(),
+    };
+    entry + &decay
+}
+
+fn print_closed_loop(c: &ClosedLoop) {
+    let status = match &c.run.stop_reason {
+        None => "complete".to_string(),
+        Some(r) => format!("INCOMPLETE: {r}"),
+    };
+    println!(
+        "closed loop on {} (dsc with these gains, {:.1} s): {status}",
+        c.scenario, c.run.simulated_time
+    );
+    println!(
+        "  tracking error {}: max {:.6}, final {:.6}",
+        c.signal, c.max_tracking_error, c.final_tracking_error
+    );
+    for k in &c.confirmations {
+        println!(
+            "  {}: bound sqrt(rho/alpha0) = {:.6}, alpha0 = {:.6} 1/s",
+            certificate_name(k.certificate),
+            k.tracking_error.bound,
+            k.tracking_error.alpha0
+        );
+        println!("    |w1| {}", describe(&k.tracking_error));
+        println!(
+            "    |(w1, w2, w3)| (a lower bound on the proof's error norm) {}",
+            describe(&k.surface_errors)
+        );
+    }
+    println!(
+        "  {}",
+        if c.confirmed {
+            "confirmed: the tracking error ends inside the predicted bound"
+        } else {
+            "NOT confirmed"
+        }
+    );
 }
 
 fn to_json(v: &impl serde::Serialize) -> String {
@@ -309,29 +531,70 @@ fn print_check(c: &GainCheck) {
     }
 }
 
-fn check_mode(text: &str, json: bool) -> Result<i32, GainError> {
-    let file = CheckFile::from_toml(text)?;
+/// Estimates from `--w-star` and `--b` (both or neither).
+fn flag_estimates(a: &Args) -> Result<Option<Estimates>, GainError> {
+    match (&a.w_star, &a.b) {
+        (None, None) => Ok(None),
+        (Some(w), Some(b)) => Ok(Some(Estimates {
+            w_star: list_flag("w-star", w)?,
+            b: list_flag("b", b)?,
+        })),
+        _ => Err(GainError::field("estimates", "give both --w-star and --b")),
+    }
+}
+
+fn check_mode(text: &str, args: &Args) -> Result<i32, GainError> {
+    let json = args.json;
+    let mut file = CheckFile::from_toml(text)?;
+    if let Some(e) = flag_estimates(args)? {
+        file.estimates = Some(e);
+    }
     let certs = match file.certificate {
         Some(c) => vec![c],
         None => vec![Certificate::Paper, Certificate::CrossTerms],
     };
     if !file.missing.is_empty() {
+        if args.simulate.is_some() {
+            return Err(GainError::field(
+                "--simulate",
+                format!(
+                    "needs a complete gain set; missing: {}",
+                    file.missing.join(", ")
+                ),
+            ));
+        }
         return region_mode(&file, &certs, json);
     }
     let checks: Vec<GainCheck> = certs
         .iter()
         .map(|c| gains::check(&file.gains, *c, file.alpha0_min, file.estimates.as_ref()))
         .collect();
+    let admissible: Vec<GainCheck> = checks.iter().filter(|c| c.admissible).cloned().collect();
+    let closed_loop = match &args.simulate {
+        Some(name) => Some(closed_loop(name, &file.gains, &admissible)?),
+        None => None,
+    };
     if json {
-        println!("{}", to_json(&checks));
+        match &closed_loop {
+            Some(c) => println!(
+                "{}",
+                to_json(&serde_json::json!({"checks": checks, "closed_loop": c}))
+            ),
+            None => println!("{}", to_json(&checks)),
+        }
     } else {
         checks.iter().for_each(print_check);
+        if let Some(c) = &closed_loop {
+            print_closed_loop(c);
+        }
     }
-    Ok(if checks.iter().any(|c| c.admissible) {
-        FEASIBLE
-    } else {
-        INFEASIBLE
-    })
+    Ok(
+        if !admissible.is_empty() && closed_loop.as_ref().is_none_or(|c| c.confirmed) {
+            FEASIBLE
+        } else {
+            INFEASIBLE
+        },
+    )
 }
 
 /// A partial gain set: which values of the missing `tau_i`, `eta_i` make it admissible.

@@ -1,0 +1,484 @@
+//! Monte Carlo campaigns: many closed-loop runs of one scenario with the plant's scale factors
+//! drawn from declared distributions ([`Spread`]), run in parallel, judged against
+//! [`Criteria`], and summarised ([`write_campaign`]).
+//!
+//! # Success
+//!
+//! A run succeeds when all of these hold, and otherwise fails with every reason that applies
+//! ([`Failure`]):
+//! - **no divergence**: the run is complete (no state left the envelope or became
+//!   non-finite, the controller never demanded a non-finite input);
+//! - **tracking**: for each tracked channel (the winged cone's `V` in ft/s and `h` in ft),
+//!   the largest |value - prefiltered command| over the run is at most
+//!   `criteria.max_error`, and over the last 10 % of the run at most `criteria.final_error`;
+//! - **saturation**: each input was clipped to its limits at no more than
+//!   `criteria.max_saturated_fraction` of the control steps.
+//!
+//! # Determinism
+//!
+//! Run `i` draws its factors from ChaCha8 seeded with the campaign seed on stream `i`, so
+//! its parameters do not depend on which thread runs it or when; records are kept in run
+//! order and every statistic is computed in that order. A campaign gives the same records,
+//! bit for bit, on any number of threads.
+//!
+//! # Interruption
+//!
+//! Each run checks the `stop` flag before it starts; once the flag is set the runs in flight
+//! finish and the rest are skipped. The result keeps every finished run and says that the
+//! campaign was interrupted.
+
+mod output;
+mod spread;
+
+pub use output::{WrittenCampaign, campaign_json, runs_csv, write_campaign};
+pub use spread::{Criteria, Distribution, PARAMETERS, Spread, SpreadError, compose, factors};
+
+use crate::model::{ControlModel, NU, NY, Uncertainty};
+use crate::plant::Plant;
+use crate::scenario::Scenario;
+use crate::simulate::{RunSetup, Summary, Timing, run};
+use crate::study::{ControllerKind, SimulationError, setup};
+use rand::SeedableRng;
+use rayon::prelude::*;
+use serde::Serialize;
+use std::sync::atomic::{AtomicBool, Ordering};
+
+/// Why a campaign could not run or be written.
+#[derive(Debug, thiserror::Error)]
+pub enum CampaignError {
+    /// The spread file.
+    #[error(transparent)]
+    Spread(#[from] SpreadError),
+    /// The scenario (or writing the results).
+    #[error(transparent)]
+    Simulation(#[from] SimulationError),
+    /// Zero runs were asked for.
+    #[error("a campaign needs at least one run")]
+    NoRuns,
+}
+
+/// How to run a campaign.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct CampaignOptions {
+    /// Number of runs.
+    pub runs: usize,
+    /// The seed; run `i` uses ChaCha8 with this seed on stream `i`.
+    pub seed: u64,
+    /// The controller of every run.
+    pub controller: ControllerKind,
+    /// How many worst cases to keep.
+    pub worst: usize,
+}
+
+/// Why a run failed.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+#[serde(tag = "kind", rename_all = "kebab-case")]
+pub enum Failure {
+    /// The run stopped early.
+    Diverged {
+        /// The simulator's reason.
+        reason: String,
+    },
+    /// A channel's error exceeded its limit.
+    Tracking {
+        /// The channel.
+        channel: String,
+        /// `max_error` (whole run) or `final_error` (last 10 %).
+        metric: String,
+        /// The error.
+        value: f64,
+        /// The limit.
+        limit: f64,
+    },
+    /// An input was clipped at too many control steps.
+    Saturation {
+        /// The input.
+        input: String,
+        /// Fraction of the control steps at which it was clipped.
+        fraction: f64,
+        /// The limit.
+        limit: f64,
+    },
+}
+
+impl Failure {
+    /// `diverged`, `tracking` or `saturation`.
+    pub fn kind(&self) -> &'static str {
+        match self {
+            Failure::Diverged { .. } => "diverged",
+            Failure::Tracking { .. } => "tracking",
+            Failure::Saturation { .. } => "saturation",
+        }
+    }
+}
+
+impl std::fmt::Display for Failure {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Failure::Diverged { reason } => write!(f, "diverged: {reason}"),
+            Failure::Tracking {
+                channel,
+                metric,
+                value,
+                limit,
+            } => write!(f, "{channel} {metric} {value:.4} > {limit}"),
+            Failure::Saturation {
+                input,
+                fraction,
+                limit,
+            } => write!(
+                f,
+                "{input} saturated at {:.2} % of the control steps > {:.2} %",
+                100.0 * fraction,
+                100.0 * limit
+            ),
+        }
+    }
+}
+
+/// One finished run of a campaign.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct RunRecord {
+    /// Run index (its random stream).
+    pub index: usize,
+    /// The drawn factors.
+    pub drawn: Uncertainty,
+    /// The factors the plant ran with: the scenario's times the drawn ones.
+    pub uncertainty: Uncertainty,
+    /// The simulator's summary.
+    pub summary: Summary,
+    /// Fraction of the control steps at which each input was clipped.
+    pub saturated_fraction: [f64; NU],
+    /// Every reason the run failed; empty when it succeeded.
+    pub failures: Vec<Failure>,
+    /// How far the run is from the criteria: the largest ratio of an error or saturated
+    /// fraction to its limit (above 1 fails); infinite when it diverged.
+    pub severity: f64,
+}
+
+impl RunRecord {
+    /// True when the run met every criterion.
+    pub fn success(&self) -> bool {
+        self.failures.is_empty()
+    }
+
+    /// True when the run stopped early.
+    pub fn diverged(&self) -> bool {
+        !self.summary.complete
+    }
+}
+
+/// A finished (or interrupted) campaign.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Campaign {
+    /// The scenario every run starts from.
+    pub scenario: Scenario,
+    /// The distributions and criteria.
+    pub spread: Spread,
+    /// How it was run.
+    pub options: CampaignOptions,
+    /// The model's input names (for the saturation figures).
+    pub input_names: [String; NU],
+    /// The finished runs, in run order.
+    pub records: Vec<RunRecord>,
+    /// True when the stop flag ended the campaign before every run had finished.
+    pub interrupted: bool,
+}
+
+/// Percentiles and moments of one quantity over the runs.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Stats {
+    /// Number of values.
+    pub count: usize,
+    /// Mean.
+    pub mean: f64,
+    /// Standard deviation (population).
+    pub sd: f64,
+    /// Smallest.
+    pub min: f64,
+    /// 5th percentile (nearest rank).
+    pub p05: f64,
+    /// Median (nearest rank).
+    pub median: f64,
+    /// 95th percentile (nearest rank).
+    pub p95: f64,
+    /// Largest.
+    pub max: f64,
+}
+
+impl Stats {
+    /// The statistics of `values` (in the given order for the sums); `None` if empty.
+    pub fn of(values: &[f64]) -> Option<Self> {
+        if values.is_empty() {
+            return None;
+        }
+        let n = values.len() as f64;
+        let mean = values.iter().sum::<f64>() / n;
+        let sd = (values.iter().map(|v| (v - mean) * (v - mean)).sum::<f64>() / n).sqrt();
+        let mut sorted = values.to_vec();
+        sorted.sort_by(f64::total_cmp);
+        let rank = |p: f64| sorted[((p * n).ceil() as usize).clamp(1, sorted.len()) - 1];
+        Some(Self {
+            count: values.len(),
+            mean,
+            sd,
+            min: sorted[0],
+            p05: rank(0.05),
+            median: rank(0.5),
+            p95: rank(0.95),
+            max: sorted[sorted.len() - 1],
+        })
+    }
+}
+
+/// The error distributions of one tracked channel over the complete runs.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct ChannelStatistics {
+    /// The channel (`V`, `h`).
+    pub name: String,
+    /// Its unit.
+    pub unit: String,
+    /// RMS error.
+    pub rms_error: Option<Stats>,
+    /// Max error over the run.
+    pub max_error: Option<Stats>,
+    /// Max error over the last 10 %.
+    pub final_error: Option<Stats>,
+}
+
+/// What a campaign says.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct CampaignStatistics {
+    /// Runs asked for.
+    pub requested: usize,
+    /// Runs finished.
+    pub finished: usize,
+    /// Runs that met every criterion.
+    pub successes: usize,
+    /// `successes / finished` (0 when nothing finished).
+    pub success_rate: f64,
+    /// Runs failing for each reason (a run may fail for several).
+    pub diverged: usize,
+    /// Runs failing a tracking criterion.
+    pub tracking_failures: usize,
+    /// Runs failing the saturation criterion.
+    pub saturation_failures: usize,
+    /// Error distributions over the complete (not diverged) runs, per channel.
+    pub channels: Vec<ChannelStatistics>,
+    /// Indices of the worst runs, worst first: diverged ones (earliest stop first), then by
+    /// decreasing severity.
+    pub worst: Vec<usize>,
+}
+
+impl Campaign {
+    /// The statistics of the finished runs.
+    pub fn statistics(&self) -> CampaignStatistics {
+        let finished = self.records.len();
+        let successes = self.records.iter().filter(|r| r.success()).count();
+        let count = |kind: &str| {
+            self.records
+                .iter()
+                .filter(|r| r.failures.iter().any(|f| f.kind() == kind))
+                .count()
+        };
+        let complete: Vec<&RunRecord> = self.records.iter().filter(|r| !r.diverged()).collect();
+        let channels = (0..NY)
+            .filter_map(|j| {
+                let first = complete.first()?;
+                let values = |f: &dyn Fn(&crate::simulate::ChannelSummary) -> f64| {
+                    complete
+                        .iter()
+                        .map(|r| f(&r.summary.channels[j]))
+                        .collect::<Vec<_>>()
+                };
+                Some(ChannelStatistics {
+                    name: first.summary.channels[j].name.clone(),
+                    unit: first.summary.channels[j].unit.clone(),
+                    rms_error: Stats::of(&values(&|c| c.rms_error)),
+                    max_error: Stats::of(&values(&|c| c.max_error)),
+                    final_error: Stats::of(&values(&|c| c.max_error_final_tenth)),
+                })
+            })
+            .collect();
+        let mut order: Vec<&RunRecord> = self.records.iter().collect();
+        order.sort_by(|a, b| {
+            b.diverged()
+                .cmp(&a.diverged())
+                .then(a.summary.simulated_time.total_cmp(&b.summary.simulated_time))
+                .then(b.severity.total_cmp(&a.severity))
+                .then(a.index.cmp(&b.index))
+        });
+        CampaignStatistics {
+            requested: self.options.runs,
+            finished,
+            successes,
+            success_rate: if finished > 0 {
+                successes as f64 / finished as f64
+            } else {
+                0.0
+            },
+            diverged: count("diverged"),
+            tracking_failures: count("tracking"),
+            saturation_failures: count("saturation"),
+            channels,
+            worst: order
+                .iter()
+                .take(self.options.worst)
+                .map(|r| r.index)
+                .collect(),
+        }
+    }
+
+    /// The scenario that reruns run `record` alone: the campaign's scenario with the run's
+    /// factors as its `[uncertainty]`.
+    pub fn rerun_scenario(&self, record: &RunRecord) -> Scenario {
+        let mut s = self.scenario.clone();
+        s.uncertainty = record.uncertainty;
+        s.name = format!(
+            "{}-seed{}-run{}",
+            self.scenario.name, self.options.seed, record.index
+        );
+        s
+    }
+}
+
+/// The random generator of run `index`: ChaCha8 with the campaign seed, on stream `index`.
+pub fn run_rng(seed: u64, index: usize) -> rand_chacha::ChaCha8Rng {
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+    rng.set_stream(index as u64);
+    rng
+}
+
+/// Judges a run's summary against the criteria: the failures and the severity.
+pub fn judge(
+    summary: &Summary,
+    criteria: &Criteria,
+    input_names: &[&str; NU],
+) -> (Vec<Failure>, f64, [f64; NU]) {
+    let steps = summary.control_steps.max(1) as f64;
+    let fraction = summary.saturated_steps.map(|s| s as f64 / steps);
+    let mut failures = Vec::new();
+    let mut severity = 0.0f64;
+    if let Some(reason) = &summary.stop_reason {
+        failures.push(Failure::Diverged {
+            reason: reason.clone(),
+        });
+        severity = f64::INFINITY;
+    }
+    for (j, c) in summary.channels.iter().enumerate() {
+        for (metric, value, limit) in [
+            ("max_error", c.max_error, criteria.max_error[j]),
+            ("final_error", c.max_error_final_tenth, criteria.final_error[j]),
+        ] {
+            // NaN compares false: a non-finite error fails.
+            let ratio = if value.is_finite() {
+                value / limit
+            } else {
+                f64::INFINITY
+            };
+            severity = severity.max(ratio);
+            if !(value <= limit) {
+                failures.push(Failure::Tracking {
+                    channel: c.name.clone(),
+                    metric: metric.into(),
+                    value,
+                    limit,
+                });
+            }
+        }
+    }
+    for (i, f) in fraction.iter().enumerate() {
+        let limit = criteria.max_saturated_fraction;
+        if limit > 0.0 {
+            severity = severity.max(f / limit);
+        } else if *f > 0.0 {
+            severity = f64::INFINITY;
+        }
+        if *f > limit {
+            failures.push(Failure::Saturation {
+                input: input_names[i].to_string(),
+                fraction: *f,
+                limit,
+            });
+        }
+    }
+    (failures, severity, fraction)
+}
+
+/// Runs a campaign of model `M` on `scenario`.
+///
+/// `stop` ends it early (see the module docs); `on_done` is called from the worker threads
+/// after each run, in completion order (for progress display, or a test hook that sets
+/// `stop`). Runs use the current rayon pool: wrap the call in `ThreadPool::install` to choose
+/// the thread count.
+pub fn run_campaign<M, const NX: usize>(
+    scenario: &Scenario,
+    spread: &Spread,
+    options: &CampaignOptions,
+    stop: &AtomicBool,
+    on_done: &(dyn Fn(&RunRecord) + Sync),
+) -> Result<Campaign, CampaignError>
+where
+    M: ControlModel<NX>,
+    M::Params: Send + Sync,
+{
+    if options.runs == 0 {
+        return Err(CampaignError::NoRuns);
+    }
+    let (base, _) = setup::<M, NX>(scenario)?;
+    let records: Vec<Option<RunRecord>> = (0..options.runs)
+        .into_par_iter()
+        .map(|index| {
+            if stop.load(Ordering::Relaxed) {
+                return None;
+            }
+            let mut rng = run_rng(options.seed, index);
+            let drawn = spread.draw(&mut rng);
+            let uncertainty = compose(&scenario.uncertainty, &drawn);
+            let s = RunSetup::<M, NX> {
+                scenario: base.scenario.clone(),
+                x0: base.x0,
+                u0: base.u0,
+                nominal: base.nominal.clone(),
+                plant: Plant::new(
+                    M::perturbed(&base.nominal, &uncertainty),
+                    scenario.disturbance,
+                ),
+                reference: base.reference.clone(),
+                // The summary does not depend on the recording interval: keep only the first
+                // and last rows.
+                timing: Timing {
+                    record_every: usize::MAX,
+                    ..base.timing
+                },
+                envelope: base.envelope,
+                settle_tolerance: base.settle_tolerance,
+            };
+            let mut controller = options.controller.build::<NX>(scenario);
+            let result = run(&s, controller.as_mut());
+            let mut summary = result.summary;
+            summary.scenario = scenario.name.clone();
+            let (failures, severity, saturated_fraction) = judge(&summary, &spread.criteria, &M::INPUT_NAMES);
+            let record = RunRecord {
+                index,
+                drawn,
+                uncertainty,
+                summary,
+                saturated_fraction,
+                failures,
+                severity,
+            };
+            on_done(&record);
+            Some(record)
+        })
+        .collect();
+    let records: Vec<RunRecord> = records.into_iter().flatten().collect();
+    Ok(Campaign {
+        scenario: scenario.clone(),
+        spread: spread.clone(),
+        options: options.clone(),
+        input_names: M::INPUT_NAMES.map(str::to_string),
+        interrupted: records.len() < options.runs,
+        records,
+    })
+}

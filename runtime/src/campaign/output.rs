@@ -1,0 +1,330 @@
+//! Writing a campaign: the JSON summary, one CSV row per run, SVG histograms, and a scenario
+//! file for each worst case that reruns it alone.
+
+use super::{Campaign, CampaignStatistics, PARAMETERS, RunRecord, factors};
+use crate::study::SimulationError;
+use plotters::prelude::*;
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+
+/// The files [`write_campaign`] wrote.
+#[derive(Debug, Clone)]
+pub struct WrittenCampaign {
+    /// `summary.json`.
+    pub summary: PathBuf,
+    /// `runs.csv`.
+    pub runs: PathBuf,
+    /// `histograms.svg`.
+    pub histograms: PathBuf,
+    /// For each worst case: its run index, its scenario file and the command that reruns it.
+    pub worst: Vec<(usize, PathBuf, String)>,
+}
+
+fn io(path: &Path) -> impl FnOnce(std::io::Error) -> SimulationError + use<> {
+    let path = path.display().to_string();
+    move |source| SimulationError::Io { path, source }
+}
+
+/// The command that reruns a worst case from its scenario file.
+pub fn rerun_command(campaign: &Campaign, file: &Path) -> String {
+    format!(
+        "dynsurf simulate --scenario {} --controller {}",
+        file.display(),
+        campaign.options.controller.name()
+    )
+}
+
+/// One CSV row per finished run: index, verdict, severity, the plant's factors, the
+/// per-channel errors, the saturated fractions, the simulated time and the failures.
+pub fn runs_csv(campaign: &Campaign) -> String {
+    let mut s = String::from("run,success,diverged,severity");
+    for p in PARAMETERS {
+        let _ = write!(s, ",{p}");
+    }
+    if let Some(first) = campaign.records.first() {
+        for c in &first.summary.channels {
+            let _ = write!(
+                s,
+                ",{n}_rms_error,{n}_max_error,{n}_final_error",
+                n = c.name
+            );
+        }
+    }
+    for i in &campaign.input_names {
+        let _ = write!(s, ",{i}_saturated_fraction");
+    }
+    s.push_str(",simulated_time,failures\n");
+    for r in &campaign.records {
+        let _ = write!(
+            s,
+            "{},{},{},{}",
+            r.index,
+            r.success(),
+            r.diverged(),
+            r.severity
+        );
+        for f in factors(&r.uncertainty) {
+            let _ = write!(s, ",{f}");
+        }
+        for c in &r.summary.channels {
+            let _ = write!(
+                s,
+                ",{},{},{}",
+                c.rms_error, c.max_error, c.max_error_final_tenth
+            );
+        }
+        for f in r.saturated_fraction {
+            let _ = write!(s, ",{f}");
+        }
+        let failures: Vec<String> = r.failures.iter().map(|f| f.to_string()).collect();
+        let _ = writeln!(
+            s,
+            ",{},\"{}\"",
+            r.summary.simulated_time,
+            failures.join("; ").replace('"', "'")
+        );
+    }
+    s
+}
+
+/// The JSON summary: the settings, the statistics, and the worst cases with their parameters
+/// and rerun commands (`worst` as written by [`write_campaign`]); `timing` is added as is.
+pub fn campaign_json(
+    campaign: &Campaign,
+    stats: &CampaignStatistics,
+    worst: &[(usize, PathBuf, String)],
+    timing: Option<serde_json::Value>,
+) -> serde_json::Value {
+    let by_index = |i: usize| campaign.records.iter().find(|r| r.index == i);
+    let worst: Vec<serde_json::Value> = stats
+        .worst
+        .iter()
+        .filter_map(|&i| by_index(i))
+        .map(|r| {
+            let rerun = worst.iter().find(|w| w.0 == r.index);
+            serde_json::json!({
+                "run": r.index,
+                "success": r.success(),
+                "severity": r.severity.is_finite().then_some(r.severity),
+                "failures": r.failures,
+                "drawn": r.drawn,
+                "uncertainty": r.uncertainty,
+                "summary": r.summary,
+                "saturated_fraction": r.saturated_fraction,
+                "scenario_file": rerun.map(|w| w.1.display().to_string()),
+                "command": rerun.map(|w| w.2.clone()),
+            })
+        })
+        .collect();
+    serde_json::json!({
+        "scenario": campaign.scenario.name,
+        "controller": campaign.options.controller.name(),
+        "seed": campaign.options.seed,
+        "runs_requested": stats.requested,
+        "runs_finished": stats.finished,
+        "interrupted": campaign.interrupted,
+        "success_rate": stats.success_rate,
+        "successes": stats.successes,
+        "failures": {
+            "diverged": stats.diverged,
+            "tracking": stats.tracking_failures,
+            "saturation": stats.saturation_failures,
+        },
+        "channels": stats.channels,
+        "worst": worst,
+        "spread": campaign.spread,
+        "timing": timing,
+        "settings": campaign.scenario,
+    })
+}
+
+/// Writes `summary.json`, `runs.csv`, `histograms.svg` and `worst/run-NNNNN.toml` (one
+/// scenario file per worst case) into `dir`, creating it.
+pub fn write_campaign(
+    dir: &Path,
+    campaign: &Campaign,
+    timing: Option<serde_json::Value>,
+) -> Result<WrittenCampaign, SimulationError> {
+    std::fs::create_dir_all(dir).map_err(io(dir))?;
+    let stats = campaign.statistics();
+    let worst_dir = dir.join("worst");
+    if !stats.worst.is_empty() {
+        std::fs::create_dir_all(&worst_dir).map_err(io(&worst_dir))?;
+    }
+    let mut worst = Vec::new();
+    for &i in &stats.worst {
+        let Some(r) = campaign.records.iter().find(|r| r.index == i) else {
+            continue;
+        };
+        let scenario = campaign.rerun_scenario(r);
+        let file = worst_dir.join(format!("run-{i:05}.toml"));
+        let text = toml::to_string(&scenario).map_err(|e| SimulationError::Io {
+            path: file.display().to_string(),
+            source: std::io::Error::other(e.to_string()),
+        })?;
+        let header = format!(
+            "# Run {i} of the campaign on `{}` (seed {}): {}\n# Rerun alone: {}\n\n",
+            campaign.scenario.name,
+            campaign.options.seed,
+            if r.success() {
+                "succeeded".to_string()
+            } else {
+                r.failures
+                    .iter()
+                    .map(|f| f.to_string())
+                    .collect::<Vec<_>>()
+                    .join("; ")
+            },
+            rerun_command(campaign, &file)
+        );
+        std::fs::write(&file, header + &text).map_err(io(&file))?;
+        let command = rerun_command(campaign, &file);
+        worst.push((i, file, command));
+    }
+    let runs = dir.join("runs.csv");
+    std::fs::write(&runs, runs_csv(campaign)).map_err(io(&runs))?;
+    let histograms = dir.join("histograms.svg");
+    draw_histograms(&histograms, campaign, &stats)?;
+    let summary = dir.join("summary.json");
+    let json = serde_json::to_string_pretty(&campaign_json(campaign, &stats, &worst, timing))
+        .unwrap_or_default();
+    std::fs::write(&summary, json + "\n").map_err(io(&summary))?;
+    Ok(WrittenCampaign {
+        summary,
+        runs,
+        histograms,
+        worst,
+    })
+}
+
+/// Number of histogram bins.
+const BINS: usize = 30;
+
+/// A histogram panel: title, values, the criterion's limit if any.
+type Panel = (String, Vec<f64>, Option<f64>);
+
+/// Histograms of the RMS, max and final-tenth errors of each channel over the complete runs,
+/// with the criterion's limit dashed in red where it falls inside the range.
+fn draw_histograms(
+    path: &Path,
+    campaign: &Campaign,
+    stats: &CampaignStatistics,
+) -> Result<(), SimulationError> {
+    let err = |e: String| SimulationError::Plot {
+        path: path.display().to_string(),
+        message: e,
+    };
+    let complete: Vec<&RunRecord> = campaign.records.iter().filter(|r| !r.diverged()).collect();
+    let channels = campaign
+        .records
+        .first()
+        .map_or(0, |r| r.summary.channels.len());
+    let criteria = &campaign.spread.criteria;
+    let mut panels: Vec<Panel> = Vec::new();
+    for (metric, limit) in [
+        ("RMS error", None),
+        ("max error", Some(&criteria.max_error)),
+        ("max error over the last 10 %", Some(&criteria.final_error)),
+    ] {
+        for j in 0..channels {
+            let Some(first) = campaign.records.first() else {
+                continue;
+            };
+            let c = &first.summary.channels[j];
+            let values = complete
+                .iter()
+                .map(|r| {
+                    let c = &r.summary.channels[j];
+                    match metric {
+                        "RMS error" => c.rms_error,
+                        "max error" => c.max_error,
+                        _ => c.max_error_final_tenth,
+                    }
+                })
+                .collect();
+            panels.push((
+                format!("{} {metric} ({})", c.name, c.unit),
+                values,
+                limit.map(|l| l[j]),
+            ));
+        }
+    }
+    let cols = channels.max(1);
+    let rows = panels.len().div_ceil(cols).max(1);
+    let root = SVGBackend::new(path, (600 * cols as u32, 50 + 300 * rows as u32)).into_drawing_area();
+    root.fill(&WHITE).map_err(|e| err(e.to_string()))?;
+    let title = format!(
+        "{}: {} of {} runs{} (seed {}), success rate {:.1} %, {} diverged (not drawn)",
+        campaign.scenario.name,
+        stats.finished,
+        stats.requested,
+        if campaign.interrupted {
+            ", INTERRUPTED"
+        } else {
+            ""
+        },
+        campaign.options.seed,
+        100.0 * stats.success_rate,
+        stats.diverged
+    );
+    let root = root
+        .titled(&title, ("sans-serif", 18))
+        .map_err(|e| err(e.to_string()))?;
+    let areas = root.split_evenly((rows, cols));
+    for ((title, values, limit), area) in panels.iter().zip(areas.iter()) {
+        let finite: Vec<f64> = values.iter().copied().filter(|v| v.is_finite()).collect();
+        if finite.is_empty() {
+            continue;
+        }
+        let lo = finite.iter().copied().fold(f64::INFINITY, f64::min);
+        let mut hi = finite.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+        if hi <= lo {
+            hi = lo + lo.abs().max(1e-12);
+        }
+        let width = (hi - lo) / BINS as f64;
+        let mut counts = [0usize; BINS];
+        for v in &finite {
+            let b = (((v - lo) / width) as usize).min(BINS - 1);
+            counts[b] += 1;
+        }
+        let top = counts.iter().copied().max().unwrap_or(1) as f64 * 1.1;
+        let caption = match limit {
+            Some(l) => format!("{title}, limit {l}"),
+            None => title.clone(),
+        };
+        let mut chart = ChartBuilder::on(area)
+            .caption(&caption, ("sans-serif", 15))
+            .margin(10)
+            .x_label_area_size(30)
+            .y_label_area_size(50)
+            .build_cartesian_2d(lo..hi, 0.0..top)
+            .map_err(|e| err(e.to_string()))?;
+        chart
+            .configure_mesh()
+            .y_desc("runs")
+            .light_line_style(WHITE)
+            .draw()
+            .map_err(|e| err(e.to_string()))?;
+        let fill = RGBColor(31, 119, 180).mix(0.7).filled();
+        chart
+            .draw_series(counts.iter().enumerate().map(|(b, &n)| {
+                let x0 = lo + b as f64 * width;
+                Rectangle::new([(x0, 0.0), (x0 + width, n as f64)], fill)
+            }))
+            .map_err(|e| err(e.to_string()))?;
+        if let Some(l) = limit
+            && (lo..=hi).contains(l)
+        {
+            chart
+                .draw_series(DashedLineSeries::new(
+                    vec![(*l, 0.0), (*l, top)],
+                    6,
+                    4,
+                    ShapeStyle::from(&RED).stroke_width(2),
+                ))
+                .map_err(|e| err(e.to_string()))?;
+        }
+    }
+    root.present().map_err(|e| err(e.to_string()))?;
+    Ok(())
+}
