@@ -167,7 +167,10 @@ fn a_worst_case_file_reruns_the_same_run() {
     assert_eq!(written.worst.len(), 3);
     assert!(written.histograms.is_file());
     for (index, file, command) in &written.worst {
-        assert!(command.starts_with("dynsurf simulate --scenario "), "{command}");
+        assert!(
+            command.starts_with("dynsurf simulate --scenario "),
+            "{command}"
+        );
         assert!(command.contains(&file.display().to_string()));
         let path = file.to_str().expect("utf-8 path");
         let alone = Scenario::load(path).expect("worst-case scenario");

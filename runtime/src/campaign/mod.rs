@@ -304,7 +304,11 @@ impl Campaign {
         order.sort_by(|a, b| {
             b.diverged()
                 .cmp(&a.diverged())
-                .then(a.summary.simulated_time.total_cmp(&b.summary.simulated_time))
+                .then(
+                    a.summary
+                        .simulated_time
+                        .total_cmp(&b.summary.simulated_time),
+                )
                 .then(b.severity.total_cmp(&a.severity))
                 .then(a.index.cmp(&b.index))
         });
@@ -368,7 +372,11 @@ pub fn judge(
     for (j, c) in summary.channels.iter().enumerate() {
         for (metric, value, limit) in [
             ("max_error", c.max_error, criteria.max_error[j]),
-            ("final_error", c.max_error_final_tenth, criteria.final_error[j]),
+            (
+                "final_error",
+                c.max_error_final_tenth,
+                criteria.final_error[j],
+            ),
         ] {
             // NaN compares false: a non-finite error fails.
             let ratio = if value.is_finite() {
@@ -458,7 +466,8 @@ where
             let result = run(&s, controller.as_mut());
             let mut summary = result.summary;
             summary.scenario = scenario.name.clone();
-            let (failures, severity, saturated_fraction) = judge(&summary, &spread.criteria, &M::INPUT_NAMES);
+            let (failures, severity, saturated_fraction) =
+                judge(&summary, &spread.criteria, &M::INPUT_NAMES);
             let record = RunRecord {
                 index,
                 drawn,

@@ -251,7 +251,8 @@ fn draw_histograms(
     }
     let cols = channels.max(1);
     let rows = panels.len().div_ceil(cols).max(1);
-    let root = SVGBackend::new(path, (600 * cols as u32, 50 + 300 * rows as u32)).into_drawing_area();
+    let root =
+        SVGBackend::new(path, (600 * cols as u32, 50 + 300 * rows as u32)).into_drawing_area();
     root.fill(&WHITE).map_err(|e| err(e.to_string()))?;
     let title = format!(
         "{}: {} of {} runs{} (seed {}), success rate {:.1} %, {} diverged (not drawn)",

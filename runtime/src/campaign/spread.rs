@@ -198,18 +198,29 @@ impl Spread {
         };
         let mut spread = Self::defaults_for(scenario);
         let given = [
-            raw.lift, raw.drag, raw.thrust, raw.moment, raw.mass, raw.inertia,
+            raw.lift,
+            raw.drag,
+            raw.thrust,
+            raw.moment,
+            raw.mass,
+            raw.inertia,
         ];
         for ((slot, raw), name) in spread.parameters.iter_mut().zip(given).zip(PARAMETERS) {
             if let Some(r) = raw {
-                *slot = r.resolve().map_err(|(k, m)| invalid(format!("{name}{k}"), m))?;
+                *slot = r
+                    .resolve()
+                    .map_err(|(k, m)| invalid(format!("{name}{k}"), m))?;
             }
         }
         if let Some(c) = raw.criteria {
             let criteria = &mut spread.criteria;
             for (key, value, slot) in [
                 ("criteria.max_error", c.max_error, &mut criteria.max_error),
-                ("criteria.final_error", c.final_error, &mut criteria.final_error),
+                (
+                    "criteria.final_error",
+                    c.final_error,
+                    &mut criteria.final_error,
+                ),
             ] {
                 if let Some(v) = value {
                     if let Some(bad) = v.iter().find(|x| !(**x > 0.0)) {
@@ -417,7 +428,10 @@ mod tests {
             }
         );
         assert_eq!(s.parameters[4], Distribution::Fixed { value: 1.1 });
-        assert_eq!(s.parameters[1], Spread::defaults_for(&Scenario::default()).parameters[1]);
+        assert_eq!(
+            s.parameters[1],
+            Spread::defaults_for(&Scenario::default()).parameters[1]
+        );
         assert_eq!(s.criteria.final_error, [0.5, 5.0]);
         assert_eq!(s.criteria.max_error, [10.0, 100.0]);
     }
@@ -437,15 +451,42 @@ mod tests {
     #[test]
     fn bad_values_name_the_key() {
         for (text, key) in [
-            ("drag = { distribution = \"uniform\", lo = 1.2, hi = 0.8 }", "`drag.lo`"),
-            ("drag = { distribution = \"uniform\", lo = 0.8 }", "`drag.hi`"),
-            ("drag = { distribution = \"uniform\", lo = 0.8, hi = 1.2, sd = 1.0 }", "`drag.sd`"),
-            ("thrust = { distribution = \"gauss\", mean = 1.0 }", "`thrust.distribution`"),
-            ("mass = { distribution = \"normal\", mean = 1.0, sd = -0.1 }", "`mass.sd`"),
-            ("mass = { distribution = \"normal\", mean = 1.0, sd = 0.5 }", "`mass`"),
-            ("inertia = { distribution = \"fixed\", value = 0.0 }", "`inertia`"),
-            ("[criteria]\nfinal_error = [1.0, 0.0]", "`criteria.final_error`"),
-            ("[criteria]\nmax_saturated_fraction = 1.5", "`criteria.max_saturated_fraction`"),
+            (
+                "drag = { distribution = \"uniform\", lo = 1.2, hi = 0.8 }",
+                "`drag.lo`",
+            ),
+            (
+                "drag = { distribution = \"uniform\", lo = 0.8 }",
+                "`drag.hi`",
+            ),
+            (
+                "drag = { distribution = \"uniform\", lo = 0.8, hi = 1.2, sd = 1.0 }",
+                "`drag.sd`",
+            ),
+            (
+                "thrust = { distribution = \"gauss\", mean = 1.0 }",
+                "`thrust.distribution`",
+            ),
+            (
+                "mass = { distribution = \"normal\", mean = 1.0, sd = -0.1 }",
+                "`mass.sd`",
+            ),
+            (
+                "mass = { distribution = \"normal\", mean = 1.0, sd = 0.5 }",
+                "`mass`",
+            ),
+            (
+                "inertia = { distribution = \"fixed\", value = 0.0 }",
+                "`inertia`",
+            ),
+            (
+                "[criteria]\nfinal_error = [1.0, 0.0]",
+                "`criteria.final_error`",
+            ),
+            (
+                "[criteria]\nmax_saturated_fraction = 1.5",
+                "`criteria.max_saturated_fraction`",
+            ),
         ] {
             let e = error(text);
             assert!(e.contains(key), "{text}: {e}");

@@ -5,8 +5,8 @@
 
 use anyhow::{Context, Result};
 use dynsurf_runtime::{
-    CampaignOptions, ControllerKind, RunRecord, Scenario, Spread, Stats, WingedCone,
-    campaign_json, run_campaign, write_campaign,
+    CampaignOptions, ControllerKind, RunRecord, Scenario, Spread, Stats, WingedCone, campaign_json,
+    run_campaign, write_campaign,
 };
 use indicatif::{ProgressBar, ProgressStyle};
 use std::io::IsTerminal;
@@ -135,9 +135,8 @@ pub fn run(args: Args) -> Result<()> {
         b.build().context("cannot start the worker threads")?
     };
     let threads = pool.current_num_threads();
-    let campaign = pool.install(|| {
-        run_campaign::<WingedCone, 7>(&scenario, &spread, &options, &stop, &on_done)
-    })?;
+    let campaign = pool
+        .install(|| run_campaign::<WingedCone, 7>(&scenario, &spread, &options, &stop, &on_done))?;
     let wall = start.elapsed().as_secs_f64();
     let cpu = cpu_seconds().zip(cpu0).map(|(a, b)| a - b);
     if let Some(bar) = &bar {

@@ -162,6 +162,8 @@ struct ClosedLoop {
     scenario: String,
     /// What `error` is.
     signal: &'static str,
+    /// The controller settings of the run: the scenario's, with the gain set's values.
+    dsc: DscConfig,
     /// The run's summary.
     run: Summary,
     /// The largest tracking error |w1| (ft/s) over the run.
@@ -185,7 +187,8 @@ struct CertificateConfirmation {
 fn scalar_gain(field: &str, m: &nalgebra::DMatrix<f64>) -> Result<f64, GainError> {
     let v = m[(0, 0)];
     let multiple_of_identity = m.nrows() == m.ncols()
-        && (0..m.nrows()).all(|r| (0..m.ncols()).all(|c| m[(r, c)] == if r == c { v } else { 0.0 }));
+        && (0..m.nrows())
+            .all(|r| (0..m.ncols()).all(|c| m[(r, c)] == if r == c { v } else { 0.0 }));
     if multiple_of_identity {
         Ok(v)
     } else {
@@ -250,7 +253,9 @@ fn closed_loop(
     }
     let run = dynsurf_runtime::run_scenario::<WingedCone, 7>(&s, ControllerKind::Dsc)
         .map_err(|e| sim(e.to_string()))?;
-    let t = run.column("t").ok_or_else(|| sim("the run has no time column".into()))?;
+    let t = run
+        .column("t")
+        .ok_or_else(|| sim("the run has no time column".into()))?;
     let tracking = norm_trace(&run, &[["w1_V", "w1_h_dot"]])?;
     let surfaces = norm_trace(
         &run,
@@ -266,8 +271,8 @@ fn closed_loop(
             let bound = c.ultimate_bound?;
             Some(CertificateConfirmation {
                 certificate: c.certificate,
-                tracking_error: gains::confirm(bound, c.alpha0, &t, &tracking),
-                surface_errors: gains::confirm(bound, c.alpha0, &t, &surfaces),
+                tracking_error: confirm_from_peak(bound, c.alpha0, &t, &tracking),
+                surface_errors: confirm_from_peak(bound, c.alpha0, &t, &surfaces),
             })
         })
         .collect();
@@ -281,9 +286,27 @@ fn closed_loop(
         max_tracking_error: tracking.iter().copied().fold(0.0, f64::max),
         final_tracking_error: tracking.last().copied().unwrap_or(f64::NAN),
         run: run.summary,
+        dsc: s.dsc.clone(),
         confirmations,
         confirmed,
     })
+}
+
+/// `gains::confirm` on the whole trace, with the decay fitted from the error's peak on: the
+/// reference steps drive the error up from zero first, and over that rise the envelope
+/// `max_{s >= t} |e(s)|` is flat, which would bias the fitted rate towards zero.
+fn confirm_from_peak(bound: f64, alpha0: f64, t: &[f64], e: &[f64]) -> Confirmation {
+    let whole = gains::confirm(bound, alpha0, t, e);
+    let peak = e
+        .iter()
+        .enumerate()
+        .fold(0, |best, (i, v)| if *v > e[best] { i } else { best });
+    let tail = gains::confirm(bound, alpha0, &t[peak..], &e[peak..]);
+    Confirmation {
+        decay_rate: tail.decay_rate,
+        decay_over_alpha0: tail.decay_over_alpha0,
+        ..whole
+    }
 }
 
 fn describe(c: &Confirmation) -> String {
@@ -298,8 +321,8 @@ fn describe(c: &Confirmation) -> String {
     };
     let decay = match (c.decay_rate, c.decay_over_alpha0) {
         (Some(r), Some(q)) => format!(
-            "; while above it, its envelope decays at {r:.4} 1/s = {q:.3} alpha0 \
-             (the proof promises at least exp(-alpha0 t) for the excess)"
+            "; from its peak while above the bound, its envelope decays at {r:.4} 1/s = \
+             {q:.3} alpha0 (the proof promises at least exp(-alpha0 t) for the excess)"
         ),
         _ => "; no excess over the bound to fit a decay to".to_string(),
     };
