@@ -385,7 +385,7 @@ pub fn judge(
                 f64::INFINITY
             };
             severity = severity.max(ratio);
-            if !(value <= limit) {
+            if value.is_nan() || value > limit {
                 failures.push(Failure::Tracking {
                     channel: c.name.clone(),
                     metric: metric.into(),

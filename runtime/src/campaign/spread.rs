@@ -223,7 +223,7 @@ impl Spread {
                 ),
             ] {
                 if let Some(v) = value {
-                    if let Some(bad) = v.iter().find(|x| !(**x > 0.0)) {
+                    if let Some(bad) = v.iter().find(|x| x.is_nan() || **x <= 0.0) {
                         return Err(invalid(key.into(), format!("must be positive, got {bad}")));
                     }
                     *slot = v;

@@ -118,7 +118,7 @@ pub fn run(args: Args) -> Result<()> {
                 bar.set_message(format!("{f} failed"));
                 bar.inc(1);
             }
-            None if n % every == 0 || n == args.runs => {
+            None if n.is_multiple_of(every) || n == args.runs => {
                 eprintln!("campaign: {n}/{} runs, {f} failed", args.runs);
             }
             None => {}
