@@ -303,6 +303,7 @@ fn draw_histograms(
         chart
             .configure_mesh()
             .y_desc("runs")
+            .y_label_formatter(&|v| format!("{v:.0}"))
             .light_line_style(WHITE)
             .draw()
             .map_err(|e| err(e.to_string()))?;

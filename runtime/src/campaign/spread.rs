@@ -412,6 +412,18 @@ mod tests {
     }
 
     #[test]
+    fn the_example_file_spells_out_the_defaults() {
+        let path = concat!(env!("CARGO_MANIFEST_DIR"), "/scenarios/spread.toml");
+        let scenario = Scenario::default();
+        let s = Spread::load(std::path::Path::new(path), &scenario).expect("example");
+        assert_eq!(s, Spread::defaults_for(&scenario));
+        let text = std::fs::read_to_string(path).expect("read");
+        for name in PARAMETERS {
+            assert!(text.contains(&format!("\n{name} = {{")), "{name}");
+        }
+    }
+
+    #[test]
     fn given_keys_replace_their_defaults_only() {
         let s = parse(
             "lift = { distribution = \"normal\", mean = 1.0, sd = 0.05 }\n\
