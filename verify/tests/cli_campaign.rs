@@ -90,3 +90,50 @@ fn a_bad_spread_file_is_named() {
     assert!(stderr.contains("unknown field `mas`"), "{stderr}");
     assert!(stderr.contains("bad.toml"), "{stderr}");
 }
+
+#[test]
+fn an_interrupt_keeps_the_finished_runs() {
+    use std::io::BufRead;
+    let d = dir("interrupt");
+    let scenario = d.join("short.toml");
+    std::fs::write(&scenario, "duration = 0.05\n").expect("write");
+    let out_dir = d.join("out");
+    let mut child = Command::new(env!("CARGO_BIN_EXE_dynsurf"))
+        .args([
+            "campaign",
+            "--scenario",
+            scenario.to_str().expect("utf-8"),
+            "--runs",
+            "20000",
+            "--threads",
+            "1",
+            "--out",
+            out_dir.to_str().expect("utf-8"),
+        ])
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .expect("spawn");
+    let stderr = child.stderr.take().expect("stderr");
+    let mut lines = std::io::BufReader::new(stderr).lines();
+    // Wait for the first progress line (1000 runs), then send SIGINT.
+    let first = lines.next().expect("a progress line").expect("utf-8");
+    assert!(first.starts_with("campaign: 1000/20000 runs"), "{first}");
+    let kill = Command::new("kill")
+        .args(["-INT", &child.id().to_string()])
+        .status()
+        .expect("kill");
+    assert!(kill.success());
+    let rest: Vec<String> = lines.map_while(Result::ok).collect();
+    let status = child.wait().expect("wait");
+    assert_eq!(status.code(), Some(1), "{rest:?}");
+    let text = rest.join("\n");
+    assert!(text.contains("interrupted: "), "{text}");
+    let v: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(out_dir.join("summary.json")).expect("summary"),
+    )
+    .expect("json");
+    assert_eq!(v["interrupted"], true);
+    let finished = v["runs_finished"].as_u64().expect("count");
+    assert!((1000..20_000).contains(&finished), "{finished}");
+}

@@ -89,8 +89,15 @@ pub fn run(args: Args) -> Result<()> {
     let stop = Arc::new(AtomicBool::new(false));
     {
         let stop = Arc::clone(&stop);
-        ctrlc::set_handler(move || stop.store(true, Ordering::SeqCst))
-            .context("cannot install the Ctrl-C handler")?;
+        // The first Ctrl-C lets the runs in flight finish and writes what there is; a second
+        // one exits at once.
+        ctrlc::set_handler(move || {
+            if stop.swap(true, Ordering::SeqCst) {
+                std::process::exit(130);
+            }
+            eprintln!("campaign: stopping after the runs in flight (Ctrl-C again to quit now)");
+        })
+        .context("cannot install the Ctrl-C handler")?;
     }
     let terminal = std::io::stderr().is_terminal();
     let bar = terminal.then(|| {
