@@ -166,6 +166,7 @@ fn a_worst_case_file_reruns_the_same_run() {
     let written = write_campaign(&dir.join("out"), &c, None).expect("write");
     assert_eq!(written.worst.len(), 3);
     assert!(written.histograms.is_file());
+    assert!(written.parameters.is_file());
     for (index, file, command) in &written.worst {
         assert!(
             command.starts_with("dynsurf simulate --scenario "),

@@ -16,6 +16,8 @@ pub struct WrittenCampaign {
     pub runs: PathBuf,
     /// `histograms.svg`.
     pub histograms: PathBuf,
+    /// `parameters.svg`.
+    pub parameters: PathBuf,
     /// For each worst case: its run index, its scenario file and the command that reruns it.
     pub worst: Vec<(usize, PathBuf, String)>,
 }
@@ -138,7 +140,7 @@ pub fn campaign_json(
     })
 }
 
-/// Writes `summary.json`, `runs.csv`, `histograms.svg` and `worst/run-NNNNN.toml` (one
+/// Writes `summary.json`, `runs.csv`, `histograms.svg`, `parameters.svg` and `worst/run-NNNNN.toml` (one
 /// scenario file per worst case) into `dir`, creating it.
 pub fn write_campaign(
     dir: &Path,
@@ -185,6 +187,8 @@ pub fn write_campaign(
     std::fs::write(&runs, runs_csv(campaign)).map_err(io(&runs))?;
     let histograms = dir.join("histograms.svg");
     draw_histograms(&histograms, campaign, &stats)?;
+    let parameters = dir.join("parameters.svg");
+    draw_parameters(&parameters, campaign)?;
     let summary = dir.join("summary.json");
     let json = serde_json::to_string_pretty(&campaign_json(campaign, &stats, &worst, timing))
         .unwrap_or_default();
@@ -193,6 +197,7 @@ pub fn write_campaign(
         summary,
         runs,
         histograms,
+        parameters,
         worst,
     })
 }
@@ -326,6 +331,80 @@ fn draw_histograms(
                 ))
                 .map_err(|e| err(e.to_string()))?;
         }
+    }
+    root.present().map_err(|e| err(e.to_string()))?;
+    Ok(())
+}
+
+/// For each parameter, the histogram of the plant's factor over the finished runs, successes
+/// (blue) stacked under failures (red): where in the spread the failures lie.
+fn draw_parameters(path: &Path, campaign: &Campaign) -> Result<(), SimulationError> {
+    let err = |e: String| SimulationError::Plot {
+        path: path.display().to_string(),
+        message: e,
+    };
+    let (cols, rows) = (3, PARAMETERS.len().div_ceil(3));
+    let root =
+        SVGBackend::new(path, (450 * cols as u32, 50 + 280 * rows as u32)).into_drawing_area();
+    root.fill(&WHITE).map_err(|e| err(e.to_string()))?;
+    let root = root
+        .titled(
+            &format!(
+                "{}: plant factors of the successful (blue) and failed (red) runs",
+                campaign.scenario.name
+            ),
+            ("sans-serif", 18),
+        )
+        .map_err(|e| err(e.to_string()))?;
+    let areas = root.split_evenly((rows, cols));
+    for (k, (name, area)) in PARAMETERS.iter().zip(areas.iter()).enumerate() {
+        let values: Vec<(f64, bool)> = campaign
+            .records
+            .iter()
+            .map(|r| (factors(&r.uncertainty)[k], r.success()))
+            .filter(|(v, _)| v.is_finite())
+            .collect();
+        if values.is_empty() {
+            continue;
+        }
+        let lo = values.iter().map(|v| v.0).fold(f64::INFINITY, f64::min);
+        let mut hi = values.iter().map(|v| v.0).fold(f64::NEG_INFINITY, f64::max);
+        if hi <= lo {
+            hi = lo + lo.abs().max(1e-12) * 1e-3;
+        }
+        let width = (hi - lo) / BINS as f64;
+        let mut counts = [[0usize; 2]; BINS];
+        for (v, ok) in &values {
+            let b = (((v - lo) / width) as usize).min(BINS - 1);
+            counts[b][usize::from(!ok)] += 1;
+        }
+        let top = counts.iter().map(|c| c[0] + c[1]).max().unwrap_or(1) as f64 * 1.1;
+        let mut chart = ChartBuilder::on(area)
+            .caption(format!("{name} factor"), ("sans-serif", 15))
+            .margin(10)
+            .x_label_area_size(30)
+            .y_label_area_size(50)
+            .build_cartesian_2d(lo..hi, 0.0..top)
+            .map_err(|e| err(e.to_string()))?;
+        chart
+            .configure_mesh()
+            .y_desc("runs")
+            .y_label_formatter(&|v| format!("{v:.0}"))
+            .light_line_style(WHITE)
+            .draw()
+            .map_err(|e| err(e.to_string()))?;
+        let ok = RGBColor(31, 119, 180).mix(0.7).filled();
+        let bad = RGBColor(214, 39, 40).mix(0.7).filled();
+        chart
+            .draw_series(counts.iter().enumerate().flat_map(|(b, c)| {
+                let x0 = lo + b as f64 * width;
+                let (s, f) = (c[0] as f64, c[1] as f64);
+                [
+                    Rectangle::new([(x0, 0.0), (x0 + width, s)], ok),
+                    Rectangle::new([(x0, s), (x0 + width, s + f)], bad),
+                ]
+            }))
+            .map_err(|e| err(e.to_string()))?;
     }
     root.present().map_err(|e| err(e.to_string()))?;
     Ok(())

@@ -212,10 +212,11 @@ pub fn run(args: Args) -> Result<()> {
             }
         }
         println!(
-            "wrote {}, {}, {} and {} worst-case scenario files",
+            "wrote {}, {}, {}, {} and {} worst-case scenario files",
             files.summary.display(),
             files.runs.display(),
             files.histograms.display(),
+            files.parameters.display(),
             files.worst.len()
         );
     }
