@@ -491,3 +491,98 @@ where
         records,
     })
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::simulate::ChannelSummary;
+
+    fn summary(max_error: [f64; 2], saturated: [usize; 2], stop: Option<&str>) -> Summary {
+        let channel = |name: &str, e: f64| ChannelSummary {
+            name: name.into(),
+            unit: "u".into(),
+            rms_error: e / 2.0,
+            max_error: e,
+            max_error_final_tenth: e / 10.0,
+            final_offset: 0.0,
+            settle_tolerance: 1.0,
+            settling_time: Some(1.0),
+        };
+        Summary {
+            scenario: "s".into(),
+            controller: "dsc".into(),
+            complete: stop.is_none(),
+            stop_reason: stop.map(str::to_string),
+            simulated_time: 1.0,
+            channels: vec![channel("V", max_error[0]), channel("h", max_error[1])],
+            control_steps: 100,
+            saturated_steps: saturated,
+            singular_steps: 0,
+            rms_surface_errors: [0.0; 3],
+            max_weight_norms: [0.0; 3],
+        }
+    }
+
+    fn criteria() -> Criteria {
+        Criteria {
+            max_error: [2.0, 20.0],
+            final_error: [1.0, 10.0],
+            max_saturated_fraction: 0.05,
+        }
+    }
+
+    const INPUTS: [&str; 2] = ["beta_c", "delta_e"];
+
+    #[test]
+    fn a_run_within_every_limit_succeeds_with_its_largest_ratio_as_severity() {
+        let (failures, severity, fraction) =
+            judge(&summary([1.0, 15.0], [2, 0], None), &criteria(), &INPUTS);
+        assert!(failures.is_empty(), "{failures:?}");
+        assert_eq!(fraction, [0.02, 0.0]);
+        assert_eq!(severity, 0.75);
+    }
+
+    #[test]
+    fn each_reason_is_reported() {
+        let (failures, severity, _) = judge(
+            &summary([3.0, 15.0], [0, 6], Some("state `q` left the envelope")),
+            &criteria(),
+            &INPUTS,
+        );
+        assert_eq!(severity, f64::INFINITY);
+        let kinds: Vec<&str> = failures.iter().map(Failure::kind).collect();
+        assert_eq!(kinds, ["diverged", "tracking", "saturation"]);
+        assert_eq!(
+            failures[1],
+            Failure::Tracking {
+                channel: "V".into(),
+                metric: "max_error".into(),
+                value: 3.0,
+                limit: 2.0
+            }
+        );
+        assert_eq!(
+            failures[2].to_string(),
+            "delta_e saturated at 6.00 % of the control steps > 5.00 %"
+        );
+        // A non-finite error fails too.
+        let (failures, _, _) = judge(
+            &summary([f64::NAN, 1.0], [0, 0], None),
+            &criteria(),
+            &INPUTS,
+        );
+        assert_eq!(failures.len(), 2);
+    }
+
+    #[test]
+    fn stats_use_nearest_rank_percentiles() {
+        let v: Vec<f64> = (1..=20).rev().map(f64::from).collect();
+        let s = Stats::of(&v).expect("stats");
+        assert_eq!(
+            (s.min, s.p05, s.median, s.p95, s.max),
+            (1.0, 1.0, 10.0, 19.0, 20.0)
+        );
+        assert_eq!(s.mean, 10.5);
+        assert!(Stats::of(&[]).is_none());
+    }
+}
