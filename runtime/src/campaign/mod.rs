@@ -1,31 +1,7 @@
 //! Monte Carlo campaigns: many closed-loop runs of one scenario with the plant's scale factors
 //! drawn from declared distributions ([`Spread`]), run in parallel, judged against
-//! [`Criteria`], and summarised ([`write_campaign`]).
-//!
-//! # Success
-//!
-//! A run succeeds when all of these hold, and otherwise fails with every reason that applies
-//! ([`Failure`]):
-//! - **no divergence**: the run is complete (no state left the envelope or became
-//!   non-finite, the controller never demanded a non-finite input);
-//! - **tracking**: for each tracked channel (the winged cone's `V` in ft/s and `h` in ft),
-//!   the largest |value - prefiltered command| over the run is at most
-//!   `criteria.max_error`, and over the last 10 % of the run at most `criteria.final_error`;
-//! - **saturation**: each input was clipped to its limits at no more than
-//!   `criteria.max_saturated_fraction` of the control steps.
-//!
-//! # Determinism
-//!
-//! Run `i` draws its factors from ChaCha8 seeded with the campaign seed on stream `i`, so
-//! its parameters do not depend on which thread runs it or when; records are kept in run
-//! order and every statistic is computed in that order. A campaign gives the same records,
-//! bit for bit, on any number of threads.
-//!
-//! # Interruption
-//!
-//! Each run checks the `stop` flag before it starts; once the flag is set the runs in flight
-//! finish and the rest are skipped. The result keeps every finished run and says that the
-//! campaign was interrupted.
+//! [`Criteria`], and summarised ([`write_campaign`]). See [`run_campaign`] and
+//! `docs/campaign.md`.
 
 mod output;
 mod spread;
@@ -415,10 +391,34 @@ pub fn judge(
 
 /// Runs a campaign of model `M` on `scenario`.
 ///
-/// `stop` ends it early (see the module docs); `on_done` is called from the worker threads
-/// after each run, in completion order (for progress display, or a test hook that sets
-/// `stop`). Runs use the current rayon pool: wrap the call in `ThreadPool::install` to choose
-/// the thread count.
+/// `stop` ends it early (see below); `on_done` is called from the worker threads after each
+/// run, in completion order (for progress display, or a test hook that sets `stop`). Runs use
+/// the current rayon pool: wrap the call in `ThreadPool::install` to choose the thread count.
+///
+/// # Success
+///
+/// A run succeeds when all of these hold, and otherwise fails with every reason that applies
+/// ([`Failure`]):
+/// - **no divergence**: the run is complete (no state left the envelope or became
+///   non-finite, the controller never demanded a non-finite input);
+/// - **tracking**: for each tracked channel (the winged cone's `V` in ft/s and `h` in ft),
+///   the largest |value - prefiltered command| over the run is at most
+///   `criteria.max_error`, and over the last 10 % of the run at most `criteria.final_error`;
+/// - **saturation**: each input was clipped to its limits at no more than
+///   `criteria.max_saturated_fraction` of the control steps.
+///
+/// # Determinism
+///
+/// Run `i` draws its factors from ChaCha8 seeded with the campaign seed on stream `i`, so
+/// its parameters do not depend on which thread runs it or when; records are kept in run
+/// order and every statistic is computed in that order. A campaign gives the same records,
+/// bit for bit, on any number of threads.
+///
+/// # Interruption
+///
+/// Each run checks the `stop` flag before it starts; once the flag is set the runs in flight
+/// finish and the rest are skipped. The result keeps every finished run and says that the
+/// campaign was interrupted.
 pub fn run_campaign<M, const NX: usize>(
     scenario: &Scenario,
     spread: &Spread,

@@ -117,7 +117,7 @@ impl Distribution {
     }
 }
 
-/// The success criteria of a run (see [`crate::campaign`]).
+/// The success criteria of a run (see [`run_campaign`](crate::run_campaign)).
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Criteria {
     /// Largest admissible |value - prefiltered command| over the run, per tracked channel.
@@ -151,7 +151,14 @@ impl Criteria {
 /// The names of the parameters, in draw order (the fields of [`Uncertainty`]).
 pub const PARAMETERS: [&str; 6] = ["lift", "drag", "thrust", "moment", "mass", "inertia"];
 
-/// A campaign's distributions and criteria.
+/// A campaign's distributions and criteria, from a spread file ([`Spread::load`]) or the
+/// defaults ([`Spread::defaults_for`]).
+///
+/// The file has one optional key per parameter of [`PARAMETERS`] (the fields of
+/// [`Uncertainty`]), each `{ distribution = "uniform", lo, hi }`,
+/// `{ distribution = "normal", mean, sd [, truncate] }` or `{ distribution = "fixed", value }`,
+/// and an optional `[criteria]` table with the fields of [`Criteria`]; an unknown key is an
+/// error that names it. `runtime/scenarios/spread.toml` spells out every key with its default.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Spread {
     /// The distribution of each scale factor, in [`PARAMETERS`] order.
