@@ -87,60 +87,185 @@ pub struct ModelAst {
 /// The deepest bracket nesting accepted in a model file.
 pub const MAX_NESTING: usize = 256;
 
-/// Rejects bracket nesting deeper than [`MAX_NESTING`] before syn sees the text, so that
-/// hostile input cannot exhaust the parser's stack. Strings and comments are skipped.
-pub fn check_nesting(src: &str) -> Result<(), Diag> {
-    let mut depth = 0usize;
-    let (mut line, mut col) = (1usize, 1usize);
-    let mut chars = src.chars().peekable();
-    while let Some(c) = chars.next() {
-        let (l, k) = (line, col);
-        if c == '\n' {
-            line += 1;
-            col = 1;
-        } else {
-            col += 1;
+/// The most unfinished constructs accepted at one point of a declaration (see
+/// [`check_nesting`]); the same bound as the lowering's expression depth.
+pub const MAX_PENDING: usize = 4096;
+
+/// What a pending `<` counts towards [`MAX_PENDING`]: syn's type parser takes about eight
+/// times the stack of a unary minus per level.
+const ANGLE_WEIGHT: usize = 8;
+
+/// Words that never end an operand, so that an operator after them is a prefix one.
+const KEYWORDS: &[&str] = &[
+    "as", "async", "await", "become", "box", "break", "const", "continue", "crate", "do", "dyn",
+    "else", "enum", "extern", "false", "final", "fn", "for", "gen", "if", "impl", "in", "let",
+    "loop", "macro", "match", "mod", "move", "mut", "override", "priv", "pub", "ref", "return",
+    "self", "Self", "static", "struct", "super", "trait", "true", "try", "type", "typeof",
+    "unsafe", "unsized", "use", "virtual", "where", "while", "yield",
+];
+
+/// The tokens of a model file as syn reads them: a leading byte order mark and a shebang line
+/// are dropped (the shebang's newline is kept, so lines keep their numbers).
+fn lex(src: &str) -> Result<proc_macro2::TokenStream, Diag> {
+    let mut content = src.strip_prefix('\u{feff}').unwrap_or(src);
+    if let Some(rest) = content.strip_prefix("#!")
+        && !rest.trim_start().starts_with('[')
+    {
+        content = content.find('\n').map_or("", |i| &content[i..]);
+    }
+    content
+        .parse()
+        .map_err(|e: proc_macro2::LexError| Diag::from_syn(syn::Error::from(e)))
+}
+
+/// The state of one bracket level while [`check_nesting`] walks the tokens.
+struct Level {
+    tokens: proc_macro2::token_stream::IntoIter,
+    /// What the enclosing levels have pending, plus one for each bracket.
+    base: usize,
+    /// Prefix operators, keywords and `=` since the last `;` of this level.
+    run: usize,
+    /// `<` not yet closed by a `>`.
+    angles: usize,
+    /// The previous token ends an operand (a name, a literal, a bracket, `?`), so an operator
+    /// after it is binary.
+    after_operand: bool,
+    /// The previous token was `else`: `else if` continues a chain syn reads in a loop.
+    after_else: bool,
+    /// A `#` or `#!` starts an attribute: its bracket leaves `after_operand` as it was.
+    in_attribute: bool,
+    /// The previous token was the `'` of a lifetime.
+    after_quote: bool,
+    /// The previous token was a `-` or `=` joint with the next (`->`, `=>`).
+    after_arrow_start: bool,
+}
+
+impl Level {
+    fn new(tokens: proc_macro2::TokenStream, base: usize) -> Self {
+        Level {
+            tokens: tokens.into_iter(),
+            base,
+            run: 0,
+            angles: 0,
+            after_operand: false,
+            after_else: false,
+            in_attribute: false,
+            after_quote: false,
+            after_arrow_start: false,
         }
-        match c {
-            '(' | '[' | '{' => {
-                depth += 1;
+    }
+
+    fn pending(&self) -> usize {
+        self.base + self.run + ANGLE_WEIGHT * self.angles
+    }
+}
+
+/// Rejects input whose parse would recurse too deeply, before syn sees it, so that hostile
+/// input cannot exhaust the parser's stack: brackets nested deeper than [`MAX_NESTING`], or
+/// more than [`MAX_PENDING`] unfinished constructs at one point. syn recurses once per
+/// bracket, prefix operator (`-`, `!`, `&`, `*`, closures' `|`), keyword (`return`, `if` as a
+/// condition, `as` types), right-associative `=` and generic `<`, so their count bounds its
+/// depth; binary operators, method chains and `else if` chains are read in loops and do not
+/// count. The count restarts at each `;` of its bracket level, where syn has finished a
+/// statement or declaration. The walk is iterative.
+pub fn check_nesting(tokens: &proc_macro2::TokenStream) -> Result<(), Diag> {
+    use proc_macro2::{Delimiter, Spacing, TokenTree};
+    let mut levels = vec![Level::new(tokens.clone(), 0)];
+    loop {
+        let depth = levels.len();
+        let Some(level) = levels.last_mut() else {
+            break;
+        };
+        let Some(token) = level.tokens.next() else {
+            levels.pop();
+            continue;
+        };
+        let span = token.span();
+        let attribute = std::mem::take(&mut level.in_attribute);
+        let after_quote = std::mem::take(&mut level.after_quote);
+        let after_arrow_start = std::mem::take(&mut level.after_arrow_start);
+        let after_else = std::mem::take(&mut level.after_else);
+        let after_operand = level.after_operand;
+        level.after_operand = false;
+        match token {
+            TokenTree::Group(g) => {
                 if depth > MAX_NESTING {
-                    return Err(Diag::new(
-                        l,
-                        k,
+                    return Err(Diag::at(
+                        g.span_open(),
                         format!("brackets nested deeper than {MAX_NESTING} levels"),
                     ));
                 }
+                let is_attribute = attribute && g.delimiter() == Delimiter::Bracket;
+                if is_attribute {
+                    level.after_operand = after_operand;
+                } else {
+                    if g.delimiter() == Delimiter::Brace && after_operand {
+                        // `if a < b { .. }`: a block after an operand ends a condition; no
+                        // generic argument list goes on past one.
+                        level.angles = 0;
+                    }
+                    level.after_operand = true;
+                }
+                let base = level.pending() + 1;
+                levels.push(Level::new(g.stream(), base));
+                continue;
             }
-            ')' | ']' | '}' => depth = depth.saturating_sub(1),
-            '"' => {
-                let mut escaped = false;
-                for s in chars.by_ref() {
-                    if s == '\n' {
-                        line += 1;
-                        col = 1;
-                    } else {
-                        col += 1;
+            TokenTree::Literal(_) => level.after_operand = true,
+            TokenTree::Ident(id) => {
+                let text = id.to_string();
+                if after_quote {
+                    // A lifetime: `&'a &'a T` is a chain of prefix `&`.
+                } else if KEYWORDS.contains(&text.as_str()) {
+                    if text == "else" {
+                        level.after_else = true;
+                    } else if !(text == "if" && after_else) {
+                        level.run += 1;
                     }
-                    if escaped {
-                        escaped = false;
-                    } else if s == '\\' {
-                        escaped = true;
-                    } else if s == '"' {
-                        break;
-                    }
+                } else {
+                    level.after_operand = true;
                 }
             }
-            '/' if chars.peek() == Some(&'/') => {
-                for s in chars.by_ref() {
-                    if s == '\n' {
-                        line += 1;
-                        col = 1;
-                        break;
+            TokenTree::Punct(p) => match p.as_char() {
+                ';' => {
+                    level.run = 0;
+                    level.angles = 0;
+                }
+                ',' | ':' => {}
+                '#' => {
+                    level.in_attribute = true;
+                    level.after_operand = after_operand;
+                }
+                '!' if attribute => {
+                    level.in_attribute = true;
+                    level.after_operand = after_operand;
+                }
+                '\'' => level.after_quote = true,
+                '?' => level.after_operand = true,
+                '.' => {
+                    if p.spacing() == Spacing::Joint {
+                        level.run += 1;
                     }
                 }
-            }
-            _ => {}
+                '<' => level.angles += 1,
+                '>' => {
+                    if !after_arrow_start {
+                        level.angles = level.angles.saturating_sub(1);
+                    }
+                }
+                c => {
+                    if c == '=' || c == '@' || !after_operand {
+                        level.run += 1;
+                    }
+                    level.after_arrow_start =
+                        (c == '-' || c == '=') && p.spacing() == Spacing::Joint;
+                }
+            },
+        }
+        if level.pending() > MAX_PENDING {
+            return Err(Diag::at(
+                span,
+                format!("operators nested deeper than {MAX_PENDING} levels"),
+            ));
         }
     }
     Ok(())
@@ -148,23 +273,34 @@ pub fn check_nesting(src: &str) -> Result<(), Diag> {
 
 /// Parses a model file: exactly one `model! { ... }` item.
 pub fn parse_file(src: &str) -> Result<ModelAst, Diag> {
-    check_nesting(src)?;
-    let file = syn::parse_file(src).map_err(Diag::from_syn)?;
+    let tokens = lex(src)?;
+    check_nesting(&tokens)?;
+    // As `syn::File` parses, keeping where each item starts: `Spanned::span` would print the
+    // whole item, recursively.
+    let items = |input: ParseStream| -> syn::Result<Vec<(Span, syn::Item)>> {
+        input.call(Attribute::parse_inner)?;
+        let mut items = Vec::new();
+        while !input.is_empty() {
+            items.push((input.span(), input.parse()?));
+        }
+        Ok(items)
+    };
+    let items = items.parse2(tokens).map_err(Diag::from_syn)?;
     let mut found = None;
-    for item in file.items {
+    for (start, item) in items {
         match item {
             syn::Item::Macro(m) if m.mac.path.is_ident("model") => {
                 if found.is_some() {
                     return Err(Diag::at(
-                        m.span(),
+                        start,
                         "a model file holds one `model!` invocation",
                     ));
                 }
                 found = Some(m);
             }
-            other => {
+            _ => {
                 return Err(Diag::at(
-                    other.span(),
+                    start,
                     "a model file holds only a `model! { ... }` invocation",
                 ));
             }

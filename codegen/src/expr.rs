@@ -523,8 +523,12 @@ impl Graph {
         }
         let (pa, ea) = self.as_power(a);
         let (pb, eb) = self.as_power(b);
-        if pa == pb && ea > 0 && eb > 0 {
-            return self.powi(pa, ea + eb);
+        if pa == pb
+            && ea > 0
+            && eb > 0
+            && let Some(e) = ea.checked_add(eb)
+        {
+            return self.powi(pa, e);
         }
         let (a, b) = Self::ordered(a, b);
         self.intern(Node::Mul(a, b))
@@ -584,10 +588,15 @@ impl Graph {
         }
     }
 
-    /// `a.powi(n)`
+    /// `a.powi(n)`. No node has the exponent `i32::MIN` (whose negation and predecessor
+    /// overflow): `a^MIN` is built as `a^-MAX / a`.
     pub fn powi(&mut self, a: NodeId, n: i32) -> NodeId {
         if n == 0 {
             return self.constant(1.0);
+        }
+        if n == i32::MIN {
+            let p = self.powi(a, -i32::MAX);
+            return self.div(p, a);
         }
         if n == 1 {
             return a;

@@ -481,7 +481,7 @@ impl Builder<'_> {
     fn lower(&mut self, e: &Expr, depth: usize) -> Result<NodeId, Diag> {
         if depth > MAX_DEPTH {
             return Err(Diag::at(
-                e.span(),
+                start(e),
                 format!("expression nested deeper than {MAX_DEPTH} levels"),
             ));
         }
@@ -493,7 +493,7 @@ impl Builder<'_> {
             }
             Expr::Path(p) => match p.path.get_ident() {
                 Some(id) if p.qself.is_none() => self.ident(id)?,
-                _ => return Err(Diag::at(e.span(), "expected a plain name here")),
+                _ => return Err(Diag::at(start(e), "expected a plain name here")),
             },
             Expr::Paren(p) => self.lower(&p.expr, d)?,
             Expr::Group(g) => self.lower(&g.expr, d)?,
@@ -502,7 +502,7 @@ impl Builder<'_> {
                     let a = self.lower(&u.expr, d)?;
                     self.graph.neg(a)
                 }
-                _ => return Err(Diag::at(e.span(), "only unary minus is supported")),
+                _ => return Err(Diag::at(start(e), "only unary minus is supported")),
             },
             Expr::Binary(bin) => {
                 let a = self.lower(&bin.left, d)?;
@@ -529,26 +529,26 @@ impl Builder<'_> {
             Expr::MethodCall(m) => {
                 let mut args: Vec<&Expr> = vec![&m.receiver];
                 args.extend(m.args.iter());
-                self.call(&m.method, &args, e.span(), d)?
+                self.call(&m.method, &args, e, d)?
             }
             Expr::Call(c) => {
                 let Expr::Path(p) = &*c.func else {
-                    return Err(Diag::at(c.func.span(), "expected a function name"));
+                    return Err(Diag::at(start(&c.func), "expected a function name"));
                 };
                 let Some(fname) = p.path.get_ident() else {
-                    return Err(Diag::at(c.func.span(), "expected a function name"));
+                    return Err(Diag::at(start(&c.func), "expected a function name"));
                 };
                 if fname == "der" {
                     return self.der_call(c);
                 }
                 let args: Vec<&Expr> = c.args.iter().collect();
-                self.call(fname, &args, e.span(), d)?
+                self.call(fname, &args, e, d)?
             }
             Expr::If(i) => self.lower_if(i, d)?,
             Expr::Block(b) if b.label.is_none() => self.block_value(&b.block, d)?,
             other => {
                 return Err(Diag::at(
-                    other.span(),
+                    start(other),
                     format!(
                         "unsupported construct ({}): the model language has numbers, names, + - * /, unary minus, function calls and if/else",
                         construct_name(other)
@@ -562,7 +562,7 @@ impl Builder<'_> {
     fn der_call(&mut self, c: &syn::ExprCall) -> Result<NodeId, Diag> {
         if c.args.len() != 1 {
             return Err(Diag::at(
-                c.span(),
+                start(&c.func),
                 format!("`der` takes 1 argument (a state), got {}", c.args.len()),
             ));
         }
@@ -572,7 +572,7 @@ impl Builder<'_> {
             _ => None,
         };
         let Some(state) = state else {
-            return Err(Diag::at(arg.span(), "`der` takes the name of a state"));
+            return Err(Diag::at(start(arg), "`der` takes the name of a state"));
         };
         let Some(i) = self.states.iter().position(|(s, _)| state == s) else {
             return Err(Diag::at(
@@ -587,7 +587,7 @@ impl Builder<'_> {
         &mut self,
         name: &Ident,
         args: &[&Expr],
-        span: Span,
+        call: &Expr,
         depth: usize,
     ) -> Result<NodeId, Diag> {
         let text = name.to_string();
@@ -599,7 +599,7 @@ impl Builder<'_> {
         };
         if args.len() != arity {
             return Err(Diag::at(
-                span,
+                start(call),
                 format!(
                     "`{text}` takes {arity} argument{} (counting the receiver of a method call), got {}",
                     if arity == 1 { "" } else { "s" },
@@ -617,7 +617,7 @@ impl Builder<'_> {
             FuncKind::Powi => {
                 let n = integer_literal(args[1]).ok_or_else(|| {
                     Diag::at(
-                        args[1].span(),
+                        start(args[1]),
                         "the exponent of `powi` must be an integer literal (use `powf` otherwise)",
                     )
                 })?;
@@ -630,7 +630,7 @@ impl Builder<'_> {
         let cond = strip_parens(&i.cond);
         let Expr::Binary(c) = cond else {
             return Err(Diag::at(
-                i.cond.span(),
+                start(&i.cond),
                 "the condition of an `if` must be one comparison (<, <=, >, >=)",
             ));
         };
@@ -683,10 +683,10 @@ impl Builder<'_> {
                     p.path
                         .get_ident()
                         .cloned()
-                        .ok_or_else(|| Diag::at(c.span(), "?"))?,
+                        .ok_or_else(|| Diag::at(start(&c.func), "?"))?,
                     c.args.iter().collect(),
                 ),
-                other => return Err(Diag::at(other.span(), "expected a derivation name")),
+                other => return Err(Diag::at(start(other), "expected a derivation name")),
             },
             Expr::Path(p) if p.path.get_ident().is_some() => (
                 p.path
@@ -697,7 +697,7 @@ impl Builder<'_> {
             ),
             other => {
                 return Err(Diag::at(
-                    other.span(),
+                    start(other),
                     "expected a derivation such as `gradient(der(V), [V, h])`",
                 ));
             }
@@ -708,7 +708,7 @@ impl Builder<'_> {
                 Ok(())
             } else {
                 Err(Diag::at(
-                    call.span(),
+                    start(call),
                     format!(
                         "`{text}` takes {n} argument{}, got {}",
                         if n == 1 { "" } else { "s" },
@@ -733,7 +733,7 @@ impl Builder<'_> {
                 } else {
                     let Expr::Array(arr) = args[0] else {
                         return Err(Diag::at(
-                            args[0].span(),
+                            start(args[0]),
                             "the first argument of `jacobian` is `vector_field` or a list of expressions",
                         ));
                     };
@@ -769,7 +769,7 @@ impl Builder<'_> {
                     .filter(|&k| k >= 1)
                     .ok_or_else(|| {
                         Diag::at(
-                            args[1].span(),
+                            start(args[1]),
                             "the order of a Lie derivative is an integer >= 1",
                         )
                     })?;
@@ -783,19 +783,19 @@ impl Builder<'_> {
                 want(2)?;
                 let Expr::Array(names) = strip_parens(args[0]) else {
                     return Err(Diag::at(
-                        args[0].span(),
+                        start(args[0]),
                         "the first argument of `io_linearization` is a list of outputs, like [V, h_dot]",
                     ));
                 };
                 let Expr::Array(degrees) = strip_parens(args[1]) else {
                     return Err(Diag::at(
-                        args[1].span(),
+                        start(args[1]),
                         "the second argument of `io_linearization` is a list of relative degrees, like [3, 3]",
                     ));
                 };
                 if names.elems.len() != degrees.elems.len() {
                     return Err(Diag::at(
-                        args[1].span(),
+                        start(args[1]),
                         format!(
                             "{} outputs but {} relative degrees",
                             names.elems.len(),
@@ -804,7 +804,7 @@ impl Builder<'_> {
                     ));
                 }
                 if names.elems.is_empty() {
-                    return Err(Diag::at(args[0].span(), "no output to linearize"));
+                    return Err(Diag::at(start(args[0]), "no output to linearize"));
                 }
                 let mut idx = Vec::new();
                 let mut spans = Vec::new();
@@ -813,19 +813,22 @@ impl Builder<'_> {
                         as_ident(e).and_then(|id| outputs.iter().position(|o| id == &o.name))
                     else {
                         return Err(Diag::at(
-                            e.span(),
-                            format!("`{}` is not a declared output", expr_text(e)),
+                            start(e),
+                            match as_ident(e) {
+                                Some(id) => format!("`{id}` is not a declared output"),
+                                None => "expected the name of a declared output".to_string(),
+                            },
                         ));
                     };
                     idx.push(j);
-                    spans.push(Pos::from(e.span()));
+                    spans.push(Pos::from(start(e)));
                 }
                 let mut degs = Vec::new();
                 for e in &degrees.elems {
                     let k = integer_literal(e).filter(|&k| k >= 1).ok_or_else(|| {
-                        Diag::at(e.span(), "a relative degree is an integer >= 1")
+                        Diag::at(start(e), "a relative degree is an integer >= 1")
                     })?;
-                    degs.push((k as usize, Pos::from(e.span())));
+                    degs.push((k as usize, Pos::from(start(e))));
                 }
                 FunctionKind::IoLinearization {
                     outputs: idx,
@@ -838,13 +841,13 @@ impl Builder<'_> {
                 let state = |e: &Expr| -> Result<usize, Diag> {
                     as_ident(e)
                         .and_then(|id| states.iter().position(|s| id == &s.name))
-                        .ok_or_else(|| Diag::at(e.span(), "expected the name of a state"))
+                        .ok_or_else(|| Diag::at(start(e), "expected the name of a state"))
                 };
                 FunctionKind::AppendixRoute {
                     velocity: state(args[0])?,
                     flight_path: state(args[1])?,
                     over: self.var_list(args[2], states.len(), inputs.len())?,
-                    span: Pos::from(call.span()),
+                    span: Pos::from(start(call)),
                 }
             }
             _ => {
@@ -863,14 +866,14 @@ impl Builder<'_> {
     fn var_list(&self, e: &Expr, nx: usize, nu: usize) -> Result<Vec<Var>, Diag> {
         let Expr::Array(arr) = strip_parens(e) else {
             return Err(Diag::at(
-                e.span(),
+                start(e),
                 "expected a list of variables, like [V, gamma]",
             ));
         };
         let mut vars = Vec::new();
         for item in &arr.elems {
             let Some(id) = as_ident(item) else {
-                return Err(Diag::at(item.span(), "expected a variable name"));
+                return Err(Diag::at(start(item), "expected a variable name"));
             };
             if id == "x" {
                 vars.extend((0..nx).map(Var::State));
@@ -895,13 +898,75 @@ impl Builder<'_> {
         }
         for (k, v) in vars.iter().enumerate() {
             if vars[..k].contains(v) {
-                return Err(Diag::at(e.span(), "a variable appears twice in this list"));
+                return Err(Diag::at(start(e), "a variable appears twice in this list"));
             }
         }
         if vars.is_empty() {
-            return Err(Diag::at(e.span(), "the list of variables is empty"));
+            return Err(Diag::at(start(e), "the list of variables is empty"));
         }
         Ok(vars)
+    }
+}
+
+/// The span of the first token of `e`. `Spanned::span` prints the whole expression,
+/// recursively and with a scan per level: too slow and too deep for a hostile chain such as a
+/// sum of a million terms, which syn parses in a loop.
+fn start(mut e: &Expr) -> Span {
+    loop {
+        e = match e {
+            Expr::Binary(b) => &b.left,
+            Expr::MethodCall(m) => &m.receiver,
+            Expr::Call(c) => &c.func,
+            Expr::Cast(c) => &c.expr,
+            Expr::Field(f) => &f.base,
+            Expr::Index(i) => &i.expr,
+            Expr::Try(t) => &t.expr,
+            Expr::Await(a) => &a.base,
+            Expr::Assign(a) => &a.left,
+            Expr::Range(r) => match &r.start {
+                Some(s) => s,
+                None => return r.limits.span(),
+            },
+            Expr::Array(a) => return a.bracket_token.span.open(),
+            Expr::Repeat(r) => return r.bracket_token.span.open(),
+            Expr::Paren(p) => return p.paren_token.span.open(),
+            Expr::Tuple(t) => return t.paren_token.span.open(),
+            Expr::Group(g) => return g.group_token.span,
+            Expr::Block(b) => {
+                return match &b.label {
+                    Some(l) => l.name.apostrophe,
+                    None => b.block.brace_token.span.open(),
+                };
+            }
+            Expr::Unary(u) => return u.op.span(),
+            Expr::Reference(r) => return r.and_token.span,
+            Expr::RawAddr(r) => return r.and_token.span,
+            Expr::If(i) => return i.if_token.span,
+            Expr::Let(l) => return l.let_token.span,
+            Expr::Match(m) => return m.match_token.span,
+            Expr::Closure(c) => {
+                return c
+                    .constness
+                    .map(|t| t.span)
+                    .or(c.asyncness.map(|t| t.span))
+                    .or(c.capture.map(|t| t.span))
+                    .unwrap_or(c.inputs_begin.span);
+            }
+            Expr::Return(r) => return r.return_token.span,
+            Expr::Break(b) => return b.break_token.span,
+            Expr::Yield(y) => return y.yield_token.span,
+            Expr::Async(a) => return a.async_token.span,
+            Expr::Unsafe(u) => return u.unsafe_token.span,
+            Expr::Const(c) => return c.const_token.span,
+            Expr::TryBlock(t) => return t.try_token.span,
+            Expr::Struct(s) => match s.path.segments.first() {
+                Some(seg) if s.qself.is_none() && s.path.leading_colon.is_none() => {
+                    return seg.ident.span();
+                }
+                _ => return s.brace_token.span.open(),
+            },
+            other => return other.span(),
+        };
     }
 }
 

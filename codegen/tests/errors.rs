@@ -219,3 +219,115 @@ fn unreadable_file() {
         "{err}"
     );
 }
+
+#[test]
+fn brackets_behind_a_quote_in_a_char_literal_or_comment_still_count() {
+    // The bracket count once skipped from a `"` inside '"' or /* " */ to the next `"`, so the
+    // brackets after it reached syn uncounted and overflowed its stack.
+    let deep = |prefix: &str| {
+        format!(
+            "    der b = {prefix}{}a{} + w;",
+            "(".repeat(100_000),
+            ")".repeat(100_000)
+        )
+    };
+    check(
+        &with_line(12, &deep("'\"' + ")),
+        "m.rs:12:274: brackets nested deeper than 256 levels",
+    );
+    check(
+        &with_line(12, &deep("/* \" */ ")),
+        "m.rs:12:276: brackets nested deeper than 256 levels",
+    );
+    check(
+        &with_line(12, &deep("r\"\\\" + ")),
+        "m.rs:12:275: brackets nested deeper than 256 levels",
+    );
+}
+
+#[test]
+fn prefix_operators_and_generics_without_brackets_are_bounded() {
+    // syn recurses once per prefix operator, keyword, `=` and generic `<`: 100 000 of them
+    // overflowed its stack before any bracket was counted.
+    let n = 100_000;
+    check(
+        &with_line(12, &format!("    der b = {}a + w;", "-".repeat(n))),
+        "m.rs:12:4107: operators nested deeper than 4096 levels",
+    );
+    check(
+        &with_line(12, &format!("    der b = {}a;", "return ".repeat(n))),
+        "m.rs:12:28671: operators nested deeper than 4096 levels",
+    );
+    check(
+        &with_line(12, &format!("    der b = {}a;", "a = ".repeat(n))),
+        "m.rs:12:16391: operators nested deeper than 4096 levels",
+    );
+    check(
+        &with_line(12, &format!("    der b = {}a;", "|| ".repeat(n))),
+        "m.rs:12:6154: operators nested deeper than 4096 levels",
+    );
+    check(
+        &with_line(
+            12,
+            &format!("    der b = a as {}f64{};", "V<".repeat(n), ">".repeat(n)),
+        ),
+        "m.rs:12:1041: operators nested deeper than 4096 levels",
+    );
+    check(
+        &with_line(12, &format!("    der b = a as {}f64;", "&'a ".repeat(n))),
+        "m.rs:12:16390: operators nested deeper than 4096 levels",
+    );
+}
+
+#[test]
+fn errors_in_huge_flat_expressions_do_not_print_them() {
+    // A sum is parsed in a loop, but placing the error once printed the whole expression,
+    // recursively: a million terms overflowed the stack (tests/hostile.rs, ignored by
+    // default, runs that size). Here, the positions.
+    let sum = "a + ".repeat(20_000);
+    check(
+        &with_line(12, &format!("    der b = {sum}a;")),
+        "m.rs:12:13: expression nested deeper than 4096 levels",
+    );
+    check(
+        &with_line(12, &format!("    der b = {sum}a .. b;")),
+        "m.rs:12:13: unsupported construct (range): the model language has numbers, names, + - * /, unary minus, function calls and if/else",
+    );
+    check(
+        &with_line(
+            16,
+            &format!("    fn f_g = io_linearization([{sum}a], [2]);"),
+        ),
+        "m.rs:16:32: expected the name of a declared output",
+    );
+    check(
+        &format!("fn f() {{ {sum}a }}\n{BASE}"),
+        "m.rs:1:1: a model file holds only a `model! { ... }` invocation",
+    );
+}
+
+#[test]
+fn huge_integer_exponents_do_not_overflow() {
+    // x^m * x^n = x^(m+n) overflowed i32, and x^(-65536 * 32768) = x^i32::MIN overflowed when
+    // differentiated and emitted.
+    check(
+        &format!(
+            "{}\n    fn f_g = io_linearization([y], [3]);\n}}",
+            with_line(
+                12,
+                "    der b = -k * a.sin() + w + a.powi(2000000000) * a.powi(2000000000);"
+            )
+            .lines()
+            .take(15)
+            .collect::<Vec<_>>()
+            .join("\n")
+        ),
+        "m.rs:16:37: output `y` has relative degree 2, not 3 as the spec asks",
+    );
+    let src = with_line(
+        12,
+        "    der b = -k * a.sin() + w + a.powi(-65536).powi(32768) + b.powi(-2147483647);",
+    );
+    let g = generate_str(&src, "m.rs").expect("valid");
+    assert!(g.code.contains("pub fn f_g("));
+}
