@@ -178,26 +178,27 @@ fn derive_and_lower(
     path: &str,
     options: Options,
 ) -> Result<(ModelSpec, Vec<GeneratedFunction>, Vec<Program>), Error> {
-    let (model, functions) = on_big_stack(|| {
+    // Scheduling recurses along the DAG too, which derivation deepens: it runs on the big
+    // stack as well (a 4000-term sum overflowed the caller's stack).
+    on_big_stack(|| {
         let ast = ast::parse_file(src)?;
         let mut model = model::build(&ast, options.node_limit)?;
         check_names(&model)?;
         let functions = derive::derive_all(&mut model)?;
-        Ok((model, functions))
+        let programs = functions
+            .iter()
+            .map(|f| {
+                let roots: Vec<NodeId> = f
+                    .blocks
+                    .iter()
+                    .flat_map(|b| b.nodes.iter().copied())
+                    .collect();
+                program::lower(&model.graph, &roots)
+            })
+            .collect();
+        Ok((model, functions, programs))
     })
-    .map_err(|d: Diag| d.in_file(path))?;
-    let programs = functions
-        .iter()
-        .map(|f| {
-            let roots: Vec<NodeId> = f
-                .blocks
-                .iter()
-                .flat_map(|b| b.nodes.iter().copied())
-                .collect();
-            program::lower(&model.graph, &roots)
-        })
-        .collect();
-    Ok((model, functions, programs))
+    .map_err(|d: Diag| d.in_file(path))
 }
 
 fn pair(functions: &[GeneratedFunction], programs: Vec<Program>) -> Vec<rust::Lowered<'_>> {
