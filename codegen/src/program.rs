@@ -243,12 +243,13 @@ impl Lowering<'_> {
             self.ops.div += 1;
             Ex::Div(Box::new(Ex::Const(1.0)), Box::new(p))
         } else {
-            // Split n = k + (n - k) with k the largest power already at hand.
+            // Split n = k + (n - k) with k the largest power already at hand, if it covers at
+            // least half (else x^2 at hand made x^n a recursion n/2 deep), or halves.
             let have = self
                 .powers
                 .get(&base)
                 .and_then(|m| m.range(2..n).next_back().map(|(&k, _)| k));
-            let k = have.unwrap_or(n / 2).max(1);
+            let k = have.filter(|&k| k >= n - k).unwrap_or(n / 2).max(1);
             let a = self.power_ex(base, k);
             let b = self.power_ex(base, n - k);
             self.ops.mul += 1;

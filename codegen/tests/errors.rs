@@ -330,4 +330,11 @@ fn huge_integer_exponents_do_not_overflow() {
     );
     let g = generate_str(&src, "m.rs").expect("valid");
     assert!(g.code.contains("pub fn f_g("));
+    // With x^2 at hand, x^n was scheduled as x^2 x^(n-2), recursively: n/2 levels deep.
+    let src = with_line(
+        12,
+        "    der b = -k * a.sin() + w + a.powi(2) * b + a.powi(2147483647);",
+    );
+    let g = generate_str(&src, "m.rs").expect("valid");
+    assert!(g.code.contains("pub fn f_g("));
 }
