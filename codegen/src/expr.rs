@@ -437,6 +437,10 @@ impl Graph {
         self.terms(a, 1.0, &mut terms);
         let na = terms.len();
         self.terms(b, sign, &mut terms);
+        // Weights multiply through `c (x + y)` and may overflow: then no rewrite.
+        if terms.iter().any(|(w, _)| !w.is_finite()) {
+            return None;
+        }
         let split = |g: &Self, (s, t): (f64, NodeId)| {
             let (c, r) = g.split_coefficient(t);
             (s * c, r)
@@ -451,7 +455,10 @@ impl Graph {
                 if ri != rj {
                     continue;
                 }
-                let k = self.constant(ki + kj);
+                // MAX r + MAX r stays as it is: an infinite coefficient is no constant.
+                let Some(k) = self.fold(ki + kj) else {
+                    continue;
+                };
                 let mut acc = self.mul(k, ri);
                 for (m, &(w, t)) in terms.iter().enumerate() {
                     if m != i && m != j {

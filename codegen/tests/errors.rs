@@ -338,3 +338,15 @@ fn huge_integer_exponents_do_not_overflow() {
     let g = generate_str(&src, "m.rs").expect("valid");
     assert!(g.code.contains("pub fn f_g("));
 }
+
+#[test]
+fn like_terms_whose_coefficients_overflow_stay_apart() {
+    // MAX a + MAX a was collected into inf * a, and the emitter cannot print inf.
+    let src = with_line(
+        12,
+        "    der b = -k * a.sin() + w + 1.7976931348623157e308 * a + 1.7976931348623157e308 * a;",
+    );
+    let g = generate_str(&src, "m.rs").expect("valid");
+    assert!(g.code.contains("pub fn f_g("));
+    assert!(g.code.contains("1.7976931348623157e308"), "{}", g.code);
+}
