@@ -437,6 +437,10 @@ impl Graph {
         self.terms(a, 1.0, &mut terms);
         let na = terms.len();
         self.terms(b, sign, &mut terms);
+        // Weights multiply through `c (x + y)` and may overflow: then no rewrite.
+        if terms.iter().any(|(w, _)| !w.is_finite()) {
+            return None;
+        }
         let split = |g: &Self, (s, t): (f64, NodeId)| {
             let (c, r) = g.split_coefficient(t);
             (s * c, r)
@@ -451,7 +455,10 @@ impl Graph {
                 if ri != rj {
                     continue;
                 }
-                let k = self.constant(ki + kj);
+                // MAX r + MAX r stays as it is: an infinite coefficient is no constant.
+                let Some(k) = self.fold(ki + kj) else {
+                    continue;
+                };
                 let mut acc = self.mul(k, ri);
                 for (m, &(w, t)) in terms.iter().enumerate() {
                     if m != i && m != j {
@@ -523,8 +530,12 @@ impl Graph {
         }
         let (pa, ea) = self.as_power(a);
         let (pb, eb) = self.as_power(b);
-        if pa == pb && ea > 0 && eb > 0 {
-            return self.powi(pa, ea + eb);
+        if pa == pb
+            && ea > 0
+            && eb > 0
+            && let Some(e) = ea.checked_add(eb)
+        {
+            return self.powi(pa, e);
         }
         let (a, b) = Self::ordered(a, b);
         self.intern(Node::Mul(a, b))
@@ -584,10 +595,15 @@ impl Graph {
         }
     }
 
-    /// `a.powi(n)`
+    /// `a.powi(n)`. No node has the exponent `i32::MIN` (whose negation and predecessor
+    /// overflow): `a^MIN` is built as `a^-MAX / a`.
     pub fn powi(&mut self, a: NodeId, n: i32) -> NodeId {
         if n == 0 {
             return self.constant(1.0);
+        }
+        if n == i32::MIN {
+            let p = self.powi(a, -i32::MAX);
+            return self.div(p, a);
         }
         if n == 1 {
             return a;
