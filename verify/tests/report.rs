@@ -66,6 +66,27 @@ fn report_writes_every_section_and_links_only_files_it_wrote() {
             "index links {t}, which is not there"
         );
     }
+    // A second run replaces the report but keeps what other commands wrote into its folder.
+    let mine = out.join("simulate").join("mine.txt");
+    std::fs::create_dir_all(mine.parent().expect("parent")).expect("folder");
+    std::fs::write(&mine, "kept").expect("write");
+    std::fs::write(out.join("index.md"), "stale").expect("write");
+    let again = dynsurf()
+        .args(["report", "--points", "20", "--out"])
+        .arg(&out)
+        .output()
+        .expect("dynsurf runs");
+    assert!(
+        again.status.success(),
+        "{}",
+        String::from_utf8_lossy(&again.stderr)
+    );
+    assert_eq!(std::fs::read_to_string(&mine).expect("kept"), "kept");
+    let index = std::fs::read_to_string(out.join("index.md")).expect("index.md");
+    assert!(
+        index.contains("How to read this report"),
+        "the index was replaced"
+    );
     // Nothing of the staging folder is left beside the report.
     let leftovers: Vec<_> = std::fs::read_dir(&dir)
         .expect("list")

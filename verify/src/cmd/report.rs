@@ -76,6 +76,9 @@ pub fn run(args: Args) -> Result<()> {
     match result {
         Ok(failures) => {
             let old = parent.join(format!(".{name}.old-{}", std::process::id()));
+            if out.is_dir() {
+                keep_other_files(&out, &staging)?;
+            }
             if out.exists() {
                 std::fs::rename(&out, &old)
                     .with_context(|| format!("cannot move the old report {}", out.display()))?;
@@ -100,6 +103,22 @@ pub fn run(args: Args) -> Result<()> {
             Err(e)
         }
     }
+}
+
+/// Moves what the old report folder holds besides the report's own files (for example the
+/// `simulate/` and `campaign/` folders other commands write there by default) into the new
+/// one, so that replacing the report loses nothing else.
+fn keep_other_files(old: &Path, new: &Path) -> Result<()> {
+    for entry in std::fs::read_dir(old).with_context(|| format!("cannot read {}", old.display()))? {
+        let entry = entry?;
+        let target = new.join(entry.file_name());
+        if !target.exists() {
+            std::fs::rename(entry.path(), &target).with_context(|| {
+                format!("cannot keep {} in the new report", entry.path().display())
+            })?;
+        }
+    }
+    Ok(())
 }
 
 /// Builds every section into `dir`; returns how many sections fail.
