@@ -1,4 +1,7 @@
 //! The generated winged cone against the independent reference values of DESIGN.md section 1.
+//!
+//! That the vector field vanishes at trim is checked with the runtime's trim
+//! (runtime/tests/winged_cone.rs), which solves it by Newton's method on the generated Jacobian.
 
 use dynsurf_generated::winged_cone::{self as wc, Params};
 
@@ -31,82 +34,6 @@ fn f_and_g_match_the_reference_at_trim() {
                 g_ref[i][j]
             );
         }
-    }
-}
-
-/// Newton's method on (V', gamma', q') = 0 for (alpha, beta, delta_e) with beta_c = beta,
-/// using the generated Jacobian.
-fn trim(v: f64, h: f64) -> ([f64; 7], [f64; 2]) {
-    let p = Params::default();
-    let (mut alpha, mut beta, mut de) = (0.03, 0.2, 0.0);
-    for _ in 0..50 {
-        let x = [v, 0.0, h, alpha, 0.0, beta, 0.0];
-        let u = [beta, de];
-        let dx = wc::dynamics(&x, &u, &p);
-        let j = wc::dynamics_jacobian(&x, &u, &p);
-        // Residual rows V', gamma', q'; unknowns alpha (col 3), beta (col 5 plus beta_c col 7), delta_e (col 8).
-        let rows = [0, 1, 4];
-        let r = rows.map(|i| dx[i]);
-        let m = rows.map(|i| [j[i][3], j[i][5] + j[i][7], j[i][8]]);
-        let step = solve3(m, r);
-        alpha -= step[0];
-        beta -= step[1];
-        de -= step[2];
-        if step.iter().all(|s| s.abs() < 1e-15) {
-            break;
-        }
-    }
-    ([v, 0.0, h, alpha, 0.0, beta, 0.0], [beta, de])
-}
-
-fn solve3(m: [[f64; 3]; 3], r: [f64; 3]) -> [f64; 3] {
-    let det = |a: [[f64; 3]; 3]| {
-        a[0][0] * (a[1][1] * a[2][2] - a[1][2] * a[2][1])
-            - a[0][1] * (a[1][0] * a[2][2] - a[1][2] * a[2][0])
-            + a[0][2] * (a[1][0] * a[2][1] - a[1][1] * a[2][0])
-    };
-    let d = det(m);
-    let mut out = [0.0; 3];
-    for (k, o) in out.iter_mut().enumerate() {
-        let mut a = m;
-        for i in 0..3 {
-            a[i][k] = r[i];
-        }
-        *o = det(a) / d;
-    }
-    out
-}
-
-#[test]
-fn trim_matches_the_reference_and_the_field_vanishes() {
-    let (x, u) = trim(15060.0, 110000.0);
-    assert!((x[3] - 0.0312267).abs() < 5e-8, "alpha {}", x[3]);
-    assert!((x[5] - 0.176188).abs() < 5e-7, "beta {}", x[5]);
-    assert!((u[1] - -0.0069454).abs() < 5e-8, "delta_e {}", u[1]);
-    let p = Params::default();
-    let dx = wc::dynamics(&x, &u, &p);
-    // Scale of each equation: the size of a leading term at trim (gravity for V' and
-    // gamma', the airspeed for h', the elevator moment for q', the actuator for beta_dot').
-    let g0 = p.mu / (p.R_E + x[2]).powi(2);
-    let qbar = 0.5 * p.rho0 * (-x[2] / p.hs).exp() * x[0] * x[0];
-    let moment = qbar * p.S * p.cbar * p.c_e * x[3].abs() / p.I_yy;
-    let scale = [
-        g0,
-        g0 / x[0],
-        x[0],
-        g0 / x[0],
-        moment,
-        1.0,
-        p.omega_n.powi(2) * x[5],
-    ];
-    for i in 0..7 {
-        assert!(
-            dx[i].abs() <= 1e-9 * scale[i],
-            "{}' = {} (scale {})",
-            wc::STATE_NAMES[i],
-            dx[i],
-            scale[i]
-        );
     }
 }
 
