@@ -3,6 +3,7 @@
 
 use super::{Campaign, CampaignStatistics, PARAMETERS, RunRecord, factors};
 use crate::study::SimulationError;
+use plotters::coord::types::RangedCoordf64;
 use plotters::prelude::*;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
@@ -298,20 +299,7 @@ fn draw_histograms(
             Some(l) => format!("{title}, limit {l}"),
             None => title.clone(),
         };
-        let mut chart = ChartBuilder::on(area)
-            .caption(&caption, ("sans-serif", 15))
-            .margin(10)
-            .x_label_area_size(30)
-            .y_label_area_size(50)
-            .build_cartesian_2d(lo..hi, 0.0..top)
-            .map_err(|e| err(e.to_string()))?;
-        chart
-            .configure_mesh()
-            .y_desc("runs")
-            .y_label_formatter(&|v| format!("{v:.0}"))
-            .light_line_style(WHITE)
-            .draw()
-            .map_err(|e| err(e.to_string()))?;
+        let mut chart = count_axes(path, area, &caption, lo..hi, top)?;
         let fill = RGBColor(31, 119, 180).mix(0.7).filled();
         chart
             .draw_series(counts.iter().enumerate().map(|(b, &n)| {
@@ -338,6 +326,38 @@ fn draw_histograms(
 
 /// For each parameter, the histogram of the plant's factor over the finished runs, successes
 /// (blue) stacked under failures (red): where in the spread the failures lie.
+/// Axes for counts of runs over `x`, with the campaign panels' caption, margins and mesh.
+fn count_axes<'a, 'b>(
+    path: &Path,
+    area: &'a DrawingArea<SVGBackend<'b>, plotters::coord::Shift>,
+    caption: &str,
+    x: std::ops::Range<f64>,
+    top: f64,
+) -> Result<
+    ChartContext<'a, SVGBackend<'b>, Cartesian2d<RangedCoordf64, RangedCoordf64>>,
+    SimulationError,
+> {
+    let err = |e: String| SimulationError::Plot {
+        path: path.display().to_string(),
+        message: e,
+    };
+    let mut chart = ChartBuilder::on(area)
+        .caption(caption, ("sans-serif", 15))
+        .margin(10)
+        .x_label_area_size(30)
+        .y_label_area_size(50)
+        .build_cartesian_2d(x, 0.0..top)
+        .map_err(|e| err(e.to_string()))?;
+    chart
+        .configure_mesh()
+        .y_desc("runs")
+        .y_label_formatter(&|v| format!("{v:.0}"))
+        .light_line_style(WHITE)
+        .draw()
+        .map_err(|e| err(e.to_string()))?;
+    Ok(chart)
+}
+
 fn draw_parameters(path: &Path, campaign: &Campaign) -> Result<(), SimulationError> {
     let err = |e: String| SimulationError::Plot {
         path: path.display().to_string(),
@@ -379,20 +399,7 @@ fn draw_parameters(path: &Path, campaign: &Campaign) -> Result<(), SimulationErr
             counts[b][usize::from(!ok)] += 1;
         }
         let top = counts.iter().map(|c| c[0] + c[1]).max().unwrap_or(1) as f64 * 1.1;
-        let mut chart = ChartBuilder::on(area)
-            .caption(format!("{name} factor"), ("sans-serif", 15))
-            .margin(10)
-            .x_label_area_size(30)
-            .y_label_area_size(50)
-            .build_cartesian_2d(lo..hi, 0.0..top)
-            .map_err(|e| err(e.to_string()))?;
-        chart
-            .configure_mesh()
-            .y_desc("runs")
-            .y_label_formatter(&|v| format!("{v:.0}"))
-            .light_line_style(WHITE)
-            .draw()
-            .map_err(|e| err(e.to_string()))?;
+        let mut chart = count_axes(path, area, &format!("{name} factor"), lo..hi, top)?;
         let ok = RGBColor(31, 119, 180).mix(0.7).filled();
         let bad = RGBColor(214, 39, 40).mix(0.7).filled();
         chart
