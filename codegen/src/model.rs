@@ -228,8 +228,9 @@ pub(crate) fn build(ast: &ModelAst, node_limit: usize) -> Result<ModelSpec, Diag
                     Role::Param => Var::Param(list.len()),
                 };
                 list.push(symbol(s)?);
-                let node = b.graph.var(var);
-                let _ = node;
+                // Leaves are interned in declaration order, so that the order of commutative
+                // operands in the emitted code follows the model file, not first use.
+                b.graph.var(var);
                 b.scope
                     .insert(s.name.to_string(), (Binding::Var(var), s.name.span()));
                 if s.role == Role::State {

@@ -204,7 +204,7 @@ impl Lowering<'_> {
         if self.bound.contains_key(&id) {
             return;
         }
-        if let Node::Unary(f @ (Func::Sin | Func::Cos), a) = self.g.node(id)
+        if let Node::Unary(Func::Sin | Func::Cos, a) = self.g.node(id)
             && let Some((Some(s), Some(c))) = self.sincos.get(&a).copied()
         {
             let arg = self.reference(a);
@@ -213,7 +213,6 @@ impl Lowering<'_> {
             self.stmts.push(Stmt::SinCos(ts, tc, arg));
             self.bound.insert(s, ts);
             self.bound.insert(c, tc);
-            let _ = f;
             return;
         }
         if let Node::Powi(base, n) = self.g.node(id) {
