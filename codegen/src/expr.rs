@@ -255,6 +255,12 @@ impl Graph {
         id
     }
 
+    /// The node `a * b` if the graph holds it (operands in either order).
+    pub(crate) fn find_mul(&self, a: NodeId, b: NodeId) -> Option<NodeId> {
+        let (a, b) = Self::ordered(a, b);
+        self.index.get(&Node::Mul(a, b)).copied()
+    }
+
     /// True when the node depends on any input.
     pub fn depends_on_inputs(&self, id: NodeId) -> bool {
         self.inputs[id.index()] != 0

@@ -62,6 +62,7 @@ pub mod error;
 pub mod eval;
 pub mod expr;
 pub mod model;
+mod pairs;
 pub mod program;
 pub mod rust;
 

@@ -7,7 +7,9 @@
 //!   written inline where it is used;
 //! - integer powers become multiplications that share a table of powers of their base
 //!   (`x^2`, then `x^3 = x^2 x`), and `x^-n` is `1 / x^n`;
-//! - a denominator shared by several divisions is inverted once and multiplied;
+//! - a denominator shared by several divisions is inverted once and multiplied; when most
+//!   of its numerators carry one constant coefficient `c` (`c x / d`), the hoisted value is
+//!   `c / d`, so the coefficient costs nothing where it is used;
 //! - `sin` and `cos` of one argument come from one `sin_cos` call.
 //!
 //! [`OpCount`] counts what the program executes: every `+ - * /`, negation, comparison and
@@ -106,8 +108,12 @@ struct Lowering<'g> {
     bound: FxHashMap<NodeId, usize>,
     /// `powers[base][n]` = temporary holding `base^n`.
     powers: FxHashMap<NodeId, BTreeMap<i32, usize>>,
-    recip: FxHashMap<NodeId, usize>,
+    /// Hoisted reciprocals by denominator and scale: `recip[(d, s)]` holds `s / d`.
+    recip: FxHashMap<(NodeId, u64), usize>,
     shared_den: FxHashMap<NodeId, usize>,
+    /// The scale `s` of the reciprocal `s / d` that a division by a shared denominator
+    /// multiplies by, by division node (1 where none is listed).
+    div_scale: FxHashMap<NodeId, f64>,
     sincos: FxHashMap<NodeId, (Option<NodeId>, Option<NodeId>)>,
     stmts: Vec<Stmt>,
     ops: OpCount,
@@ -134,6 +140,7 @@ pub fn lower(g: &Graph, roots: &[NodeId]) -> Program {
         powers: FxHashMap::default(),
         recip: FxHashMap::default(),
         shared_den: FxHashMap::default(),
+        div_scale: FxHashMap::default(),
         sincos: FxHashMap::default(),
         stmts: Vec::new(),
         ops: OpCount::default(),
@@ -154,17 +161,20 @@ pub fn lower(g: &Graph, roots: &[NodeId]) -> Program {
             _ => {}
         }
     }
+    l.choose_scales(&reach);
     for &id in &reach {
         if l.must_bind(id) {
             l.bind(id);
         }
     }
     let outputs = roots.iter().map(|&r| l.reference(r)).collect();
-    Program {
+    let mut program = Program {
         stmts: l.stmts,
         outputs,
         ops: l.ops,
-    }
+    };
+    crate::pairs::share_pairs(&mut program, l.next);
+    program
 }
 
 impl Lowering<'_> {
@@ -285,17 +295,23 @@ impl Lowering<'_> {
             }
             Node::Mul(x, y) => {
                 self.ops.mul += 1;
+                if let Some((xy, z)) = self.shared_pair(x, y) {
+                    self.bind(xy);
+                    return Ex::Mul(b(self.reference(xy)), b(self.reference(z)));
+                }
                 Ex::Mul(b(self.reference(x)), b(self.reference(y)))
             }
             Node::Div(x, d) => {
-                let shared = self.shared_den.get(&d).copied().unwrap_or(0) >= 2;
-                if shared && !matches!(self.g.node(d), Node::Const(_)) {
-                    let r = self.reciprocal(d);
-                    if self.g.as_const(x) == Some(1.0) {
+                if self.shares_reciprocal(d) {
+                    // x / d = (x / s) (s / d).
+                    let s = self.div_scale.get(&id).copied().unwrap_or(1.0);
+                    let r = self.reciprocal(d, s);
+                    let num = self.scaled(x, 1.0 / s);
+                    if num == Ex::Const(1.0) {
                         return Ex::Tmp(r);
                     }
                     self.ops.mul += 1;
-                    Ex::Mul(b(self.reference(x)), b(Ex::Tmp(r)))
+                    Ex::Mul(b(num), b(Ex::Tmp(r)))
                 } else {
                     self.ops.div += 1;
                     Ex::Div(b(self.reference(x)), b(self.reference(d)))
@@ -336,16 +352,364 @@ impl Lowering<'_> {
         }
     }
 
-    fn reciprocal(&mut self, d: NodeId) -> usize {
-        if let Some(&t) = self.recip.get(&d) {
+    /// A temporary holding `s / d`.
+    fn reciprocal(&mut self, d: NodeId, s: f64) -> usize {
+        if let Some(&t) = self.recip.get(&(d, s.to_bits())) {
             return t;
         }
         let e = self.reference(d);
         self.ops.div += 1;
         let t = self.tmp();
         self.stmts
-            .push(Stmt::Let(t, Ex::Div(Box::new(Ex::Const(1.0)), Box::new(e))));
-        self.recip.insert(d, t);
+            .push(Stmt::Let(t, Ex::Div(Box::new(Ex::Const(s)), Box::new(e))));
+        self.recip.insert((d, s.to_bits()), t);
         t
+    }
+
+    /// For `a (y z)` written out inline, `(a y, z)` when this program also computes the
+    /// product `a y` elsewhere (so `(a y) z` reuses it), and likewise for `(y z) b`.
+    fn shared_pair(&self, a: NodeId, b: NodeId) -> Option<(NodeId, NodeId)> {
+        for (x, yz) in [(a, b), (b, a)] {
+            if !self.inline(yz) {
+                continue;
+            }
+            let Node::Mul(y, z) = self.g.node(yz) else {
+                continue;
+            };
+            for (y, z) in [(y, z), (z, y)] {
+                if let Some(xy) = self.g.find_mul(x, y)
+                    && self.uses.contains_key(&xy)
+                {
+                    return Some((xy, z));
+                }
+            }
+        }
+        None
+    }
+
+    /// Whether divisions by `d` multiply by a hoisted reciprocal.
+    fn shares_reciprocal(&self, d: NodeId) -> bool {
+        self.shared_den.get(&d).copied().unwrap_or(0) >= 2 && self.g.as_const(d).is_none()
+    }
+
+    /// Whether `id` is written out where it is used (neither a leaf nor a temporary).
+    fn inline(&self, id: NodeId) -> bool {
+        !self.is_leaf(id) && !self.must_bind(id) && !self.bound.contains_key(&id)
+    }
+
+    /// Operations added (negative: saved) by writing `k x` in place of `x`, for `k` a
+    /// power of two or its negative (so that `k c` is exact for every constant `c`): the
+    /// factor moves into a constant coefficient where one is at hand.
+    fn scale_cost(&self, id: NodeId, k: f64) -> i64 {
+        if k == 1.0 {
+            return 0;
+        }
+        if let Some(c) = self.g.as_const(id) {
+            return if (c * k).is_finite() { 0 } else { 1 };
+        }
+        if !self.inline(id) {
+            return 1;
+        }
+        match self.g.node(id) {
+            Node::Mul(c, _) if self.g.as_const(c).is_some() => {
+                let kc = self.g.as_const(c).map_or(0.0, |c| c * k);
+                if kc == 1.0 {
+                    -1
+                } else if kc.is_finite() {
+                    0
+                } else {
+                    1
+                }
+            }
+            Node::Mul(a, b) => self.scale_cost(a, k).min(self.scale_cost(b, k)),
+            Node::Add(a, b) | Node::Sub(a, b) => self.scale_cost(a, k) + self.scale_cost(b, k),
+            Node::Neg(a) => self.scale_cost(a, -k) - 1,
+            Node::Div(a, d) if !self.shares_reciprocal(d) => self.scale_cost(a, k),
+            _ => 1,
+        }
+    }
+
+    /// `k x` as an expression, the factor moved where [`Self::scale_cost`] found it cheapest.
+    fn scaled(&mut self, id: NodeId, k: f64) -> Ex {
+        let b = Box::new;
+        if k == 1.0 {
+            return self.reference(id);
+        }
+        if let Some(c) = self.g.as_const(id)
+            && (c * k).is_finite()
+        {
+            return Ex::Const(c * k);
+        }
+        let node = self.g.node(id);
+        if self.inline(id) {
+            match node {
+                Node::Mul(c, rest) if self.g.as_const(c).is_some_and(|c| (c * k).is_finite()) => {
+                    let kc = self.g.as_const(c).map_or(0.0, |c| c * k);
+                    return self.times_const(kc, rest);
+                }
+                Node::Mul(x, y) if self.g.as_const(x).is_none() => {
+                    self.ops.mul += 1;
+                    return if self.scale_cost(x, k) <= self.scale_cost(y, k) {
+                        Ex::Mul(b(self.scaled(x, k)), b(self.reference(y)))
+                    } else {
+                        Ex::Mul(b(self.reference(x)), b(self.scaled(y, k)))
+                    };
+                }
+                Node::Add(x, y) => {
+                    self.ops.add += 1;
+                    return Ex::Add(b(self.scaled(x, k)), b(self.scaled(y, k)));
+                }
+                Node::Sub(x, y) => {
+                    self.ops.add += 1;
+                    return Ex::Sub(b(self.scaled(x, k)), b(self.scaled(y, k)));
+                }
+                Node::Neg(x) => return self.scaled(x, -k),
+                Node::Div(x, d) if !self.shares_reciprocal(d) => {
+                    self.ops.div += 1;
+                    return Ex::Div(b(self.scaled(x, k)), b(self.reference(d)));
+                }
+                _ => {}
+            }
+        }
+        self.times_const(k, id)
+    }
+
+    /// `k x` for a constant `k`: `x`, `-x` or a multiplication.
+    fn times_const(&mut self, k: f64, id: NodeId) -> Ex {
+        let x = self.reference(id);
+        if k == 1.0 {
+            x
+        } else if k == -1.0 {
+            self.ops.neg += 1;
+            Ex::Neg(Box::new(x))
+        } else {
+            self.ops.mul += 1;
+            Ex::Mul(Box::new(Ex::Const(k)), Box::new(x))
+        }
+    }
+
+    /// Picks, for the divisions by each shared denominator `d`, the scale `s` of the
+    /// hoisted reciprocal `s / d` they multiply by: a power of two among the numerators'
+    /// constant coefficients where that saves multiplications in them. All divisions by `d`
+    /// use one scale, or those that gain use `s` and the others 1 when the saved
+    /// multiplications pay for the second reciprocal.
+    fn choose_scales(&mut self, reach: &[NodeId]) {
+        let mut divisions: BTreeMap<NodeId, Vec<(NodeId, NodeId)>> = BTreeMap::new();
+        for &id in reach {
+            if let Node::Div(x, d) = self.g.node(id)
+                && self.shares_reciprocal(d)
+            {
+                divisions.entry(d).or_default().push((id, x));
+            }
+        }
+        for divs in divisions.into_values() {
+            let mut candidates = Vec::new();
+            for &(_, x) in &divs {
+                self.coefficients(x, &mut candidates);
+            }
+            candidates.sort_by(f64::total_cmp);
+            candidates.dedup();
+            // (ops saved, scale, whether divisions that gain nothing keep scale 1)
+            let mut best = (0, 1.0, false);
+            for s in candidates {
+                let costs: Vec<i64> = divs
+                    .iter()
+                    .map(|&(_, x)| self.scale_cost(x, 1.0 / s))
+                    .collect();
+                let one: i64 = costs.iter().sum();
+                let gainers = costs.iter().filter(|&&c| c < 0).count();
+                let mixed: i64 =
+                    costs.iter().map(|&c| c.min(0)).sum::<i64>() + i64::from(gainers < costs.len());
+                if one < best.0 && one <= mixed {
+                    best = (one, s, false);
+                } else if mixed < best.0 {
+                    best = (mixed, s, true);
+                }
+            }
+            let (_, s, mixed) = best;
+            if s == 1.0 {
+                continue;
+            }
+            for &(id, x) in &divs {
+                if !mixed || self.scale_cost(x, 1.0 / s) < 0 {
+                    self.div_scale.insert(id, s);
+                }
+            }
+        }
+    }
+
+    /// The magnitudes of the constant coefficients of `x` that are powers of two, through
+    /// the sums and products written out inline.
+    fn coefficients(&self, x: NodeId, out: &mut Vec<f64>) {
+        if !self.inline(x) {
+            return;
+        }
+        match self.g.node(x) {
+            Node::Mul(c, rest) => match self.g.as_const(c) {
+                Some(k) => {
+                    let k = k.abs();
+                    if k.is_normal() && k.to_bits() & ((1 << 52) - 1) == 0 && k != 1.0 {
+                        out.push(k);
+                    }
+                }
+                None => {
+                    self.coefficients(c, out);
+                    self.coefficients(rest, out);
+                }
+            },
+            Node::Add(a, b) | Node::Sub(a, b) => {
+                self.coefficients(a, out);
+                self.coefficients(b, out);
+            }
+            Node::Neg(a) => self.coefficients(a, out),
+            _ => {}
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::eval::{Point, evaluate};
+    use crate::expr::{eval_binary, eval_unary};
+
+    /// The value of a program's outputs at states `x` (no inputs, no parameters).
+    fn run(p: &Program, x: &[f64]) -> Vec<f64> {
+        fn ex(e: &Ex, x: &[f64], t: &FxHashMap<usize, f64>) -> f64 {
+            let v = |e: &Ex| ex(e, x, t);
+            match e {
+                Ex::Const(c) => *c,
+                Ex::Var(Var::State(i)) => x[*i],
+                Ex::Var(_) => f64::NAN,
+                Ex::Tmp(k) => t[k],
+                Ex::Add(a, b) => v(a) + v(b),
+                Ex::Sub(a, b) => v(a) - v(b),
+                Ex::Mul(a, b) => v(a) * v(b),
+                Ex::Div(a, b) => v(a) / v(b),
+                Ex::Neg(a) => -v(a),
+                Ex::Call(f, a) => eval_unary(*f, v(a)),
+                Ex::Call2(f, a, b) => eval_binary(*f, v(a), v(b)),
+                Ex::Select(c, parts) => {
+                    let [a, b, th, el] = &**parts;
+                    if c.holds(v(a), v(b)) { v(th) } else { v(el) }
+                }
+            }
+        }
+        let mut t = FxHashMap::default();
+        for s in &p.stmts {
+            match s {
+                Stmt::Let(k, e) => {
+                    let value = ex(e, x, &t);
+                    t.insert(*k, value);
+                }
+                Stmt::SinCos(ks, kc, e) => {
+                    let a = ex(e, x, &t);
+                    t.insert(*ks, a.sin());
+                    t.insert(*kc, a.cos());
+                }
+            }
+        }
+        p.outputs.iter().map(|e| ex(e, x, &t)).collect()
+    }
+
+    /// Lowers `roots` and checks the program against the DAG at a point.
+    fn lowered(g: &Graph, roots: &[NodeId]) -> Program {
+        let p = lower(g, roots);
+        let x = [0.7, -1.3, 2.1];
+        let at = Point {
+            x: x.to_vec(),
+            u: vec![],
+            p: vec![],
+        };
+        let want = evaluate(g, roots, &at);
+        let got = run(&p, &x);
+        for (w, v) in want.iter().zip(&got) {
+            assert!(
+                (w - v).abs() <= 1e-15 * w.abs().max(1.0),
+                "{want:?} vs {got:?}"
+            );
+        }
+        p
+    }
+
+    fn states(g: &mut Graph) -> [NodeId; 3] {
+        [0, 1, 2].map(|i| g.var(Var::State(i)))
+    }
+
+    #[test]
+    fn a_shared_denominator_is_inverted_once() {
+        let mut g = Graph::default();
+        let [a, b, d] = states(&mut g);
+        let (p, q) = (g.div(a, d), g.div(b, d));
+        let p = lowered(&g, &[p, q]);
+        assert_eq!(p.ops.div, 1);
+        assert_eq!(p.ops.mul, 2);
+    }
+
+    #[test]
+    fn the_common_coefficient_of_the_numerators_moves_into_the_reciprocal() {
+        // 0.5 a / d and 0.5 b / d: r = 0.5 / d, then a r and b r.
+        let mut g = Graph::default();
+        let [a, b, d] = states(&mut g);
+        let half = g.constant(0.5);
+        let (ha, hb) = (g.mul(half, a), g.mul(half, b));
+        let (p, q) = (g.div(ha, d), g.div(hb, d));
+        let p = lowered(&g, &[p, q]);
+        assert_eq!(
+            p.stmts,
+            [Stmt::Let(
+                0,
+                Ex::Div(Box::new(Ex::Const(0.5)), Box::new(Ex::Var(Var::State(2))))
+            )]
+        );
+        assert_eq!((p.ops.div, p.ops.mul), (1, 2));
+        // Through a sum: (0.5 a + 0.25 b) / d and 0.5 b / d take 0.5 / d, then a + 0.5 b.
+        let mut g = Graph::default();
+        let [a, b, d] = states(&mut g);
+        let (half, quarter) = (g.constant(0.5), g.constant(0.25));
+        let (ha, qb, hb) = (g.mul(half, a), g.mul(quarter, b), g.mul(half, b));
+        let s = g.add(ha, qb);
+        let (p, q) = (g.div(s, d), g.div(hb, d));
+        let p = lowered(&g, &[p, q]);
+        assert_eq!((p.ops.div, p.ops.mul, p.ops.add), (1, 3, 1));
+    }
+
+    #[test]
+    fn a_factor_pair_in_several_products_is_computed_once() {
+        // a b c and a b (c + 1): t = a b, then t c and t (c + 1).
+        let mut g = Graph::default();
+        let [a, b, c] = states(&mut g);
+        let one = g.constant(1.0);
+        let c1 = g.add(c, one);
+        let ac = g.mul(a, c);
+        let abc = g.mul(ac, b);
+        let bc1 = g.mul(b, c1);
+        let abc1 = g.mul(a, bc1);
+        let p = lowered(&g, &[abc, abc1]);
+        assert_eq!(p.ops.mul, 3);
+        assert_eq!(p.stmts.len(), 1);
+    }
+
+    #[test]
+    fn sin_and_cos_of_one_argument_are_one_call() {
+        let mut g = Graph::default();
+        let [a, ..] = states(&mut g);
+        let (s, c) = (
+            g.unary(crate::expr::Func::Sin, a),
+            g.unary(crate::expr::Func::Cos, a),
+        );
+        let p = lowered(&g, &[s, c]);
+        assert_eq!(p.ops.call, 1);
+        assert!(matches!(p.stmts[..], [Stmt::SinCos(..)]));
+    }
+
+    #[test]
+    fn powers_share_multiplications() {
+        // a^2, a^3, a^-3: a a, then a^2 a, then 1 / a^3.
+        let mut g = Graph::default();
+        let [a, ..] = states(&mut g);
+        let (p2, p3, m3) = (g.powi(a, 2), g.powi(a, 3), g.powi(a, -3));
+        let p = lowered(&g, &[p2, p3, m3]);
+        assert_eq!((p.ops.mul, p.ops.div), (2, 1));
     }
 }

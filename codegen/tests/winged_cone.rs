@@ -35,3 +35,77 @@ fn every_function_of_the_spec_is_emitted_with_its_operation_count() {
         assert!(g.code.contains(&line), "header lacks `{line}`");
     }
 }
+
+/// The operations of an expression, counted from the program text itself (of a piecewise
+/// expression, the dearer branch).
+fn count(e: &dynsurf_codegen::program::Ex) -> dynsurf_codegen::OpCount {
+    use dynsurf_codegen::program::Ex;
+    let mut n = dynsurf_codegen::OpCount::default();
+    let mut add = |a: dynsurf_codegen::OpCount| {
+        n.add += a.add;
+        n.mul += a.mul;
+        n.div += a.div;
+        n.neg += a.neg;
+        n.call += a.call;
+        n.cmp += a.cmp;
+    };
+    match e {
+        Ex::Const(_) | Ex::Var(_) | Ex::Tmp(_) => {}
+        Ex::Add(a, b) | Ex::Sub(a, b) | Ex::Mul(a, b) | Ex::Div(a, b) | Ex::Call2(_, a, b) => {
+            add(count(a));
+            add(count(b));
+        }
+        Ex::Neg(a) | Ex::Call(_, a) => add(count(a)),
+        Ex::Select(_, parts) => {
+            add(count(&parts[0]));
+            add(count(&parts[1]));
+            let (t, o) = (count(&parts[2]), count(&parts[3]));
+            add(if t.total() >= o.total() { t } else { o });
+        }
+    }
+    match e {
+        Ex::Add(..) | Ex::Sub(..) => n.add += 1,
+        Ex::Mul(..) => n.mul += 1,
+        Ex::Div(..) => n.div += 1,
+        Ex::Neg(_) => n.neg += 1,
+        Ex::Call(..) | Ex::Call2(..) => n.call += 1,
+        Ex::Select(..) => n.cmp += 1,
+        Ex::Const(_) | Ex::Var(_) | Ex::Tmp(_) => {}
+    }
+    n
+}
+
+#[test]
+fn the_header_counts_are_the_operations_the_programs_execute() {
+    use dynsurf_codegen::program::{Stmt, lower};
+    let g = dynsurf_codegen::generate_file(MODEL).expect("model generates");
+    for (f, ops) in g.functions.iter().zip(&g.operations) {
+        let roots: Vec<_> = f
+            .blocks
+            .iter()
+            .flat_map(|b| b.nodes.iter().copied())
+            .collect();
+        let p = lower(&g.model.graph, &roots);
+        let mut total = 0;
+        for s in &p.stmts {
+            total += match s {
+                Stmt::Let(_, e) => count(e).total(),
+                Stmt::SinCos(_, _, e) => 1 + count(e).total(),
+            };
+        }
+        total += p.outputs.iter().map(|e| count(e).total()).sum::<usize>();
+        assert_eq!(total, ops.total(), "{}", f.name);
+        assert_eq!(p.ops, *ops, "{}", f.name);
+    }
+}
+
+#[test]
+fn f_and_g_take_at_most_300_operations() {
+    let g = dynsurf_codegen::generate_file(MODEL).expect("model generates");
+    let at = g.functions.iter().position(|f| f.name == "f_g");
+    let ops = at.map(|i| g.operations[i].total());
+    assert!(
+        ops.is_some_and(|n| n <= 300),
+        "f_g takes {ops:?} operations"
+    );
+}

@@ -2,14 +2,14 @@
 //
 // Operation counts after common-subexpression elimination:
 //   dynamics                    75  (19 add/sub, 44 mul, 7 div, 1 neg, 3 calls, 1 comparisons)
-//   dynamics_jacobian          184  (33 add/sub, 132 mul, 7 div, 7 neg, 3 calls, 2 comparisons)
-//   w1                          67  (9 add/sub, 48 mul, 3 div, 2 neg, 3 calls, 2 comparisons)
-//   omega2                     112  (13 add/sub, 88 mul, 3 div, 3 neg, 3 calls, 2 comparisons)
-//   pi1                         83  (12 add/sub, 61 mul, 3 div, 2 neg, 3 calls, 2 comparisons)
-//   pi2                        177  (29 add/sub, 137 mul, 3 div, 3 neg, 3 calls, 2 comparisons)
-//   f_g                        316  (82 add/sub, 221 mul, 7 div, 1 neg, 3 calls, 2 comparisons)
-//   f_g_transform              131  (31 add/sub, 89 mul, 5 div, 1 neg, 3 calls, 2 comparisons)
-//   appendix_f_g               520  (137 add/sub, 369 mul, 7 div, 2 neg, 3 calls, 2 comparisons)
+//   dynamics_jacobian          161  (33 add/sub, 106 mul, 9 div, 8 neg, 3 calls, 2 comparisons)
+//   w1                          58  (9 add/sub, 38 mul, 4 div, 2 neg, 3 calls, 2 comparisons)
+//   omega2                      90  (13 add/sub, 65 mul, 4 div, 3 neg, 3 calls, 2 comparisons)
+//   pi1                         72  (12 add/sub, 49 mul, 4 div, 2 neg, 3 calls, 2 comparisons)
+//   pi2                        146  (29 add/sub, 105 mul, 5 div, 2 neg, 3 calls, 2 comparisons)
+//   f_g                        295  (82 add/sub, 198 mul, 8 div, 2 neg, 3 calls, 2 comparisons)
+//   f_g_transform              121  (31 add/sub, 79 mul, 5 div, 1 neg, 3 calls, 2 comparisons)
+//   appendix_f_g               461  (137 add/sub, 308 mul, 10 div, 1 neg, 3 calls, 2 comparisons)
 
 /// Winged-cone hypersonic vehicle, longitudinal dynamics (US customary units).
 pub const MODEL_NAME: &str = "winged_cone";
@@ -249,7 +249,7 @@ pub fn dynamics(x: &[f64; NX], u: &[f64; NU], p: &Params) -> [f64; 7] {
 ///
 /// - `J`: `J[i][j] = d row_i / d col_j`, rows `[V', gamma', h', alpha', q', beta', beta_dot']`, columns `[V, gamma, h, alpha, q, beta, beta_dot, beta_c, delta_e]`.
 ///
-/// 184 operations (33 add/sub, 132 mul, 7 div, 7 neg, 3 calls, 2 comparisons).
+/// 161 operations (33 add/sub, 106 mul, 9 div, 8 neg, 3 calls, 2 comparisons).
 #[allow(non_snake_case, unused_variables, clippy::all)]
 #[inline]
 pub fn dynamics_jacobian(x: &[f64; NX], u: &[f64; NU], p: &Params) -> [[f64; 9]; 7] {
@@ -264,78 +264,85 @@ pub fn dynamics_jacobian(x: &[f64; NX], u: &[f64; NU], p: &Params) -> [[f64; 9];
     let t8 = 2.0 * x[0];
     let t9 = 1.0 / t8;
     let t10 = p.cbar * t9;
-    let t11 = x[4] * t10;
-    let t12 = -6.796 * t5 + 0.3015 * x[3] - 0.2289;
-    let t13 = p.S * (t3 * t4);
-    let t14 = p.k_L * t13;
-    let t15 = p.k_T * t13;
-    let t16 = t7 * t15;
-    let t17 = p.k_M * (p.cbar * t13);
-    let t18 = p.c_e * (u[1] - x[3])
-        + (-0.035 * t5 + 0.036617 * x[3] + 5.3261e-6 + t11 * t12);
-    let (t19, t20) = math::sin_cos(x[3]);
-    let (t21, t22) = math::sin_cos(x[1]);
-    let t23 = t0 * t0;
-    let t24 = t16 * t19;
-    let t25 = x[0] * p.m;
-    let t26 = p.mu - t0 * t4;
-    let t27 = x[0] * t23;
-    let t28 = 1.0 / t27;
-    let t29 = t26 * t22 * t28;
-    let t30 = p.omega_n * p.omega_n;
-    let t31 = p.S * (x[0] * t3);
-    let t32 = t7 * (p.k_T * t31);
-    let t33 = p.S * (t4 * (p.rho0 * (t2 * t1)));
-    let t34 = t7 * (p.k_T * t33);
-    let t35 = if x[5] < 1.0 { 0.02576 } else { 0.00336 };
-    let t36 = t15 * t35;
-    let t37 = 1.0 / t25;
-    let t38 = (0.6203 * (x[3] * (p.k_L * t31)) + t19 * t32
-        - p.m * ((0.31015 * (x[3] * t14) + 0.5 * t24) * t37)) * t37;
-    let t39 = x[0] * t0;
-    let t40 = (-2.0 * (t22 * t39) - t23 * t29) * t28;
-    let t41 = t21 * t26 * t28;
-    let t42 = (-0.31015 * (x[3] * (p.k_L * t33)) + -0.5 * (t19 * t34)) * t37;
-    let t43 = (-(t4 * t22) - 2.0 * (t29 * t39)) * t28;
-    let t44 = (0.5 * (t16 * t20) + 0.31015 * t14) * t37;
-    let t45 = 0.5 * (t19 * t36) * t37;
-    let t46 = 1.0 / p.m;
-    let t47 = 1.0 / t23;
-    let t48 = 1.0 / p.I_yy;
+    let t11 = t10 * x[4];
+    let t12 = t11;
+    let t13 = -6.796 * t5 + 0.3015 * x[3] - 0.2289;
+    let t14 = t3 * p.S;
+    let t15 = t4 * t14;
+    let t16 = t15;
+    let t17 = p.k_L * t16;
+    let t18 = p.k_T * t16;
+    let t19 = t7 * t18;
+    let t20 = p.cbar * p.k_M;
+    let t21 = t20 * t16;
+    let t22 = p.c_e * (u[1] - x[3])
+        + (-0.035 * t5 + 0.036617 * x[3] + 5.3261e-6 + t12 * t13);
+    let (t23, t24) = math::sin_cos(x[3]);
+    let (t25, t26) = math::sin_cos(x[1]);
+    let t27 = t0 * t0;
+    let t28 = t19 * t23;
+    let t29 = x[0] * p.m;
+    let t30 = p.mu - t0 * t4;
+    let t31 = x[0] * t27;
+    let t32 = 1.0 / t31;
+    let t33 = t30 * t32;
+    let t34 = t33 * t26;
+    let t35 = p.omega_n * p.omega_n;
+    let t36 = x[0] * t14;
+    let t37 = t7 * p.k_T;
+    let t38 = t37 * t36;
+    let t39 = t15 * t1;
+    let t40 = t37 * t39;
+    let t41 = if x[5] < 1.0 { 0.02576 } else { 0.00336 };
+    let t42 = t18 * t41;
+    let t43 = 1.0 / t29;
+    let t44 = 0.5 / t29;
+    let t45 = x[3] * p.k_L;
+    let t46 = t17 * 0.6203;
+    let t47 = (0.6203 * t45 * t36 + t23 * t38 - p.m * (x[3] * t46 + t28) * t44) * t43;
+    let t48 = x[0] * t0;
+    let t49 = (-2.0 * t26 * t48 - t27 * t34) * t32;
+    let t50 = t25 * t33;
+    let t51 = (-0.31015 * t45 * t39 + -0.5 * t23 * t40) * t43;
+    let t52 = (-(t4 * t26) - 2.0 * t34 * t48) * t32;
+    let t53 = (t19 * t24 + t46) * t44;
+    let t54 = t23 * t42 * t44;
+    let t55 = 1.0 / p.m;
+    let t56 = 1.0 / t27;
+    let t57 = 0.5 / p.m;
+    let t58 = 0.5 / p.I_yy;
+    let t59 = t21 * t58;
+    let t60 = t6 * p.k_D;
+    let t61 = t56 * p.mu;
+    let t62 = t22 * t20;
     [
         [
-            (t20 * t32 - t6 * (p.k_D * t31)) * t46,
-            -(p.mu * t22 * t47),
-            0.5 * (t6 * (p.k_D * t33) - t20 * t34) * t46
-                - -2.0 * (t0 * (p.mu * t21 * t47)) * t47,
-            -0.5 * (t24 + p.k_D * t13 * (0.0043378 + 1.29 * x[3])) * t46,
+            (t24 * t38 - t60 * t36) * t55,
+            -(t26 * t61),
+            (t60 * t39 - t24 * t40) * t57 - -2.0 * t0 * t25 * t61 * t56,
+            -0.5 * (t28 + p.k_D * t16 * (0.0043378 + 1.29 * x[3])) * t55,
             0.0,
-            0.5 * (t20 * t36) * t46,
+            t24 * t42 * t57,
             0.0,
             0.0,
             0.0,
         ],
-        [t38 - t40, t41, t42 - t43, t44, 0.0, t45, 0.0, 0.0, 0.0],
-        [t21, x[0] * t22, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0],
-        [t40 - t38, -t41, t43 - t42, -t44, 1.0, -t45, 0.0, 0.0, 0.0],
+        [t47 - t49, t50, t51 - t52, t53, 0.0, t54, 0.0, 0.0, 0.0],
+        [t25, x[0] * t26, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0],
+        [t49 - t47, -t50, t52 - t51, -t53, 1.0, -t54, 0.0, 0.0, 0.0],
         [
-            0.5
-                * (2.0 * (t18 * (p.k_M * (p.cbar * t31)))
-                    + t17 * (t12 * (x[4] * (-2.0 * t10 * t9)))) * t48,
+            (2.0 * t62 * t36 + t21 * t13 * -2.0 * t11 * t9) * t58,
             0.0,
-            -0.5 * (t18 * (p.k_M * (p.cbar * t33))) * t48,
-            0.5
-                * (t17
-                    * (0.036617 + -0.07 * x[3] + t11 * (0.3015 + -13.592 * x[3])
-                        - p.c_e)) * t48,
-            0.5 * (t17 * (t10 * t12)) * t48,
+            -(t62 * t39) * t58,
+            t59 * (0.036617 + -0.07 * x[3] + t12 * (0.3015 + -13.592 * x[3]) - p.c_e),
+            t59 * t10 * t13,
             0.0,
             0.0,
             0.0,
-            0.5 * (p.c_e * t17) * t48,
+            p.c_e * t59,
         ],
         [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0],
-        [0.0, 0.0, 0.0, 0.0, 0.0, -t30, -2.0 * (p.zeta * p.omega_n), t30, 0.0],
+        [0.0, 0.0, 0.0, 0.0, 0.0, -t35, -2.0 * p.zeta * p.omega_n, t35, 0.0],
     ]
 }
 
@@ -343,7 +350,7 @@ pub fn dynamics_jacobian(x: &[f64; NX], u: &[f64; NU], p: &Params) -> [[f64; 9];
 ///
 /// - `grad`: `d(der (V)) / d[V, gamma, alpha, beta, h]`.
 ///
-/// 67 operations (9 add/sub, 48 mul, 3 div, 2 neg, 3 calls, 2 comparisons).
+/// 58 operations (9 add/sub, 38 mul, 4 div, 2 neg, 3 calls, 2 comparisons).
 #[allow(non_snake_case, unused_variables, clippy::all)]
 #[inline]
 pub fn w1(x: &[f64; NX], p: &Params) -> [f64; 5] {
@@ -355,23 +362,29 @@ pub fn w1(x: &[f64; NX], p: &Params) -> [f64; 5] {
     let t5 = x[3] * x[3];
     let t6 = 0.645 * t5 + 0.0043378 * x[3] + 0.003772;
     let t7 = if x[5] < 1.0 { 0.02576 * x[5] } else { 0.0224 + 0.00336 * x[5] };
-    let t8 = p.S * (t3 * t4);
-    let t9 = p.k_T * t8;
-    let (t10, t11) = math::sin_cos(x[3]);
-    let (t12, t13) = math::sin_cos(x[1]);
-    let t14 = t0 * t0;
-    let t15 = p.S * (x[0] * t3);
-    let t16 = p.S * (t4 * (p.rho0 * (t2 * t1)));
-    let t17 = if x[5] < 1.0 { 0.02576 } else { 0.00336 };
-    let t18 = 1.0 / p.m;
-    let t19 = 1.0 / t14;
+    let t8 = t3 * p.S;
+    let t9 = t4 * t8;
+    let t10 = t9;
+    let t11 = p.k_T * t10;
+    let (t12, t13) = math::sin_cos(x[3]);
+    let (t14, t15) = math::sin_cos(x[1]);
+    let t16 = t0 * t0;
+    let t17 = x[0] * t8;
+    let t18 = t9 * t1;
+    let t19 = if x[5] < 1.0 { 0.02576 } else { 0.00336 };
+    let t20 = 1.0 / p.m;
+    let t21 = 1.0 / t16;
+    let t22 = 0.5 / p.m;
+    let t23 = t7 * t13;
+    let t24 = t23 * p.k_T;
+    let t25 = t6 * p.k_D;
+    let t26 = t21 * p.mu;
     [
-        (t11 * (t7 * (p.k_T * t15)) - t6 * (p.k_D * t15)) * t18,
-        -(p.mu * t13 * t19),
-        -0.5 * (t7 * t9 * t10 + p.k_D * t8 * (0.0043378 + 1.29 * x[3])) * t18,
-        0.5 * (t11 * (t9 * t17)) * t18,
-        0.5 * (t6 * (p.k_D * t16) - t11 * (t7 * (p.k_T * t16))) * t18
-            - -2.0 * (t0 * (p.mu * t12 * t19)) * t19,
+        (t24 * t17 - t25 * t17) * t20,
+        -(t15 * t26),
+        -0.5 * (t7 * t11 * t12 + p.k_D * t10 * (0.0043378 + 1.29 * x[3])) * t20,
+        t13 * t11 * t19 * t22,
+        (t25 * t18 - t24 * t18) * t22 - -2.0 * t0 * t14 * t26 * t21,
     ]
 }
 
@@ -379,7 +392,7 @@ pub fn w1(x: &[f64; NX], p: &Params) -> [f64; 5] {
 ///
 /// - `H`: `H[i][j] = d2(der (V)) / d v_i d v_j` (symmetric), v = `[V, gamma, alpha, beta, h]`.
 ///
-/// 112 operations (13 add/sub, 88 mul, 3 div, 3 neg, 3 calls, 2 comparisons).
+/// 90 operations (13 add/sub, 65 mul, 4 div, 3 neg, 3 calls, 2 comparisons).
 #[allow(non_snake_case, unused_variables, clippy::all)]
 #[inline]
 pub fn omega2(x: &[f64; NX], p: &Params) -> [[f64; 5]; 5] {
@@ -391,44 +404,56 @@ pub fn omega2(x: &[f64; NX], p: &Params) -> [[f64; 5]; 5] {
     let t5 = x[3] * x[3];
     let t6 = 0.645 * t5 + 0.0043378 * x[3] + 0.003772;
     let t7 = if x[5] < 1.0 { 0.02576 * x[5] } else { 0.0224 + 0.00336 * x[5] };
-    let t8 = p.S * (t3 * t4);
-    let t9 = p.k_T * t8;
-    let (t10, t11) = math::sin_cos(x[3]);
-    let (t12, t13) = math::sin_cos(x[1]);
-    let t14 = t0 * t0;
-    let t15 = 1.0 / t14;
-    let t16 = p.mu * t12 * t15;
-    let t17 = p.S * (x[0] * t3);
-    let t18 = p.k_T * t17;
-    let t19 = t2 * t1;
-    let t20 = p.rho0 * t19;
-    let t21 = p.S * (t4 * t20);
-    let t22 = p.k_T * t21;
-    let t23 = 0.0043378 + 1.29 * x[3];
-    let t24 = if x[5] < 1.0 { 0.02576 } else { 0.00336 };
-    let t25 = p.S * t3;
-    let t26 = 1.0 / p.m;
-    let t27 = -((t10 * (t7 * t18) + p.k_D * t17 * t23) * t26);
-    let t28 = t11 * (t18 * t24) * t26;
-    let t29 = p.S * (x[0] * t20);
-    let t30 = (t6 * (p.k_D * t29) - t11 * (t7 * (p.k_T * t29))) * t26;
-    let t31 = -(-2.0 * (t0 * (p.mu * t13 * t15)) * t15);
-    let t32 = -0.5 * (t10 * (t9 * t24)) * t26;
-    let t33 = 0.5 * (t10 * (t7 * t22) + p.k_D * t21 * t23) * t26;
-    let t34 = -0.5 * (t11 * (t22 * t24)) * t26;
-    let t35 = p.S * (t4 * (p.rho0 * (t1 * t19)));
+    let t8 = p.S * t3;
+    let t9 = t8 * t4;
+    let t10 = p.k_T * t9;
+    let (t11, t12) = math::sin_cos(x[3]);
+    let (t13, t14) = math::sin_cos(x[1]);
+    let t15 = t0 * t0;
+    let t16 = t15;
+    let t17 = 1.0 / t16;
+    let t18 = t17 * p.mu;
+    let t19 = t13 * t18;
+    let t20 = t8 * x[0];
+    let t21 = p.k_T * t20;
+    let t22 = t2 * t1;
+    let t23 = p.rho0 * t22;
+    let t24 = t23 * p.S;
+    let t25 = t4 * t24;
+    let t26 = t25;
+    let t27 = p.k_T * t26;
+    let t28 = 0.0043378 + 1.29 * x[3];
+    let t29 = if x[5] < 1.0 { 0.02576 } else { 0.00336 };
+    let t30 = 1.0 / p.m;
+    let t31 = t7 * t11;
+    let t32 = t28 * p.k_D;
+    let t33 = -((t31 * t21 + t20 * t32) * t30);
+    let t34 = t29 * t30;
+    let t35 = t12 * t34;
+    let t36 = t35 * t21;
+    let t37 = x[0] * t24;
+    let t38 = t7 * t12;
+    let t39 = t6 * p.k_D;
+    let t40 = t38 * p.k_T;
+    let t41 = (t39 * t37 - t40 * t37) * t30;
+    let t42 = t17 * -2.0;
+    let t43 = -(t0 * t14 * t18 * t42);
+    let t44 = -0.5 * t11 * t10 * t34;
+    let t45 = 0.5 / p.m;
+    let t46 = (t31 * t27 + t26 * t32) * t45;
+    let t47 = -0.5 * t35 * t27;
+    let t48 = t25 * t1;
     [
-        [(t11 * (t7 * (p.k_T * t25)) - t6 * (p.k_D * t25)) * t26, 0.0, t27, t28, t30],
-        [0.0, t16, 0.0, 0.0, t31],
-        [t27, 0.0, -0.5 * (t7 * t9 * t11 + 1.29 * (p.k_D * t8)) * t26, t32, t33],
-        [t28, 0.0, t32, 0.0, t34],
+        [(t40 * t8 - t39 * t8) * t30, 0.0, t33, t36, t41],
+        [0.0, t19, 0.0, 0.0, t43],
+        [t33, 0.0, -0.5 * (t38 * t10 + 1.29 * p.k_D * t9) * t30, t44, t46],
+        [t36, 0.0, t44, 0.0, t47],
         [
-            t30,
-            t31,
-            t33,
-            t34,
-            0.5 * (t11 * (t7 * (p.k_T * t35)) - t6 * (p.k_D * t35)) * t26
-                - (-4.0 * (t0 * (-2.0 * (t0 * t16) * t15)) - 2.0 * t16) * t15,
+            t41,
+            t43,
+            t46,
+            t47,
+            (t40 * t48 - t39 * t48) * t45 - (-4.0 * t15 * t19 * t42 - 2.0 * t19) * t17,
         ],
     ]
 }
@@ -437,7 +462,7 @@ pub fn omega2(x: &[f64; NX], p: &Params) -> [[f64; 5]; 5] {
 ///
 /// - `grad`: `d(der (gamma)) / d[V, gamma, alpha, beta, h]`.
 ///
-/// 83 operations (12 add/sub, 61 mul, 3 div, 2 neg, 3 calls, 2 comparisons).
+/// 72 operations (12 add/sub, 49 mul, 4 div, 2 neg, 3 calls, 2 comparisons).
 #[allow(non_snake_case, unused_variables, clippy::all)]
 #[inline]
 pub fn pi1(x: &[f64; NX], p: &Params) -> [f64; 5] {
@@ -447,32 +472,39 @@ pub fn pi1(x: &[f64; NX], p: &Params) -> [f64; 5] {
     let t3 = p.rho0 * t2;
     let t4 = x[0] * x[0];
     let t5 = if x[5] < 1.0 { 0.02576 * x[5] } else { 0.0224 + 0.00336 * x[5] };
-    let t6 = p.S * (t3 * t4);
-    let t7 = p.k_L * t6;
-    let t8 = p.k_T * t6;
-    let t9 = t5 * t8;
-    let (t10, t11) = math::sin_cos(x[3]);
-    let (t12, t13) = math::sin_cos(x[1]);
-    let t14 = t0 * t0;
-    let t15 = x[0] * p.m;
-    let t16 = p.mu - t0 * t4;
-    let t17 = x[0] * t14;
-    let t18 = 1.0 / t17;
-    let t19 = t16 * t13 * t18;
-    let t20 = p.S * (x[0] * t3);
-    let t21 = p.S * (t4 * (p.rho0 * (t2 * t1)));
-    let t22 = if x[5] < 1.0 { 0.02576 } else { 0.00336 };
-    let t23 = x[0] * t0;
-    let t24 = 1.0 / t15;
+    let t6 = t3 * p.S;
+    let t7 = t4 * t6;
+    let t8 = t7;
+    let t9 = p.k_L * t8;
+    let t10 = p.k_T * t8;
+    let t11 = t5 * t10;
+    let (t12, t13) = math::sin_cos(x[3]);
+    let (t14, t15) = math::sin_cos(x[1]);
+    let t16 = t0 * t0;
+    let t17 = x[0] * p.m;
+    let t18 = p.mu - t0 * t4;
+    let t19 = x[0] * t16;
+    let t20 = 1.0 / t19;
+    let t21 = t18 * t20;
+    let t22 = t21 * t15;
+    let t23 = x[0] * t6;
+    let t24 = t7 * t1;
+    let t25 = if x[5] < 1.0 { 0.02576 } else { 0.00336 };
+    let t26 = x[0] * t0;
+    let t27 = 1.0 / t17;
+    let t28 = 0.5 / t17;
+    let t29 = x[3] * p.k_L;
+    let t30 = t5 * t12;
+    let t31 = t30 * p.k_T;
+    let t32 = t9 * 0.6203;
     [
-        (0.6203 * (x[3] * (p.k_L * t20)) + t10 * (t5 * (p.k_T * t20))
-            - p.m * ((0.31015 * (x[3] * t7) + 0.5 * (t9 * t10)) * t24)) * t24
-            - (-2.0 * (t13 * t23) - t14 * t19) * t18,
-        t12 * t16 * t18,
-        (0.5 * (t9 * t11) + 0.31015 * t7) * t24,
-        0.5 * (t10 * (t8 * t22)) * t24,
-        (-0.31015 * (x[3] * (p.k_L * t21)) + -0.5 * (t10 * (t5 * (p.k_T * t21)))) * t24
-            - (-(t4 * t13) - 2.0 * (t19 * t23)) * t18,
+        (0.6203 * t29 * t23 + t31 * t23 - p.m * (x[3] * t32 + t11 * t12) * t28) * t27
+            - (-2.0 * t15 * t26 - t16 * t22) * t20,
+        t14 * t21,
+        (t11 * t13 + t32) * t28,
+        t12 * t10 * t25 * t28,
+        (-0.31015 * t29 * t24 + -0.5 * t31 * t24) * t27
+            - (-(t4 * t15) - 2.0 * t22 * t26) * t20,
     ]
 }
 
@@ -480,7 +512,7 @@ pub fn pi1(x: &[f64; NX], p: &Params) -> [f64; 5] {
 ///
 /// - `H`: `H[i][j] = d2(der (gamma)) / d v_i d v_j` (symmetric), v = `[V, gamma, alpha, beta, h]`.
 ///
-/// 177 operations (29 add/sub, 137 mul, 3 div, 3 neg, 3 calls, 2 comparisons).
+/// 146 operations (29 add/sub, 105 mul, 5 div, 2 neg, 3 calls, 2 comparisons).
 #[allow(non_snake_case, unused_variables, clippy::all)]
 #[inline]
 pub fn pi2(x: &[f64; NX], p: &Params) -> [[f64; 5]; 5] {
@@ -490,74 +522,87 @@ pub fn pi2(x: &[f64; NX], p: &Params) -> [[f64; 5]; 5] {
     let t3 = p.rho0 * t2;
     let t4 = x[0] * x[0];
     let t5 = if x[5] < 1.0 { 0.02576 * x[5] } else { 0.0224 + 0.00336 * x[5] };
-    let t6 = p.S * (t3 * t4);
-    let t7 = p.k_L * t6;
-    let t8 = p.k_T * t6;
-    let t9 = t5 * t8;
-    let (t10, t11) = math::sin_cos(x[3]);
-    let (t12, t13) = math::sin_cos(x[1]);
-    let t14 = t0 * t0;
-    let t15 = t9 * t10;
-    let t16 = x[0] * p.m;
-    let t17 = p.mu - t0 * t4;
-    let t18 = x[0] * t14;
-    let t19 = 1.0 / t18;
-    let t20 = t17 * t13 * t19;
-    let t21 = p.S * (x[0] * t3);
-    let t22 = p.k_T * t21;
-    let t23 = t5 * t22;
-    let t24 = t2 * t1;
-    let t25 = p.rho0 * t24;
-    let t26 = p.S * (t4 * t25);
-    let t27 = p.k_T * t26;
-    let t28 = t5 * t27;
-    let t29 = if x[5] < 1.0 { 0.02576 } else { 0.00336 };
-    let t30 = t8 * t29;
-    let t31 = p.k_L * t21;
-    let t32 = x[0] * t0;
-    let t33 = (-2.0 * (t13 * t32) - t14 * t20) * t19;
-    let t34 = t12 * t17 * t19;
-    let t35 = p.k_L * t26;
-    let t36 = (-(t4 * t13) - 2.0 * (t20 * t32)) * t19;
-    let t37 = p.S * t3;
-    let t38 = p.S * (x[0] * t25);
-    let t39 = p.S * (t4 * (p.rho0 * (t1 * t24)));
-    let t40 = (-2.0 * (t12 * t32) - t14 * t34) * t19;
-    let t41 = 1.0 / t16;
-    let t42 = (t11 * t23 + 0.6203 * t31
-        - p.m * ((0.5 * (t9 * t11) + 0.31015 * t7) * t41)) * t41;
-    let t43 = (t10 * (t22 * t29) - p.m * (0.5 * (t10 * t30) * t41)) * t41;
-    let t44 = (-0.6203 * (x[3] * (p.k_L * t38)) - t10 * (t5 * (p.k_T * t38))
-        - p.m * ((-0.31015 * (x[3] * t35) + -0.5 * (t10 * t28)) * t41)) * t41
-        - (-2.0 * (x[0] * t13 + (t32 * t33 + t0 * t20)) - t14 * t36) * t19;
-    let t45 = -((t4 * t12 - -2.0 * (t32 * t34)) * t19);
-    let t46 = 0.5 * (t11 * t30) * t41;
-    let t47 = (-0.31015 * t35 + -0.5 * (t11 * t28)) * t41;
-    let t48 = -0.5 * (t10 * (t27 * t29)) * t41;
+    let t6 = p.S * t3;
+    let t7 = t6 * t4;
+    let t8 = p.k_L * t7;
+    let t9 = p.k_T * t7;
+    let t10 = t5 * t9;
+    let (t11, t12) = math::sin_cos(x[3]);
+    let (t13, t14) = math::sin_cos(x[1]);
+    let t15 = t0 * t0;
+    let t16 = t10 * t11;
+    let t17 = x[0] * p.m;
+    let t18 = p.mu - t0 * t4;
+    let t19 = x[0] * t15;
+    let t20 = 1.0 / t19;
+    let t21 = t18 * t20;
+    let t22 = t21 * t14;
+    let t23 = t6 * x[0];
+    let t24 = p.k_T * t23;
+    let t25 = t5 * t24;
+    let t26 = t2 * t1;
+    let t27 = p.rho0 * t26;
+    let t28 = t27 * p.S;
+    let t29 = t4 * t28;
+    let t30 = t29;
+    let t31 = p.k_T * t30;
+    let t32 = t5 * t31;
+    let t33 = if x[5] < 1.0 { 0.02576 } else { 0.00336 };
+    let t34 = t9 * t33;
+    let t35 = p.k_L * t23;
+    let t36 = x[0] * t0;
+    let t37 = t36 * -2.0;
+    let t38 = (t14 * t37 - t15 * t22) * t20;
+    let t39 = t13 * t21;
+    let t40 = p.k_L * t30;
+    let t41 = 2.0 / t19;
+    let t42 = (-0.5 * t4 * t14 - t22 * t36) * t41;
+    let t43 = x[0] * t28;
+    let t44 = t29 * t1;
+    let t45 = (t13 * t37 - t15 * t39) * t20;
+    let t46 = 1.0 / t17;
+    let t47 = 0.5 / t17;
+    let t48 = t47 * p.m;
+    let t49 = t35 * 0.6203;
+    let t50 = t8 * 0.6203;
+    let t51 = (t12 * t25 + t49 - (t10 * t12 + t50) * t48) * t46;
+    let t52 = t11 * t33;
+    let t53 = (t52 * t24 - t11 * t34 * t48) * t46;
+    let t54 = x[3] * p.k_L;
+    let t55 = t5 * t11;
+    let t56 = t55 * p.k_T;
+    let t57 = t46 * p.m;
+    let t58 = t40 * -0.31015;
+    let t59 = t32 * -0.5;
+    let t60 = (-0.6203 * t54 * t43 - t56 * t43 - (x[3] * t58 + t11 * t59) * t57) * t46
+        - (-2.0 * (x[0] * t14 + (t36 * t38 + t0 * t22)) - t15 * t42) * t20;
+    let t61 = -((t4 * t13 - t37 * t39) * t20);
+    let t62 = t12 * t34 * t47;
+    let t63 = (t58 + t12 * t59) * t46;
+    let t64 = t46 * -0.5;
+    let t65 = t52 * t31 * t64;
+    let t66 = t49;
+    let t67 = t54 * 0.6203;
     [
         [
-            (t10 * (t5 * (p.k_T * t37))
-                + (0.6203 * (x[3] * (p.k_L * t37))
-                    + -2.0
-                        * (p.m
-                            * ((0.6203 * (x[3] * t31) + t10 * t23
-                                - p.m * ((0.31015 * (x[3] * t7) + 0.5 * t15) * t41))
-                                * t41)))) * t41 - -2.0 * (t0 * t13 + t14 * t33) * t19,
-            t40,
-            t42,
-            t43,
-            t44,
-        ],
-        [t40, t20, 0.0, 0.0, t45],
-        [t42, 0.0, -0.5 * t15 * t41, t46, t47],
-        [t43, 0.0, t46, 0.0, t48],
-        [
-            t44,
+            (t56 * t6
+                + (t67 * t6
+                    + -2.0 * (t66 * x[3] + t11 * t25 - (x[3] * t50 + t16) * t48) * t57))
+                * t46 - -2.0 * (t0 * t14 + t15 * t38) * t20,
             t45,
-            t47,
-            t48,
-            (0.31015 * (x[3] * (p.k_L * t39)) + 0.5 * (t10 * (t5 * (p.k_T * t39)))) * t41
-                - (-4.0 * (t32 * t36) - 2.0 * (x[0] * t20)) * t19,
+            t51,
+            t53,
+            t60,
+        ],
+        [t45, t22, 0.0, 0.0, t61],
+        [t51, 0.0, t16 * t64, t62, t63],
+        [t53, 0.0, t62, 0.0, t65],
+        [
+            t60,
+            t61,
+            t63,
+            t65,
+            (t67 * t44 + t56 * t44) * t47 - (t37 * t42 - x[0] * t22) * t41,
         ],
     ]
 }
@@ -568,7 +613,7 @@ pub fn pi2(x: &[f64; NX], p: &Params) -> [[f64; 5]; 5] {
 /// - `f`: `f[i] = y_i^(r_i)` at `u = 0`, rows `[V, h_dot]`.
 /// - `G`: `G[i][j] = d y_i^(r_i) / d u_j`, rows `[V, h_dot]`, columns `[beta_c, delta_e]`.
 ///
-/// 316 operations (82 add/sub, 221 mul, 7 div, 1 neg, 3 calls, 2 comparisons).
+/// 295 operations (82 add/sub, 198 mul, 8 div, 2 neg, 3 calls, 2 comparisons).
 #[allow(non_snake_case, unused_variables, clippy::all)]
 #[inline]
 pub fn f_g(x: &[f64; NX], p: &Params) -> ([f64; 2], [[f64; 2]; 2]) {
@@ -580,114 +625,119 @@ pub fn f_g(x: &[f64; NX], p: &Params) -> ([f64; 2], [[f64; 2]; 2]) {
     let t5 = x[3] * x[3];
     let t6 = 0.645 * t5 + 0.0043378 * x[3] + 0.003772;
     let t7 = if x[5] < 1.0 { 0.02576 * x[5] } else { 0.0224 + 0.00336 * x[5] };
-    let t8 = p.S * (t3 * t4);
+    let t8 = p.S * t3 * t4;
     let t9 = p.k_L * t8;
     let t10 = p.k_D * t8;
     let t11 = p.k_T * t8;
     let t12 = t7 * t11;
-    let t13 = p.k_M * (p.cbar * t8);
+    let t13 = p.k_M * p.cbar * t8;
     let (t14, t15) = math::sin_cos(x[3]);
     let (t16, t17) = math::sin_cos(x[1]);
     let t18 = t0 * t0;
     let t19 = 1.0 / t18;
     let t20 = p.mu * t16 * t19;
-    let t21 = 1.0 / p.m;
-    let t22 = 0.5 * (t12 * t15 - t6 * t10) * t21 - t20;
-    let t23 = x[0] * p.m;
-    let t24 = 1.0 / t23;
-    let t25 = (0.31015 * (x[3] * t9) + 0.5 * (t12 * t14)) * t24;
-    let t26 = p.mu - t0 * t4;
-    let t27 = x[0] * t18;
-    let t28 = 1.0 / t27;
-    let t29 = t26 * t17 * t28;
-    let t30 = t25 - t29;
-    let t31 = x[0] * t16;
-    let t32 = x[4] - t30;
-    let t33 = p.omega_n * p.omega_n;
-    let t34 = 0.0043378 + 1.29 * x[3];
-    let t35 = if x[5] < 1.0 { 0.02576 } else { 0.00336 };
-    let t36 = 1.0 / p.I_yy;
-    let t37 = 0.5 * (p.c_e * t13) * t36;
-    let t38 = x[6] * t35;
-    let t39 = t31 * t1;
-    let t40 = t2 * t39;
-    let t41 = p.rho0 * t40;
-    let t42 = x[0] * t22;
-    let t43 = p.S * (2.0 * (t3 * t42) - t4 * t41);
-    let t44 = p.k_T * t43;
-    let t45 = t11 * t38 + t7 * t44;
-    let t46 = t14 * t32;
-    let t47 = t32 * t34;
-    let t48 = p.k_D * t43;
-    let t49 = t17 * t30;
-    let t50 = t0 * t31;
-    let t51 = (p.mu * t49 - 2.0 * (t20 * t50)) * t19;
-    let t52 = 0.5 * (t15 * t45 - t12 * t46 - (t10 * t47 + t6 * t48)) * t21 - t51;
-    let t53 = t11 * (t33 * t35);
-    let t54 = 0.5 * (t15 * t53) * t21;
-    let t55 = -0.5 * (t12 * (t14 * t37) + t10 * (t34 * t37)) * t21;
-    let t56 = t22 * t22;
-    let t57 = t56 + x[0] * t52;
-    let t58 = t16 * t22 + x[0] * t49;
-    let t59 = p.S
-        * (-4.0 * (t41 * t42) + 2.0 * (t3 * t57)
-            - t4 * (p.rho0 * (t2 * (t58 * t1) - t39 * t40)));
-    let t60 = t7 * (p.k_T * t59)
-        + (t11 * ((-2.0 * (x[6] * (p.zeta * p.omega_n)) - x[5] * t33) * t35)
-            + 2.0 * (t38 * t44));
-    let t61 = t15 * t32;
-    let t62 = p.k_L * t43;
-    let t63 = p.m * t22;
-    let t64 = (0.31015 * (t9 * t32 + x[3] * t62) + 0.5 * (t14 * t45 + t12 * t61)
-        - t25 * t63) * t24;
-    let t65 = t4 * t31 + 2.0 * (t0 * t42);
-    let t66 = t16 * t30;
-    let t67 = t18 * t22 + 2.0 * (x[0] * t50);
-    let t68 = (t17 * t65 + t26 * t66 + t29 * t67) * t28;
-    let t69 = t64 + t68;
-    let t70 = 0.5
-        * (t13
-            * (-0.035 * t5 + 0.036617 * x[3] + 5.3261e-6
-                + x[4] * (p.cbar / (2.0 * x[0])) * (-6.796 * t5 + 0.3015 * x[3] - 0.2289)
-                - x[3] * p.c_e)) * t36 - t69;
-    let t71 = t32 * t32;
-    let t72 = t17 * t69 - t30 * t66;
-    let t73 = t31 * t31;
-    let t74 = t73 + t0 * t58;
-    let t75 = 0.5
-        * (t15 * t60 + -2.0 * (t45 * t46) - t12 * (t32 * t61 + t14 * t70)
-            - (t6 * (p.k_D * t59)
-                + (t10 * (t34 * t70 + 1.29 * t71) + 2.0 * (t47 * t48)))) * t21
-        - (p.mu * t72 + -4.0 * (t50 * t51) - 2.0 * (t20 * t74)) * t19;
-    let t76 = t63 * t64;
-    let t77 = t30 * t49 + t16 * t69;
+    let t21 = 0.5 / p.m;
+    let t22 = t12 * t15;
+    let t23 = (t22 - t6 * t10) * t21 - t20;
+    let t24 = x[0] * p.m;
+    let t25 = 0.5 / t24;
+    let t26 = t9 * 0.6203;
+    let t27 = t12 * t14;
+    let t28 = (x[3] * t26 + t27) * t25;
+    let t29 = p.mu - t0 * t4;
+    let t30 = x[0] * t18;
+    let t31 = 1.0 / t30;
+    let t32 = t29 * t17 * t31;
+    let t33 = t28 - t32;
+    let t34 = x[0] * t16;
+    let t35 = x[4] - t33;
+    let t36 = p.omega_n * p.omega_n;
+    let t37 = 0.0043378 + 1.29 * x[3];
+    let t38 = if x[5] < 1.0 { 0.02576 } else { 0.00336 };
+    let t39 = 0.5 / p.I_yy;
+    let t40 = t13 * t39;
+    let t41 = p.c_e * t40;
+    let t42 = x[6] * t38;
+    let t43 = t34 * t1;
+    let t44 = t2 * t43;
+    let t45 = p.rho0 * t44;
+    let t46 = x[0] * t23;
+    let t47 = t3 * 2.0;
+    let t48 = p.S * (t47 * t46 - t4 * t45);
+    let t49 = p.k_T * t48;
+    let t50 = t11 * t42 + t7 * t49;
+    let t51 = t14 * t35;
+    let t52 = t35 * t37;
+    let t53 = p.k_D * t48;
+    let t54 = t17 * t33;
+    let t55 = t0 * t34;
+    let t56 = t20 * 2.0;
+    let t57 = (p.mu * t54 - t56 * t55) * t19;
+    let t58 = (t15 * t50 - t12 * t51 - (t10 * t52 + t6 * t53)) * t21 - t57;
+    let t59 = t11 * t38;
+    let t60 = t59 * t36;
+    let t61 = t15 * t60 * t21;
+    let t62 = t27;
+    let t63 = -(t62 * t41 + t10 * t37 * t41) * t21;
+    let t64 = t23 * t23;
+    let t65 = t64 + x[0] * t58;
+    let t66 = t16 * t23 + x[0] * t54;
+    let t67 = p.S
+        * (-4.0 * t45 * t46 + t47 * t65 - t4 * p.rho0 * (t2 * t66 * t1 - t43 * t44));
+    let t68 = t7 * p.k_T * t67
+        + (t59 * (-2.0 * x[6] * p.zeta * p.omega_n - x[5] * t36) + 2.0 * t42 * t49);
+    let t69 = t15 * t35;
+    let t70 = p.k_L * t48;
+    let t71 = p.m * t23;
+    let t72 = 1.0 / t24;
+    let t73 = (0.31015 * (t9 * t35 + x[3] * t70) + 0.5 * (t14 * t50 + t12 * t69)
+        - t28 * t71) * t72;
+    let t74 = t0 * 2.0;
+    let t75 = t4 * t34 + t74 * t46;
+    let t76 = t16 * t33;
+    let t77 = x[0] * 2.0;
+    let t78 = t18 * t23 + t77 * t55;
+    let t79 = (t17 * t75 + t29 * t76 + t32 * t78) * t31;
+    let t80 = t73 + t79;
+    let t81 = t40
+        * (-0.035 * t5 + 0.036617 * x[3] + 5.3261e-6
+            + x[4] * (p.cbar / t77) * (-6.796 * t5 + 0.3015 * x[3] - 0.2289)
+            - x[3] * p.c_e) - t80;
+    let t82 = t35 * t35;
+    let t83 = t17 * t80 - t33 * t76;
+    let t84 = t34 * t34;
+    let t85 = t84 + t0 * t66;
+    let t86 = (t15 * t68 + -2.0 * t50 * t51 - t12 * (t35 * t69 + t14 * t81)
+        - (t6 * p.k_D * t67 + (t10 * (t37 * t81 + 1.29 * t82) + 2.0 * t52 * t53))) * t21
+        - (p.mu * t83 + -4.0 * t55 * t57 - t56 * t85) * t19;
+    let t87 = t71 * t73;
+    let t88 = t33 * t54 + t16 * t80;
+    let t89 = t22;
+    let t90 = t76 * -2.0;
+    let t91 = t17 * t25;
+    let t92 = t91 * x[0];
     (
         [
-            t75,
-            3.0 * (t49 * t52)
-                + (t16 * t75
+            t86,
+            3.0 * t54 * t58
+                + (t16 * t86
                     + (x[0]
                         * (t17
                             * ((0.31015
-                                * (x[3] * (p.k_L * t59) + (t9 * t70 + 2.0 * (t32 * t62)))
+                                * (x[3] * p.k_L * t67 + (t9 * t81 + 2.0 * t35 * t70))
                                 + 0.5
-                                    * (t12 * (t15 * t70 - t32 * t46)
-                                        + (t14 * t60 + 2.0 * (t45 * t61)))
-                                - (t76 + t25 * (p.m * t52)) - t76) * t24
-                                + (t29
-                                    * (t18 * t52 + 4.0 * (t22 * t50) + 2.0 * (x[0] * t74))
-                                    + (-2.0 * (t65 * t66)
-                                        + (t17 * (t4 * t58 + 4.0 * (t31 * t42) + 2.0 * (t0 * t57))
-                                            + (t26 * t77 + -2.0 * (t67 * t68))))) * t28)
-                            + -2.0 * (t66 * t69) - t30 * t77) + 3.0 * (t22 * t72))),
+                                    * (t12 * (t15 * t81 - t35 * t51)
+                                        + (t14 * t68 + 2.0 * t50 * t69)) - (t87 + t28 * p.m * t58)
+                                - t87) * t72
+                                + (t32 * (t18 * t58 + 4.0 * t23 * t55 + t77 * t85)
+                                    + (t75 * t90
+                                        + (t17 * (t4 * t66 + 4.0 * t34 * t46 + t74 * t65)
+                                            + (t29 * t88 + -2.0 * t78 * t79)))) * t31) + t90 * t80
+                            - t33 * t88) + 3.0 * t23 * t83)),
         ],
         [
-            [t54, t55],
-            [
-                x[0] * (t17 * (0.5 * (t14 * t53) * t24)) + t16 * t54,
-                x[0] * (t17 * ((0.31015 * (t9 * t37) + 0.5 * (t12 * (t15 * t37))) * t24))
-                    + t16 * t55,
-            ],
+            [t61, t63],
+            [t92 * t14 * t60 + t16 * t61, t92 * (t26 * t41 + t89 * t41) + t16 * t63],
         ],
     )
 }
@@ -696,7 +746,7 @@ pub fn f_g(x: &[f64; NX], p: &Params) -> ([f64; 2], [[f64; 2]; 2]) {
 ///
 /// - `xi`: `xi[k][i] = y_i^(k)` (k-th time derivative), outputs `[V, h_dot]`.
 ///
-/// 131 operations (31 add/sub, 89 mul, 5 div, 1 neg, 3 calls, 2 comparisons).
+/// 121 operations (31 add/sub, 79 mul, 5 div, 1 neg, 3 calls, 2 comparisons).
 #[allow(non_snake_case, unused_variables, clippy::all)]
 #[inline]
 pub fn f_g_transform(x: &[f64; NX], p: &Params) -> [[f64; 2]; 3] {
@@ -708,52 +758,58 @@ pub fn f_g_transform(x: &[f64; NX], p: &Params) -> [[f64; 2]; 3] {
     let t5 = x[3] * x[3];
     let t6 = 0.645 * t5 + 0.0043378 * x[3] + 0.003772;
     let t7 = if x[5] < 1.0 { 0.02576 * x[5] } else { 0.0224 + 0.00336 * x[5] };
-    let t8 = p.S * (t3 * t4);
-    let t9 = p.k_L * t8;
-    let t10 = p.k_D * t8;
-    let t11 = p.k_T * t8;
-    let t12 = t7 * t11;
-    let (t13, t14) = math::sin_cos(x[3]);
-    let (t15, t16) = math::sin_cos(x[1]);
-    let t17 = t0 * t0;
-    let t18 = 1.0 / t17;
-    let t19 = p.mu * t15 * t18;
-    let t20 = 1.0 / p.m;
-    let t21 = 0.5 * (t12 * t14 - t6 * t10) * t20 - t19;
-    let t22 = x[0] * p.m;
-    let t23 = 1.0 / t22;
-    let t24 = (0.31015 * (x[3] * t9) + 0.5 * (t12 * t13)) * t23;
-    let t25 = p.mu - t0 * t4;
-    let t26 = x[0] * t17;
-    let t27 = 1.0 / t26;
-    let t28 = t25 * t16 * t27;
-    let t29 = t24 - t28;
-    let t30 = x[0] * t15;
-    let t31 = x[4] - t29;
-    let t32 = if x[5] < 1.0 { 0.02576 } else { 0.00336 };
-    let t33 = x[0] * t21;
-    let t34 = p.S * (2.0 * (t3 * t33) - t4 * (p.rho0 * (t2 * (t30 * t1))));
-    let t35 = t11 * (x[6] * t32) + t7 * (p.k_T * t34);
-    let t36 = t16 * t29;
-    let t37 = t0 * t30;
-    let t38 = 0.5
-        * (t14 * t35 - t12 * (t13 * t31)
-            - (t10 * (t31 * (0.0043378 + 1.29 * x[3])) + t6 * (p.k_D * t34))) * t20
-        - (p.mu * t36 - 2.0 * (t19 * t37)) * t18;
-    let t39 = t15 * t29;
+    let t8 = t3 * t4;
+    let t9 = p.S * t8;
+    let t10 = p.k_L * t9;
+    let t11 = p.k_D * t9;
+    let t12 = p.k_T * t9;
+    let t13 = t7 * t12;
+    let (t14, t15) = math::sin_cos(x[3]);
+    let (t16, t17) = math::sin_cos(x[1]);
+    let t18 = t0 * t0;
+    let t19 = 1.0 / t18;
+    let t20 = p.mu * t16 * t19;
+    let t21 = 0.5 / p.m;
+    let t22 = t13 * t15;
+    let t23 = (t22 - t6 * t11) * t21 - t20;
+    let t24 = x[0] * p.m;
+    let t25 = 0.5 / t24;
+    let t26 = t13 * t14;
+    let t27 = (0.6203 * x[3] * t10 + t26) * t25;
+    let t28 = p.mu - t0 * t4;
+    let t29 = x[0] * t18;
+    let t30 = 1.0 / t29;
+    let t31 = t28 * t17 * t30;
+    let t32 = t27 - t31;
+    let t33 = x[0] * t16;
+    let t34 = x[4] - t32;
+    let t35 = if x[5] < 1.0 { 0.02576 } else { 0.00336 };
+    let t36 = x[0] * t23;
+    let t37 = t36 * 2.0;
+    let t38 = p.S * (t3 * t37 - t8 * t33 * t1);
+    let t39 = t12 * x[6] * t35 + t7 * p.k_T * t38;
+    let t40 = t17 * t32;
+    let t41 = t0 * t33;
+    let t42 = t26;
+    let t43 = t41 * 2.0;
+    let t44 = (t15 * t39 - t42 * t34
+        - (t11 * t34 * (0.0043378 + 1.29 * x[3]) + t6 * p.k_D * t38)) * t21
+        - (p.mu * t40 - t20 * t43) * t19;
+    let t45 = t16 * t32;
+    let t46 = t22;
+    let t47 = t23 * 2.0;
     [
-        [x[0], t30],
-        [t21, t15 * t21 + x[0] * t36],
+        [x[0], t33],
+        [t23, t16 * t23 + x[0] * t40],
         [
-            t38,
+            t44,
             x[0]
-                * (t16
-                    * ((0.31015 * (t9 * t31 + x[3] * (p.k_L * t34))
-                        + 0.5 * (t13 * t35 + t12 * (t14 * t31)) - t24 * (p.m * t21))
-                        * t23
-                        + (t16 * (t4 * t30 + 2.0 * (t0 * t33)) + t25 * t39
-                            + t28 * (t17 * t21 + 2.0 * (x[0] * t37))) * t27) - t29 * t39)
-                + (t15 * t38 + 2.0 * (t21 * t36)),
+                * (t17
+                    * ((0.6203 * (t10 * t34 + x[3] * p.k_L * t38)
+                        + (t14 * t39 + t46 * t34) - t27 * p.m * t47) * t25
+                        + (t17 * (t4 * t33 + t0 * t37) + t28 * t45
+                            + t31 * (t18 * t23 + x[0] * t43)) * t30) - t32 * t45)
+                + (t16 * t44 + t47 * t40),
         ],
     ]
 }
@@ -764,7 +820,7 @@ pub fn f_g_transform(x: &[f64; NX], p: &Params) -> [[f64; 2]; 3] {
 /// - `f`: `f` at `u = 0`.
 /// - `G`: `G[i][j] = d row_i / d u_j`, columns `[beta_c, delta_e]`.
 ///
-/// 520 operations (137 add/sub, 369 mul, 7 div, 2 neg, 3 calls, 2 comparisons).
+/// 461 operations (137 add/sub, 308 mul, 10 div, 1 neg, 3 calls, 2 comparisons).
 #[allow(non_snake_case, unused_variables, clippy::all)]
 #[inline]
 pub fn appendix_f_g(x: &[f64; NX], p: &Params) -> ([f64; 2], [[f64; 2]; 2]) {
@@ -776,169 +832,189 @@ pub fn appendix_f_g(x: &[f64; NX], p: &Params) -> ([f64; 2], [[f64; 2]; 2]) {
     let t5 = x[3] * x[3];
     let t6 = 0.645 * t5 + 0.0043378 * x[3] + 0.003772;
     let t7 = if x[5] < 1.0 { 0.02576 * x[5] } else { 0.0224 + 0.00336 * x[5] };
-    let t8 = p.S * (t3 * t4);
-    let t9 = p.k_L * t8;
-    let t10 = p.k_D * t8;
-    let t11 = p.k_T * t8;
-    let t12 = t7 * t11;
-    let t13 = p.k_M * (p.cbar * t8);
-    let (t14, t15) = math::sin_cos(x[3]);
-    let t16 = t12 * t15;
-    let (t17, t18) = math::sin_cos(x[1]);
-    let t19 = t0 * t0;
-    let t20 = 1.0 / t19;
-    let t21 = p.mu * t17 * t20;
-    let t22 = 1.0 / p.m;
-    let t23 = 0.5 * (t16 - t6 * t10) * t22 - t21;
-    let t24 = t12 * t14;
-    let t25 = x[0] * p.m;
-    let t26 = 1.0 / t25;
-    let t27 = (0.31015 * (x[3] * t9) + 0.5 * t24) * t26;
-    let t28 = p.mu - t0 * t4;
-    let t29 = x[0] * t19;
-    let t30 = 1.0 / t29;
-    let t31 = t28 * t18 * t30;
-    let t32 = t27 - t31;
-    let t33 = x[0] * t17;
-    let t34 = x[4] - t32;
-    let t35 = p.omega_n * p.omega_n;
-    let t36 = -2.0 * (x[6] * (p.zeta * p.omega_n)) - x[5] * t35;
-    let t37 = p.S * (x[0] * t3);
-    let t38 = p.k_T * t37;
-    let t39 = t7 * t38;
-    let t40 = t15 * t39;
-    let t41 = p.k_D * t37;
-    let t42 = (t40 - t6 * t41) * t22;
-    let t43 = p.mu * t18 * t20;
-    let t44 = t2 * t1;
-    let t45 = p.rho0 * t44;
-    let t46 = p.S * (t4 * t45);
-    let t47 = p.k_T * t46;
-    let t48 = t7 * t47;
-    let t49 = t15 * t48;
-    let t50 = p.k_D * t46;
-    let t51 = -2.0 * (t0 * t21) * t20;
-    let t52 = 0.5 * (t6 * t50 - t49) * t22 - t51;
-    let t53 = 0.0043378 + 1.29 * x[3];
-    let t54 = -0.5 * (t24 + t10 * t53) * t22;
-    let t55 = if x[5] < 1.0 { 0.02576 } else { 0.00336 };
-    let t56 = t11 * t55;
-    let t57 = 0.5 * (t15 * t56);
-    let t58 = t57 * t22;
-    let t59 = p.k_L * t37;
-    let t60 = t14 * t39;
-    let t61 = (0.6203 * (x[3] * t59) + t60 - p.m * t27) * t26;
-    let t62 = x[0] * t0;
-    let t63 = (-2.0 * (t18 * t62) - t19 * t31) * t30;
-    let t64 = t61 - t63;
-    let t65 = t17 * t28 * t30;
-    let t66 = p.k_L * t46;
-    let t67 = t14 * t48;
-    let t68 = (-0.31015 * (x[3] * t66) + -0.5 * t67) * t26;
-    let t69 = (-(t4 * t18) - 2.0 * (t31 * t62)) * t30;
-    let t70 = t68 - t69;
-    let t71 = (0.5 * t16 + 0.31015 * t9) * t26;
-    let t72 = t14 * t56;
-    let t73 = 0.5 * t72 * t26;
-    let t74 = 1.0 / p.I_yy;
-    let t75 = 0.5 * (p.c_e * t13) * t74;
-    let t76 = p.S * t3;
-    let t77 = t7 * (p.k_T * t76);
-    let t78 = (t60 + t41 * t53) * t22;
-    let t79 = t38 * t55;
-    let t80 = t15 * t79 * t22;
-    let t81 = p.S * (x[0] * t45);
-    let t82 = t7 * (p.k_T * t81);
-    let t83 = (t6 * (p.k_D * t81) - t15 * t82) * t22;
-    let t84 = -2.0 * (t0 * t43) * t20;
-    let t85 = -0.5 * t72 * t22;
-    let t86 = 0.5 * (t67 + t50 * t53) * t22;
-    let t87 = t47 * t55;
-    let t88 = -0.5 * (t15 * t87) * t22;
-    let t89 = p.S * (t4 * (p.rho0 * (t1 * t44)));
-    let t90 = t7 * (p.k_T * t89);
-    let t91 = (-2.0 * (t17 * t62) - t19 * t65) * t30;
-    let t92 = (t40 + 0.6203 * t59 - p.m * t71) * t26;
-    let t93 = (t14 * t79 - p.m * t73) * t26;
-    let t94 = (-0.6203 * (x[3] * (p.k_L * t81)) - t14 * t82 - p.m * t68) * t26
-        - (-2.0 * (x[0] * t18 + (t62 * t63 + t0 * t31)) - t19 * t69) * t30;
-    let t95 = (t4 * t17 - -2.0 * (t62 * t65)) * t30;
-    let t96 = t57 * t26;
-    let t97 = (-0.31015 * t66 + -0.5 * t49) * t26;
-    let t98 = -0.5 * (t14 * t87) * t26;
-    let t99 = x[0] * t23;
-    let t100 = p.S * (2.0 * (t3 * t99) - t4 * (p.rho0 * (t2 * (t33 * t1))));
-    let t101 = t11 * (x[6] * t55) + t7 * (p.k_T * t100);
-    let t102 = t18 * t32;
-    let t103 = t0 * t33;
-    let t104 = 0.5
-        * (t15 * t101 - t12 * (t14 * t34) - (t10 * (t34 * t53) + t6 * (p.k_D * t100)))
-        * t22 - (p.mu * t102 - 2.0 * (t21 * t103)) * t20;
-    let t105 = t17 * t23 + x[0] * t102;
-    let t106 = (0.31015 * (t9 * t34 + x[3] * (p.k_L * t100))
-        + 0.5 * (t14 * t101 + t12 * (t15 * t34)) - t27 * (p.m * t23)) * t26
-        + (t18 * (t4 * t33 + 2.0 * (t0 * t99)) + t28 * (t17 * t32)
-            + t31 * (t19 * t23 + 2.0 * (x[0] * t103))) * t30;
-    let t107 = 0.5
-        * (t13
-            * (-0.035 * t5 + 0.036617 * x[3] + 5.3261e-6
-                + x[4] * (p.cbar / (2.0 * x[0])) * (-6.796 * t5 + 0.3015 * x[3] - 0.2289)
-                - x[3] * p.c_e)) * t74 - t106;
-    let t108 = t23 * t64 + t32 * t65 + t34 * t71 + x[6] * t73 + t33 * t70;
-    let t109 = t32 * t32;
-    let t110 = t109 * t32;
-    let t111 = t23
-        * (t23 * ((t15 * t77 - t6 * (p.k_D * t76)) * t22) - t34 * t78 + x[6] * t80
-            + t33 * t83) + t32 * (t21 * t32 - t33 * t84)
-        + t34
-            * (t34 * (-0.5 * (t16 + 1.29 * t10) * t22) - t23 * t78 + x[6] * t85
-                + t33 * t86) + x[6] * (t23 * t80 + t34 * t85 + t33 * t88)
-        + t33
-            * (t23 * t83 - t32 * t84 + t34 * t86 + x[6] * t88
-                + t33
-                    * (0.5 * (t15 * t90 - t6 * (p.k_D * t89)) * t22
-                        - (-4.0 * (t0 * t51) - 2.0 * t21) * t20))
-        + (t52 * t105 + (t42 * t104 - t43 * t106 + t54 * t107 + t36 * t58));
-    let t112 = t35 * t58;
-    let t113 = t54 * t75;
+    let t8 = p.S * t3;
+    let t9 = t8 * t4;
+    let t10 = p.k_L * t9;
+    let t11 = p.k_D * t9;
+    let t12 = p.k_T * t9;
+    let t13 = t7 * t12;
+    let t14 = p.k_M * p.cbar * t9;
+    let (t15, t16) = math::sin_cos(x[3]);
+    let t17 = t13 * t16;
+    let (t18, t19) = math::sin_cos(x[1]);
+    let t20 = t0 * t0;
+    let t21 = 1.0 / t20;
+    let t22 = t21 * p.mu;
+    let t23 = t18 * t22;
+    let t24 = 0.5 / p.m;
+    let t25 = (t17 - t6 * t11) * t24 - t23;
+    let t26 = t13 * t15;
+    let t27 = x[0] * p.m;
+    let t28 = 0.5 / t27;
+    let t29 = t10 * 0.6203;
+    let t30 = (x[3] * t29 + t26) * t28;
+    let t31 = p.mu - t0 * t4;
+    let t32 = x[0] * t20;
+    let t33 = 1.0 / t32;
+    let t34 = t31 * t33;
+    let t35 = t34 * t19;
+    let t36 = t30 - t35;
+    let t37 = t18 * x[0];
+    let t38 = t37;
+    let t39 = x[4] - t36;
+    let t40 = p.omega_n * p.omega_n;
+    let t41 = -2.0 * x[6] * p.zeta * p.omega_n - x[5] * t40;
+    let t42 = t8 * x[0];
+    let t43 = p.k_T * t42;
+    let t44 = t7 * t43;
+    let t45 = t16 * t44;
+    let t46 = p.k_D * t42;
+    let t47 = 1.0 / p.m;
+    let t48 = (t45 - t6 * t46) * t47;
+    let t49 = t19 * t22;
+    let t50 = t2 * t1;
+    let t51 = p.rho0 * t50;
+    let t52 = t51 * p.S;
+    let t53 = t4 * t52;
+    let t54 = t53;
+    let t55 = p.k_T * t54;
+    let t56 = t7 * t55;
+    let t57 = t16 * t56;
+    let t58 = p.k_D * t54;
+    let t59 = t0 * t21;
+    let t60 = t59 * -2.0;
+    let t61 = t60 * t23;
+    let t62 = (t6 * t58 - t57) * t24 - t61;
+    let t63 = 0.0043378 + 1.29 * x[3];
+    let t64 = t47 * -0.5;
+    let t65 = t11 * t63;
+    let t66 = (t26 + t65) * t64;
+    let t67 = if x[5] < 1.0 { 0.02576 } else { 0.00336 };
+    let t68 = t12 * t67;
+    let t69 = 0.5 * t16 * t68;
+    let t70 = t69 * t47;
+    let t71 = p.k_L * t42;
+    let t72 = t15 * t44;
+    let t73 = 1.0 / t27;
+    let t74 = 0.6203 * t71;
+    let t75 = t30 * p.m;
+    let t76 = (t74 * x[3] + t72 - t75) * t73;
+    let t77 = x[0] * t0;
+    let t78 = t77 * -2.0;
+    let t79 = (t19 * t78 - t20 * t35) * t33;
+    let t80 = t76 - t79;
+    let t81 = t18 * t34;
+    let t82 = p.k_L * t54;
+    let t83 = t15 * t56;
+    let t84 = t82 * -0.31015;
+    let t85 = (x[3] * t84 + -0.5 * t83) * t73;
+    let t86 = 2.0 / t32;
+    let t87 = (-0.5 * t4 * t19 - t35 * t77) * t86;
+    let t88 = t85 - t87;
+    let t89 = (t17 + t29) * t28;
+    let t90 = t15 * t68;
+    let t91 = t90 * t28;
+    let t92 = 0.5 / p.I_yy;
+    let t93 = t14 * t92;
+    let t94 = p.c_e * t93;
+    let t95 = t7 * p.k_T;
+    let t96 = t95 * t8;
+    let t97 = (t72 + t46 * t63) * t47;
+    let t98 = t43 * t67;
+    let t99 = t16 * t98 * t47;
+    let t100 = x[0] * t52;
+    let t101 = t95 * t100;
+    let t102 = t6 * p.k_D;
+    let t103 = (t102 * t100 - t16 * t101) * t47;
+    let t104 = t60 * t49;
+    let t105 = t90 * t64;
+    let t106 = (t83 + t58 * t63) * t24;
+    let t107 = t55 * t67;
+    let t108 = t16 * t107 * t64;
+    let t109 = t53 * t1;
+    let t110 = t95 * t109;
+    let t111 = (t18 * t78 - t20 * t81) * t33;
+    let t112 = (t45 + t74 - p.m * t89) * t73;
+    let t113 = (t15 * t98 - p.m * t91) * t73;
+    let t114 = x[3] * p.k_L;
+    let t115 = t19 * x[0];
+    let t116 = (-0.6203 * t114 * t100 - t15 * t101 - p.m * t85) * t73
+        - (-2.0 * (t115 + (t77 * t79 + t0 * t35)) - t20 * t87) * t33;
+    let t117 = (t4 * t18 - t78 * t81) * t33;
+    let t118 = t69 * t73;
+    let t119 = (t84 + -0.5 * t57) * t73;
+    let t120 = t73 * -0.5;
+    let t121 = t15 * t107 * t120;
+    let t122 = x[0] * t25;
+    let t123 = t122 * 2.0;
+    let t124 = t4 * t38;
+    let t125 = p.S * (t3 * t123 - t124 * t3 * t1);
+    let t126 = t68 * x[6] + t95 * t125;
+    let t127 = t19 * t36;
+    let t128 = t0 * t38;
+    let t129 = t65;
+    let t130 = 2.0 * t23;
+    let t131 = t26 * t39;
+    let t132 = (t16 * t126 - t131 - (t129 * t39 + t102 * t125)) * t24
+        - (p.mu * t127 - t130 * t128) * t21;
+    let t133 = t18 * t25;
+    let t134 = t133 + x[0] * t127;
+    let t135 = t75;
+    let t136 = t18 * t31;
+    let t137 = x[0] * 2.0;
+    let t138 = (0.31015 * (t10 * t39 + t114 * t125) + 0.5 * (t15 * t126 + t17 * t39)
+        - t135 * t25) * t73
+        + (t19 * (t124 + t0 * t123) + t136 * t36 + t35 * (t20 * t25 + t137 * t128))
+            * t33;
+    let t139 = t93
+        * (-0.035 * t5 + 0.036617 * x[3] + 5.3261e-6
+            + x[4] * (p.cbar / t137) * (-6.796 * t5 + 0.3015 * x[3] - 0.2289)
+            - x[3] * p.c_e) - t138;
+    let t140 = t25 * t80 + t36 * t81 + t39 * t89 + x[6] * t91 + t38 * t88;
+    let t141 = t36 * t36;
+    let t142 = t141 * t36;
+    let t143 = t25
+        * (t25 * (t16 * t96 - t102 * t8) * t47 - t39 * t97 + x[6] * t99 + t38 * t103)
+        + t36 * (t23 * t36 - t38 * t104)
+        + t39 * (t39 * (t17 + 1.29 * t11) * t64 - t25 * t97 + x[6] * t105 + t38 * t106)
+        + x[6] * (t25 * t99 + t39 * t105 + t38 * t108)
+        + t38
+            * (t25 * t103 - t36 * t104 + t39 * t106 + x[6] * t108
+                + t38
+                    * ((t16 * t110 - t102 * t109) * t24
+                        - (-4.0 * t0 * t61 - t130) * t21))
+        + (t62 * t134 + (t48 * t132 - t49 * t138 + t66 * t139 + t41 * t70));
+    let t144 = t40 * t70;
+    let t145 = t66 * t94;
+    let t146 = t115;
+    let t147 = t133;
+    let t148 = t114 * 0.6203;
     (
         [
-            t111,
-            t18
-                * (x[0]
-                    * (t23
-                        * (t23
-                            * ((t14 * t77
-                                + (0.6203 * (x[3] * (p.k_L * t76)) + -2.0 * (p.m * t61)))
-                                * t26 - -2.0 * (t0 * t18 + t19 * t63) * t30) + t32 * t91
-                            + t34 * t92 + x[6] * t93 + t33 * t94)
-                        + t32 * (t23 * t91 + t31 * t32 - t33 * t95)
-                        + t34
-                            * (t23 * t92 + t34 * (-0.5 * t24 * t26) + x[6] * t96
-                                + t33 * t97) + x[6] * (t23 * t93 + t34 * t96 + t33 * t98)
-                        + t33
-                            * (t23 * t94 - t32 * t95 + t34 * t97 + x[6] * t98
-                                + t33
-                                    * ((0.31015 * (x[3] * (p.k_L * t89)) + 0.5 * (t14 * t90))
-                                        * t26 - (-4.0 * (t62 * t69) - 2.0 * (x[0] * t31)) * t30))
-                        + (t70 * t105
-                            + (t64 * t104 + t65 * t106 + t71 * t107 + t36 * t73))))
-                + (-3.0 * (t17 * (t108 * (x[0] * t32)))
-                    + (3.0 * (t18 * (t23 * t108))
-                        + (-3.0 * (t17 * (t23 * t109))
-                            + (3.0
-                                * (t18
-                                    * (t32
-                                        * (t23 * t42 - t32 * t43 + t34 * t54 + x[6] * t58
-                                            + t33 * t52))) + t17 * t111))) - t18 * (x[0] * t110)),
+            t143,
+            t146
+                * (t25
+                    * (t25
+                        * ((t15 * t96 + (t148 * t8 + -2.0 * p.m * t76)) * t73
+                            - -2.0 * (t0 * t19 + t20 * t79) * t33) + t36 * t111
+                        + t39 * t112 + x[6] * t113 + t38 * t116)
+                    + t36 * (t25 * t111 + t35 * t36 - t38 * t117)
+                    + t39 * (t25 * t112 + t131 * t120 + x[6] * t118 + t38 * t119)
+                    + x[6] * (t25 * t113 + t39 * t118 + t38 * t121)
+                    + t38
+                        * (t25 * t116 - t36 * t117 + t39 * t119 + x[6] * t121
+                            + t38
+                                * ((t148 * t109 + t15 * t110) * t28
+                                    - (t78 * t87 - x[0] * t35) * t86))
+                    + (t88 * t134 + (t80 * t132 + t81 * t138 + t89 * t139 + t41 * t91)))
+                + (-3.0 * t37 * t140 * t36
+                    + (3.0 * t19 * t25 * t140
+                        + (-3.0 * t147 * t141
+                            + (3.0 * t127
+                                * (t25 * t48 - t36 * t49 + t39 * t66 + x[6] * t70
+                                    + t38 * t62) + t18 * t143))) - t146 * t142),
         ],
-        [
-            [t112, t113],
-            [
-                t18 * (x[0] * (t35 * t73)) + t17 * t112,
-                t18 * (x[0] * (t71 * t75)) + t17 * t113,
-            ],
-        ],
+        [[t144, t145], [t146 * t40 * t91 + t18 * t144, t146 * t89 * t94 + t18 * t145]],
     )
 }
 
@@ -1002,7 +1078,7 @@ pub const FUNCTIONS: [FunctionInfo; 9] = [
             },
         ],
         len: 63,
-        operations: 184,
+        operations: 161,
         eval: |x, u, p, out| {
             let _ = u;
             let r = dynamics_jacobian(x, u, p);
@@ -1025,7 +1101,7 @@ pub const FUNCTIONS: [FunctionInfo; 9] = [
             },
         ],
         len: 5,
-        operations: 67,
+        operations: 58,
         eval: |x, u, p, out| {
             let _ = u;
             let r = w1(x, p);
@@ -1046,7 +1122,7 @@ pub const FUNCTIONS: [FunctionInfo; 9] = [
             },
         ],
         len: 25,
-        operations: 112,
+        operations: 90,
         eval: |x, u, p, out| {
             let _ = u;
             let r = omega2(x, p);
@@ -1069,7 +1145,7 @@ pub const FUNCTIONS: [FunctionInfo; 9] = [
             },
         ],
         len: 5,
-        operations: 83,
+        operations: 72,
         eval: |x, u, p, out| {
             let _ = u;
             let r = pi1(x, p);
@@ -1090,7 +1166,7 @@ pub const FUNCTIONS: [FunctionInfo; 9] = [
             },
         ],
         len: 25,
-        operations: 177,
+        operations: 146,
         eval: |x, u, p, out| {
             let _ = u;
             let r = pi2(x, p);
@@ -1117,7 +1193,7 @@ pub const FUNCTIONS: [FunctionInfo; 9] = [
             },
         ],
         len: 6,
-        operations: 316,
+        operations: 295,
         eval: |x, u, p, out| {
             let _ = u;
             let r = f_g(x, p);
@@ -1144,7 +1220,7 @@ pub const FUNCTIONS: [FunctionInfo; 9] = [
             },
         ],
         len: 6,
-        operations: 131,
+        operations: 121,
         eval: |x, u, p, out| {
             let _ = u;
             let r = f_g_transform(x, p);
@@ -1171,7 +1247,7 @@ pub const FUNCTIONS: [FunctionInfo; 9] = [
             },
         ],
         len: 6,
-        operations: 520,
+        operations: 461,
         eval: |x, u, p, out| {
             let _ = u;
             let r = appendix_f_g(x, p);
