@@ -10,7 +10,8 @@
 //! - a denominator shared by several divisions is inverted once and multiplied; when most
 //!   of its numerators carry one constant coefficient `c` (`c x / d`), the hoisted value is
 //!   `c / d`, so the coefficient costs nothing where it is used;
-//! - `sin` and `cos` of one argument come from one `sin_cos` call.
+//! - `sin` and `cos` of one argument come from one `sin_cos` call;
+//! - a pair of factors found in several products is multiplied once (see `pairs.rs`).
 //!
 //! [`OpCount`] counts what the program executes: every `+ - * /`, negation, comparison and
 //! function call (a `sin_cos` pair is one call); of the two branches of a piecewise
