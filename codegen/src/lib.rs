@@ -55,6 +55,7 @@
 //! ```
 
 mod ast;
+mod balance;
 pub mod c;
 pub mod derive;
 pub mod diff;
@@ -144,7 +145,7 @@ pub fn generate_str_with(src: &str, path: &str, options: Options) -> Result<Gene
 ///     der a = -k * a.sin(); fn field = vector_field(); }";
 /// let c = dynsurf_codegen::generate_c_str(src, "m.rs", &Default::default()).unwrap();
 /// assert!(c.header.contains("void m_field(const double *x, const m_params *p, double *dx);"));
-/// assert!(c.source.contains("    dx[0] = -(p->k * sin(x[0]));\n"));
+/// assert!(c.source.contains("    const double t0 = sin(x[0]);\n    dx[0] = -(p->k * t0);\n"));
 /// assert!(c.header.contains("#define M_PARAMS_DEFAULT {2.0}"));
 /// ```
 pub fn generate_c_str(src: &str, path: &str, options: &COptions) -> Result<GeneratedC, Error> {

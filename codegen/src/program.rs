@@ -163,10 +163,18 @@ pub fn lower(g: &Graph, roots: &[NodeId]) -> Program {
         }
     }
     l.choose_scales(&reach);
+    // Calls into the float library come first: every register is caller-saved across a
+    // call, so a value computed before one is spilled to the stack and loaded back.
     for &id in &reach {
-        if l.must_bind(id) {
+        if l.is_library_call(id) {
+            l.bind_operands(id);
             l.bind(id);
         }
+    }
+    // Then each temporary just before the first output that needs it, so that a value
+    // lives in a register for as short a stretch as the outputs allow.
+    for &r in roots {
+        l.bind_operands(r);
     }
     let outputs = roots.iter().map(|&r| l.reference(r)).collect();
     let mut program = Program {
@@ -175,6 +183,7 @@ pub fn lower(g: &Graph, roots: &[NodeId]) -> Program {
         ops: l.ops,
     };
     crate::pairs::share_pairs(&mut program, l.next);
+    crate::balance::balance(&mut program);
     program
 }
 
@@ -240,6 +249,34 @@ impl Lowering<'_> {
                 self.stmts.push(Stmt::Let(t, e));
                 self.bound.insert(id, t);
             }
+        }
+    }
+
+    /// Whether a node is a call into the float library (not a single instruction).
+    fn is_library_call(&self, id: NodeId) -> bool {
+        match self.g.node(id) {
+            Node::Unary(f, _) => !matches!(f, Func::Sqrt | Func::Abs),
+            Node::Binary(f, ..) => matches!(f, Func2::Powf | Func2::Atan2),
+            _ => false,
+        }
+    }
+
+    /// Binds the nodes below `id` (and `id` itself) that must be temporaries, operands
+    /// before the nodes that use them.
+    fn bind_operands(&mut self, id: NodeId) {
+        let mut stack = vec![(id, false)];
+        while let Some((n, expanded)) = stack.pop() {
+            if expanded {
+                if self.must_bind(n) {
+                    self.bind(n);
+                }
+                continue;
+            }
+            if self.is_leaf(n) || self.bound.contains_key(&n) {
+                continue;
+            }
+            stack.push((n, true));
+            stack.extend(self.g.node(n).children().map(|c| (c, false)));
         }
     }
 

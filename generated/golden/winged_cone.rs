@@ -9,7 +9,7 @@
 //   pi2                        146  (29 add/sub, 105 mul, 5 div, 2 neg, 3 calls, 2 comparisons)
 //   f_g                        295  (82 add/sub, 198 mul, 8 div, 2 neg, 3 calls, 2 comparisons)
 //   f_g_transform              121  (31 add/sub, 79 mul, 5 div, 1 neg, 3 calls, 2 comparisons)
-//   appendix_f_g               461  (137 add/sub, 308 mul, 10 div, 1 neg, 3 calls, 2 comparisons)
+//   appendix_f_g               462  (137 add/sub, 309 mul, 10 div, 1 neg, 3 calls, 2 comparisons)
 
 /// Winged-cone hypersonic vehicle, longitudinal dynamics (US customary units).
 pub const MODEL_NAME: &str = "winged_cone";
@@ -216,32 +216,31 @@ mod math {
 #[allow(non_snake_case, unused_variables, clippy::all)]
 #[inline]
 pub fn dynamics(x: &[f64; NX], u: &[f64; NU], p: &Params) -> [f64; 7] {
-    let t0 = x[2] + p.R_E;
-    let t1 = x[0] * x[0];
-    let t2 = x[3] * x[3];
-    let t3 = if x[5] < 1.0 { 0.02576 * x[5] } else { 0.0224 + 0.00336 * x[5] };
-    let t4 = p.S * (p.rho0 * math::exp(-(x[2] / p.hs)) * t1);
-    let t5 = t3 * (p.k_T * t4);
-    let (t6, t7) = math::sin_cos(x[3]);
-    let (t8, t9) = math::sin_cos(x[1]);
-    let t10 = t0 * t0;
-    let t11 = (0.31015 * (x[3] * (p.k_L * t4)) + 0.5 * (t5 * t6)) / (x[0] * p.m)
-        - (p.mu - t0 * t1) * t9 / (x[0] * t10);
-    let t12 = p.omega_n * p.omega_n;
+    let t0 = math::exp(-(x[2] / p.hs));
+    let (t1, t2) = math::sin_cos(x[3]);
+    let (t3, t4) = math::sin_cos(x[1]);
+    let t5 = x[2] + p.R_E;
+    let t6 = t5 * t5;
+    let t7 = x[0] * x[0];
+    let t8 = t7 * (p.S * p.rho0) * t0;
+    let t9 = x[3] * x[3];
+    let t10 = if x[5] < 1.0 { 0.02576 * x[5] } else { 0.0224 + 0.00336 * x[5] };
+    let t11 = p.k_T * t10 * t8;
+    let t12 = (p.k_L * (0.31015 * x[3]) * t8 + 0.5 * t1 * t11) / (x[0] * p.m)
+        - (p.mu - t5 * t7) * t4 / (x[0] * t6);
+    let t13 = p.omega_n * p.omega_n;
     [
-        0.5 * (t5 * t7 - (0.645 * t2 + 0.0043378 * x[3] + 0.003772) * (p.k_D * t4)) / p.m
-            - p.mu * t8 / t10,
-        t11,
-        x[0] * t8,
-        x[4] - t11,
-        0.5
-            * (p.k_M * (p.cbar * t4)
-                * (p.c_e * (u[1] - x[3])
-                    + (-0.035 * t2 + 0.036617 * x[3] + 5.3261e-6
-                        + x[4] * (p.cbar / (2.0 * x[0]))
-                            * (-6.796 * t2 + 0.3015 * x[3] - 0.2289)))) / p.I_yy,
+        0.5 * (t2 * t11 - p.k_D * (0.645 * t9 + (0.003772 + 0.0043378 * x[3])) * t8)
+            / p.m - p.mu * t3 / t6,
+        t12,
+        x[0] * t3,
+        x[4] - t12,
+        p.cbar * (0.5 * p.k_M)
+            * (5.3261e-6 + 0.036617 * x[3] + (p.c_e * (u[1] - x[3]) + -0.035 * t9)
+                + x[4] * (-6.796 * t9 + (0.3015 * x[3] - 0.2289))
+                    * (p.cbar / (2.0 * x[0]))) * t8 / p.I_yy,
         x[6],
-        -2.0 * (x[6] * (p.zeta * p.omega_n)) - x[5] * t12 + u[0] * t12,
+        u[0] * t13 + (-2.0 * x[6] * (p.zeta * p.omega_n) - x[5] * t13),
     ]
 }
 
@@ -253,96 +252,96 @@ pub fn dynamics(x: &[f64; NX], u: &[f64; NU], p: &Params) -> [f64; 7] {
 #[allow(non_snake_case, unused_variables, clippy::all)]
 #[inline]
 pub fn dynamics_jacobian(x: &[f64; NX], u: &[f64; NU], p: &Params) -> [[f64; 9]; 7] {
-    let t0 = x[2] + p.R_E;
-    let t1 = 1.0 / p.hs;
-    let t2 = math::exp(-(x[2] * t1));
-    let t3 = p.rho0 * t2;
-    let t4 = x[0] * x[0];
-    let t5 = x[3] * x[3];
-    let t6 = 0.645 * t5 + 0.0043378 * x[3] + 0.003772;
-    let t7 = if x[5] < 1.0 { 0.02576 * x[5] } else { 0.0224 + 0.00336 * x[5] };
-    let t8 = 2.0 * x[0];
-    let t9 = 1.0 / t8;
-    let t10 = p.cbar * t9;
-    let t11 = t10 * x[4];
-    let t12 = t11;
-    let t13 = -6.796 * t5 + 0.3015 * x[3] - 0.2289;
-    let t14 = t3 * p.S;
-    let t15 = t4 * t14;
-    let t16 = t15;
-    let t17 = p.k_L * t16;
-    let t18 = p.k_T * t16;
-    let t19 = t7 * t18;
-    let t20 = p.cbar * p.k_M;
-    let t21 = t20 * t16;
-    let t22 = p.c_e * (u[1] - x[3])
-        + (-0.035 * t5 + 0.036617 * x[3] + 5.3261e-6 + t12 * t13);
-    let (t23, t24) = math::sin_cos(x[3]);
-    let (t25, t26) = math::sin_cos(x[1]);
-    let t27 = t0 * t0;
-    let t28 = t19 * t23;
-    let t29 = x[0] * p.m;
-    let t30 = p.mu - t0 * t4;
-    let t31 = x[0] * t27;
-    let t32 = 1.0 / t31;
-    let t33 = t30 * t32;
-    let t34 = t33 * t26;
-    let t35 = p.omega_n * p.omega_n;
-    let t36 = x[0] * t14;
-    let t37 = t7 * p.k_T;
-    let t38 = t37 * t36;
-    let t39 = t15 * t1;
-    let t40 = t37 * t39;
-    let t41 = if x[5] < 1.0 { 0.02576 } else { 0.00336 };
-    let t42 = t18 * t41;
-    let t43 = 1.0 / t29;
-    let t44 = 0.5 / t29;
-    let t45 = x[3] * p.k_L;
-    let t46 = t17 * 0.6203;
-    let t47 = (0.6203 * t45 * t36 + t23 * t38 - p.m * (x[3] * t46 + t28) * t44) * t43;
-    let t48 = x[0] * t0;
-    let t49 = (-2.0 * t26 * t48 - t27 * t34) * t32;
-    let t50 = t25 * t33;
-    let t51 = (-0.31015 * t45 * t39 + -0.5 * t23 * t40) * t43;
-    let t52 = (-(t4 * t26) - 2.0 * t34 * t48) * t32;
-    let t53 = (t19 * t24 + t46) * t44;
-    let t54 = t23 * t42 * t44;
+    let t0 = 1.0 / p.hs;
+    let t1 = math::exp(-(x[2] * t0));
+    let (t2, t3) = math::sin_cos(x[3]);
+    let (t4, t5) = math::sin_cos(x[1]);
+    let t6 = p.rho0 * t1;
+    let t7 = p.S * t6;
+    let t8 = x[0] * t7;
+    let t9 = x[3] * x[3];
+    let t10 = 0.645 * t9 + (0.003772 + 0.0043378 * x[3]);
+    let t11 = if x[5] < 1.0 { 0.02576 * x[5] } else { 0.0224 + 0.00336 * x[5] };
+    let t12 = p.k_T * t11;
+    let t13 = t12 * t8;
+    let t14 = x[2] + p.R_E;
+    let t15 = t14 * t14;
+    let t16 = x[0] * x[0];
+    let t17 = t16 * t7;
+    let t18 = t0 * t17;
+    let t19 = t12 * t18;
+    let t20 = t17;
+    let t21 = p.k_T * t20;
+    let t22 = t11 * t21;
+    let t23 = t2 * t22;
+    let t24 = if x[5] < 1.0 { 0.02576 } else { 0.00336 };
+    let t25 = t24 * t21;
+    let t26 = x[0] * t15;
+    let t27 = p.mu - t14 * t16;
+    let t28 = 1.0 / t26;
+    let t29 = t27 * t28;
+    let t30 = t5 * t29;
+    let t31 = x[0] * t14;
+    let t32 = t28 * (-2.0 * t31 * t5 - t15 * t30);
+    let t33 = x[0] * p.m;
+    let t34 = p.k_L * t20;
+    let t35 = 1.0 / t33;
+    let t36 = 0.5 / t33;
+    let t37 = x[3] * p.k_L;
+    let t38 = 0.6203 * t34;
+    let t39 = t35 * (0.6203 * t37 * t8 + t2 * t13 - p.m * t36 * (x[3] * t38 + t23));
+    let t40 = t4 * t29;
+    let t41 = t28 * (-(t16 * t5) - 2.0 * t31 * t30);
+    let t42 = t35 * (-0.31015 * t37 * t18 + -0.5 * t2 * t19);
+    let t43 = t36 * (t38 + t3 * t22);
+    let t44 = t36 * t2 * t25;
+    let t45 = 2.0 * x[0];
+    let t46 = 1.0 / t45;
+    let t47 = p.cbar * t46;
+    let t48 = -6.796 * t9 + (0.3015 * x[3] - 0.2289);
+    let t49 = p.cbar * p.k_M;
+    let t50 = t49 * t20;
+    let t51 = x[4] * t47;
+    let t52 = t51;
+    let t53 = 5.3261e-6 + 0.036617 * x[3] + (p.c_e * (u[1] - x[3]) + -0.035 * t9)
+        + t48 * t52;
+    let t54 = p.omega_n * p.omega_n;
     let t55 = 1.0 / p.m;
-    let t56 = 1.0 / t27;
+    let t56 = 1.0 / t15;
     let t57 = 0.5 / p.m;
     let t58 = 0.5 / p.I_yy;
-    let t59 = t21 * t58;
-    let t60 = t6 * p.k_D;
-    let t61 = t56 * p.mu;
-    let t62 = t22 * t20;
+    let t59 = t58 * t50;
+    let t60 = p.k_D * t10;
+    let t61 = p.mu * t56;
+    let t62 = t49 * t53;
     [
         [
-            (t24 * t38 - t60 * t36) * t55,
-            -(t26 * t61),
-            (t60 * t39 - t24 * t40) * t57 - -2.0 * t0 * t25 * t61 * t56,
-            -0.5 * (t28 + p.k_D * t16 * (0.0043378 + 1.29 * x[3])) * t55,
+            t55 * (t3 * t13 - t60 * t8),
+            -(t5 * t61),
+            t57 * (t60 * t18 - t3 * t19) - t61 * (t56 * (-2.0 * t14 * t4)),
+            -0.5 * t55 * (p.k_D * (0.0043378 + 1.29 * x[3]) * t20 + t23),
             0.0,
-            t24 * t42 * t57,
+            t57 * t3 * t25,
             0.0,
             0.0,
             0.0,
         ],
-        [t47 - t49, t50, t51 - t52, t53, 0.0, t54, 0.0, 0.0, 0.0],
-        [t25, x[0] * t26, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0],
-        [t49 - t47, -t50, t52 - t51, -t53, 1.0, -t54, 0.0, 0.0, 0.0],
+        [t39 - t32, t40, t42 - t41, t43, 0.0, t44, 0.0, 0.0, 0.0],
+        [t4, x[0] * t5, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0],
+        [t32 - t39, -t40, t41 - t42, -t43, 1.0, -t44, 0.0, 0.0, 0.0],
         [
-            (2.0 * t62 * t36 + t21 * t13 * -2.0 * t11 * t9) * t58,
+            t58 * (2.0 * t62 * t8 + -2.0 * t48 * t46 * t51 * t50),
             0.0,
-            -(t62 * t39) * t58,
-            t59 * (0.036617 + -0.07 * x[3] + t12 * (0.3015 + -13.592 * x[3]) - p.c_e),
-            t59 * t10 * t13,
+            t58 * -(t62 * t18),
+            (-0.07 * x[3] + (0.036617 - p.c_e) + (0.3015 + -13.592 * x[3]) * t52) * t59,
+            t48 * t47 * t59,
             0.0,
             0.0,
             0.0,
             p.c_e * t59,
         ],
         [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0],
-        [0.0, 0.0, 0.0, 0.0, 0.0, -t35, -2.0 * p.zeta * p.omega_n, t35, 0.0],
+        [0.0, 0.0, 0.0, 0.0, 0.0, -t54, p.omega_n * (-2.0 * p.zeta), t54, 0.0],
     ]
 }
 
@@ -354,37 +353,37 @@ pub fn dynamics_jacobian(x: &[f64; NX], u: &[f64; NU], p: &Params) -> [[f64; 9];
 #[allow(non_snake_case, unused_variables, clippy::all)]
 #[inline]
 pub fn w1(x: &[f64; NX], p: &Params) -> [f64; 5] {
-    let t0 = x[2] + p.R_E;
-    let t1 = 1.0 / p.hs;
-    let t2 = math::exp(-(x[2] * t1));
-    let t3 = p.rho0 * t2;
-    let t4 = x[0] * x[0];
-    let t5 = x[3] * x[3];
-    let t6 = 0.645 * t5 + 0.0043378 * x[3] + 0.003772;
-    let t7 = if x[5] < 1.0 { 0.02576 * x[5] } else { 0.0224 + 0.00336 * x[5] };
-    let t8 = t3 * p.S;
-    let t9 = t4 * t8;
-    let t10 = t9;
-    let t11 = p.k_T * t10;
-    let (t12, t13) = math::sin_cos(x[3]);
-    let (t14, t15) = math::sin_cos(x[1]);
-    let t16 = t0 * t0;
-    let t17 = x[0] * t8;
-    let t18 = t9 * t1;
-    let t19 = if x[5] < 1.0 { 0.02576 } else { 0.00336 };
+    let t0 = 1.0 / p.hs;
+    let t1 = math::exp(-(x[2] * t0));
+    let (t2, t3) = math::sin_cos(x[3]);
+    let (t4, t5) = math::sin_cos(x[1]);
+    let t6 = p.rho0 * t1;
+    let t7 = p.S * t6;
+    let t8 = x[0] * t7;
+    let t9 = x[3] * x[3];
+    let t10 = 0.645 * t9 + (0.003772 + 0.0043378 * x[3]);
+    let t11 = if x[5] < 1.0 { 0.02576 * x[5] } else { 0.0224 + 0.00336 * x[5] };
+    let t12 = x[2] + p.R_E;
+    let t13 = t12 * t12;
+    let t14 = x[0] * x[0];
+    let t15 = t14 * t7;
+    let t16 = t15;
+    let t17 = p.k_T * t16;
+    let t18 = if x[5] < 1.0 { 0.02576 } else { 0.00336 };
+    let t19 = t0 * t15;
     let t20 = 1.0 / p.m;
-    let t21 = 1.0 / t16;
+    let t21 = 1.0 / t13;
     let t22 = 0.5 / p.m;
-    let t23 = t7 * t13;
-    let t24 = t23 * p.k_T;
-    let t25 = t6 * p.k_D;
-    let t26 = t21 * p.mu;
+    let t23 = t11 * t3;
+    let t24 = p.k_T * t23;
+    let t25 = p.k_D * t10;
+    let t26 = p.mu * t21;
     [
-        (t24 * t17 - t25 * t17) * t20,
-        -(t15 * t26),
-        -0.5 * (t7 * t11 * t12 + p.k_D * t10 * (0.0043378 + 1.29 * x[3])) * t20,
-        t13 * t11 * t19 * t22,
-        (t25 * t18 - t24 * t18) * t22 - -2.0 * t0 * t14 * t26 * t21,
+        t20 * (t24 * t8 - t25 * t8),
+        -(t5 * t26),
+        -0.5 * t20 * (p.k_D * (0.0043378 + 1.29 * x[3]) * t16 + t11 * t2 * t17),
+        t18 * t22 * t3 * t17,
+        t22 * (t25 * t19 - t24 * t19) - t26 * (t21 * (-2.0 * t12 * t4)),
     ]
 }
 
@@ -396,64 +395,64 @@ pub fn w1(x: &[f64; NX], p: &Params) -> [f64; 5] {
 #[allow(non_snake_case, unused_variables, clippy::all)]
 #[inline]
 pub fn omega2(x: &[f64; NX], p: &Params) -> [[f64; 5]; 5] {
-    let t0 = x[2] + p.R_E;
-    let t1 = 1.0 / p.hs;
-    let t2 = math::exp(-(x[2] * t1));
-    let t3 = p.rho0 * t2;
-    let t4 = x[0] * x[0];
-    let t5 = x[3] * x[3];
-    let t6 = 0.645 * t5 + 0.0043378 * x[3] + 0.003772;
-    let t7 = if x[5] < 1.0 { 0.02576 * x[5] } else { 0.0224 + 0.00336 * x[5] };
-    let t8 = p.S * t3;
-    let t9 = t8 * t4;
-    let t10 = p.k_T * t9;
-    let (t11, t12) = math::sin_cos(x[3]);
-    let (t13, t14) = math::sin_cos(x[1]);
-    let t15 = t0 * t0;
-    let t16 = t15;
-    let t17 = 1.0 / t16;
-    let t18 = t17 * p.mu;
-    let t19 = t13 * t18;
-    let t20 = t8 * x[0];
-    let t21 = p.k_T * t20;
-    let t22 = t2 * t1;
+    let t0 = 1.0 / p.hs;
+    let t1 = math::exp(-(x[2] * t0));
+    let (t2, t3) = math::sin_cos(x[3]);
+    let (t4, t5) = math::sin_cos(x[1]);
+    let t6 = p.rho0 * t1;
+    let t7 = p.S * t6;
+    let t8 = x[3] * x[3];
+    let t9 = 0.645 * t8 + (0.003772 + 0.0043378 * x[3]);
+    let t10 = if x[5] < 1.0 { 0.02576 * x[5] } else { 0.0224 + 0.00336 * x[5] };
+    let t11 = 0.0043378 + 1.29 * x[3];
+    let t12 = x[0] * t7;
+    let t13 = p.k_T * t12;
+    let t14 = 1.0 / p.m;
+    let t15 = t10 * t2;
+    let t16 = p.k_D * t11;
+    let t17 = -(t14 * (t16 * t12 + t15 * t13));
+    let t18 = if x[5] < 1.0 { 0.02576 } else { 0.00336 };
+    let t19 = t18 * t14;
+    let t20 = t19 * t3;
+    let t21 = t20 * t13;
+    let t22 = t0 * t1;
     let t23 = p.rho0 * t22;
-    let t24 = t23 * p.S;
-    let t25 = t4 * t24;
-    let t26 = t25;
-    let t27 = p.k_T * t26;
-    let t28 = 0.0043378 + 1.29 * x[3];
-    let t29 = if x[5] < 1.0 { 0.02576 } else { 0.00336 };
-    let t30 = 1.0 / p.m;
-    let t31 = t7 * t11;
-    let t32 = t28 * p.k_D;
-    let t33 = -((t31 * t21 + t20 * t32) * t30);
-    let t34 = t29 * t30;
-    let t35 = t12 * t34;
-    let t36 = t35 * t21;
-    let t37 = x[0] * t24;
-    let t38 = t7 * t12;
-    let t39 = t6 * p.k_D;
-    let t40 = t38 * p.k_T;
-    let t41 = (t39 * t37 - t40 * t37) * t30;
-    let t42 = t17 * -2.0;
-    let t43 = -(t0 * t14 * t18 * t42);
-    let t44 = -0.5 * t11 * t10 * t34;
+    let t24 = p.S * t23;
+    let t25 = x[0] * t24;
+    let t26 = t10 * t3;
+    let t27 = p.k_D * t9;
+    let t28 = p.k_T * t26;
+    let t29 = t14 * (t27 * t25 - t28 * t25);
+    let t30 = x[2] + p.R_E;
+    let t31 = t30 * t30;
+    let t32 = t31;
+    let t33 = 1.0 / t32;
+    let t34 = p.mu * t33;
+    let t35 = t4 * t34;
+    let t36 = -2.0 * t33;
+    let t37 = -(t36 * (t30 * t5 * t34));
+    let t38 = x[0] * x[0];
+    let t39 = t38 * t7;
+    let t40 = p.k_T * t39;
+    let t41 = t2 * (-0.5 * t19) * t40;
+    let t42 = t38 * t24;
+    let t43 = t42;
+    let t44 = p.k_T * t43;
     let t45 = 0.5 / p.m;
-    let t46 = (t31 * t27 + t26 * t32) * t45;
-    let t47 = -0.5 * t35 * t27;
-    let t48 = t25 * t1;
+    let t46 = t45 * (t16 * t43 + t15 * t44);
+    let t47 = -0.5 * t20 * t44;
+    let t48 = t0 * t42;
     [
-        [(t40 * t8 - t39 * t8) * t30, 0.0, t33, t36, t41],
-        [0.0, t19, 0.0, 0.0, t43],
-        [t33, 0.0, -0.5 * (t38 * t10 + 1.29 * p.k_D * t9) * t30, t44, t46],
-        [t36, 0.0, t44, 0.0, t47],
+        [t14 * (t28 * t7 - t27 * t7), 0.0, t17, t21, t29],
+        [0.0, t35, 0.0, 0.0, t37],
+        [t17, 0.0, -0.5 * t14 * (1.29 * p.k_D * t39 + t26 * t40), t41, t46],
+        [t21, 0.0, t41, 0.0, t47],
         [
-            t41,
-            t43,
+            t29,
+            t37,
             t46,
             t47,
-            (t40 * t48 - t39 * t48) * t45 - (-4.0 * t15 * t19 * t42 - 2.0 * t19) * t17,
+            t45 * (t28 * t48 - t27 * t48) - t33 * (t35 * (-4.0 * t31 * t36) - 2.0 * t35),
         ],
     ]
 }
@@ -466,45 +465,45 @@ pub fn omega2(x: &[f64; NX], p: &Params) -> [[f64; 5]; 5] {
 #[allow(non_snake_case, unused_variables, clippy::all)]
 #[inline]
 pub fn pi1(x: &[f64; NX], p: &Params) -> [f64; 5] {
-    let t0 = x[2] + p.R_E;
-    let t1 = 1.0 / p.hs;
-    let t2 = math::exp(-(x[2] * t1));
-    let t3 = p.rho0 * t2;
-    let t4 = x[0] * x[0];
-    let t5 = if x[5] < 1.0 { 0.02576 * x[5] } else { 0.0224 + 0.00336 * x[5] };
-    let t6 = t3 * p.S;
-    let t7 = t4 * t6;
-    let t8 = t7;
-    let t9 = p.k_L * t8;
-    let t10 = p.k_T * t8;
-    let t11 = t5 * t10;
-    let (t12, t13) = math::sin_cos(x[3]);
-    let (t14, t15) = math::sin_cos(x[1]);
-    let t16 = t0 * t0;
-    let t17 = x[0] * p.m;
-    let t18 = p.mu - t0 * t4;
-    let t19 = x[0] * t16;
-    let t20 = 1.0 / t19;
-    let t21 = t18 * t20;
-    let t22 = t21 * t15;
-    let t23 = x[0] * t6;
-    let t24 = t7 * t1;
+    let t0 = 1.0 / p.hs;
+    let t1 = math::exp(-(x[2] * t0));
+    let (t2, t3) = math::sin_cos(x[3]);
+    let (t4, t5) = math::sin_cos(x[1]);
+    let t6 = x[2] + p.R_E;
+    let t7 = t6 * t6;
+    let t8 = x[0] * t7;
+    let t9 = x[0] * x[0];
+    let t10 = p.mu - t6 * t9;
+    let t11 = 1.0 / t8;
+    let t12 = t10 * t11;
+    let t13 = t5 * t12;
+    let t14 = x[0] * t6;
+    let t15 = x[0] * p.m;
+    let t16 = p.rho0 * t1;
+    let t17 = p.S * t16;
+    let t18 = t9 * t17;
+    let t19 = t18;
+    let t20 = p.k_T * t19;
+    let t21 = if x[5] < 1.0 { 0.02576 * x[5] } else { 0.0224 + 0.00336 * x[5] };
+    let t22 = t21 * t20;
+    let t23 = p.k_L * t19;
+    let t24 = x[0] * t17;
     let t25 = if x[5] < 1.0 { 0.02576 } else { 0.00336 };
-    let t26 = x[0] * t0;
-    let t27 = 1.0 / t17;
-    let t28 = 0.5 / t17;
+    let t26 = t0 * t18;
+    let t27 = 1.0 / t15;
+    let t28 = 0.5 / t15;
     let t29 = x[3] * p.k_L;
-    let t30 = t5 * t12;
-    let t31 = t30 * p.k_T;
-    let t32 = t9 * 0.6203;
+    let t30 = t21 * t2;
+    let t31 = p.k_T * t30;
+    let t32 = 0.6203 * t23;
     [
-        (0.6203 * t29 * t23 + t31 * t23 - p.m * (x[3] * t32 + t11 * t12) * t28) * t27
-            - (-2.0 * t15 * t26 - t16 * t22) * t20,
-        t14 * t21,
-        (t11 * t13 + t32) * t28,
-        t12 * t10 * t25 * t28,
-        (-0.31015 * t29 * t24 + -0.5 * t31 * t24) * t27
-            - (-(t4 * t15) - 2.0 * t22 * t26) * t20,
+        t27 * (0.6203 * t29 * t24 + t31 * t24 - p.m * t28 * (x[3] * t32 + t2 * t22))
+            - t11 * (-2.0 * t14 * t5 - t7 * t13),
+        t4 * t12,
+        t28 * (t32 + t3 * t22),
+        t2 * (t25 * t28) * t20,
+        t27 * (-0.31015 * t29 * t26 + -0.5 * t31 * t26)
+            - t11 * (-(t9 * t5) - 2.0 * t14 * t13),
     ]
 }
 
@@ -516,93 +515,93 @@ pub fn pi1(x: &[f64; NX], p: &Params) -> [f64; 5] {
 #[allow(non_snake_case, unused_variables, clippy::all)]
 #[inline]
 pub fn pi2(x: &[f64; NX], p: &Params) -> [[f64; 5]; 5] {
-    let t0 = x[2] + p.R_E;
-    let t1 = 1.0 / p.hs;
-    let t2 = math::exp(-(x[2] * t1));
-    let t3 = p.rho0 * t2;
-    let t4 = x[0] * x[0];
-    let t5 = if x[5] < 1.0 { 0.02576 * x[5] } else { 0.0224 + 0.00336 * x[5] };
-    let t6 = p.S * t3;
-    let t7 = t6 * t4;
-    let t8 = p.k_L * t7;
-    let t9 = p.k_T * t7;
-    let t10 = t5 * t9;
-    let (t11, t12) = math::sin_cos(x[3]);
-    let (t13, t14) = math::sin_cos(x[1]);
-    let t15 = t0 * t0;
-    let t16 = t10 * t11;
+    let t0 = 1.0 / p.hs;
+    let t1 = math::exp(-(x[2] * t0));
+    let (t2, t3) = math::sin_cos(x[3]);
+    let (t4, t5) = math::sin_cos(x[1]);
+    let t6 = x[2] + p.R_E;
+    let t7 = t6 * t6;
+    let t8 = x[0] * t7;
+    let t9 = x[0] * x[0];
+    let t10 = p.mu - t6 * t9;
+    let t11 = 1.0 / t8;
+    let t12 = t10 * t11;
+    let t13 = t5 * t12;
+    let t14 = x[0] * t6;
+    let t15 = -2.0 * t14;
+    let t16 = t11 * (t15 * t5 - t7 * t13);
     let t17 = x[0] * p.m;
-    let t18 = p.mu - t0 * t4;
-    let t19 = x[0] * t15;
-    let t20 = 1.0 / t19;
-    let t21 = t18 * t20;
-    let t22 = t21 * t14;
-    let t23 = t6 * x[0];
-    let t24 = p.k_T * t23;
-    let t25 = t5 * t24;
-    let t26 = t2 * t1;
-    let t27 = p.rho0 * t26;
-    let t28 = t27 * p.S;
-    let t29 = t4 * t28;
-    let t30 = t29;
-    let t31 = p.k_T * t30;
-    let t32 = t5 * t31;
-    let t33 = if x[5] < 1.0 { 0.02576 } else { 0.00336 };
-    let t34 = t9 * t33;
-    let t35 = p.k_L * t23;
-    let t36 = x[0] * t0;
-    let t37 = t36 * -2.0;
-    let t38 = (t14 * t37 - t15 * t22) * t20;
-    let t39 = t13 * t21;
-    let t40 = p.k_L * t30;
-    let t41 = 2.0 / t19;
-    let t42 = (-0.5 * t4 * t14 - t22 * t36) * t41;
-    let t43 = x[0] * t28;
-    let t44 = t29 * t1;
-    let t45 = (t13 * t37 - t15 * t39) * t20;
-    let t46 = 1.0 / t17;
-    let t47 = 0.5 / t17;
-    let t48 = t47 * p.m;
-    let t49 = t35 * 0.6203;
-    let t50 = t8 * 0.6203;
-    let t51 = (t12 * t25 + t49 - (t10 * t12 + t50) * t48) * t46;
-    let t52 = t11 * t33;
-    let t53 = (t52 * t24 - t11 * t34 * t48) * t46;
-    let t54 = x[3] * p.k_L;
-    let t55 = t5 * t11;
-    let t56 = t55 * p.k_T;
-    let t57 = t46 * p.m;
-    let t58 = t40 * -0.31015;
-    let t59 = t32 * -0.5;
-    let t60 = (-0.6203 * t54 * t43 - t56 * t43 - (x[3] * t58 + t11 * t59) * t57) * t46
-        - (-2.0 * (x[0] * t14 + (t36 * t38 + t0 * t22)) - t15 * t42) * t20;
-    let t61 = -((t4 * t13 - t37 * t39) * t20);
-    let t62 = t12 * t34 * t47;
-    let t63 = (t58 + t12 * t59) * t46;
-    let t64 = t46 * -0.5;
-    let t65 = t52 * t31 * t64;
-    let t66 = t49;
-    let t67 = t54 * 0.6203;
+    let t18 = p.rho0 * t1;
+    let t19 = p.S * t18;
+    let t20 = t9 * t19;
+    let t21 = p.k_T * t20;
+    let t22 = if x[5] < 1.0 { 0.02576 * x[5] } else { 0.0224 + 0.00336 * x[5] };
+    let t23 = t22 * t21;
+    let t24 = t2 * t23;
+    let t25 = p.k_L * t20;
+    let t26 = x[0] * t19;
+    let t27 = p.k_T * t26;
+    let t28 = t22 * t27;
+    let t29 = p.k_L * t26;
+    let t30 = t4 * t12;
+    let t31 = t11 * (t15 * t4 - t7 * t30);
+    let t32 = 1.0 / t17;
+    let t33 = 0.5 / t17;
+    let t34 = p.m * t33;
+    let t35 = 0.6203 * t29;
+    let t36 = 0.6203 * t25;
+    let t37 = t32 * (t35 + t3 * t28 - t34 * (t36 + t3 * t23));
+    let t38 = if x[5] < 1.0 { 0.02576 } else { 0.00336 };
+    let t39 = t38 * t21;
+    let t40 = t38 * t2;
+    let t41 = t32 * (t40 * t27 - t2 * t34 * t39);
+    let t42 = 2.0 / t8;
+    let t43 = t42 * (-0.5 * t9 * t5 - t14 * t13);
+    let t44 = t0 * t1;
+    let t45 = p.rho0 * t44;
+    let t46 = p.S * t45;
+    let t47 = t9 * t46;
+    let t48 = t47;
+    let t49 = p.k_T * t48;
+    let t50 = t22 * t49;
+    let t51 = p.k_L * t48;
+    let t52 = x[0] * t46;
+    let t53 = x[3] * p.k_L;
+    let t54 = t22 * t2;
+    let t55 = p.k_T * t54;
+    let t56 = p.m * t32;
+    let t57 = -0.31015 * t51;
+    let t58 = -0.5 * t50;
+    let t59 = t32 * (-0.6203 * t53 * t52 - t55 * t52 - t56 * (x[3] * t57 + t2 * t58))
+        - t11 * (-2.0 * (x[0] * t5 + t6 * t13 + t14 * t16) - t7 * t43);
+    let t60 = -(t11 * (t9 * t4 - t15 * t30));
+    let t61 = t33 * t3 * t39;
+    let t62 = t32 * (t57 + t3 * t58);
+    let t63 = -0.5 * t32;
+    let t64 = t63 * t40 * t49;
+    let t65 = t0 * t47;
+    let t66 = t35;
+    let t67 = 0.6203 * t53;
     [
         [
-            (t56 * t6
-                + (t67 * t6
-                    + -2.0 * (t66 * x[3] + t11 * t25 - (x[3] * t50 + t16) * t48) * t57))
-                * t46 - -2.0 * (t0 * t14 + t15 * t38) * t20,
-            t45,
-            t51,
-            t53,
-            t60,
+            t32
+                * (t55 * t19 + t67 * t19
+                    + -2.0 * t56 * (x[3] * t66 + t2 * t28 - t34 * (x[3] * t36 + t24)))
+                - -2.0 * t11 * (t6 * t5 + t7 * t16),
+            t31,
+            t37,
+            t41,
+            t59,
         ],
-        [t45, t22, 0.0, 0.0, t61],
-        [t51, 0.0, t16 * t64, t62, t63],
-        [t53, 0.0, t62, 0.0, t65],
+        [t31, t13, 0.0, 0.0, t60],
+        [t37, 0.0, t63 * t24, t61, t62],
+        [t41, 0.0, t61, 0.0, t64],
         [
+            t59,
             t60,
-            t61,
-            t63,
-            t65,
-            (t67 * t44 + t56 * t44) * t47 - (t37 * t42 - x[0] * t22) * t41,
+            t62,
+            t64,
+            t33 * (t67 * t65 + t55 * t65) - t42 * (t15 * t43 - x[0] * t13),
         ],
     ]
 }
@@ -617,127 +616,129 @@ pub fn pi2(x: &[f64; NX], p: &Params) -> [[f64; 5]; 5] {
 #[allow(non_snake_case, unused_variables, clippy::all)]
 #[inline]
 pub fn f_g(x: &[f64; NX], p: &Params) -> ([f64; 2], [[f64; 2]; 2]) {
-    let t0 = x[2] + p.R_E;
-    let t1 = 1.0 / p.hs;
-    let t2 = math::exp(-(x[2] * t1));
-    let t3 = p.rho0 * t2;
-    let t4 = x[0] * x[0];
-    let t5 = x[3] * x[3];
-    let t6 = 0.645 * t5 + 0.0043378 * x[3] + 0.003772;
-    let t7 = if x[5] < 1.0 { 0.02576 * x[5] } else { 0.0224 + 0.00336 * x[5] };
-    let t8 = p.S * t3 * t4;
-    let t9 = p.k_L * t8;
-    let t10 = p.k_D * t8;
-    let t11 = p.k_T * t8;
-    let t12 = t7 * t11;
-    let t13 = p.k_M * p.cbar * t8;
-    let (t14, t15) = math::sin_cos(x[3]);
-    let (t16, t17) = math::sin_cos(x[1]);
-    let t18 = t0 * t0;
-    let t19 = 1.0 / t18;
-    let t20 = p.mu * t16 * t19;
-    let t21 = 0.5 / p.m;
-    let t22 = t12 * t15;
-    let t23 = (t22 - t6 * t10) * t21 - t20;
-    let t24 = x[0] * p.m;
-    let t25 = 0.5 / t24;
-    let t26 = t9 * 0.6203;
-    let t27 = t12 * t14;
-    let t28 = (x[3] * t26 + t27) * t25;
-    let t29 = p.mu - t0 * t4;
-    let t30 = x[0] * t18;
-    let t31 = 1.0 / t30;
-    let t32 = t29 * t17 * t31;
-    let t33 = t28 - t32;
-    let t34 = x[0] * t16;
-    let t35 = x[4] - t33;
-    let t36 = p.omega_n * p.omega_n;
-    let t37 = 0.0043378 + 1.29 * x[3];
-    let t38 = if x[5] < 1.0 { 0.02576 } else { 0.00336 };
-    let t39 = 0.5 / p.I_yy;
-    let t40 = t13 * t39;
-    let t41 = p.c_e * t40;
-    let t42 = x[6] * t38;
-    let t43 = t34 * t1;
-    let t44 = t2 * t43;
-    let t45 = p.rho0 * t44;
-    let t46 = x[0] * t23;
-    let t47 = t3 * 2.0;
-    let t48 = p.S * (t47 * t46 - t4 * t45);
-    let t49 = p.k_T * t48;
-    let t50 = t11 * t42 + t7 * t49;
-    let t51 = t14 * t35;
-    let t52 = t35 * t37;
-    let t53 = p.k_D * t48;
-    let t54 = t17 * t33;
-    let t55 = t0 * t34;
-    let t56 = t20 * 2.0;
-    let t57 = (p.mu * t54 - t56 * t55) * t19;
-    let t58 = (t15 * t50 - t12 * t51 - (t10 * t52 + t6 * t53)) * t21 - t57;
-    let t59 = t11 * t38;
-    let t60 = t59 * t36;
-    let t61 = t15 * t60 * t21;
-    let t62 = t27;
-    let t63 = -(t62 * t41 + t10 * t37 * t41) * t21;
-    let t64 = t23 * t23;
-    let t65 = t64 + x[0] * t58;
-    let t66 = t16 * t23 + x[0] * t54;
-    let t67 = p.S
-        * (-4.0 * t45 * t46 + t47 * t65 - t4 * p.rho0 * (t2 * t66 * t1 - t43 * t44));
-    let t68 = t7 * p.k_T * t67
-        + (t59 * (-2.0 * x[6] * p.zeta * p.omega_n - x[5] * t36) + 2.0 * t42 * t49);
-    let t69 = t15 * t35;
-    let t70 = p.k_L * t48;
-    let t71 = p.m * t23;
-    let t72 = 1.0 / t24;
-    let t73 = (0.31015 * (t9 * t35 + x[3] * t70) + 0.5 * (t14 * t50 + t12 * t69)
-        - t28 * t71) * t72;
-    let t74 = t0 * 2.0;
-    let t75 = t4 * t34 + t74 * t46;
-    let t76 = t16 * t33;
-    let t77 = x[0] * 2.0;
-    let t78 = t18 * t23 + t77 * t55;
-    let t79 = (t17 * t75 + t29 * t76 + t32 * t78) * t31;
-    let t80 = t73 + t79;
-    let t81 = t40
-        * (-0.035 * t5 + 0.036617 * x[3] + 5.3261e-6
-            + x[4] * (p.cbar / t77) * (-6.796 * t5 + 0.3015 * x[3] - 0.2289)
-            - x[3] * p.c_e) - t80;
-    let t82 = t35 * t35;
-    let t83 = t17 * t80 - t33 * t76;
-    let t84 = t34 * t34;
-    let t85 = t84 + t0 * t66;
-    let t86 = (t15 * t68 + -2.0 * t50 * t51 - t12 * (t35 * t69 + t14 * t81)
-        - (t6 * p.k_D * t67 + (t10 * (t37 * t81 + 1.29 * t82) + 2.0 * t52 * t53))) * t21
-        - (p.mu * t83 + -4.0 * t55 * t57 - t56 * t85) * t19;
-    let t87 = t71 * t73;
-    let t88 = t33 * t54 + t16 * t80;
-    let t89 = t22;
-    let t90 = t76 * -2.0;
-    let t91 = t17 * t25;
-    let t92 = t91 * x[0];
+    let t0 = 1.0 / p.hs;
+    let t1 = math::exp(-(x[2] * t0));
+    let (t2, t3) = math::sin_cos(x[3]);
+    let (t4, t5) = math::sin_cos(x[1]);
+    let t6 = x[2] + p.R_E;
+    let t7 = t6 * t6;
+    let t8 = x[0] * t7;
+    let t9 = x[0] * x[0];
+    let t10 = p.mu - t6 * t9;
+    let t11 = 1.0 / t8;
+    let t12 = t10 * t5 * t11;
+    let t13 = x[0] * p.m;
+    let t14 = p.rho0 * t1;
+    let t15 = p.S * t9 * t14;
+    let t16 = p.k_T * t15;
+    let t17 = if x[5] < 1.0 { 0.02576 * x[5] } else { 0.0224 + 0.00336 * x[5] };
+    let t18 = t17 * t16;
+    let t19 = p.k_L * t15;
+    let t20 = 0.5 / t13;
+    let t21 = 0.6203 * t19;
+    let t22 = t2 * t18;
+    let t23 = t20 * (x[3] * t21 + t22);
+    let t24 = t23 - t12;
+    let t25 = t5 * t24;
+    let t26 = 1.0 / t7;
+    let t27 = t26 * (p.mu * t4);
+    let t28 = p.k_D * t15;
+    let t29 = x[3] * x[3];
+    let t30 = 0.645 * t29 + (0.003772 + 0.0043378 * x[3]);
+    let t31 = 0.5 / p.m;
+    let t32 = t3 * t18;
+    let t33 = t31 * (t32 - t30 * t28) - t27;
+    let t34 = t4 * t33 + x[0] * t25;
+    let t35 = x[0] * t4;
+    let t36 = t35 * t35;
+    let t37 = t36 + t6 * t34;
+    let t38 = t6 * t35;
+    let t39 = 2.0 * t27;
+    let t40 = t26 * (p.mu * t25 - t38 * t39);
+    let t41 = t4 * t24;
+    let t42 = x[0] * 2.0;
+    let t43 = t42 * t38 + t7 * t33;
+    let t44 = x[0] * t33;
+    let t45 = 2.0 * t6;
+    let t46 = t9 * t35 + t45 * t44;
+    let t47 = t11 * (t5 * t46 + (t10 * t41 + t12 * t43));
+    let t48 = p.m * t33;
+    let t49 = x[4] - t24;
+    let t50 = t3 * t49;
+    let t51 = t0 * t35;
+    let t52 = t51 * t1;
+    let t53 = p.rho0 * t52;
+    let t54 = 2.0 * t14;
+    let t55 = p.S * (t54 * t44 - t9 * t53);
+    let t56 = p.k_T * t55;
+    let t57 = if x[5] < 1.0 { 0.02576 } else { 0.00336 };
+    let t58 = x[6] * t57;
+    let t59 = t58 * t16 + t17 * t56;
+    let t60 = p.k_L * t55;
+    let t61 = 1.0 / t13;
+    let t62 = t61
+        * (0.31015 * (t19 * t49 + x[3] * t60) - t23 * t48
+            + 0.5 * (t18 * t50 + t2 * t59));
+    let t63 = t47 + t62;
+    let t64 = t5 * t63 - t24 * t41;
+    let t65 = p.k_D * t55;
+    let t66 = 0.0043378 + 1.29 * x[3];
+    let t67 = t66 * t49;
+    let t68 = t49 * t49;
+    let t69 = p.k_M * p.cbar * t15;
+    let t70 = 0.5 / p.I_yy;
+    let t71 = t70 * t69;
+    let t72 = (5.3261e-6 + 0.036617 * x[3] + (-0.035 * t29 - x[3] * p.c_e)
+        + x[4] * (-6.796 * t29 + (0.3015 * x[3] - 0.2289)) * (p.cbar / t42)) * t71 - t63;
+    let t73 = t2 * t49;
+    let t74 = t31 * (t3 * t59 - (t18 * t73 + t28 * t67 + t30 * t65)) - t40;
+    let t75 = t33 * t33;
+    let t76 = t75 + x[0] * t74;
+    let t77 = p.S
+        * (-4.0 * t53 * t44 - p.rho0 * t9 * (t0 * t1 * t34 - t51 * t52) + t54 * t76);
+    let t78 = p.omega_n * p.omega_n;
+    let t79 = t57 * t16;
+    let t80 = (-2.0 * x[6] * (p.zeta * p.omega_n) - x[5] * t78) * t79 + 2.0 * t58 * t56
+        + p.k_T * t17 * t77;
+    let t81 = t31
+        * (t3 * t80
+            + (-2.0 * t73 * t59 - 2.0 * t67 * t65 - t18 * (t49 * t50 + t2 * t72)
+                - (p.k_D * t30 * t77 + t28 * (1.29 * t68 + t66 * t72))))
+        - t26 * (-4.0 * t38 * t40 - t39 * t37 + p.mu * t64);
+    let t82 = t24 * t25 + t4 * t63;
+    let t83 = t48 * t62;
+    let t84 = t78 * t79;
+    let t85 = t31 * t3 * t84;
+    let t86 = p.c_e * t71;
+    let t87 = t22;
+    let t88 = t31 * -(t87 * t86 + t66 * t28 * t86);
+    let t89 = t32;
+    let t90 = -2.0 * t41;
+    let t91 = t20 * t5;
+    let t92 = x[0] * t91;
     (
         [
-            t86,
-            3.0 * t54 * t58
-                + (t16 * t86
-                    + (x[0]
-                        * (t17
-                            * ((0.31015
-                                * (x[3] * p.k_L * t67 + (t9 * t81 + 2.0 * t35 * t70))
-                                + 0.5
-                                    * (t12 * (t15 * t81 - t35 * t51)
-                                        + (t14 * t68 + 2.0 * t50 * t69)) - (t87 + t28 * p.m * t58)
-                                - t87) * t72
-                                + (t32 * (t18 * t58 + 4.0 * t23 * t55 + t77 * t85)
-                                    + (t75 * t90
-                                        + (t17 * (t4 * t66 + 4.0 * t34 * t46 + t74 * t65)
-                                            + (t29 * t88 + -2.0 * t78 * t79)))) * t31) + t90 * t80
-                            - t33 * t88) + 3.0 * t23 * t83)),
+            t81,
+            3.0 * t25 * t74 + 3.0 * t33 * t64 + t4 * t81
+                + x[0]
+                    * (t90 * t63 - t24 * t82
+                        + t5
+                            * (t11
+                                * (t10 * t82
+                                    + (t90 * t46 + -2.0 * t43 * t47
+                                        + t12 * (4.0 * t38 * t33 + t42 * t37 + t7 * t74)
+                                        + t5 * (4.0 * t35 * t44 + t9 * t34 + t45 * t76)))
+                                + t61
+                                    * (0.31015
+                                        * (2.0 * t49 * t60 + t19 * t72 + x[3] * p.k_L * t77)
+                                        - (t83 + (p.m * t23 * t74 + t83))
+                                        + 0.5
+                                            * (2.0 * t50 * t59 + t18 * (t3 * t72 - t49 * t73)
+                                                + t2 * t80)))),
         ],
         [
-            [t61, t63],
-            [t92 * t14 * t60 + t16 * t61, t92 * (t26 * t41 + t89 * t41) + t16 * t63],
+            [t85, t88],
+            [t2 * t92 * t84 + t4 * t85, t92 * (t21 * t86 + t89 * t86) + t4 * t88],
         ],
     )
 }
@@ -750,66 +751,70 @@ pub fn f_g(x: &[f64; NX], p: &Params) -> ([f64; 2], [[f64; 2]; 2]) {
 #[allow(non_snake_case, unused_variables, clippy::all)]
 #[inline]
 pub fn f_g_transform(x: &[f64; NX], p: &Params) -> [[f64; 2]; 3] {
-    let t0 = x[2] + p.R_E;
-    let t1 = 1.0 / p.hs;
-    let t2 = math::exp(-(x[2] * t1));
-    let t3 = p.rho0 * t2;
-    let t4 = x[0] * x[0];
-    let t5 = x[3] * x[3];
-    let t6 = 0.645 * t5 + 0.0043378 * x[3] + 0.003772;
-    let t7 = if x[5] < 1.0 { 0.02576 * x[5] } else { 0.0224 + 0.00336 * x[5] };
-    let t8 = t3 * t4;
-    let t9 = p.S * t8;
-    let t10 = p.k_L * t9;
-    let t11 = p.k_D * t9;
-    let t12 = p.k_T * t9;
-    let t13 = t7 * t12;
-    let (t14, t15) = math::sin_cos(x[3]);
-    let (t16, t17) = math::sin_cos(x[1]);
-    let t18 = t0 * t0;
-    let t19 = 1.0 / t18;
-    let t20 = p.mu * t16 * t19;
+    let t0 = 1.0 / p.hs;
+    let t1 = math::exp(-(x[2] * t0));
+    let (t2, t3) = math::sin_cos(x[3]);
+    let (t4, t5) = math::sin_cos(x[1]);
+    let t6 = x[0] * t4;
+    let t7 = x[2] + p.R_E;
+    let t8 = t7 * t7;
+    let t9 = 1.0 / t8;
+    let t10 = t9 * (p.mu * t4);
+    let t11 = x[0] * x[0];
+    let t12 = p.rho0 * t1;
+    let t13 = t11 * t12;
+    let t14 = p.S * t13;
+    let t15 = p.k_D * t14;
+    let t16 = x[3] * x[3];
+    let t17 = 0.645 * t16 + (0.003772 + 0.0043378 * x[3]);
+    let t18 = p.k_T * t14;
+    let t19 = if x[5] < 1.0 { 0.02576 * x[5] } else { 0.0224 + 0.00336 * x[5] };
+    let t20 = t19 * t18;
     let t21 = 0.5 / p.m;
-    let t22 = t13 * t15;
-    let t23 = (t22 - t6 * t11) * t21 - t20;
-    let t24 = x[0] * p.m;
-    let t25 = 0.5 / t24;
-    let t26 = t13 * t14;
-    let t27 = (0.6203 * x[3] * t10 + t26) * t25;
-    let t28 = p.mu - t0 * t4;
-    let t29 = x[0] * t18;
-    let t30 = 1.0 / t29;
-    let t31 = t28 * t17 * t30;
-    let t32 = t27 - t31;
-    let t33 = x[0] * t16;
-    let t34 = x[4] - t32;
-    let t35 = if x[5] < 1.0 { 0.02576 } else { 0.00336 };
+    let t22 = t3 * t20;
+    let t23 = t21 * (t22 - t17 * t15) - t10;
+    let t24 = x[0] * t8;
+    let t25 = p.mu - t7 * t11;
+    let t26 = 1.0 / t24;
+    let t27 = t25 * t5 * t26;
+    let t28 = x[0] * p.m;
+    let t29 = p.k_L * t14;
+    let t30 = 0.5 / t28;
+    let t31 = t2 * t20;
+    let t32 = t30 * (0.6203 * x[3] * t29 + t31);
+    let t33 = t32 - t27;
+    let t34 = t5 * t33;
+    let t35 = t7 * t6;
     let t36 = x[0] * t23;
-    let t37 = t36 * 2.0;
-    let t38 = p.S * (t3 * t37 - t8 * t33 * t1);
-    let t39 = t12 * x[6] * t35 + t7 * p.k_T * t38;
-    let t40 = t17 * t32;
-    let t41 = t0 * t33;
-    let t42 = t26;
-    let t43 = t41 * 2.0;
-    let t44 = (t15 * t39 - t42 * t34
-        - (t11 * t34 * (0.0043378 + 1.29 * x[3]) + t6 * p.k_D * t38)) * t21
-        - (p.mu * t40 - t20 * t43) * t19;
-    let t45 = t16 * t32;
+    let t37 = 2.0 * t36;
+    let t38 = p.S * (t12 * t37 - t0 * t6 * t13);
+    let t39 = x[4] - t33;
+    let t40 = if x[5] < 1.0 { 0.02576 } else { 0.00336 };
+    let t41 = x[6] * t40 * t18 + p.k_T * t19 * t38;
+    let t42 = t31;
+    let t43 = 2.0 * t35;
+    let t44 = t21
+        * (t3 * t41
+            - (t42 * t39 + (0.0043378 + 1.29 * x[3]) * t15 * t39 + p.k_D * t17 * t38))
+        - t9 * (p.mu * t34 - t10 * t43);
+    let t45 = t4 * t33;
     let t46 = t22;
-    let t47 = t23 * 2.0;
+    let t47 = 2.0 * t23;
     [
-        [x[0], t33],
-        [t23, t16 * t23 + x[0] * t40],
+        [x[0], t6],
+        [t23, t4 * t23 + x[0] * t34],
         [
             t44,
-            x[0]
-                * (t17
-                    * ((0.6203 * (t10 * t34 + x[3] * p.k_L * t38)
-                        + (t14 * t39 + t46 * t34) - t27 * p.m * t47) * t25
-                        + (t17 * (t4 * t33 + t0 * t37) + t28 * t45
-                            + t31 * (t18 * t23 + x[0] * t43)) * t30) - t32 * t45)
-                + (t16 * t44 + t47 * t40),
+            t47 * t34 + t4 * t44
+                + x[0]
+                    * (t5
+                        * (t26
+                            * (t25 * t45 + t27 * (x[0] * t43 + t8 * t23)
+                                + t5 * (t11 * t6 + t7 * t37))
+                            + t30
+                                * (t2 * t41
+                                    + (t46 * t39 - p.m * t32 * t47
+                                        + 0.6203 * (t29 * t39 + x[3] * p.k_L * t38)))) - t33 * t45),
         ],
     ]
 }
@@ -820,201 +825,202 @@ pub fn f_g_transform(x: &[f64; NX], p: &Params) -> [[f64; 2]; 3] {
 /// - `f`: `f` at `u = 0`.
 /// - `G`: `G[i][j] = d row_i / d u_j`, columns `[beta_c, delta_e]`.
 ///
-/// 461 operations (137 add/sub, 308 mul, 10 div, 1 neg, 3 calls, 2 comparisons).
+/// 462 operations (137 add/sub, 309 mul, 10 div, 1 neg, 3 calls, 2 comparisons).
 #[allow(non_snake_case, unused_variables, clippy::all)]
 #[inline]
 pub fn appendix_f_g(x: &[f64; NX], p: &Params) -> ([f64; 2], [[f64; 2]; 2]) {
-    let t0 = x[2] + p.R_E;
-    let t1 = 1.0 / p.hs;
-    let t2 = math::exp(-(x[2] * t1));
-    let t3 = p.rho0 * t2;
-    let t4 = x[0] * x[0];
-    let t5 = x[3] * x[3];
-    let t6 = 0.645 * t5 + 0.0043378 * x[3] + 0.003772;
-    let t7 = if x[5] < 1.0 { 0.02576 * x[5] } else { 0.0224 + 0.00336 * x[5] };
-    let t8 = p.S * t3;
-    let t9 = t8 * t4;
-    let t10 = p.k_L * t9;
-    let t11 = p.k_D * t9;
-    let t12 = p.k_T * t9;
-    let t13 = t7 * t12;
-    let t14 = p.k_M * p.cbar * t9;
-    let (t15, t16) = math::sin_cos(x[3]);
-    let t17 = t13 * t16;
-    let (t18, t19) = math::sin_cos(x[1]);
-    let t20 = t0 * t0;
-    let t21 = 1.0 / t20;
-    let t22 = t21 * p.mu;
+    let t0 = 1.0 / p.hs;
+    let t1 = math::exp(-(x[2] * t0));
+    let (t2, t3) = math::sin_cos(x[3]);
+    let (t4, t5) = math::sin_cos(x[1]);
+    let t6 = if x[5] < 1.0 { 0.02576 } else { 0.00336 };
+    let t7 = x[0] * x[0];
+    let t8 = p.rho0 * t1;
+    let t9 = p.S * t8;
+    let t10 = t7 * t9;
+    let t11 = p.k_T * t10;
+    let t12 = t6 * t11;
+    let t13 = 0.5 * t3 * t12;
+    let t14 = 1.0 / p.m;
+    let t15 = t14 * t13;
+    let t16 = p.omega_n * p.omega_n;
+    let t17 = -2.0 * x[6] * (p.zeta * p.omega_n) - x[5] * t16;
+    let t18 = x[2] + p.R_E;
+    let t19 = t18 * t18;
+    let t20 = x[0] * t19;
+    let t21 = x[0] * t4;
+    let t22 = t21;
     let t23 = t18 * t22;
-    let t24 = 0.5 / p.m;
-    let t25 = (t17 - t6 * t11) * t24 - t23;
-    let t26 = t13 * t15;
-    let t27 = x[0] * p.m;
-    let t28 = 0.5 / t27;
-    let t29 = t10 * 0.6203;
-    let t30 = (x[3] * t29 + t26) * t28;
-    let t31 = p.mu - t0 * t4;
-    let t32 = x[0] * t20;
-    let t33 = 1.0 / t32;
-    let t34 = t31 * t33;
-    let t35 = t34 * t19;
-    let t36 = t30 - t35;
-    let t37 = t18 * x[0];
-    let t38 = t37;
-    let t39 = x[4] - t36;
-    let t40 = p.omega_n * p.omega_n;
-    let t41 = -2.0 * x[6] * p.zeta * p.omega_n - x[5] * t40;
-    let t42 = t8 * x[0];
-    let t43 = p.k_T * t42;
-    let t44 = t7 * t43;
-    let t45 = t16 * t44;
-    let t46 = p.k_D * t42;
-    let t47 = 1.0 / p.m;
-    let t48 = (t45 - t6 * t46) * t47;
-    let t49 = t19 * t22;
-    let t50 = t2 * t1;
-    let t51 = p.rho0 * t50;
-    let t52 = t51 * p.S;
-    let t53 = t4 * t52;
-    let t54 = t53;
-    let t55 = p.k_T * t54;
-    let t56 = t7 * t55;
-    let t57 = t16 * t56;
-    let t58 = p.k_D * t54;
-    let t59 = t0 * t21;
-    let t60 = t59 * -2.0;
-    let t61 = t60 * t23;
-    let t62 = (t6 * t58 - t57) * t24 - t61;
-    let t63 = 0.0043378 + 1.29 * x[3];
-    let t64 = t47 * -0.5;
-    let t65 = t11 * t63;
-    let t66 = (t26 + t65) * t64;
-    let t67 = if x[5] < 1.0 { 0.02576 } else { 0.00336 };
-    let t68 = t12 * t67;
-    let t69 = 0.5 * t16 * t68;
-    let t70 = t69 * t47;
-    let t71 = p.k_L * t42;
-    let t72 = t15 * t44;
-    let t73 = 1.0 / t27;
-    let t74 = 0.6203 * t71;
-    let t75 = t30 * p.m;
-    let t76 = (t74 * x[3] + t72 - t75) * t73;
-    let t77 = x[0] * t0;
-    let t78 = t77 * -2.0;
-    let t79 = (t19 * t78 - t20 * t35) * t33;
-    let t80 = t76 - t79;
-    let t81 = t18 * t34;
-    let t82 = p.k_L * t54;
-    let t83 = t15 * t56;
-    let t84 = t82 * -0.31015;
-    let t85 = (x[3] * t84 + -0.5 * t83) * t73;
-    let t86 = 2.0 / t32;
-    let t87 = (-0.5 * t4 * t19 - t35 * t77) * t86;
-    let t88 = t85 - t87;
-    let t89 = (t17 + t29) * t28;
-    let t90 = t15 * t68;
-    let t91 = t90 * t28;
-    let t92 = 0.5 / p.I_yy;
-    let t93 = t14 * t92;
-    let t94 = p.c_e * t93;
-    let t95 = t7 * p.k_T;
-    let t96 = t95 * t8;
-    let t97 = (t72 + t46 * t63) * t47;
-    let t98 = t43 * t67;
-    let t99 = t16 * t98 * t47;
-    let t100 = x[0] * t52;
-    let t101 = t95 * t100;
-    let t102 = t6 * p.k_D;
-    let t103 = (t102 * t100 - t16 * t101) * t47;
-    let t104 = t60 * t49;
-    let t105 = t90 * t64;
-    let t106 = (t83 + t58 * t63) * t24;
-    let t107 = t55 * t67;
-    let t108 = t16 * t107 * t64;
-    let t109 = t53 * t1;
-    let t110 = t95 * t109;
-    let t111 = (t18 * t78 - t20 * t81) * t33;
-    let t112 = (t45 + t74 - p.m * t89) * t73;
-    let t113 = (t15 * t98 - p.m * t91) * t73;
-    let t114 = x[3] * p.k_L;
-    let t115 = t19 * x[0];
-    let t116 = (-0.6203 * t114 * t100 - t15 * t101 - p.m * t85) * t73
-        - (-2.0 * (t115 + (t77 * t79 + t0 * t35)) - t20 * t87) * t33;
-    let t117 = (t4 * t18 - t78 * t81) * t33;
-    let t118 = t69 * t73;
-    let t119 = (t84 + -0.5 * t57) * t73;
-    let t120 = t73 * -0.5;
-    let t121 = t15 * t107 * t120;
-    let t122 = x[0] * t25;
-    let t123 = t122 * 2.0;
-    let t124 = t4 * t38;
-    let t125 = p.S * (t3 * t123 - t124 * t3 * t1);
-    let t126 = t68 * x[6] + t95 * t125;
-    let t127 = t19 * t36;
-    let t128 = t0 * t38;
-    let t129 = t65;
-    let t130 = 2.0 * t23;
-    let t131 = t26 * t39;
-    let t132 = (t16 * t126 - t131 - (t129 * t39 + t102 * t125)) * t24
-        - (p.mu * t127 - t130 * t128) * t21;
-    let t133 = t18 * t25;
-    let t134 = t133 + x[0] * t127;
-    let t135 = t75;
-    let t136 = t18 * t31;
-    let t137 = x[0] * 2.0;
-    let t138 = (0.31015 * (t10 * t39 + t114 * t125) + 0.5 * (t15 * t126 + t17 * t39)
-        - t135 * t25) * t73
-        + (t19 * (t124 + t0 * t123) + t136 * t36 + t35 * (t20 * t25 + t137 * t128))
-            * t33;
-    let t139 = t93
-        * (-0.035 * t5 + 0.036617 * x[3] + 5.3261e-6
-            + x[4] * (p.cbar / t137) * (-6.796 * t5 + 0.3015 * x[3] - 0.2289)
-            - x[3] * p.c_e) - t138;
-    let t140 = t25 * t80 + t36 * t81 + t39 * t89 + x[6] * t91 + t38 * t88;
-    let t141 = t36 * t36;
-    let t142 = t141 * t36;
-    let t143 = t25
-        * (t25 * (t16 * t96 - t102 * t8) * t47 - t39 * t97 + x[6] * t99 + t38 * t103)
-        + t36 * (t23 * t36 - t38 * t104)
-        + t39 * (t39 * (t17 + 1.29 * t11) * t64 - t25 * t97 + x[6] * t105 + t38 * t106)
-        + x[6] * (t25 * t99 + t39 * t105 + t38 * t108)
-        + t38
-            * (t25 * t103 - t36 * t104 + t39 * t106 + x[6] * t108
-                + t38
-                    * ((t16 * t110 - t102 * t109) * t24
-                        - (-4.0 * t0 * t61 - t130) * t21))
-        + (t62 * t134 + (t48 * t132 - t49 * t138 + t66 * t139 + t41 * t70));
-    let t144 = t40 * t70;
-    let t145 = t66 * t94;
-    let t146 = t115;
-    let t147 = t133;
-    let t148 = t114 * 0.6203;
+    let t24 = 1.0 / t19;
+    let t25 = p.mu * t24;
+    let t26 = t4 * t25;
+    let t27 = p.k_D * t10;
+    let t28 = x[3] * x[3];
+    let t29 = 0.645 * t28 + (0.003772 + 0.0043378 * x[3]);
+    let t30 = if x[5] < 1.0 { 0.02576 * x[5] } else { 0.0224 + 0.00336 * x[5] };
+    let t31 = t30 * t11;
+    let t32 = t3 * t31;
+    let t33 = 0.5 / p.m;
+    let t34 = t33 * (t32 - t29 * t27) - t26;
+    let t35 = p.mu - t18 * t7;
+    let t36 = 1.0 / t20;
+    let t37 = t35 * t5 * t36;
+    let t38 = x[0] * p.m;
+    let t39 = t2 * t31;
+    let t40 = p.k_L * t10;
+    let t41 = 0.5 / t38;
+    let t42 = 0.6203 * t40;
+    let t43 = t41 * (x[3] * t42 + t39);
+    let t44 = t43 - t37;
+    let t45 = x[0] * t34;
+    let t46 = x[4] - t44;
+    let t47 = 2.0 * t45;
+    let t48 = t7 * t0;
+    let t49 = p.S * (t8 * t47 - t48 * t22 * t8);
+    let t50 = p.k_T * t30;
+    let t51 = x[6] * t12 + t50 * t49;
+    let t52 = 1.0 / t38;
+    let t53 = p.m * t43;
+    let t54 = t35 * t4;
+    let t55 = x[3] * p.k_L;
+    let t56 = x[0] * 2.0;
+    let t57 = t36
+        * (t54 * t44 + t37 * (t56 * t23 + t19 * t34) + t5 * (t7 * t22 + t18 * t47))
+        + t52
+            * (0.31015 * (t40 * t46 + t55 * t49) - t53 * t34
+                + 0.5 * (t32 * t46 + t2 * t51));
+    let t58 = p.k_M * p.cbar * t10;
+    let t59 = 0.5 / p.I_yy;
+    let t60 = t59 * t58;
+    let t61 = (5.3261e-6 + 0.036617 * x[3] + (-0.035 * t28 - x[3] * p.c_e)
+        + x[4] * (-6.796 * t28 + (0.3015 * x[3] - 0.2289)) * (p.cbar / t56)) * t60 - t57;
+    let t62 = 0.0043378 + 1.29 * x[3];
+    let t63 = -0.5 * t14;
+    let t64 = t62 * t27;
+    let t65 = t63 * (t64 + t39);
+    let t66 = t5 * t25;
+    let t67 = t5 * t44;
+    let t68 = t64;
+    let t69 = 2.0 * t26;
+    let t70 = p.k_D * t29;
+    let t71 = t39 * t46;
+    let t72 = t33 * (t3 * t51 - (t71 + t68 * t46 + t70 * t49))
+        - t24 * (p.mu * t67 - t23 * t69);
+    let t73 = x[0] * t9;
+    let t74 = p.k_D * t73;
+    let t75 = p.k_T * t73;
+    let t76 = t30 * t75;
+    let t77 = t3 * t76;
+    let t78 = t14 * (t77 - t29 * t74);
+    let t79 = t4 * t34;
+    let t80 = t79 + x[0] * t67;
+    let t81 = t18 * t24;
+    let t82 = -2.0 * t81;
+    let t83 = t82 * t26;
+    let t84 = t0 * t1;
+    let t85 = p.rho0 * t84;
+    let t86 = p.S * t85;
+    let t87 = t7 * t86;
+    let t88 = p.k_T * t87;
+    let t89 = t30 * t88;
+    let t90 = t3 * t89;
+    let t91 = p.k_D * t87;
+    let t92 = t33 * (t29 * t91 - t90) - t83;
+    let t93 = t48 * t86;
+    let t94 = t50 * t93;
+    let t95 = t6 * t88;
+    let t96 = t63 * t3 * t95;
+    let t97 = t2 * t89;
+    let t98 = t33 * (t62 * t91 + t97);
+    let t99 = t82 * t66;
+    let t100 = x[0] * t86;
+    let t101 = t50 * t100;
+    let t102 = t14 * (t70 * t100 - t3 * t101);
+    let t103 = t2 * t12;
+    let t104 = t63 * t103;
+    let t105 = t6 * t75;
+    let t106 = t14 * t3 * t105;
+    let t107 = t2 * t76;
+    let t108 = t14 * (t62 * t74 + t107);
+    let t109 = t50 * t9;
+    let t110 = t65 * t61
+        + (t46
+            * (x[6] * t104 - t108 * t34 + (t22 * t98 + t63 * (1.29 * t27 + t32) * t46))
+            + t22
+                * (t22 * (t33 * (t3 * t94 - t70 * t93) - t24 * (-4.0 * t18 * t83 - t69))
+                    - t99 * t44 + (t98 * t46 + (x[6] * t96 + t102 * t34)))
+            + (t34
+                * (t14 * (t3 * t109 - t70 * t9) * t34 + (x[6] * t106 + t22 * t102)
+                    - t108 * t46) + x[6] * (t104 * t46 + (t22 * t96 + t106 * t34))
+                + (t92 * t80 + (t17 * t15 + t44 * (t26 * t44 - t22 * t99)))) + t78 * t72
+            - t66 * t57);
+    let t111 = t44 * t44;
+    let t112 = t44 * t111;
+    let t113 = x[0] * t18;
+    let t114 = 2.0 / t20;
+    let t115 = t114 * (-0.5 * t7 * t5 - t113 * t37);
+    let t116 = p.k_L * t87;
+    let t117 = -0.31015 * t116;
+    let t118 = t52 * (x[3] * t117 + -0.5 * t97);
+    let t119 = t118 - t115;
+    let t120 = t41 * t103;
+    let t121 = t41 * (t42 + t32);
+    let t122 = t54 * t36;
+    let t123 = -2.0 * t113;
+    let t124 = t36 * (t123 * t5 - t19 * t37);
+    let t125 = p.k_L * t73;
+    let t126 = 0.6203 * t125;
+    let t127 = t52 * (x[3] * t126 + t107 - t53);
+    let t128 = t127 - t124;
+    let t129 = t34 * t128 + (t22 * t119 + (t121 * t46 + (x[6] * t120 + t122 * t44)));
+    let t130 = -0.5 * t52;
+    let t131 = t2 * t130 * t95;
+    let t132 = t52 * (t117 + -0.5 * t90);
+    let t133 = t36 * (t7 * t4 - t123 * t122);
+    let t134 = x[0] * t5;
+    let t135 = t52 * (-0.6203 * t55 * t100 - t2 * t101 - p.m * t118)
+        - t36 * (-2.0 * (t134 + t18 * t37 + t113 * t124) - t19 * t115);
+    let t136 = t52 * t13;
+    let t137 = t52 * (t2 * t105 - p.m * t120);
+    let t138 = t52 * (t126 + t77 - p.m * t121);
+    let t139 = t36 * (t123 * t4 - t19 * t122);
+    let t140 = t16 * t15;
+    let t141 = p.c_e * t60;
+    let t142 = t141 * t65;
+    let t143 = t134;
+    let t144 = t79;
+    let t145 = 0.6203 * t55;
     (
         [
-            t143,
-            t146
-                * (t25
-                    * (t25
-                        * ((t15 * t96 + (t148 * t8 + -2.0 * p.m * t76)) * t73
-                            - -2.0 * (t0 * t19 + t20 * t79) * t33) + t36 * t111
-                        + t39 * t112 + x[6] * t113 + t38 * t116)
-                    + t36 * (t25 * t111 + t35 * t36 - t38 * t117)
-                    + t39 * (t25 * t112 + t131 * t120 + x[6] * t118 + t38 * t119)
-                    + x[6] * (t25 * t113 + t39 * t118 + t38 * t121)
-                    + t38
-                        * (t25 * t116 - t36 * t117 + t39 * t119 + x[6] * t121
-                            + t38
-                                * ((t148 * t109 + t15 * t110) * t28
-                                    - (t78 * t87 - x[0] * t35) * t86))
-                    + (t88 * t134 + (t80 * t132 + t81 * t138 + t89 * t139 + t41 * t91)))
-                + (-3.0 * t37 * t140 * t36
-                    + (3.0 * t19 * t25 * t140
-                        + (-3.0 * t147 * t141
-                            + (3.0 * t127
-                                * (t25 * t48 - t36 * t49 + t39 * t66 + x[6] * t70
-                                    + t38 * t62) + t18 * t143))) - t146 * t142),
+            t110,
+            t4 * t110
+                + (t111 * (-3.0 * t144) - t143 * t112
+                    + 3.0 * t67
+                        * (t65 * t46 - t66 * t44
+                            + (t22 * t92 + (x[6] * t15 + t78 * t34)))
+                    + (-3.0 * t21 * t44 * t129 + 3.0 * t5 * t34 * t129)
+                    + t143
+                        * (t121 * t61
+                            + (t34
+                                * (t34
+                                    * (t52 * (t145 * t9 + t2 * t109 + -2.0 * p.m * t127)
+                                        - -2.0 * t36 * (t18 * t5 + t19 * t124))
+                                    + (t46 * t138 + (t139 * t44 + x[6] * t137) + t22 * t135))
+                                + (t22
+                                    * (x[6] * t131 - t133 * t44
+                                        + (t22
+                                            * (t41 * (t145 * t93 + t2 * t94)
+                                                - t114 * (t123 * t115 - x[0] * t37)) + t46 * t132)
+                                        + t34 * t135)
+                                    + (t119 * t80
+                                        + x[6] * (t136 * t46 + (t22 * t131 + t34 * t137))
+                                        + (t17 * t120
+                                            + t44 * (t37 * t44 + (t139 * t34 - t22 * t133))
+                                            + t46
+                                                * (x[6] * t136 + t22 * t132 + (t34 * t138 + t130 * t71)))))
+                                + t128 * t72 + t122 * t57))),
         ],
-        [[t144, t145], [t146 * t40 * t91 + t18 * t144, t146 * t89 * t94 + t18 * t145]],
+        [[t140, t142], [t16 * t143 * t120 + t4 * t140, t143 * t141 * t121 + t4 * t142]],
     )
 }
 
@@ -1247,7 +1253,7 @@ pub const FUNCTIONS: [FunctionInfo; 9] = [
             },
         ],
         len: 6,
-        operations: 461,
+        operations: 462,
         eval: |x, u, p, out| {
             let _ = u;
             let r = appendix_f_g(x, p);

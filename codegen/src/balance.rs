@@ -1,0 +1,228 @@
+//! Reassociation of sums and products for a short critical path.
+//!
+//! A chain of additions or multiplications can be evaluated in any association; written
+//! left to right, `a + b + c + d` waits for three additions in a row, and a term computed
+//! late waits behind those computed early. The pass rebuilds each chain by always
+//! combining the two operands that are ready first (Huffman's rule on ready times), so
+//! operands that arrive late are combined last and independent work overlaps. Signs are
+//! carried through sums (`a - b` is the terms `+a`, `-b`), and a chain holds at least one
+//! positive term, so the number of operations is unchanged.
+//!
+//! Ready times come from a latency model in cycles, typical of current x86 and ARM cores
+//! (`+ - *` 4, `/` 14, a call 20, a negation 1); the exact figures matter little, their
+//! order does. Reassociating changes rounding by a few ulps at most; the derivatives are
+//! exact symbolically and the verifier checks the numbers.
+
+use crate::program::{Ex, Program, Stmt};
+use std::cmp::Reverse;
+use std::collections::BinaryHeap;
+
+const ADD: u32 = 4;
+const MUL: u32 = 4;
+const DIV: u32 = 14;
+const NEG: u32 = 1;
+const CALL: u32 = 20;
+const SELECT: u32 = 2;
+
+/// Rebuilds every sum and product chain of `p` for the earliest finish.
+pub fn balance(p: &mut Program) {
+    let mut ready: Vec<u32> = Vec::new();
+    let set = |ready: &mut Vec<u32>, t: usize, at: u32| {
+        if ready.len() <= t {
+            ready.resize(t + 1, 0);
+        }
+        ready[t] = at;
+    };
+    for s in &mut p.stmts {
+        match s {
+            Stmt::Let(t, e) => {
+                let (b, at) = rebuild(std::mem::replace(e, Ex::Const(0.0)), &ready);
+                *e = b;
+                set(&mut ready, *t, at);
+            }
+            Stmt::SinCos(ts, tc, e) => {
+                let (b, at) = rebuild(std::mem::replace(e, Ex::Const(0.0)), &ready);
+                *e = b;
+                set(&mut ready, *ts, at + CALL);
+                set(&mut ready, *tc, at + CALL);
+            }
+        }
+    }
+    for e in &mut p.outputs {
+        *e = rebuild(std::mem::replace(e, Ex::Const(0.0)), &ready).0;
+    }
+}
+
+/// The expression rebuilt, and when its value is ready.
+fn rebuild(e: Ex, ready: &[u32]) -> (Ex, u32) {
+    let b = Box::new;
+    match e {
+        Ex::Const(_) | Ex::Var(_) => (e, 0),
+        Ex::Tmp(t) => {
+            let at = ready.get(t).copied().unwrap_or(0);
+            (e, at)
+        }
+        Ex::Mul(..) => {
+            let mut factors = Vec::new();
+            take_factors(e, &mut factors);
+            let operands = factors.into_iter().map(|f| {
+                let (x, at) = rebuild(f, ready);
+                (true, x, at)
+            });
+            let (_, x, at) = combine(operands.collect(), MUL, |_, x, _, y| {
+                (true, Ex::Mul(b(x), b(y)))
+            });
+            (x, at)
+        }
+        Ex::Add(..) | Ex::Sub(..) => {
+            let mut terms = Vec::new();
+            take_terms(e, true, &mut terms);
+            let operands = terms.into_iter().map(|(sign, t)| {
+                let (x, at) = rebuild(t, ready);
+                (sign, x, at)
+            });
+            let (sign, x, at) = combine(operands.collect(), ADD, |sx, x, sy, y| match (sx, sy) {
+                (true, true) => (true, Ex::Add(b(x), b(y))),
+                (false, false) => (false, Ex::Add(b(x), b(y))),
+                (true, false) => (true, Ex::Sub(b(x), b(y))),
+                (false, true) => (true, Ex::Sub(b(y), b(x))),
+            });
+            // Some term of a sum is positive, so the whole is (kept as a guard).
+            if sign {
+                (x, at)
+            } else {
+                (Ex::Neg(b(x)), at + NEG)
+            }
+        }
+        Ex::Div(x, y) => {
+            let (x, tx) = rebuild(*x, ready);
+            let (y, ty) = rebuild(*y, ready);
+            (Ex::Div(b(x), b(y)), tx.max(ty) + DIV)
+        }
+        Ex::Neg(x) => {
+            let (x, t) = rebuild(*x, ready);
+            (Ex::Neg(b(x)), t + NEG)
+        }
+        Ex::Call(f, x) => {
+            let (x, t) = rebuild(*x, ready);
+            (Ex::Call(f, b(x)), t + CALL)
+        }
+        Ex::Call2(f, x, y) => {
+            let (x, tx) = rebuild(*x, ready);
+            let (y, ty) = rebuild(*y, ready);
+            (Ex::Call2(f, b(x), b(y)), tx.max(ty) + CALL)
+        }
+        Ex::Select(c, parts) => {
+            let [a, x, th, el] = *parts;
+            let mut at = 0;
+            let mut part = |e: Ex| {
+                let (e, t) = rebuild(e, ready);
+                at = at.max(t);
+                e
+            };
+            let parts = [part(a), part(x), part(th), part(el)];
+            (Ex::Select(c, Box::new(parts)), at + SELECT)
+        }
+    }
+}
+
+/// Combines operands `(sign, expression, ready)` pairwise, the two ready first each time
+/// (ties: the one listed first), into one.
+fn combine(
+    operands: Vec<(bool, Ex, u32)>,
+    latency: u32,
+    mut join: impl FnMut(bool, Ex, bool, Ex) -> (bool, Ex),
+) -> (bool, Ex, u32) {
+    let mut slots: Vec<Option<(bool, Ex)>> = Vec::with_capacity(operands.len() * 2);
+    let mut heap = BinaryHeap::new();
+    for (sign, x, at) in operands {
+        heap.push(Reverse((at, slots.len())));
+        slots.push(Some((sign, x)));
+    }
+    loop {
+        let Some(Reverse((ta, ia))) = heap.pop() else {
+            return (true, Ex::Const(0.0), 0);
+        };
+        let Some(Reverse((tb, ib))) = heap.pop() else {
+            let (sign, x) = slots[ia].take().unwrap_or((true, Ex::Const(0.0)));
+            return (sign, x, ta);
+        };
+        let (Some((sa, a)), Some((sb, b))) = (slots[ia].take(), slots[ib].take()) else {
+            return (true, Ex::Const(0.0), 0);
+        };
+        let joined = join(sa, a, sb, b);
+        heap.push(Reverse((ta.max(tb) + latency, slots.len())));
+        slots.push(Some(joined));
+    }
+}
+
+fn take_factors(e: Ex, out: &mut Vec<Ex>) {
+    match e {
+        Ex::Mul(a, b) => {
+            take_factors(*a, out);
+            take_factors(*b, out);
+        }
+        e => out.push(e),
+    }
+}
+
+fn take_terms(e: Ex, sign: bool, out: &mut Vec<(bool, Ex)>) {
+    match e {
+        Ex::Add(a, b) => {
+            take_terms(*a, sign, out);
+            take_terms(*b, sign, out);
+        }
+        Ex::Sub(a, b) => {
+            take_terms(*a, sign, out);
+            take_terms(*b, !sign, out);
+        }
+        e => out.push((sign, e)),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::expr::Var;
+
+    fn var(i: usize) -> Box<Ex> {
+        Box::new(Ex::Var(Var::State(i)))
+    }
+
+    /// `t0 = x0 / x1` (ready late), then `output`.
+    fn balanced(output: Ex) -> Ex {
+        let mut p = Program {
+            stmts: vec![Stmt::Let(0, Ex::Div(var(0), var(1)))],
+            outputs: vec![output],
+            ops: Default::default(),
+        };
+        balance(&mut p);
+        p.outputs.remove(0)
+    }
+
+    #[test]
+    fn the_operand_ready_last_is_combined_last() {
+        let t0 = || Box::new(Ex::Tmp(0));
+        // (t0 + x2) + x3 = (x2 + x3) + t0
+        let sum = balanced(Ex::Add(Box::new(Ex::Add(t0(), var(2))), var(3)));
+        assert_eq!(sum, Ex::Add(Box::new(Ex::Add(var(2), var(3))), t0()));
+        // (t0 - x2) - x3 = t0 - (x2 + x3): signs carried, no negation added
+        let diff = balanced(Ex::Sub(Box::new(Ex::Sub(t0(), var(2))), var(3)));
+        assert_eq!(diff, Ex::Sub(t0(), Box::new(Ex::Add(var(2), var(3)))));
+        // t0 x2 x3 = (x2 x3) t0
+        let prod = balanced(Ex::Mul(Box::new(Ex::Mul(t0(), var(2))), var(3)));
+        assert_eq!(prod, Ex::Mul(Box::new(Ex::Mul(var(2), var(3))), t0()));
+    }
+
+    #[test]
+    fn a_long_chain_becomes_a_balanced_tree() {
+        // x0 + x1 + x2 + x3 (three additions in a row) = (x0 + x1) + (x2 + x3)
+        let chain = Ex::Add(
+            Box::new(Ex::Add(Box::new(Ex::Add(var(0), var(1))), var(2))),
+            var(3),
+        );
+        let tree = balanced(chain);
+        let pair = |a, b| Box::new(Ex::Add(var(a), var(b)));
+        assert_eq!(tree, Ex::Add(pair(0, 1), pair(2, 3)));
+    }
+}
