@@ -4,7 +4,8 @@
 //! it is associated). Two chains that both hold the factors `a` and `b` can share their
 //! product: `let t = a * b;` and each chain multiplies by `t` instead, saving one
 //! multiplication per chain but the first. The pass greedily takes the pair found in the
-//! most chains (ties: the pair seen first), until no pair is in two chains. Factors are
+//! most chains (ties: the pair seen first), until no pair is in two chains. Likewise a
+//! factor common to several terms of a sum comes out: `a x + a y = a (x + y)`. Factors are
 //! compared as temporaries, leaves and constants; anything else is one factor of its own.
 //! Products inside the branches of a piecewise expression are left alone (only one branch
 //! runs, and a shared factor would be computed for either).
@@ -43,50 +44,254 @@ impl Atom {
     }
 }
 
-/// Shares repeated factor pairs between the products of `p`, then numbers the
-/// temporaries in the order they are defined.
+/// Shares repeated factor pairs between the products of `p` and common factors between
+/// the terms of its sums, then numbers the temporaries in the order they are defined.
 pub fn share_pairs(p: &mut Program, mut next_tmp: usize) {
     loop {
-        let mut count: BTreeMap<(Atom, Atom), (usize, usize)> = BTreeMap::new();
-        let mut order = 0;
-        for (_, e) in sites(p) {
-            each_chain(e, &mut |factors| {
-                let atoms = chain_atoms(factors);
-                for pair in pairs(&atoms) {
-                    let entry = count.entry(pair).or_insert((0, order));
-                    entry.0 += 1;
-                    order += 1;
-                }
-            });
-        }
-        // The pair in the most chains; among equals, the one seen first.
-        let Some((&(a, b), _)) = count
-            .iter()
-            .filter(|(_, (n, _))| *n >= 2)
-            .max_by(|x, y| x.1.0.cmp(&y.1.0).then(y.1.1.cmp(&x.1.1)))
-        else {
+        let factored = factor_sums(p);
+        let shared = share_one_pair(p, &mut next_tmp);
+        if factored == 0 && !shared {
             break;
-        };
-        let t = next_tmp;
-        next_tmp += 1;
-        let mut first_stmt = None;
-        let mut rewritten = 0;
-        for (site, e) in sites_mut(p) {
-            let n = rewrite_chains(e, a, b, t);
-            if n > 0 && first_stmt.is_none() {
-                first_stmt = Some(site);
-            }
-            rewritten += n;
-        }
-        debug_assert!(rewritten >= 2);
-        p.ops.mul -= rewritten - 1;
-        let def = Stmt::Let(t, Ex::Mul(Box::new(a.ex()), Box::new(b.ex())));
-        match first_stmt {
-            Some(Site::Stmt(i)) => p.stmts.insert(i, def),
-            _ => p.stmts.push(def),
         }
     }
     renumber(p);
+}
+
+/// Shares the factor pair found in the most products, if one is in two; returns whether
+/// one was.
+fn share_one_pair(p: &mut Program, next_tmp: &mut usize) -> bool {
+    let mut count: BTreeMap<(Atom, Atom), (usize, usize)> = BTreeMap::new();
+    let mut order = 0;
+    for (_, e) in sites(p) {
+        each_chain(e, &mut |factors| {
+            let atoms = chain_atoms(factors);
+            for pair in pairs(&atoms) {
+                let entry = count.entry(pair).or_insert((0, order));
+                entry.0 += 1;
+                order += 1;
+            }
+        });
+    }
+    // The pair in the most chains; among equals, the one seen first.
+    let Some((&(a, b), _)) = count
+        .iter()
+        .filter(|(_, (n, _))| *n >= 2)
+        .max_by(|x, y| x.1.0.cmp(&y.1.0).then(y.1.1.cmp(&x.1.1)))
+    else {
+        return false;
+    };
+    // A temporary that is this very product already serves, moved up if need be.
+    let is_pair = |e: &Ex| match e {
+        Ex::Mul(x, y) => {
+            let (x, y) = (Atom::of(x), Atom::of(y));
+            (x, y) == (Some(a), Some(b)) || (x, y) == (Some(b), Some(a))
+        }
+        _ => false,
+    };
+    let existing = p
+        .stmts
+        .iter()
+        .position(|s| matches!(s, Stmt::Let(_, e) if is_pair(e)));
+    let (def, t) = match existing {
+        Some(k) => {
+            let def = p.stmts.remove(k);
+            let t = match def {
+                Stmt::Let(t, _) | Stmt::SinCos(t, ..) => t,
+            };
+            (Some((k, def)), t)
+        }
+        None => {
+            *next_tmp += 1;
+            (None, *next_tmp - 1)
+        }
+    };
+    let mut first_stmt = p.stmts.len();
+    let mut rewritten = 0;
+    for (site, e) in sites_mut(p) {
+        let n = rewrite_chains(e, a, b, t);
+        if n > 0
+            && let Site::Stmt(i) = site
+        {
+            first_stmt = first_stmt.min(i);
+        }
+        rewritten += n;
+    }
+    match def {
+        Some((k, def)) => {
+            p.ops.mul -= rewritten;
+            p.stmts.insert(first_stmt.min(k), def);
+        }
+        None => {
+            p.ops.mul -= rewritten - 1;
+            let def = Stmt::Let(t, Ex::Mul(Box::new(a.ex()), Box::new(b.ex())));
+            p.stmts.insert(first_stmt, def);
+        }
+    }
+    true
+}
+
+/// Takes common factors out of the terms of every sum: `a x + a y = a (x + y)`, the factor
+/// in the most terms first. Returns the multiplications saved.
+fn factor_sums(p: &mut Program) -> usize {
+    let mut saved = 0;
+    for (_, e) in sites_mut(p) {
+        saved += factor_in(e);
+    }
+    p.ops.mul -= saved;
+    saved
+}
+
+fn factor_in(e: &mut Ex) -> usize {
+    match e {
+        Ex::Add(..) | Ex::Sub(..) => {
+            let mut terms = Vec::new();
+            take_terms(std::mem::replace(e, Ex::Const(0.0)), true, &mut terms);
+            let mut saved = 0;
+            for (_, t) in &mut terms {
+                saved += factor_in(t);
+            }
+            // -c x is the term -(c x): signs go to the sum, so that 2 x and -2 y share 2;
+            // one term stays positive, so the sum needs no negation.
+            let flips: Vec<bool> = terms.iter().map(|(_, t)| negative_constant(t)).collect();
+            let keeps_positive = terms.iter().zip(&flips).any(|((s, _), f)| s != f);
+            let keep = if keeps_positive {
+                None
+            } else {
+                flips.iter().position(|f| *f)
+            };
+            for (k, ((sign, t), f)) in terms.iter_mut().zip(flips).enumerate() {
+                if f && keep != Some(k) {
+                    flip_negative_constant(t);
+                    *sign = !*sign;
+                }
+            }
+            while let Some(atom) = most_common_factor(&terms) {
+                let mut group = Vec::new();
+                let mut at = None;
+                let mut k = 0;
+                while k < terms.len() {
+                    if holds_factor(&terms[k].1, atom) {
+                        let (sign, t) = terms.remove(k);
+                        group.push((sign, without_factor(t, atom)));
+                        at.get_or_insert(k);
+                    } else {
+                        k += 1;
+                    }
+                }
+                saved += group.len() - 1;
+                // The group's sum, kept with a positive first term.
+                let sign = group.iter().any(|(s, _)| *s);
+                if !sign {
+                    group.iter_mut().for_each(|(s, _)| *s = true);
+                }
+                let mut inner = sum(group);
+                saved += factor_in(&mut inner);
+                let term = Ex::Mul(Box::new(atom.ex()), Box::new(inner));
+                terms.insert(at.unwrap_or(0), (sign, term));
+            }
+            *e = sum(terms);
+            saved
+        }
+        Ex::Mul(a, b) | Ex::Div(a, b) | Ex::Call2(_, a, b) => factor_in(a) + factor_in(b),
+        Ex::Neg(a) | Ex::Call(_, a) => factor_in(a),
+        Ex::Select(_, parts) => {
+            let [a, b, ..] = &mut **parts;
+            factor_in(a) + factor_in(b)
+        }
+        Ex::Const(_) | Ex::Var(_) | Ex::Tmp(_) => 0,
+    }
+}
+
+/// The factor found in the most product terms, if two hold it (ties: the first seen).
+fn most_common_factor(terms: &[(bool, Ex)]) -> Option<Atom> {
+    let mut count: Vec<(Atom, usize)> = Vec::new();
+    for (_, t) in terms {
+        if !matches!(t, Ex::Mul(..)) {
+            continue;
+        }
+        let mut fs = Vec::new();
+        factors(t, &mut fs);
+        let mut atoms: Vec<Atom> = fs.iter().filter_map(|f| Atom::of(f)).collect();
+        atoms.sort();
+        atoms.dedup();
+        for a in atoms {
+            match count.iter_mut().find(|(x, _)| *x == a) {
+                Some((_, n)) => *n += 1,
+                None => count.push((a, 1)),
+            }
+        }
+    }
+    let best = count.iter().map(|(_, n)| *n).max().filter(|&n| n >= 2)?;
+    count.iter().find(|(_, n)| *n == best).map(|(a, _)| *a)
+}
+
+/// Whether a product has a negative constant factor.
+fn negative_constant(t: &Ex) -> bool {
+    match t {
+        Ex::Mul(a, b) => negative_constant(a) || negative_constant(b),
+        Ex::Const(c) => *c < 0.0,
+        _ => false,
+    }
+}
+
+/// Makes the first negative constant factor of a product positive; returns whether there
+/// was one.
+fn flip_negative_constant(t: &mut Ex) -> bool {
+    match t {
+        Ex::Mul(a, b) => flip_negative_constant(a) || flip_negative_constant(b),
+        Ex::Const(c) if *c < 0.0 => {
+            *c = -*c;
+            true
+        }
+        _ => false,
+    }
+}
+
+fn holds_factor(t: &Ex, atom: Atom) -> bool {
+    if !matches!(t, Ex::Mul(..)) {
+        return false;
+    }
+    let mut fs = Vec::new();
+    factors(t, &mut fs);
+    fs.iter().any(|f| Atom::of(f) == Some(atom))
+}
+
+/// A product with one factor `atom` taken out.
+fn without_factor(t: Ex, atom: Atom) -> Ex {
+    let mut fs = Vec::new();
+    take_factors(t, &mut fs);
+    if let Some(i) = fs.iter().position(|f| Atom::of(f) == Some(atom)) {
+        fs.remove(i);
+    }
+    product(fs)
+}
+
+fn take_terms(e: Ex, sign: bool, out: &mut Vec<(bool, Ex)>) {
+    match e {
+        Ex::Add(a, b) => {
+            take_terms(*a, sign, out);
+            take_terms(*b, sign, out);
+        }
+        Ex::Sub(a, b) => {
+            take_terms(*a, sign, out);
+            take_terms(*b, !sign, out);
+        }
+        e => out.push((sign, e)),
+    }
+}
+
+/// Signed terms added left to right, starting from a positive one (there is one).
+fn sum(mut terms: Vec<(bool, Ex)>) -> Ex {
+    let first = terms.iter().position(|(s, _)| *s).unwrap_or(0);
+    let (_, mut acc) = terms.remove(first);
+    for (sign, t) in terms {
+        acc = if sign {
+            Ex::Add(Box::new(acc), Box::new(t))
+        } else {
+            Ex::Sub(Box::new(acc), Box::new(t))
+        };
+    }
+    acc
 }
 
 /// Where an expression of the program sits.

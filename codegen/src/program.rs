@@ -653,7 +653,7 @@ mod tests {
     /// Lowers `roots` and checks the program against the DAG at a point.
     fn lowered(g: &Graph, roots: &[NodeId]) -> Program {
         let p = lower(g, roots);
-        let x = [0.7, -1.3, 2.1];
+        let x = [0.7, -1.3, 2.1, 0.4, -0.9];
         let at = Point {
             x: x.to_vec(),
             u: vec![],
@@ -726,6 +726,53 @@ mod tests {
         let p = lowered(&g, &[abc, abc1]);
         assert_eq!(p.ops.mul, 3);
         assert_eq!(p.stmts.len(), 1);
+    }
+
+    #[test]
+    fn a_factor_common_to_terms_of_a_sum_comes_out() {
+        // a (b c) + d (e c) - 2 (a e): c (a b + d e) - 2 a e, one multiplication fewer.
+        let mut g = Graph::default();
+        let [a, b, c] = states(&mut g);
+        let (d, e) = (g.var(Var::State(3)), g.var(Var::State(4)));
+        let (bc, ec, ae) = (g.mul(b, c), g.mul(e, c), g.mul(a, e));
+        let (abc, dec) = (g.mul(a, bc), g.mul(d, ec));
+        let two = g.constant(2.0);
+        let twice = g.mul(two, ae);
+        let s = g.add(abc, dec);
+        let s = g.sub(s, twice);
+        let p = lowered(&g, &[s]);
+        assert_eq!((p.ops.mul, p.ops.add), (5, 2));
+        // -2 a b + (e + 2 c d): the factor 2 is shared whatever the signs, and no negation
+        // is needed: 2 (c d - a b) + e.
+        let mut g = Graph::default();
+        let [a, b, c] = states(&mut g);
+        let (d, e) = (g.var(Var::State(3)), g.var(Var::State(4)));
+        let (ab, cd) = (g.mul(a, b), g.mul(c, d));
+        let (m2, two) = (g.constant(-2.0), g.constant(2.0));
+        let (x, y) = (g.mul(m2, ab), g.mul(two, cd));
+        let ey = g.add(e, y);
+        let s = g.add(x, ey);
+        let p = lowered(&g, &[s]);
+        assert_eq!((p.ops.mul, p.ops.add, p.ops.neg), (3, 2, 0));
+    }
+
+    #[test]
+    fn a_product_already_computed_is_reused_rather_than_copied() {
+        // t = a b is a temporary (used twice); a b c reuses it and no `let u = t;` appears.
+        let mut g = Graph::default();
+        let [a, b, c] = states(&mut g);
+        let ab = g.mul(a, b);
+        let one = g.constant(1.0);
+        let ab1 = g.add(ab, one);
+        let ac = g.mul(a, c);
+        let abc = g.mul(ac, b);
+        let p = lowered(&g, &[ab, ab1, abc]);
+        assert_eq!(p.ops.mul, 2);
+        assert!(
+            p.stmts
+                .iter()
+                .all(|s| !matches!(s, Stmt::Let(_, Ex::Tmp(_))))
+        );
     }
 
     #[test]
