@@ -15,8 +15,14 @@ use crate::derive::GeneratedFunction;
 use crate::expr::{Cmp, Func, Func2, Var};
 use crate::model::{ModelSpec, Symbol};
 use crate::program::{Ex, OpCount, Program, Stmt};
-use proc_macro2::{Ident, Literal, Span, TokenStream};
-use quote::{format_ident, quote};
+use proc_macro2::{Literal, Span};
+use quote::quote;
+use syntax::{
+    array_expr, array_ty, attr_list, bool_expr, call_expr, deref_expr, doc, ident, ident_pat,
+    let_stmt, method_call, path, path_expr, ref_expr, ref_ty, slice_ty, str_expr, ty, usize_expr,
+};
+
+mod syntax;
 
 /// A function ready to print: its derivation and its program.
 pub struct Lowered<'a> {
@@ -26,41 +32,18 @@ pub struct Lowered<'a> {
     pub program: Program,
 }
 
-fn ident(name: &str) -> Ident {
-    Ident::new(name, Span::call_site())
-}
-
 /// A non-negative finite value as the shortest literal that reads back to the same `f64`:
 /// Rust's `{:?}`, with an exponent only where `{:?}` uses one.
+///
+/// The literal is kept as a token (`Lit::Verbatim`): prettyplease prints its text as it
+/// prints a `Lit::Float`'s, and treats both alike, while syn's `Lit::new` would re-read
+/// the digits into a structure the printer never uses.
 fn float_literal(v: f64) -> syn::Lit {
     let repr = format!("{v:?}");
     if repr.contains('e') {
         syn::Lit::Float(syn::LitFloat::new(&repr, Span::call_site()))
     } else {
-        syn::Lit::new(Literal::f64_unsuffixed(v))
-    }
-}
-
-fn float(v: f64) -> TokenStream {
-    let repr = format!("{v:?}");
-    let lit: Literal = repr
-        .trim_start_matches('-')
-        .parse()
-        .unwrap_or_else(|_| Literal::f64_unsuffixed(v.abs()));
-    if v.is_sign_negative() {
-        quote!(-#lit)
-    } else {
-        quote!(#lit)
-    }
-}
-
-fn float_or_inf(v: f64) -> TokenStream {
-    if v == f64::INFINITY {
-        quote!(f64::INFINITY)
-    } else if v == f64::NEG_INFINITY {
-        quote!(f64::NEG_INFINITY)
-    } else {
-        float(v)
+        syn::Lit::Verbatim(Literal::f64_unsuffixed(v))
     }
 }
 
@@ -87,14 +70,6 @@ impl Code {
     }
 }
 
-fn path_expr(name: &str) -> syn::Expr {
-    syn::Expr::Path(syn::ExprPath {
-        attrs: Vec::new(),
-        qself: None,
-        path: ident(name).into(),
-    })
-}
-
 fn float_expr(v: f64) -> syn::Expr {
     let lit = syn::Expr::Lit(syn::ExprLit {
         attrs: Vec::new(),
@@ -118,29 +93,17 @@ fn neg_expr(e: syn::Expr) -> syn::Expr {
 fn index_expr(base: &str, i: usize) -> syn::Expr {
     syn::Expr::Index(syn::ExprIndex {
         attrs: Vec::new(),
-        expr: Box::new(path_expr(base)),
+        expr: Box::new(path_expr(&[base])),
         bracket_token: Default::default(),
-        index: Box::new(syn::Expr::Lit(syn::ExprLit {
-            attrs: Vec::new(),
-            lit: syn::Lit::new(Literal::usize_unsuffixed(i)),
-        })),
+        index: Box::new(syntax::lit_expr(syn::Lit::Verbatim(
+            Literal::usize_unsuffixed(i),
+        ))),
     })
 }
 
 /// `math::name(args)`: every float function goes through the emitted `mod math`.
 fn math_call(name: &str, args: Vec<syn::Expr>) -> syn::Expr {
-    let mut path: syn::Path = ident("math").into();
-    path.segments.push(ident(name).into());
-    syn::Expr::Call(syn::ExprCall {
-        attrs: Vec::new(),
-        func: Box::new(syn::Expr::Path(syn::ExprPath {
-            attrs: Vec::new(),
-            qself: None,
-            path,
-        })),
-        paren_token: Default::default(),
-        args: args.into_iter().collect(),
-    })
+    call_expr(path_expr(&["math", name]), args)
 }
 
 /// The name of a one-argument function in the emitted `mod math` (Rust's method names).
@@ -232,55 +195,58 @@ fn math_used(functions: &[Lowered]) -> Vec<&'static str> {
 /// `mod math`: the float functions the programs call, through `f64` methods (`std`) or, when
 /// the crate that includes the code has the feature `libm`, through the `libm` crate
 /// (`no_std`). Always inlined, so the indirection costs nothing.
-fn math_module(functions: &[Lowered]) -> TokenStream {
+fn math_module(functions: &[Lowered]) -> syn::Item {
     let used = math_used(functions);
-    let items = MATH
-        .iter()
-        .filter(|m| used.contains(&m.0))
-        .map(|&(name, arity, libm)| {
-            let f = ident(name);
-            let l = ident(libm);
-            let (args, ret, via_libm, via_std) = match (name, arity) {
-                ("sin_cos", _) => (
-                    quote!(x: f64),
-                    quote!((f64, f64)),
-                    quote!(libm::#l(x)),
-                    quote!(x.#f()),
-                ),
-                (_, 1) => (
-                    quote!(x: f64),
-                    quote!(f64),
-                    quote!(libm::#l(x)),
-                    quote!(x.#f()),
-                ),
-                _ => (
-                    quote!(x: f64, y: f64),
-                    quote!(f64),
-                    quote!(libm::#l(x, y)),
-                    quote!(x.#f(y)),
-                ),
-            };
-            quote! {
-                #[cfg(feature = "libm")]
-                #[inline(always)]
-                pub fn #f(#args) -> #ret {
-                    #via_libm
-                }
-                #[cfg(not(feature = "libm"))]
-                #[inline(always)]
-                pub fn #f(#args) -> #ret {
-                    #via_std
-                }
-            }
-        });
-    quote! {
-        /// The float functions of the generated code: `f64` methods (`std`), or the `libm`
-        /// crate when the including crate enables its feature `libm` (for `no_std`).
-        #[allow(unexpected_cfgs)]
-        mod math {
-            #(#items)*
+    let mut items = Vec::new();
+    for &(name, arity, libm) in MATH.iter().filter(|m| used.contains(&m.0)) {
+        let f64_ty = || ty("f64");
+        let mut args = vec![syntax::arg("x", f64_ty())];
+        let mut operands = Vec::new();
+        if arity == 2 {
+            args.push(syntax::arg("y", f64_ty()));
+            operands.push(path_expr(&["y"]));
+        }
+        let ret = if name == "sin_cos" {
+            syntax::tuple_ty([f64_ty(), f64_ty()])
+        } else {
+            f64_ty()
+        };
+        let mut libm_args = vec![path_expr(&["x"])];
+        libm_args.extend(operands.iter().cloned());
+        let via_libm = call_expr(path_expr(&["libm", libm]), libm_args);
+        let via_std = method_call(path_expr(&["x"]), name, operands);
+        let feature = syntax::feature_tokens("libm");
+        let not_feature: proc_macro2::TokenStream = [
+            proc_macro2::TokenTree::Ident(ident("not")),
+            proc_macro2::TokenTree::Group(proc_macro2::Group::new(
+                proc_macro2::Delimiter::Parenthesis,
+                feature.clone(),
+            )),
+        ]
+        .into_iter()
+        .collect();
+        for (cfg, body) in [(feature, via_libm), (not_feature, via_std)] {
+            items.push(syntax::fn_item(
+                vec![attr_list("cfg", cfg), attr_list("inline", quote!(always))],
+                syntax::public(),
+                syntax::signature(name, args.clone(), Some(ret.clone())),
+                vec![syn::Stmt::Expr(body, None)],
+            ));
         }
     }
+    syn::Item::Mod(syn::ItemMod {
+        attrs: vec![
+            doc(" The float functions of the generated code: `f64` methods (`std`), or the `libm`"),
+            doc(" crate when the including crate enables its feature `libm` (for `no_std`)."),
+            attr_list("allow", quote!(unexpected_cfgs)),
+        ],
+        vis: syn::Visibility::Inherited,
+        unsafety: None,
+        mod_token: Default::default(),
+        ident: ident("math"),
+        content: Some((Default::default(), items)),
+        semi: None,
+    })
 }
 
 fn block_of(e: syn::Expr) -> syn::Block {
@@ -292,31 +258,6 @@ fn block_of(e: syn::Expr) -> syn::Block {
 
 fn tmp_name(t: usize) -> String {
     format!("t{t}")
-}
-
-fn let_stmt(pat: syn::Pat, init: syn::Expr) -> syn::Stmt {
-    syn::Stmt::Local(syn::Local {
-        attrs: Vec::new(),
-        let_token: Default::default(),
-        modifiers: syn::LocalModifiers::default(),
-        pat,
-        init: Some(syn::LocalInit {
-            eq_token: Default::default(),
-            expr: Box::new(init),
-            diverge: None,
-        }),
-        semi_token: Default::default(),
-    })
-}
-
-fn ident_pat(name: &str) -> syn::Pat {
-    syn::Pat::Ident(syn::PatIdent {
-        attrs: Vec::new(),
-        by_ref: None,
-        mutability: None,
-        ident: ident(name),
-        subpat: None,
-    })
 }
 
 struct Printer<'a> {
@@ -348,7 +289,7 @@ impl Printer<'_> {
             Var::Input(i) => index_expr("u", i),
             Var::Param(i) => syn::Expr::Field(syn::ExprField {
                 attrs: Vec::new(),
-                base: Box::new(path_expr("p")),
+                base: Box::new(path_expr(&["p"])),
                 dot_token: Default::default(),
                 member: syn::Member::Named(ident(&self.spec.params[i].name)),
             }),
@@ -379,7 +320,7 @@ impl Printer<'_> {
                 prec: 3,
             },
             Ex::Tmp(t) => Code {
-                expr: path_expr(&tmp_name(*t)),
+                expr: path_expr(&[&tmp_name(*t)]),
                 prec: 3,
             },
             Ex::Add(a, b) => bin(a, b, syn::BinOp::Add(Default::default()), 0),
@@ -447,89 +388,74 @@ impl Printer<'_> {
         }
     }
 
-    fn block_type(shape: &[usize]) -> TokenStream {
+    fn block_type(shape: &[usize]) -> syn::Type {
+        let f64_ty = ty("f64");
         match shape {
-            [] => quote!(f64),
-            [n] => {
-                let n = Literal::usize_unsuffixed(*n);
-                quote!([f64; #n])
-            }
-            [r, c] => {
-                let (r, c) = (Literal::usize_unsuffixed(*r), Literal::usize_unsuffixed(*c));
-                quote!([[f64; #c]; #r])
-            }
-            _ => quote!(()),
+            [] => f64_ty,
+            [n] => array_ty(f64_ty, usize_expr(*n)),
+            [r, c] => array_ty(array_ty(f64_ty, usize_expr(*c)), usize_expr(*r)),
+            _ => syntax::tuple_ty([]),
         }
     }
 
-    fn block_value(shape: &[usize], entries: &[syn::Expr]) -> syn::Expr {
-        let array = |elems: Vec<syn::Expr>| {
-            syn::Expr::Array(syn::ExprArray {
-                attrs: Vec::new(),
-                bracket_token: Default::default(),
-                elems: elems.into_iter().collect(),
-            })
-        };
-        match shape {
-            [_, c] => array(entries.chunks(*c).map(|row| array(row.to_vec())).collect()),
-            [_] => array(entries.to_vec()),
-            _ => entries.first().cloned().unwrap_or_else(|| float_expr(0.0)),
-        }
+    /// The value of one block from its entries, moved in (row-major for a matrix).
+    fn block_value(shape: &[usize], entries: Vec<syn::Expr>) -> Result<syn::Expr, crate::Error> {
+        Ok(match shape {
+            [_, c] => {
+                if *c == 0 {
+                    return Err(crate::Error::Internal(
+                        "a matrix block without columns".into(),
+                    ));
+                }
+                let mut rows = Vec::with_capacity(entries.len() / c + 1);
+                let mut it = entries.into_iter().peekable();
+                while it.peek().is_some() {
+                    rows.push(array_expr(it.by_ref().take(*c)));
+                }
+                array_expr(rows)
+            }
+            [_] => array_expr(entries),
+            _ => entries
+                .into_iter()
+                .next()
+                .unwrap_or_else(|| float_expr(0.0)),
+        })
     }
 
     fn function(&self, l: &Lowered) -> Result<syn::Item, crate::Error> {
         let f = l.function;
-        let name = ident(&f.name);
-        let mut docs: Vec<String> = f.doc.clone();
-        docs.push(String::new());
+        let mut attrs: Vec<syn::Attribute> = f.doc.iter().map(|d| doc(&format!(" {d}"))).collect();
+        attrs.push(doc(" "));
         for b in &f.blocks {
-            docs.push(format!("- `{}`: {}.", b.name, b.layout));
+            attrs.push(doc(&format!(" - `{}`: {}.", b.name, b.layout)));
         }
-        docs.push(String::new());
-        docs.push(format!(
-            "{} operations ({}).",
+        attrs.push(doc(" "));
+        attrs.push(doc(&format!(
+            " {} operations ({}).",
             l.program.ops.total(),
             ops_detail(&l.program.ops)
+        )));
+        attrs.push(attr_list(
+            "allow",
+            quote!(non_snake_case, unused_variables, clippy::all),
         ));
-        let docs = docs.iter().map(|d| {
-            let d = format!(" {d}");
-            quote!(#[doc = #d])
-        });
-        let mut types = Vec::new();
-        for b in &f.blocks {
-            types.push(Self::block_type(&b.shape));
-        }
-        let ret = if types.len() == 1 {
-            types[0].clone()
-        } else {
-            quote!((#(#types),*))
-        };
-        let u_arg = if f.uses_input {
-            quote!(u: &[f64; NU],)
-        } else {
-            quote!()
-        };
-        let signature = quote! {
-            #(#docs)*
-            #[allow(non_snake_case, unused_variables, clippy::all)]
-            #[inline]
-            pub fn #name(x: &[f64; NX], #u_arg p: &Params) -> #ret {}
-        };
-        let mut item: syn::ItemFn = syn::parse2(signature).map_err(|e| {
-            crate::Error::Internal(format!("emitted signature does not parse: {e}"))
-        })?;
-        let entries: Vec<syn::Expr> = l
-            .program
-            .outputs
+        attrs.push(syntax::attr_path("inline"));
+        let mut types: Vec<syn::Type> = f
+            .blocks
             .iter()
-            .map(|e| self.code(e).expr)
+            .map(|b| Self::block_type(&b.shape))
             .collect();
-        let mut at = 0;
-        let mut values = Vec::new();
+        let ret = if types.len() == 1 {
+            types.remove(0)
+        } else {
+            syntax::tuple_ty(types)
+        };
+        let sig = syntax::signature(&f.name, self.inputs(f.uses_input), Some(ret));
+        let mut entries = l.program.outputs.iter().map(|e| self.code(e).expr);
+        let mut values = Vec::with_capacity(f.blocks.len());
         for b in &f.blocks {
-            let n = b.nodes.len();
-            values.push(Self::block_value(&b.shape, &entries[at..at + n]));
-            at += n;
+            let part: Vec<syn::Expr> = entries.by_ref().take(b.nodes.len()).collect();
+            values.push(Self::block_value(&b.shape, part)?);
         }
         let value = if values.len() == 1 {
             values.remove(0)
@@ -540,70 +466,130 @@ impl Printer<'_> {
                 elems: values.into_iter().collect(),
             })
         };
-        let mut stmts: Vec<syn::Stmt> = l.program.stmts.iter().map(|s| self.stmt(s)).collect();
+        let mut stmts: Vec<syn::Stmt> = Vec::with_capacity(l.program.stmts.len() + 1);
+        stmts.extend(l.program.stmts.iter().map(|s| self.stmt(s)));
         stmts.push(syn::Stmt::Expr(value, None));
-        item.block.stmts = stmts;
-        Ok(syn::Item::Fn(item))
+        Ok(syntax::fn_item(attrs, syntax::public(), sig, stmts))
+    }
+
+    /// `x: &[f64; NX], [u: &[f64; NU],] p: &Params`.
+    fn inputs(&self, uses_input: bool) -> Vec<syn::FnArg> {
+        let vector = |len: &str| ref_ty(array_ty(ty("f64"), path_expr(&[len])), None, false);
+        let mut inputs = vec![syntax::arg("x", vector("NX"))];
+        if uses_input {
+            inputs.push(syntax::arg("u", vector("NU")));
+        }
+        inputs.push(syntax::arg("p", ref_ty(ty("Params"), None, false)));
+        inputs
     }
 
     /// The `FUNCTIONS` table entry: a uniform, flattened call for tools.
-    fn table_entry(&self, l: &Lowered) -> TokenStream {
+    fn table_entry(&self, l: &Lowered) -> syn::Expr {
         let f = l.function;
-        let name = ident(&f.name);
-        let name_str = &f.name;
-        let doc = f.doc.first().cloned().unwrap_or_default();
-        let call = if f.uses_input {
-            quote!(#name(x, u, p))
-        } else {
-            quote!(#name(x, p))
-        };
-        let blocks_info: Vec<TokenStream> = f
-            .blocks
-            .iter()
-            .map(|b| {
-                let bname = &b.name;
-                let shape = b.shape.iter().map(|&d| Literal::usize_unsuffixed(d));
-                quote!(BlockInfo { name: #bname, shape: &[#(#shape),*] })
-            })
-            .collect();
-        // The returned blocks, flattened row-major, as one iterator over `&f64`.
-        let parts = f.blocks.iter().enumerate().map(|(k, b)| {
-            let k_lit = Literal::usize_unsuffixed(k);
-            let base = if f.blocks.len() == 1 {
-                quote!(r)
-            } else {
-                quote!(r.#k_lit)
-            };
-            match b.shape.len() {
-                0 => quote!(core::iter::once(&#base)),
-                1 => quote!(#base.iter()),
-                _ => quote!(#base.as_flattened().iter()),
-            }
+        let name_str = f.name.as_str();
+        let doc_line = f.doc.first().map_or("", |d| d.as_str());
+        let mut call_args = vec![path_expr(&["x"])];
+        if f.uses_input {
+            call_args.push(path_expr(&["u"]));
+        }
+        call_args.push(path_expr(&["p"]));
+        let call = call_expr(path_expr(&[name_str]), call_args);
+        let blocks_info = f.blocks.iter().map(|b| {
+            syntax::struct_expr(
+                path(&["BlockInfo"]),
+                [
+                    (ident("name"), str_expr(&b.name)),
+                    (
+                        ident("shape"),
+                        ref_expr(array_expr(b.shape.iter().map(|&d| usize_expr(d)))),
+                    ),
+                ],
+            )
         });
-        let mut values = quote!(core::iter::empty::<&f64>());
-        for part in parts {
-            values = quote!(#values.chain(#part));
+        // The returned blocks, flattened row-major, as one iterator over `&f64`.
+        let mut empty = path(&["core", "iter", "empty"]);
+        if let Some(last) = empty.segments.last_mut() {
+            last.arguments =
+                syn::PathArguments::AngleBracketed(syn::AngleBracketedGenericArguments {
+                    colon2_token: Some(Default::default()),
+                    lt_token: Default::default(),
+                    args: [syn::GenericArgument::Type(ref_ty(ty("f64"), None, false))]
+                        .into_iter()
+                        .collect(),
+                    gt_token: Default::default(),
+                });
         }
-        let len = Literal::usize_unsuffixed(f.blocks.iter().map(|b| b.nodes.len()).sum());
-        let ops = Literal::usize_unsuffixed(l.program.ops.total());
-        let uses_input = f.uses_input;
-        quote! {
-            FunctionInfo {
-                name: #name_str,
-                doc: #doc,
-                uses_input: #uses_input,
-                blocks: &[#(#blocks_info),*],
-                len: #len,
-                operations: #ops,
-                eval: |x, u, p, out| {
-                    let _ = u;
-                    let r = #call;
-                    for (o, v) in out.iter_mut().zip(#values) {
-                        *o = *v;
-                    }
-                },
-            }
+        let mut values = call_expr(
+            syn::Expr::Path(syn::ExprPath {
+                attrs: Vec::new(),
+                qself: None,
+                path: empty,
+            }),
+            [],
+        );
+        for (k, b) in f.blocks.iter().enumerate() {
+            let base = if f.blocks.len() == 1 {
+                path_expr(&["r"])
+            } else {
+                syntax::tuple_field(path_expr(&["r"]), k)
+            };
+            let part = match b.shape.len() {
+                0 => call_expr(path_expr(&["core", "iter", "once"]), [ref_expr(base)]),
+                1 => method_call(base, "iter", []),
+                _ => method_call(method_call(base, "as_flattened", []), "iter", []),
+            };
+            values = method_call(values, "chain", [part]);
         }
+        let pairs = method_call(
+            method_call(path_expr(&["out"]), "iter_mut", []),
+            "zip",
+            [values],
+        );
+        let copy = syn::Expr::Assign(syn::ExprAssign {
+            attrs: Vec::new(),
+            left: Box::new(deref_expr(path_expr(&["o"]))),
+            eq_token: Default::default(),
+            right: Box::new(deref_expr(path_expr(&["v"]))),
+        });
+        let for_loop = syn::Expr::ForLoop(syn::ExprForLoop {
+            attrs: Vec::new(),
+            label: None,
+            for_token: Default::default(),
+            pat: Box::new(syntax::tuple_pat([ident_pat("o"), ident_pat("v")])),
+            in_token: Default::default(),
+            expr: Box::new(pairs),
+            body: syntax::block(vec![syn::Stmt::Expr(copy, Some(Default::default()))]),
+        });
+        let eval = syn::Expr::Closure(syn::ExprClosure {
+            attrs: Vec::new(),
+            lifetimes: None,
+            modifiers: Default::default(),
+            constness: None,
+            asyncness: None,
+            capture: None,
+            inputs_begin: Default::default(),
+            inputs: ["x", "u", "p", "out"].into_iter().map(ident_pat).collect(),
+            inputs_end: Default::default(),
+            output: syn::ReturnType::Default,
+            body: Box::new(syntax::block_expr(vec![
+                let_stmt(syntax::wild_pat(), path_expr(&["u"])),
+                let_stmt(ident_pat("r"), call),
+                syn::Stmt::Expr(for_loop, None),
+            ])),
+        });
+        let len: usize = f.blocks.iter().map(|b| b.nodes.len()).sum();
+        syntax::struct_expr(
+            path(&["FunctionInfo"]),
+            [
+                (ident("name"), str_expr(name_str)),
+                (ident("doc"), str_expr(doc_line)),
+                (ident("uses_input"), bool_expr(f.uses_input)),
+                (ident("blocks"), ref_expr(array_expr(blocks_info))),
+                (ident("len"), usize_expr(len)),
+                (ident("operations"), usize_expr(l.program.ops.total())),
+                (ident("eval"), eval),
+            ],
+        )
     }
 }
 
@@ -614,24 +600,58 @@ fn ops_detail(ops: &OpCount) -> String {
     )
 }
 
-fn symbol_consts(prefix: &str, what: &str, syms: &[Symbol], len: &Ident) -> TokenStream {
-    let names = syms.iter().map(|s| s.name.as_str());
-    let units = syms.iter().map(|s| s.unit.as_str());
-    let docs = syms.iter().map(|s| s.doc.as_str());
-    let n_names = format_ident!("{}_NAMES", prefix);
-    let n_units = format_ident!("{}_UNITS", prefix);
-    let n_docs = format_ident!("{}_DOCS", prefix);
-    let d1 = format!(" Names of the {what}, in order.");
-    let d2 = format!(" Units of the {what}.");
-    let d3 = format!(" One line on each of the {what}.");
-    quote! {
-        #[doc = #d1]
-        pub const #n_names: [&str; #len] = [#(#names),*];
-        #[doc = #d2]
-        pub const #n_units: [&str; #len] = [#(#units),*];
-        #[doc = #d3]
-        pub const #n_docs: [&str; #len] = [#(#docs),*];
-    }
+/// `&str`.
+fn str_ty() -> syn::Type {
+    ref_ty(ty("str"), None, false)
+}
+
+/// `[elem; LEN]`.
+fn table_ty(elem: syn::Type, len: &str) -> syn::Type {
+    array_ty(elem, path_expr(&[len]))
+}
+
+/// `pub const NAME: [&str; LEN] = [...]` with a doc line.
+fn str_table(doc_line: &str, name: &str, len: &str, values: &[&str]) -> syn::Item {
+    syntax::const_item(
+        vec![doc(doc_line)],
+        name,
+        table_ty(str_ty(), len),
+        array_expr(values.iter().map(|v| str_expr(v))),
+    )
+}
+
+/// `pub const NAME: [f64; LEN] = [...]` with a doc line.
+fn float_table(doc_line: &str, name: &str, len: &str, values: Vec<syn::Expr>) -> syn::Item {
+    syntax::const_item(
+        vec![doc(doc_line)],
+        name,
+        table_ty(ty("f64"), len),
+        array_expr(values),
+    )
+}
+
+fn symbol_consts(out: &mut Vec<syn::Item>, prefix: &str, what: &str, syms: &[Symbol], len: &str) {
+    let names: Vec<&str> = syms.iter().map(|s| s.name.as_str()).collect();
+    let units: Vec<&str> = syms.iter().map(|s| s.unit.as_str()).collect();
+    let docs: Vec<&str> = syms.iter().map(|s| s.doc.as_str()).collect();
+    out.push(str_table(
+        &format!(" Names of the {what}, in order."),
+        &format!("{prefix}_NAMES"),
+        len,
+        &names,
+    ));
+    out.push(str_table(
+        &format!(" Units of the {what}."),
+        &format!("{prefix}_UNITS"),
+        len,
+        &units,
+    ));
+    out.push(str_table(
+        &format!(" One line on each of the {what}."),
+        &format!("{prefix}_DOCS"),
+        len,
+        &docs,
+    ));
 }
 
 /// Items the emitter defines itself; a spec function may not take these names.
@@ -702,155 +722,260 @@ fn format_functions(spec: &ModelSpec, functions: &[Lowered]) -> Result<Vec<Strin
         .collect()
 }
 
+/// A float constant, `f64::INFINITY` and `f64::NEG_INFINITY` included.
+fn float_or_inf(v: f64) -> syn::Expr {
+    if v == f64::INFINITY {
+        path_expr(&["f64", "INFINITY"])
+    } else if v == f64::NEG_INFINITY {
+        path_expr(&["f64", "NEG_INFINITY"])
+    } else {
+        float_expr(v)
+    }
+}
+
+/// The items before the functions: metadata, `Params` and `mod math`.
+fn head_items(spec: &ModelSpec, functions: &[Lowered]) -> Vec<syn::Item> {
+    let mut items = Vec::new();
+    let usize_const = |doc_line: &str, name: &str, n: usize| {
+        syntax::const_item(vec![doc(doc_line)], name, ty("usize"), usize_expr(n))
+    };
+    items.push(syntax::const_item(
+        vec![doc(&format!(" {}", spec.doc))],
+        "MODEL_NAME",
+        str_ty(),
+        str_expr(&spec.name),
+    ));
+    items.push(usize_const(" Number of states.", "NX", spec.states.len()));
+    items.push(usize_const(" Number of inputs.", "NU", spec.inputs.len()));
+    items.push(usize_const(" Number of outputs.", "NY", spec.outputs.len()));
+    items.push(usize_const(
+        " Number of parameters.",
+        "NP",
+        spec.params.len(),
+    ));
+    symbol_consts(&mut items, "STATE", "states", &spec.states, "NX");
+    symbol_consts(&mut items, "INPUT", "inputs", &spec.inputs, "NU");
+    {
+        let names: Vec<&str> = spec.outputs.iter().map(|o| o.name.as_str()).collect();
+        let units: Vec<&str> = spec.outputs.iter().map(|o| o.unit.as_str()).collect();
+        let docs: Vec<&str> = spec.outputs.iter().map(|o| o.doc.as_str()).collect();
+        items.push(str_table(
+            " Names of the outputs, in order.",
+            "OUTPUT_NAMES",
+            "NY",
+            &names,
+        ));
+        items.push(str_table(
+            " Units of the outputs.",
+            "OUTPUT_UNITS",
+            "NY",
+            &units,
+        ));
+        items.push(str_table(
+            " One line on each output.",
+            "OUTPUT_DOCS",
+            "NY",
+            &docs,
+        ));
+    }
+    symbol_consts(&mut items, "PARAM", "parameters", &spec.params, "NP");
+    let nominal = |syms: &[Symbol]| syms.iter().map(|s| float_expr(s.nominal)).collect();
+    let range = |syms: &[Symbol], lo: bool| -> Vec<syn::Expr> {
+        syms.iter()
+            .map(|s| match s.range {
+                Some((a, b)) => float_expr(if lo { a } else { b }),
+                None => float_or_inf(if lo { f64::NEG_INFINITY } else { f64::INFINITY }),
+            })
+            .collect()
+    };
+    items.push(float_table(
+        " Nominal state (the model's trim point).",
+        "X_NOMINAL",
+        "NX",
+        nominal(&spec.states),
+    ));
+    items.push(float_table(
+        " Nominal input.",
+        "U_NOMINAL",
+        "NU",
+        nominal(&spec.inputs),
+    ));
+    items.push(float_table(
+        " Lower ends of the state envelope (`-inf` where none is declared).",
+        "X_MIN",
+        "NX",
+        range(&spec.states, true),
+    ));
+    items.push(float_table(
+        " Upper ends of the state envelope.",
+        "X_MAX",
+        "NX",
+        range(&spec.states, false),
+    ));
+    items.push(float_table(
+        " Lower ends of the input range.",
+        "U_MIN",
+        "NU",
+        range(&spec.inputs, true),
+    ));
+    items.push(float_table(
+        " Upper ends of the input range.",
+        "U_MAX",
+        "NU",
+        range(&spec.inputs, false),
+    ));
+    items.push(syntax::struct_item(
+        vec![
+            doc(
+                " Model parameters; `Default` (and `Params::NOMINAL`) are the nominal values, so a",
+            ),
+            doc(" perturbed plant is just other `Params`."),
+            attr_list("derive", quote!(Clone, Copy, Debug, PartialEq)),
+            attr_list("allow", quote!(non_snake_case)),
+        ],
+        "Params",
+        spec.params.iter().map(|s| {
+            (
+                vec![doc(&format!(" {} (`{}`)", s.doc, s.unit))],
+                ident(&s.name),
+                ty("f64"),
+            )
+        }),
+    ));
+    let nominal_params = syntax::struct_expr(
+        path(&["Params"]),
+        spec.params
+            .iter()
+            .map(|s| (ident(&s.name), float_expr(s.nominal))),
+    );
+    items.push(syntax::impl_item(
+        Vec::new(),
+        None,
+        "Params",
+        vec![syn::ImplItem::Const(syn::ImplItemConst {
+            attrs: vec![doc(" The nominal parameters.")],
+            vis: syntax::public(),
+            modifiers: Default::default(),
+            const_token: Default::default(),
+            ident: ident("NOMINAL"),
+            generics: Default::default(),
+            colon_token: Default::default(),
+            ty: ty("Params"),
+            eq_token: Default::default(),
+            expr: nominal_params,
+            semi_token: Default::default(),
+        })],
+    ));
+    items.push(syntax::impl_item(
+        Vec::new(),
+        Some("Default"),
+        "Params",
+        vec![syn::ImplItem::Fn(syn::ImplItemFn {
+            attrs: Vec::new(),
+            vis: syn::Visibility::Inherited,
+            modifiers: Default::default(),
+            sig: syntax::signature("default", Vec::new(), Some(ty("Self"))),
+            block: syntax::block(vec![syn::Stmt::Expr(path_expr(&["Self", "NOMINAL"]), None)]),
+        })],
+    ));
+    items.push(math_module(functions));
+    items
+}
+
+/// The items after the functions: `BlockInfo`, `FunctionInfo` and the `FUNCTIONS` table.
+fn tail_items(p: &Printer, functions: &[Lowered]) -> Vec<syn::Item> {
+    let static_ref = |elem: syn::Type| ref_ty(elem, Some("'static"), false);
+    let field = |doc_line: &str, name: &str, t: syn::Type| (vec![doc(doc_line)], ident(name), t);
+    let derive = || attr_list("derive", quote!(Clone, Copy, Debug));
+    let vector = |len: &str| ref_ty(table_ty(ty("f64"), len), None, false);
+    vec![
+        syntax::struct_item(
+            vec![
+                doc(" One returned block of a generated function."),
+                derive(),
+            ],
+            "BlockInfo",
+            [
+                field(
+                    " Its name (`f`, `G`, `J`, ...).",
+                    "name",
+                    static_ref(ty("str")),
+                ),
+                field(
+                    " `[]` scalar, `[n]` vector, `[rows, cols]` matrix (row-major).",
+                    "shape",
+                    static_ref(slice_ty(ty("usize"))),
+                ),
+            ],
+        ),
+        syntax::struct_item(
+            vec![
+                doc(
+                    " A generated function behind a uniform call, for tools that list and evaluate them.",
+                ),
+                derive(),
+            ],
+            "FunctionInfo",
+            [
+                field(" The function's name.", "name", static_ref(ty("str"))),
+                field(" Its doc line.", "doc", static_ref(ty("str"))),
+                field(" Whether it reads the inputs.", "uses_input", ty("bool")),
+                field(
+                    " Its returned blocks, in order.",
+                    "blocks",
+                    static_ref(slice_ty(ty("BlockInfo"))),
+                ),
+                field(
+                    " Number of returned values, all blocks flattened row-major.",
+                    "len",
+                    ty("usize"),
+                ),
+                field(" Operations per call.", "operations", ty("usize")),
+                field(
+                    " Evaluates it and writes the flattened values into `out` (as many as fit).",
+                    "eval",
+                    syntax::fn_ptr_ty([
+                        vector("NX"),
+                        vector("NU"),
+                        ref_ty(ty("Params"), None, false),
+                        ref_ty(slice_ty(ty("f64")), None, true),
+                    ]),
+                ),
+            ],
+        ),
+        syntax::const_item(
+            vec![doc(" Every generated function, in spec order.")],
+            "FUNCTIONS",
+            array_ty(ty("FunctionInfo"), usize_expr(functions.len())),
+            array_expr(functions.iter().map(|l| p.table_entry(l))),
+        ),
+    ]
+}
+
+fn unparse(items: Vec<syn::Item>) -> String {
+    prettyplease::unparse(&syn::File {
+        shebang: None,
+        frontmatter: None,
+        attrs: Vec::new(),
+        items,
+    })
+}
+
 /// The whole file, formatted.
 pub fn emit(spec: &ModelSpec, functions: &[Lowered]) -> Result<String, crate::Error> {
     let p = Printer {
         spec,
         leaves: Default::default(),
     };
-    let nx = Literal::usize_unsuffixed(spec.states.len());
-    let nu = Literal::usize_unsuffixed(spec.inputs.len());
-    let ny = Literal::usize_unsuffixed(spec.outputs.len());
-    let np = Literal::usize_unsuffixed(spec.params.len());
-    let model_name = &spec.name;
-    let model_doc = format!(" {}", spec.doc);
-    let fields = spec.params.iter().map(|s| {
-        let f = ident(&s.name);
-        let d = format!(" {} (`{}`)", s.doc, s.unit);
-        quote!(#[doc = #d] pub #f: f64)
-    });
-    let nominal = spec.params.iter().map(|s| {
-        let f = ident(&s.name);
-        let v = float(s.nominal);
-        quote!(#f: #v)
-    });
-    let range = |syms: &[Symbol], lo: bool| -> Vec<TokenStream> {
-        syms.iter()
-            .map(|s| match s.range {
-                Some((a, b)) => float(if lo { a } else { b }),
-                None => float_or_inf(if lo { f64::NEG_INFINITY } else { f64::INFINITY }),
-            })
-            .collect()
-    };
-    let x_nom = spec.states.iter().map(|s| float(s.nominal));
-    let u_nom = spec.inputs.iter().map(|s| float(s.nominal));
-    let (x_min, x_max) = (range(&spec.states, true), range(&spec.states, false));
-    let (u_min, u_max) = (range(&spec.inputs, true), range(&spec.inputs, false));
-    let nx_id = ident("NX");
-    let nu_id = ident("NU");
-    let np_id = ident("NP");
-    let states = symbol_consts("STATE", "states", &spec.states, &nx_id);
-    let inputs = symbol_consts("INPUT", "inputs", &spec.inputs, &nu_id);
-    let params = symbol_consts("PARAM", "parameters", &spec.params, &np_id);
-    let outputs = {
-        let names = spec.outputs.iter().map(|o| o.name.as_str());
-        let units = spec.outputs.iter().map(|o| o.unit.as_str());
-        let docs = spec.outputs.iter().map(|o| o.doc.as_str());
-        quote! {
-            /// Names of the outputs, in order.
-            pub const OUTPUT_NAMES: [&str; NY] = [#(#names),*];
-            /// Units of the outputs.
-            pub const OUTPUT_UNITS: [&str; NY] = [#(#units),*];
-            /// One line on each output.
-            pub const OUTPUT_DOCS: [&str; NY] = [#(#docs),*];
-        }
-    };
     let fns = format_functions(spec, functions)?;
-    let table = functions.iter().map(|l| p.table_entry(l));
-    let nf = Literal::usize_unsuffixed(functions.len());
-    let tokens = quote! {
-        #[doc = #model_doc]
-        pub const MODEL_NAME: &str = #model_name;
-        /// Number of states.
-        pub const NX: usize = #nx;
-        /// Number of inputs.
-        pub const NU: usize = #nu;
-        /// Number of outputs.
-        pub const NY: usize = #ny;
-        /// Number of parameters.
-        pub const NP: usize = #np;
-        #states
-        #inputs
-        #outputs
-        #params
-        /// Nominal state (the model's trim point).
-        pub const X_NOMINAL: [f64; NX] = [#(#x_nom),*];
-        /// Nominal input.
-        pub const U_NOMINAL: [f64; NU] = [#(#u_nom),*];
-        /// Lower ends of the state envelope (`-inf` where none is declared).
-        pub const X_MIN: [f64; NX] = [#(#x_min),*];
-        /// Upper ends of the state envelope.
-        pub const X_MAX: [f64; NX] = [#(#x_max),*];
-        /// Lower ends of the input range.
-        pub const U_MIN: [f64; NU] = [#(#u_min),*];
-        /// Upper ends of the input range.
-        pub const U_MAX: [f64; NU] = [#(#u_max),*];
-
-        /// Model parameters; `Default` (and `Params::NOMINAL`) are the nominal values, so a
-        /// perturbed plant is just other `Params`.
-        #[derive(Clone, Copy, Debug, PartialEq)]
-        #[allow(non_snake_case)]
-        pub struct Params {
-            #(#fields),*
-        }
-
-        impl Params {
-            /// The nominal parameters.
-            pub const NOMINAL: Params = Params { #(#nominal),* };
-        }
-
-        impl Default for Params {
-            fn default() -> Self {
-                Self::NOMINAL
-            }
-        }
-    };
-    let tail = quote! {
-        /// One returned block of a generated function.
-        #[derive(Clone, Copy, Debug)]
-        pub struct BlockInfo {
-            /// Its name (`f`, `G`, `J`, ...).
-            pub name: &'static str,
-            /// `[]` scalar, `[n]` vector, `[rows, cols]` matrix (row-major).
-            pub shape: &'static [usize],
-        }
-
-        /// A generated function behind a uniform call, for tools that list and evaluate them.
-        #[derive(Clone, Copy, Debug)]
-        pub struct FunctionInfo {
-            /// The function's name.
-            pub name: &'static str,
-            /// Its doc line.
-            pub doc: &'static str,
-            /// Whether it reads the inputs.
-            pub uses_input: bool,
-            /// Its returned blocks, in order.
-            pub blocks: &'static [BlockInfo],
-            /// Number of returned values, all blocks flattened row-major.
-            pub len: usize,
-            /// Operations per call.
-            pub operations: usize,
-            /// Evaluates it and writes the flattened values into `out` (as many as fit).
-            pub eval: fn(&[f64; NX], &[f64; NU], &Params, &mut [f64]),
-        }
-
-        /// Every generated function, in spec order.
-        pub const FUNCTIONS: [FunctionInfo; #nf] = [#(#table),*];
-    };
-    let parse = |t: TokenStream| {
-        syn::parse2::<syn::File>(t)
-            .map_err(|e| crate::Error::Internal(format!("emitted tokens do not parse: {e}")))
-    };
-    let mut file = parse(tokens)?;
-    file.items.extend(parse(math_module(functions))?.items);
     // Sections and functions are separated by a blank line, which prettyplease leaves out.
-    let mut body = prettyplease::unparse(&file);
+    let mut body = unparse(head_items(spec, functions));
     for f in fns {
         body.push('\n');
         body.push_str(&f);
     }
     body.push('\n');
-    body.push_str(&prettyplease::unparse(&parse(tail)?));
+    body.push_str(&unparse(tail_items(&p, functions)));
     let mut header = String::new();
     header.push_str(&format!(
         "// Generated by dynsurf-codegen from the model `{}`. Do not edit: edit the model.\n",
