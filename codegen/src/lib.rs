@@ -123,12 +123,19 @@ pub fn generate_str(src: &str, path: &str) -> Result<Generated, Error> {
 
 /// [`generate_str`] with explicit limits.
 pub fn generate_str_with(src: &str, path: &str, options: Options) -> Result<Generated, Error> {
-    let (model, functions, programs) = derive_and_lower(src, path, options)?;
-    let lowered = pair(&functions, programs);
-    let code = rust::emit(&model, &lowered)?;
-    let operations = lowered.iter().map(|l| l.program.ops).collect();
+    // Emission runs on the big stack too: its calling thread formats part of the file, and a
+    // panic there becomes an error like one anywhere else.
+    let (model, functions, operations, code) = on_big_stack(|| {
+        let (model, functions, programs) = derive_and_lower_here(src, options)?;
+        let lowered = pair(&functions, programs);
+        let code = rust::emit(&model, &lowered);
+        let operations: Vec<OpCount> = lowered.iter().map(|l| l.program.ops).collect();
+        drop(lowered);
+        Ok((model, functions, operations, code))
+    })
+    .map_err(|d| d.in_file(path))?;
     Ok(Generated {
-        code,
+        code: code?,
         model,
         functions,
         operations,
@@ -180,25 +187,30 @@ fn derive_and_lower(
 ) -> Result<(ModelSpec, Vec<GeneratedFunction>, Vec<Program>), Error> {
     // Scheduling recurses along the DAG too, which derivation deepens: it runs on the big
     // stack as well (a 4000-term sum overflowed the caller's stack).
-    on_big_stack(|| {
-        let ast = ast::parse_file(src)?;
-        let mut model = model::build(&ast, options.node_limit)?;
-        check_names(&model)?;
-        let functions = derive::derive_all(&mut model)?;
-        let programs = functions
-            .iter()
-            .map(|f| {
-                let roots: Vec<NodeId> = f
-                    .blocks
-                    .iter()
-                    .flat_map(|b| b.nodes.iter().copied())
-                    .collect();
-                program::lower(&model.graph, &roots)
-            })
-            .collect();
-        Ok((model, functions, programs))
-    })
-    .map_err(|d: Diag| d.in_file(path))
+    on_big_stack(|| derive_and_lower_here(src, options)).map_err(|d: Diag| d.in_file(path))
+}
+
+/// [`derive_and_lower`] on the calling thread, which must have a big stack.
+fn derive_and_lower_here(
+    src: &str,
+    options: Options,
+) -> Result<(ModelSpec, Vec<GeneratedFunction>, Vec<Program>), Diag> {
+    let ast = ast::parse_file(src)?;
+    let mut model = model::build(&ast, options.node_limit)?;
+    check_names(&model)?;
+    let functions = derive::derive_all(&mut model)?;
+    let programs = functions
+        .iter()
+        .map(|f| {
+            let roots: Vec<NodeId> = f
+                .blocks
+                .iter()
+                .flat_map(|b| b.nodes.iter().copied())
+                .collect();
+            program::lower(&model.graph, &roots)
+        })
+        .collect();
+    Ok((model, functions, programs))
 }
 
 fn pair(functions: &[GeneratedFunction], programs: Vec<Program>) -> Vec<rust::Lowered<'_>> {

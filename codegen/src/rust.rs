@@ -657,69 +657,95 @@ fn symbol_consts(out: &mut Vec<syn::Item>, prefix: &str, what: &str, syms: &[Sym
 /// Items the emitter defines itself; a spec function may not take these names.
 pub const RESERVED_ITEMS: [&str; 4] = ["Params", "FunctionInfo", "BlockInfo", "FUNCTIONS"];
 
-/// Each function formatted on its own, in order. The functions are the bulk of the file, so
-/// they are built and formatted on up to as many threads as the machine has cores; the text
-/// is the same as formatting the whole file at once (items are printed one after another),
-/// and the order is fixed, so the output does not depend on scheduling.
-fn format_functions(spec: &ModelSpec, functions: &[Lowered]) -> Result<Vec<String>, crate::Error> {
-    let format_one = |printer: &Printer, l: &Lowered| -> Result<String, crate::Error> {
-        let item = printer.function(l)?;
-        Ok(prettyplease::unparse(&syn::File {
-            shebang: None,
-            frontmatter: None,
-            attrs: Vec::new(),
-            items: vec![item],
-        }))
+/// Roughly what the items around the functions cost to build and format, in operations of a
+/// function (for sharing the work between threads).
+fn frame_weight(functions: &[Lowered]) -> usize {
+    200 + 20 * functions.len()
+}
+
+/// The text of the items around the functions: the head (metadata, `Params`, `mod math`) and
+/// the tail (`BlockInfo`, `FunctionInfo`, `FUNCTIONS`).
+fn format_frame(spec: &ModelSpec, functions: &[Lowered]) -> (String, String) {
+    let p = Printer {
+        spec,
+        leaves: Default::default(),
+    };
+    (
+        unparse(head_items(spec, functions)),
+        unparse(tail_items(&p, functions)),
+    )
+}
+
+/// The formatted items around the functions, and each function's text.
+type Formatted = ((String, String), Vec<String>);
+
+/// Every function formatted on its own, in order, and the items around them. The functions
+/// are the bulk of the file, so they are built and formatted on up to as many threads as the
+/// machine has cores (at most 4), the calling thread being one of them and formatting the
+/// surrounding items as well; the text is the same as formatting the whole file at once
+/// (items are printed one after another), and the order is fixed, so the output does not
+/// depend on scheduling.
+fn format_all(spec: &ModelSpec, functions: &[Lowered]) -> Result<Formatted, crate::Error> {
+    let format_group = |group: &[usize]| {
+        let printer = Printer {
+            spec,
+            leaves: Default::default(),
+        };
+        group
+            .iter()
+            .map(|&i| {
+                let text = printer
+                    .function(&functions[i])
+                    .map(|item| unparse(vec![item]));
+                (i, text)
+            })
+            .collect::<Vec<_>>()
     };
     let workers = std::thread::available_parallelism()
         .map_or(1, |n| n.get())
         .min(4)
         .min(functions.len().max(1));
-    // Largest first onto the least loaded worker.
+    // Largest first onto the least loaded worker; worker 0 is the calling thread, which
+    // starts with the surrounding items.
     let mut order: Vec<usize> = (0..functions.len()).collect();
     order.sort_by_key(|&i| std::cmp::Reverse(functions[i].program.ops.total()));
     let mut groups: Vec<(usize, Vec<usize>)> = vec![(0, Vec::new()); workers];
+    groups[0].0 = frame_weight(functions);
     for i in order {
-        let lightest = groups
-            .iter_mut()
-            .min_by_key(|(load, _)| *load)
-            .expect("at least one worker");
-        lightest.0 += functions[i].program.ops.total() + 1;
-        lightest.1.push(i);
+        if let Some(lightest) = groups.iter_mut().min_by_key(|(load, _)| *load) {
+            lightest.0 += functions[i].program.ops.total() + 1;
+            lightest.1.push(i);
+        }
     }
     let mut texts: Vec<Option<Result<String, crate::Error>>> =
         (0..functions.len()).map(|_| None).collect();
-    std::thread::scope(|scope| {
-        let handles: Vec<_> = groups
+    let mut place = |done: Vec<(usize, Result<String, crate::Error>)>| {
+        for (i, text) in done {
+            texts[i] = Some(text);
+        }
+    };
+    let frame = std::thread::scope(|scope| {
+        let handles: Vec<_> = groups[1..]
             .iter()
-            .map(|(_, group)| {
-                scope.spawn(move || {
-                    let printer = Printer {
-                        spec,
-                        leaves: Default::default(),
-                    };
-                    group
-                        .iter()
-                        .map(|&i| (i, format_one(&printer, &functions[i])))
-                        .collect::<Vec<_>>()
-                })
-            })
+            .map(|(_, group)| scope.spawn(move || format_group(group)))
             .collect();
+        let frame = format_frame(spec, functions);
+        place(format_group(&groups[0].1));
         for h in handles {
             // A worker that panicked leaves its entries empty: reported below.
             if let Ok(done) = h.join() {
-                for (i, text) in done {
-                    texts[i] = Some(text);
-                }
+                place(done);
             }
         }
+        frame
     });
-    texts
+    let fns = texts
         .into_iter()
         .map(|t| {
             t.unwrap_or_else(|| Err(crate::Error::Internal("an emitter thread panicked".into())))
         })
-        .collect()
+        .collect::<Result<Vec<_>, _>>()?;
+    Ok((frame, fns))
 }
 
 /// A float constant, `f64::INFINITY` and `f64::NEG_INFINITY` included.
@@ -963,19 +989,15 @@ fn unparse(items: Vec<syn::Item>) -> String {
 
 /// The whole file, formatted.
 pub fn emit(spec: &ModelSpec, functions: &[Lowered]) -> Result<String, crate::Error> {
-    let p = Printer {
-        spec,
-        leaves: Default::default(),
-    };
-    let fns = format_functions(spec, functions)?;
+    let ((head, tail), fns) = format_all(spec, functions)?;
     // Sections and functions are separated by a blank line, which prettyplease leaves out.
-    let mut body = unparse(head_items(spec, functions));
+    let mut body = head;
     for f in fns {
         body.push('\n');
         body.push_str(&f);
     }
     body.push('\n');
-    body.push_str(&unparse(tail_items(&p, functions)));
+    body.push_str(&tail);
     let mut header = String::new();
     header.push_str(&format!(
         "// Generated by dynsurf-codegen from the model `{}`. Do not edit: edit the model.\n",
