@@ -275,6 +275,12 @@ pub fn check_nesting(tokens: &proc_macro2::TokenStream) -> Result<(), Diag> {
 pub fn parse_file(src: &str) -> Result<ModelAst, Diag> {
     let tokens = lex(src)?;
     check_nesting(&tokens)?;
+    // The usual file is `model! { ... }` and nothing else: its body is taken as is, without
+    // reading the whole file as items first (which walks every token once more).
+    if let Some((span, body_tokens)) = lone_model_invocation(&tokens) {
+        let body = |input: ParseStream| parse_body(input, span);
+        return body.parse2(body_tokens).map_err(Diag::from_syn);
+    }
     // As `syn::File` parses, keeping where each item starts: `Spanned::span` would print the
     // whole item, recursively.
     let items = |input: ParseStream| -> syn::Result<Vec<(Span, syn::Item)>> {
@@ -316,6 +322,26 @@ pub fn parse_file(src: &str) -> Result<ModelAst, Diag> {
     let span = m.mac.path.span();
     let body = |input: ParseStream| parse_body(input, span);
     body.parse2(m.mac.tokens).map_err(Diag::from_syn)
+}
+
+/// The span of `model` and the body of a file that is exactly the three tokens
+/// `model ! { ... }`: what syn reads as one `model!` macro item with that body.
+fn lone_model_invocation(
+    tokens: &proc_macro2::TokenStream,
+) -> Option<(Span, proc_macro2::TokenStream)> {
+    use proc_macro2::{Delimiter, TokenTree};
+    let mut it = tokens.clone().into_iter();
+    let (
+        Some(TokenTree::Ident(name)),
+        Some(TokenTree::Punct(bang)),
+        Some(TokenTree::Group(g)),
+        None,
+    ) = (it.next(), it.next(), it.next(), it.next())
+    else {
+        return None;
+    };
+    (name == "model" && bang.as_char() == '!' && g.delimiter() == Delimiter::Brace)
+        .then(|| (name.span(), g.stream()))
 }
 
 fn parse_body(input: ParseStream, span: Span) -> syn::Result<ModelAst> {
