@@ -143,6 +143,11 @@ fn factor_sums(p: &mut Program) -> usize {
 
 fn factor_in(e: &mut Ex) -> usize {
     match e {
+        Ex::Add(..) | Ex::Sub(..) if !has_common_factor(e) => {
+            let mut terms = Vec::new();
+            terms_mut(e, &mut terms);
+            terms.into_iter().map(factor_in).sum()
+        }
         Ex::Add(..) | Ex::Sub(..) => {
             let mut terms = Vec::new();
             take_terms(std::mem::replace(e, Ex::Const(0.0)), true, &mut terms);
@@ -199,6 +204,53 @@ fn factor_in(e: &mut Ex) -> usize {
             factor_in(a) + factor_in(b)
         }
         Ex::Const(_) | Ex::Var(_) | Ex::Tmp(_) => 0,
+    }
+}
+
+/// Whether two product terms of the sum rooted at `e` share a factor.
+fn has_common_factor(e: &Ex) -> bool {
+    fn terms<'e>(e: &'e Ex, out: &mut Vec<&'e Ex>) {
+        match e {
+            Ex::Add(a, b) | Ex::Sub(a, b) => {
+                terms(a, out);
+                terms(b, out);
+            }
+            _ => out.push(e),
+        }
+    }
+    let mut ts = Vec::new();
+    terms(e, &mut ts);
+    let mut seen: Vec<Atom> = Vec::new();
+    let mut mine: Vec<Atom> = Vec::new();
+    for t in ts {
+        if !matches!(t, Ex::Mul(..)) {
+            continue;
+        }
+        let mut fs = Vec::new();
+        factors(t, &mut fs);
+        mine.clear();
+        mine.extend(fs.iter().filter_map(|f| Atom::of(f)).map(|a| match a {
+            Atom::Const(c) => Atom::Const(f64::from_bits(c).abs().to_bits()),
+            a => a,
+        }));
+        mine.sort();
+        mine.dedup();
+        if mine.iter().any(|a| seen.contains(a)) {
+            return true;
+        }
+        seen.extend_from_slice(&mine);
+    }
+    false
+}
+
+/// The terms of the sum rooted at `e`, to change in place.
+fn terms_mut<'e>(e: &'e mut Ex, out: &mut Vec<&'e mut Ex>) {
+    match e {
+        Ex::Add(a, b) | Ex::Sub(a, b) => {
+            terms_mut(a, out);
+            terms_mut(b, out);
+        }
+        _ => out.push(e),
     }
 }
 
@@ -375,23 +427,34 @@ fn pairs(atoms: &[Atom]) -> Vec<(Atom, Atom)> {
 fn rewrite_chains(e: &mut Ex, a: Atom, b: Atom, t: usize) -> usize {
     match e {
         Ex::Mul(..) => {
-            let mut fs = Vec::new();
-            take_factors(std::mem::replace(e, Ex::Const(0.0)), &mut fs);
             let mut changed = 0;
-            for x in &mut fs {
-                changed += rewrite_chains(x, a, b, t);
+            let mut fs = Vec::new();
+            factors_mut(e, &mut fs);
+            let (mut has_a, mut has_b) = (0, 0);
+            for x in fs {
+                match Atom::of(x) {
+                    Some(y) if y == a => has_a += 1,
+                    Some(y) if y == b => has_b += 1,
+                    Some(_) => {}
+                    None => changed += rewrite_chains(x, a, b, t),
+                }
             }
-            let ia = fs.iter().position(|x| Atom::of(x) == Some(a));
-            let ib = fs
-                .iter()
-                .enumerate()
-                .position(|(k, x)| Some(k) != ia && Atom::of(x) == Some(b));
-            if let (Some(ia), Some(ib)) = (ia, ib) {
-                fs[ia] = Ex::Tmp(t);
-                fs.remove(ib);
-                changed += 1;
+            let holds = if a == b { has_a >= 2 } else { has_a >= 1 && has_b >= 1 };
+            if holds {
+                let mut fs = Vec::new();
+                take_factors(std::mem::replace(e, Ex::Const(0.0)), &mut fs);
+                let ia = fs.iter().position(|x| Atom::of(x) == Some(a));
+                let ib = fs
+                    .iter()
+                    .enumerate()
+                    .position(|(k, x)| Some(k) != ia && Atom::of(x) == Some(b));
+                if let (Some(ia), Some(ib)) = (ia, ib) {
+                    fs[ia] = Ex::Tmp(t);
+                    fs.remove(ib);
+                    changed += 1;
+                }
+                *e = product(fs);
             }
-            *e = product(fs);
             changed
         }
         Ex::Add(x, y) | Ex::Sub(x, y) | Ex::Div(x, y) | Ex::Call2(_, x, y) => {
@@ -403,6 +466,17 @@ fn rewrite_chains(e: &mut Ex, a: Atom, b: Atom, t: usize) -> usize {
             rewrite_chains(x, a, b, t) + rewrite_chains(y, a, b, t)
         }
         Ex::Const(_) | Ex::Var(_) | Ex::Tmp(_) => 0,
+    }
+}
+
+/// The factors of the product chain rooted at `e`, to change in place.
+fn factors_mut<'e>(e: &'e mut Ex, out: &mut Vec<&'e mut Ex>) {
+    match e {
+        Ex::Mul(a, b) => {
+            factors_mut(a, out);
+            factors_mut(b, out);
+        }
+        _ => out.push(e),
     }
 }
 
