@@ -13,12 +13,14 @@
 //! Reassociating a product changes its rounding, by a few ulps at most; the derivatives
 //! are exact symbolically and the verifier checks the numbers.
 
-use crate::expr::Var;
+use crate::expr::{Cmp, Func, Func2, Var};
 use crate::program::{Ex, Program, Stmt};
-use std::collections::BTreeMap;
+use rustc_hash::FxHashMap;
+use std::cmp::Reverse;
+use std::collections::{BTreeMap, BinaryHeap};
 
 /// A factor that can be compared: a temporary, a leaf or a constant (by its bits).
-#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash)]
 enum Atom {
     Tmp(usize),
     Var(Var),
@@ -46,276 +48,461 @@ impl Atom {
 
 /// Shares repeated factor pairs between the products of `p` and common factors between
 /// the terms of its sums, then numbers the temporaries in the order they are defined.
-pub fn share_pairs(p: &mut Program, mut next_tmp: usize) {
+pub fn share_pairs(p: &mut Program, next_tmp: usize) {
+    let mut pass = Pass::new(p, next_tmp);
     loop {
-        let factored = factor_sums(p);
-        let shared = share_one_pair(p, &mut next_tmp);
-        if factored == 0 && !shared {
+        let factored = pass.factor_all();
+        let shared = pass.share_all();
+        if factored == 0 && shared == 0 {
             break;
         }
+        p.ops.mul -= factored + shared;
     }
+    pass.write_back(p);
     renumber(p);
 }
 
-/// Shares the factor pair found in the most products, if one is in two; returns whether
-/// one was.
-fn share_one_pair(p: &mut Program, next_tmp: &mut usize) -> bool {
-    let mut count: BTreeMap<(Atom, Atom), (usize, usize)> = BTreeMap::new();
-    let mut order = 0;
-    for (_, e) in sites(p) {
-        each_chain(e, &mut |factors| {
-            let atoms = chain_atoms(factors);
-            for pair in pairs(&atoms) {
-                let entry = count.entry(pair).or_insert((0, order));
-                entry.0 += 1;
-                order += 1;
-            }
-        });
-    }
-    // The pair in the most chains; among equals, the one seen first.
-    let Some((&(a, b), _)) = count
-        .iter()
-        .filter(|(_, (n, _))| *n >= 2)
-        .max_by(|x, y| x.1.0.cmp(&y.1.0).then(y.1.1.cmp(&x.1.1)))
-    else {
-        return false;
-    };
-    // A temporary that is this very product already serves, moved up if need be.
-    let is_pair = |e: &Ex| match e {
-        Ex::Mul(x, y) => {
-            let (x, y) = (Atom::of(x), Atom::of(y));
-            (x, y) == (Some(a), Some(b)) || (x, y) == (Some(b), Some(a))
-        }
-        _ => false,
-    };
-    let existing = p
-        .stmts
-        .iter()
-        .position(|s| matches!(s, Stmt::Let(_, e) if is_pair(e)));
-    let (def, t) = match existing {
-        Some(k) => {
-            let def = p.stmts.remove(k);
-            let t = match def {
-                Stmt::Let(t, _) | Stmt::SinCos(t, ..) => t,
+/// An expression of the pass: products and sums are n-ary and live in the pass's arenas.
+enum Nx {
+    Atom(Atom),
+    Prod(usize),
+    Sum(usize),
+    Div(Box<Nx>, Box<Nx>),
+    Neg(Box<Nx>),
+    Call(Func, Box<Nx>),
+    Call2(Func2, Box<Nx>, Box<Nx>),
+    /// The comparison's operands, then the branches (left alone).
+    Select(Cmp, Box<[Nx; 2]>, Box<[Ex; 2]>),
+}
+
+enum NStmt {
+    Let(usize, Nx),
+    SinCos(usize, usize, Nx),
+}
+
+/// Where the program's outputs sit, as a statement id.
+const OUTPUTS: usize = usize::MAX;
+
+type Pair = (Atom, Atom);
+
+struct Pass {
+    /// Products by id: their factors (at least one).
+    prods: Vec<Vec<Nx>>,
+    /// The statement each product sits in.
+    prod_site: Vec<usize>,
+    /// Sums by id: signed terms, at least one positive.
+    sums: Vec<Vec<(bool, Nx)>>,
+    /// The statement each sum sits in.
+    sum_site: Vec<usize>,
+    /// Statements by id, and their order.
+    stmts: Vec<Option<NStmt>>,
+    order: Vec<usize>,
+    outputs: Vec<Nx>,
+    /// How many products hold each pair of atoms, and when it was first seen.
+    count: FxHashMap<Pair, (usize, usize)>,
+    /// The products that held each pair at some time (re-checked on use).
+    holders: FxHashMap<Pair, Vec<usize>>,
+    /// Pairs by count, then first seen; entries whose count changed since are skipped.
+    heap: BinaryHeap<(usize, Reverse<usize>, Pair)>,
+    seen: usize,
+    site: usize,
+    next_tmp: usize,
+}
+
+impl Pass {
+    fn new(p: &mut Program, next_tmp: usize) -> Pass {
+        let mut pass = Pass {
+            prods: Vec::new(),
+            prod_site: Vec::new(),
+            sums: Vec::new(),
+            sum_site: Vec::new(),
+            stmts: Vec::new(),
+            order: Vec::new(),
+            outputs: Vec::new(),
+            count: FxHashMap::default(),
+            holders: FxHashMap::default(),
+            heap: BinaryHeap::new(),
+            seen: 0,
+            site: 0,
+            next_tmp,
+        };
+        for (id, s) in std::mem::take(&mut p.stmts).into_iter().enumerate() {
+            pass.site = id;
+            let s = match s {
+                Stmt::Let(t, e) => NStmt::Let(t, pass.from_ex(e)),
+                Stmt::SinCos(ts, tc, e) => NStmt::SinCos(ts, tc, pass.from_ex(e)),
             };
-            (Some((k, def)), t)
+            pass.stmts.push(Some(s));
+            pass.order.push(id);
         }
-        None => {
-            *next_tmp += 1;
-            (None, *next_tmp - 1)
+        pass.site = OUTPUTS;
+        for e in std::mem::take(&mut p.outputs) {
+            let n = pass.from_ex(e);
+            pass.outputs.push(n);
         }
-    };
-    let mut first_stmt = p.stmts.len();
-    let mut rewritten = 0;
-    for (site, e) in sites_mut(p) {
-        let n = rewrite_chains(e, a, b, t);
-        if n > 0
-            && let Site::Stmt(i) = site
-        {
-            first_stmt = first_stmt.min(i);
+        for id in 0..pass.prods.len() {
+            pass.count_prod(id, true);
         }
-        rewritten += n;
+        pass
     }
-    match def {
-        Some((k, def)) => {
-            p.ops.mul -= rewritten;
-            p.stmts.insert(first_stmt.min(k), def);
-        }
-        None => {
-            p.ops.mul -= rewritten - 1;
-            let def = Stmt::Let(t, Ex::Mul(Box::new(a.ex()), Box::new(b.ex())));
-            p.stmts.insert(first_stmt, def);
-        }
-    }
-    true
-}
 
-/// Takes common factors out of the terms of every sum: `a x + a y = a (x + y)`, the factor
-/// in the most terms first. Returns the multiplications saved.
-fn factor_sums(p: &mut Program) -> usize {
-    let mut saved = 0;
-    for (_, e) in sites_mut(p) {
-        saved += factor_in(e);
-    }
-    p.ops.mul -= saved;
-    saved
-}
-
-fn factor_in(e: &mut Ex) -> usize {
-    match e {
-        Ex::Add(..) | Ex::Sub(..) if !has_common_factor(e) => {
-            let mut terms = Vec::new();
-            terms_mut(e, &mut terms);
-            terms.into_iter().map(factor_in).sum()
+    fn from_ex(&mut self, e: Ex) -> Nx {
+        let b = Box::new;
+        if let Some(a) = Atom::of(&e) {
+            return Nx::Atom(a);
         }
-        Ex::Add(..) | Ex::Sub(..) => {
-            let mut terms = Vec::new();
-            take_terms(std::mem::replace(e, Ex::Const(0.0)), true, &mut terms);
-            let mut saved = 0;
-            for (_, t) in &mut terms {
-                saved += factor_in(t);
-            }
-            // -c x is the term -(c x): signs go to the sum, so that 2 x and -2 y share 2;
-            // one term stays positive, so the sum needs no negation.
-            let flips: Vec<bool> = terms.iter().map(|(_, t)| negative_constant(t)).collect();
-            let keeps_positive = terms.iter().zip(&flips).any(|((s, _), f)| s != f);
-            let keep = if keeps_positive {
-                None
-            } else {
-                flips.iter().position(|f| *f)
-            };
-            for (k, ((sign, t), f)) in terms.iter_mut().zip(flips).enumerate() {
-                if f && keep != Some(k) {
-                    flip_negative_constant(t);
-                    *sign = !*sign;
-                }
-            }
-            while let Some(atom) = most_common_factor(&terms) {
-                let mut group = Vec::new();
-                let mut at = None;
-                let mut k = 0;
-                while k < terms.len() {
-                    if holds_factor(&terms[k].1, atom) {
-                        let (sign, t) = terms.remove(k);
-                        group.push((sign, without_factor(t, atom)));
-                        at.get_or_insert(k);
-                    } else {
-                        k += 1;
-                    }
-                }
-                saved += group.len() - 1;
-                // The group's sum, kept with a positive first term.
-                let sign = group.iter().any(|(s, _)| *s);
-                if !sign {
-                    group.iter_mut().for_each(|(s, _)| *s = true);
-                }
-                let mut inner = sum(group);
-                saved += factor_in(&mut inner);
-                let term = Ex::Mul(Box::new(atom.ex()), Box::new(inner));
-                terms.insert(at.unwrap_or(0), (sign, term));
-            }
-            *e = sum(terms);
-            saved
-        }
-        Ex::Mul(a, b) | Ex::Div(a, b) | Ex::Call2(_, a, b) => factor_in(a) + factor_in(b),
-        Ex::Neg(a) | Ex::Call(_, a) => factor_in(a),
-        Ex::Select(_, parts) => {
-            let [a, b, ..] = &mut **parts;
-            factor_in(a) + factor_in(b)
-        }
-        Ex::Const(_) | Ex::Var(_) | Ex::Tmp(_) => 0,
-    }
-}
-
-/// Whether two product terms of the sum rooted at `e` share a factor.
-fn has_common_factor(e: &Ex) -> bool {
-    fn terms<'e>(e: &'e Ex, out: &mut Vec<&'e Ex>) {
         match e {
-            Ex::Add(a, b) | Ex::Sub(a, b) => {
-                terms(a, out);
-                terms(b, out);
+            Ex::Mul(..) => {
+                let mut fs = Vec::new();
+                take_factors(e, &mut fs);
+                let fs = fs.into_iter().map(|f| self.from_ex(f)).collect();
+                self.prods.push(fs);
+                self.prod_site.push(self.site);
+                Nx::Prod(self.prods.len() - 1)
             }
-            _ => out.push(e),
+            Ex::Add(..) | Ex::Sub(..) => {
+                let mut ts = Vec::new();
+                take_terms(e, true, &mut ts);
+                let ts = ts.into_iter().map(|(s, t)| (s, self.from_ex(t))).collect();
+                self.sums.push(ts);
+                self.sum_site.push(self.site);
+                Nx::Sum(self.sums.len() - 1)
+            }
+            Ex::Div(x, y) => Nx::Div(b(self.from_ex(*x)), b(self.from_ex(*y))),
+            Ex::Neg(x) => Nx::Neg(b(self.from_ex(*x))),
+            Ex::Call(f, x) => Nx::Call(f, b(self.from_ex(*x))),
+            Ex::Call2(f, x, y) => Nx::Call2(f, b(self.from_ex(*x)), b(self.from_ex(*y))),
+            Ex::Select(c, parts) => {
+                let [x, y, th, el] = *parts;
+                let ops = [self.from_ex(x), self.from_ex(y)];
+                Nx::Select(c, Box::new(ops), Box::new([th, el]))
+            }
+            Ex::Const(_) | Ex::Var(_) | Ex::Tmp(_) => Nx::Atom(Atom::Const(0)),
         }
     }
-    let mut ts = Vec::new();
-    terms(e, &mut ts);
-    let mut seen: Vec<Atom> = Vec::new();
-    let mut mine: Vec<Atom> = Vec::new();
-    for t in ts {
-        if !matches!(t, Ex::Mul(..)) {
-            continue;
-        }
-        let mut fs = Vec::new();
-        factors(t, &mut fs);
-        mine.clear();
-        mine.extend(fs.iter().filter_map(|f| Atom::of(f)).map(|a| match a {
-            Atom::Const(c) => Atom::Const(f64::from_bits(c).abs().to_bits()),
-            a => a,
-        }));
-        mine.sort();
-        mine.dedup();
-        if mine.iter().any(|a| seen.contains(a)) {
-            return true;
-        }
-        seen.extend_from_slice(&mine);
-    }
-    false
-}
 
-/// The terms of the sum rooted at `e`, to change in place.
-fn terms_mut<'e>(e: &'e mut Ex, out: &mut Vec<&'e mut Ex>) {
-    match e {
-        Ex::Add(a, b) | Ex::Sub(a, b) => {
-            terms_mut(a, out);
-            terms_mut(b, out);
+    fn to_ex(&mut self, n: Nx) -> Ex {
+        let b = Box::new;
+        match n {
+            Nx::Atom(a) => a.ex(),
+            Nx::Prod(id) => {
+                let fs = std::mem::take(&mut self.prods[id]);
+                let fs = fs.into_iter().map(|f| self.to_ex(f)).collect();
+                product(fs)
+            }
+            Nx::Sum(id) => {
+                let ts = std::mem::take(&mut self.sums[id]);
+                let ts = ts.into_iter().map(|(s, t)| (s, self.to_ex(t))).collect();
+                sum(ts)
+            }
+            Nx::Div(x, y) => Ex::Div(b(self.to_ex(*x)), b(self.to_ex(*y))),
+            Nx::Neg(x) => Ex::Neg(b(self.to_ex(*x))),
+            Nx::Call(f, x) => Ex::Call(f, b(self.to_ex(*x))),
+            Nx::Call2(f, x, y) => Ex::Call2(f, b(self.to_ex(*x)), b(self.to_ex(*y))),
+            Nx::Select(c, ops, branches) => {
+                let [x, y] = *ops;
+                let [th, el] = *branches;
+                let (x, y) = (self.to_ex(x), self.to_ex(y));
+                Ex::Select(c, Box::new([x, y, th, el]))
+            }
         }
-        _ => out.push(e),
     }
-}
 
-/// The factor found in the most product terms, if two hold it (ties: the first seen).
-fn most_common_factor(terms: &[(bool, Ex)]) -> Option<Atom> {
-    let mut count: Vec<(Atom, usize)> = Vec::new();
-    for (_, t) in terms {
-        if !matches!(t, Ex::Mul(..)) {
-            continue;
+    fn write_back(mut self, p: &mut Program) {
+        for id in std::mem::take(&mut self.order) {
+            let s = match self.stmts[id].take() {
+                Some(NStmt::Let(t, n)) => Stmt::Let(t, self.to_ex(n)),
+                Some(NStmt::SinCos(ts, tc, n)) => Stmt::SinCos(ts, tc, self.to_ex(n)),
+                None => continue,
+            };
+            p.stmts.push(s);
         }
-        let mut fs = Vec::new();
-        factors(t, &mut fs);
-        let mut atoms: Vec<Atom> = fs.iter().filter_map(|f| Atom::of(f)).collect();
+        for n in std::mem::take(&mut self.outputs) {
+            let e = self.to_ex(n);
+            p.outputs.push(e);
+        }
+    }
+
+    /// The distinct pairs of atoms among the factors of a product.
+    fn pairs_of(&self, id: usize) -> Vec<Pair> {
+        let mut atoms: Vec<Atom> = self.prods[id]
+            .iter()
+            .filter_map(|f| match f {
+                Nx::Atom(a) => Some(*a),
+                _ => None,
+            })
+            .collect();
+        atoms.sort();
+        let mut out = Vec::new();
+        for i in 0..atoms.len() {
+            for j in i + 1..atoms.len() {
+                out.push((atoms[i], atoms[j]));
+            }
+        }
+        out.dedup();
+        out
+    }
+
+    /// Adds (or removes) the pairs of a product to the counts.
+    fn count_prod(&mut self, id: usize, add: bool) {
+        for pair in self.pairs_of(id) {
+            let seen = &mut self.seen;
+            let entry = self.count.entry(pair).or_insert_with(|| {
+                *seen += 1;
+                (0, *seen)
+            });
+            if add {
+                entry.0 += 1;
+                self.holders.entry(pair).or_default().push(id);
+            } else {
+                entry.0 -= 1;
+            }
+            if entry.0 >= 2 {
+                self.heap.push((entry.0, Reverse(entry.1), pair));
+            }
+        }
+    }
+
+    /// Changes a product, keeping the pair counts current.
+    fn edit_prod(&mut self, id: usize, edit: impl FnOnce(&mut Vec<Nx>)) {
+        self.count_prod(id, false);
+        edit(&mut self.prods[id]);
+        self.count_prod(id, true);
+    }
+
+    fn holds(&self, id: usize, (a, b): Pair) -> bool {
+        let n = |x: Atom| {
+            self.prods[id]
+                .iter()
+                .filter(|f| matches!(f, Nx::Atom(y) if *y == x))
+                .count()
+        };
+        if a == b {
+            n(a) >= 2
+        } else {
+            n(a) >= 1 && n(b) >= 1
+        }
+    }
+
+    fn position(&self, site: usize) -> usize {
+        if site == OUTPUTS {
+            return self.order.len();
+        }
+        self.order
+            .iter()
+            .position(|&s| s == site)
+            .unwrap_or(self.order.len())
+    }
+
+    /// Shares pairs, the one in the most products first, until none is in two; returns
+    /// the multiplications saved.
+    fn share_all(&mut self) -> usize {
+        let mut saved = 0;
+        while let Some((n, _, pair)) = self.heap.pop() {
+            if self.count.get(&pair).map(|c| c.0) != Some(n) || n < 2 {
+                continue;
+            }
+            saved += self.share(pair);
+        }
+        saved
+    }
+
+    fn share(&mut self, pair: Pair) -> usize {
+        let (a, b) = pair;
+        let mut ids = self.holders.get(&pair).cloned().unwrap_or_default();
+        ids.sort_unstable();
+        ids.dedup();
+        ids.retain(|&id| self.holds(id, pair));
+        // A statement that is this very product already serves as the shared one.
+        let existing = ids.iter().copied().find(|&id| {
+            self.prods[id].len() == 2
+                && matches!(self.stmts.get(self.prod_site[id]), Some(Some(NStmt::Let(_, Nx::Prod(p)))) if *p == id)
+        });
+        let t = match existing.map(|id| &self.stmts[self.prod_site[id]]) {
+            Some(Some(NStmt::Let(t, _))) => *t,
+            _ => {
+                self.next_tmp += 1;
+                self.next_tmp - 1
+            }
+        };
+        let mut first = self.order.len();
+        let mut rewritten = 0;
+        for &id in &ids {
+            if Some(id) == existing {
+                continue;
+            }
+            first = first.min(self.position(self.prod_site[id]));
+            self.edit_prod(id, |fs| {
+                let ia = fs.iter().position(|f| matches!(f, Nx::Atom(x) if *x == a));
+                if let Some(ia) = ia {
+                    fs[ia] = Nx::Atom(Atom::Tmp(t));
+                }
+                let ib = fs.iter().position(|f| matches!(f, Nx::Atom(x) if *x == b));
+                if let Some(ib) = ib {
+                    fs.remove(ib);
+                }
+            });
+            rewritten += 1;
+        }
+        match existing {
+            Some(id) => {
+                let site = self.prod_site[id];
+                let at = self.position(site);
+                if first < at {
+                    self.order.remove(at);
+                    self.order.insert(first, site);
+                }
+                rewritten
+            }
+            None => {
+                let site = self.stmts.len();
+                self.prods.push(vec![Nx::Atom(a), Nx::Atom(b)]);
+                self.prod_site.push(site);
+                let id = self.prods.len() - 1;
+                self.count_prod(id, true);
+                self.stmts.push(Some(NStmt::Let(t, Nx::Prod(id))));
+                self.order.insert(first, site);
+                rewritten.saturating_sub(1)
+            }
+        }
+    }
+
+    /// Takes common factors out of the terms of every sum; returns the multiplications
+    /// saved.
+    fn factor_all(&mut self) -> usize {
+        let mut saved = 0;
+        let mut id = 0;
+        while id < self.sums.len() {
+            saved += self.factor_sum(id);
+            id += 1;
+        }
+        saved
+    }
+
+    /// The distinct atoms of a term that is a product.
+    fn term_atoms(&self, t: &Nx) -> Vec<Atom> {
+        let Nx::Prod(id) = t else {
+            return Vec::new();
+        };
+        let mut atoms: Vec<Atom> = self.prods[*id]
+            .iter()
+            .filter_map(|f| match f {
+                Nx::Atom(a) => Some(*a),
+                _ => None,
+            })
+            .collect();
         atoms.sort();
         atoms.dedup();
-        for a in atoms {
-            match count.iter_mut().find(|(x, _)| *x == a) {
-                Some((_, n)) => *n += 1,
-                None => count.push((a, 1)),
+        atoms
+    }
+
+    /// The first negative constant factor of a product term.
+    fn negative_constant(&self, t: &Nx) -> Option<usize> {
+        let Nx::Prod(id) = t else {
+            return None;
+        };
+        self.prods[*id]
+            .iter()
+            .position(|f| matches!(f, Nx::Atom(Atom::Const(c)) if f64::from_bits(*c) < 0.0))
+    }
+
+    /// `-c x` becomes the term `-(c x)`, so that `2 x` and `-2 y` share the factor 2; one
+    /// term stays positive, so the sum needs no negation.
+    fn normalise_signs(&mut self, sid: usize) {
+        let mut terms = std::mem::take(&mut self.sums[sid]);
+        let flips: Vec<Option<usize>> = terms
+            .iter()
+            .map(|(_, t)| self.negative_constant(t))
+            .collect();
+        let positive = terms
+            .iter()
+            .zip(&flips)
+            .any(|((s, _), f)| *s != f.is_some());
+        let keep = if positive {
+            None
+        } else {
+            flips.iter().position(Option::is_some)
+        };
+        for (k, ((sign, t), f)) in terms.iter_mut().zip(flips).enumerate() {
+            if let (Some(i), Nx::Prod(id)) = (f, &*t)
+                && keep != Some(k)
+            {
+                self.edit_prod(*id, |fs| {
+                    if let Nx::Atom(Atom::Const(c)) = &mut fs[i] {
+                        *c = (-f64::from_bits(*c)).to_bits();
+                    }
+                });
+                *sign = !*sign;
             }
         }
+        self.sums[sid] = terms;
     }
-    let best = count.iter().map(|(_, n)| *n).max().filter(|&n| n >= 2)?;
-    count.iter().find(|(_, n)| *n == best).map(|(a, _)| *a)
-}
 
-/// Whether a product has a negative constant factor.
-fn negative_constant(t: &Ex) -> bool {
-    match t {
-        Ex::Mul(a, b) => negative_constant(a) || negative_constant(b),
-        Ex::Const(c) => *c < 0.0,
-        _ => false,
-    }
-}
-
-/// Makes the first negative constant factor of a product positive; returns whether there
-/// was one.
-fn flip_negative_constant(t: &mut Ex) -> bool {
-    match t {
-        Ex::Mul(a, b) => flip_negative_constant(a) || flip_negative_constant(b),
-        Ex::Const(c) if *c < 0.0 => {
-            *c = -*c;
-            true
+    fn factor_sum(&mut self, sid: usize) -> usize {
+        self.normalise_signs(sid);
+        // The atom in the most product terms (ties: first seen), if two hold it.
+        let mut count: Vec<(Atom, usize)> = Vec::new();
+        for (_, t) in &self.sums[sid] {
+            for a in self.term_atoms(t) {
+                match count.iter_mut().find(|(x, _)| *x == a) {
+                    Some((_, n)) => *n += 1,
+                    None => count.push((a, 1)),
+                }
+            }
         }
-        _ => false,
+        let Some(best) = count.iter().map(|(_, n)| *n).max().filter(|&n| n >= 2) else {
+            return 0;
+        };
+        let Some(atom) = count.iter().find(|(_, n)| *n == best).map(|(a, _)| *a) else {
+            return 0;
+        };
+        let is_atom = |f: &Nx| matches!(f, Nx::Atom(x) if *x == atom);
+        let terms = std::mem::take(&mut self.sums[sid]);
+        let (mut group, mut rest) = (Vec::new(), Vec::new());
+        let mut at = None;
+        for (sign, t) in terms {
+            match t {
+                Nx::Prod(id) if self.prods[id].iter().any(is_atom) => {
+                    self.edit_prod(id, |fs| {
+                        if let Some(i) = fs.iter().position(is_atom) {
+                            fs.remove(i);
+                        }
+                    });
+                    at.get_or_insert(rest.len());
+                    group.push((sign, Nx::Prod(id)));
+                }
+                t => rest.push((sign, t)),
+            }
+        }
+        let saved = group.len() - 1;
+        // The group keeps a positive term; if it has none, it is negated as a whole (and
+        // the positive term of the sum is among the rest).
+        let positive = group.iter().any(|(s, _)| *s);
+        if !positive {
+            group.iter_mut().for_each(|(s, _)| *s = !*s);
+        }
+        let site = self.sum_site[sid];
+        self.sums.push(group);
+        self.sum_site.push(site);
+        let inner = self.sums.len() - 1;
+        self.prods.push(vec![Nx::Atom(atom), Nx::Sum(inner)]);
+        self.prod_site.push(site);
+        let pid = self.prods.len() - 1;
+        rest.insert(at.unwrap_or(0), (positive, Nx::Prod(pid)));
+        self.sums[sid] = rest;
+        // More factors may be common to what is left, or inside the group.
+        saved + self.factor_sum(inner) + self.factor_sum(sid)
     }
 }
 
-fn holds_factor(t: &Ex, atom: Atom) -> bool {
-    if !matches!(t, Ex::Mul(..)) {
-        return false;
+fn take_factors(e: Ex, out: &mut Vec<Ex>) {
+    match e {
+        Ex::Mul(a, b) => {
+            take_factors(*a, out);
+            take_factors(*b, out);
+        }
+        e => out.push(e),
     }
-    let mut fs = Vec::new();
-    factors(t, &mut fs);
-    fs.iter().any(|f| Atom::of(f) == Some(atom))
-}
-
-/// A product with one factor `atom` taken out.
-fn without_factor(t: Ex, atom: Atom) -> Ex {
-    let mut fs = Vec::new();
-    take_factors(t, &mut fs);
-    if let Some(i) = fs.iter().position(|f| Atom::of(f) == Some(atom)) {
-        fs.remove(i);
-    }
-    product(fs)
 }
 
 fn take_terms(e: Ex, sign: bool, out: &mut Vec<(bool, Ex)>) {
@@ -332,6 +519,13 @@ fn take_terms(e: Ex, sign: bool, out: &mut Vec<(bool, Ex)>) {
     }
 }
 
+/// The factors multiplied left to right.
+fn product(fs: Vec<Ex>) -> Ex {
+    let mut it = fs.into_iter();
+    let first = it.next().unwrap_or(Ex::Const(1.0));
+    it.fold(first, |acc, x| Ex::Mul(Box::new(acc), Box::new(x)))
+}
+
 /// Signed terms added left to right, starting from a positive one (there is one).
 fn sum(mut terms: Vec<(bool, Ex)>) -> Ex {
     let first = terms.iter().position(|(s, _)| *s).unwrap_or(0);
@@ -344,157 +538,6 @@ fn sum(mut terms: Vec<(bool, Ex)>) -> Ex {
         };
     }
     acc
-}
-
-/// Where an expression of the program sits.
-#[derive(Clone, Copy, Debug, PartialEq)]
-enum Site {
-    Stmt(usize),
-    Output,
-}
-
-fn sites(p: &Program) -> impl Iterator<Item = (Site, &Ex)> {
-    let stmts = p.stmts.iter().enumerate().map(|(i, s)| match s {
-        Stmt::Let(_, e) | Stmt::SinCos(_, _, e) => (Site::Stmt(i), e),
-    });
-    stmts.chain(p.outputs.iter().map(|e| (Site::Output, e)))
-}
-
-fn sites_mut(p: &mut Program) -> impl Iterator<Item = (Site, &mut Ex)> {
-    let stmts = p.stmts.iter_mut().enumerate().map(|(i, s)| match s {
-        Stmt::Let(_, e) | Stmt::SinCos(_, _, e) => (Site::Stmt(i), e),
-    });
-    stmts.chain(p.outputs.iter_mut().map(|e| (Site::Output, e)))
-}
-
-/// The factors of the product chain rooted at `e` (a `Mul`).
-fn factors<'e>(e: &'e Ex, out: &mut Vec<&'e Ex>) {
-    match e {
-        Ex::Mul(a, b) => {
-            factors(a, out);
-            factors(b, out);
-        }
-        _ => out.push(e),
-    }
-}
-
-/// Calls `f` with the factors of every maximal product chain in `e`, outside piecewise
-/// branches.
-fn each_chain<'e>(e: &'e Ex, f: &mut impl FnMut(&[&'e Ex])) {
-    match e {
-        Ex::Mul(..) => {
-            let mut fs = Vec::new();
-            factors(e, &mut fs);
-            f(&fs);
-            for x in fs {
-                each_chain(x, f);
-            }
-        }
-        Ex::Add(a, b) | Ex::Sub(a, b) | Ex::Div(a, b) | Ex::Call2(_, a, b) => {
-            each_chain(a, f);
-            each_chain(b, f);
-        }
-        Ex::Neg(a) | Ex::Call(_, a) => each_chain(a, f),
-        Ex::Select(_, parts) => {
-            each_chain(&parts[0], f);
-            each_chain(&parts[1], f);
-        }
-        Ex::Const(_) | Ex::Var(_) | Ex::Tmp(_) => {}
-    }
-}
-
-fn chain_atoms(factors: &[&Ex]) -> Vec<Atom> {
-    let mut atoms: Vec<Atom> = factors.iter().filter_map(|e| Atom::of(e)).collect();
-    atoms.sort();
-    atoms
-}
-
-/// The distinct unordered pairs of a sorted multiset (a repeated atom pairs with itself).
-fn pairs(atoms: &[Atom]) -> Vec<(Atom, Atom)> {
-    let mut out = Vec::new();
-    for i in 0..atoms.len() {
-        for j in i + 1..atoms.len() {
-            out.push((atoms[i], atoms[j]));
-        }
-    }
-    out.sort();
-    out.dedup();
-    out
-}
-
-/// Replaces one `a` and one `b` by `Tmp(t)` in every chain of `e` holding both; returns how
-/// many chains changed.
-fn rewrite_chains(e: &mut Ex, a: Atom, b: Atom, t: usize) -> usize {
-    match e {
-        Ex::Mul(..) => {
-            let mut changed = 0;
-            let mut fs = Vec::new();
-            factors_mut(e, &mut fs);
-            let (mut has_a, mut has_b) = (0, 0);
-            for x in fs {
-                match Atom::of(x) {
-                    Some(y) if y == a => has_a += 1,
-                    Some(y) if y == b => has_b += 1,
-                    Some(_) => {}
-                    None => changed += rewrite_chains(x, a, b, t),
-                }
-            }
-            let holds = if a == b { has_a >= 2 } else { has_a >= 1 && has_b >= 1 };
-            if holds {
-                let mut fs = Vec::new();
-                take_factors(std::mem::replace(e, Ex::Const(0.0)), &mut fs);
-                let ia = fs.iter().position(|x| Atom::of(x) == Some(a));
-                let ib = fs
-                    .iter()
-                    .enumerate()
-                    .position(|(k, x)| Some(k) != ia && Atom::of(x) == Some(b));
-                if let (Some(ia), Some(ib)) = (ia, ib) {
-                    fs[ia] = Ex::Tmp(t);
-                    fs.remove(ib);
-                    changed += 1;
-                }
-                *e = product(fs);
-            }
-            changed
-        }
-        Ex::Add(x, y) | Ex::Sub(x, y) | Ex::Div(x, y) | Ex::Call2(_, x, y) => {
-            rewrite_chains(x, a, b, t) + rewrite_chains(y, a, b, t)
-        }
-        Ex::Neg(x) | Ex::Call(_, x) => rewrite_chains(x, a, b, t),
-        Ex::Select(_, parts) => {
-            let [x, y, ..] = &mut **parts;
-            rewrite_chains(x, a, b, t) + rewrite_chains(y, a, b, t)
-        }
-        Ex::Const(_) | Ex::Var(_) | Ex::Tmp(_) => 0,
-    }
-}
-
-/// The factors of the product chain rooted at `e`, to change in place.
-fn factors_mut<'e>(e: &'e mut Ex, out: &mut Vec<&'e mut Ex>) {
-    match e {
-        Ex::Mul(a, b) => {
-            factors_mut(a, out);
-            factors_mut(b, out);
-        }
-        _ => out.push(e),
-    }
-}
-
-fn take_factors(e: Ex, out: &mut Vec<Ex>) {
-    match e {
-        Ex::Mul(a, b) => {
-            take_factors(*a, out);
-            take_factors(*b, out);
-        }
-        e => out.push(e),
-    }
-}
-
-/// The factors multiplied left to right.
-fn product(fs: Vec<Ex>) -> Ex {
-    let mut it = fs.into_iter();
-    let first = it.next().unwrap_or(Ex::Const(1.0));
-    it.fold(first, |acc, x| Ex::Mul(Box::new(acc), Box::new(x)))
 }
 
 /// Numbers the temporaries `0, 1, ...` in the order the statements define them.

@@ -6,10 +6,10 @@
 //   w1                          56  (9 add/sub, 36 mul, 4 div, 2 neg, 3 calls, 2 comparisons)
 //   omega2                      86  (13 add/sub, 61 mul, 4 div, 3 neg, 3 calls, 2 comparisons)
 //   pi1                         70  (12 add/sub, 47 mul, 4 div, 2 neg, 3 calls, 2 comparisons)
-//   pi2                        143  (29 add/sub, 102 mul, 5 div, 2 neg, 3 calls, 2 comparisons)
-//   f_g                        290  (82 add/sub, 193 mul, 8 div, 2 neg, 3 calls, 2 comparisons)
-//   f_g_transform              118  (31 add/sub, 76 mul, 5 div, 1 neg, 3 calls, 2 comparisons)
-//   appendix_f_g               454  (137 add/sub, 301 mul, 10 div, 1 neg, 3 calls, 2 comparisons)
+//   pi2                        144  (29 add/sub, 103 mul, 5 div, 2 neg, 3 calls, 2 comparisons)
+//   f_g                        288  (82 add/sub, 191 mul, 8 div, 2 neg, 3 calls, 2 comparisons)
+//   f_g_transform              119  (31 add/sub, 77 mul, 5 div, 1 neg, 3 calls, 2 comparisons)
+//   appendix_f_g               457  (137 add/sub, 304 mul, 10 div, 1 neg, 3 calls, 2 comparisons)
 
 /// Winged-cone hypersonic vehicle, longitudinal dynamics (US customary units).
 pub const MODEL_NAME: &str = "winged_cone";
@@ -236,9 +236,9 @@ pub fn dynamics(x: &[f64; NX], u: &[f64; NU], p: &Params) -> [f64; 7] {
         x[0] * t3,
         x[4] - t12,
         p.cbar * (0.5 * p.k_M)
-            * (5.3261e-6 + 0.036617 * x[3] + (p.c_e * (u[1] - x[3]) + -0.035 * t9)
-                + x[4] * (-6.796 * t9 + (0.3015 * x[3] - 0.2289))
-                    * (p.cbar / (2.0 * x[0]))) * t8 / p.I_yy,
+            * (5.3261e-6 + 0.036617 * x[3] + (p.c_e * (u[1] - x[3]) - 0.035 * t9)
+                + x[4] * (0.3015 * x[3] - 0.2289 - 6.796 * t9) * (p.cbar / (2.0 * x[0])))
+            * t8 / p.I_yy,
         x[6],
         t13 * (u[0] - x[5]) - 2.0 * x[6] * (p.zeta * p.omega_n),
     ]
@@ -291,32 +291,32 @@ pub fn dynamics_jacobian(x: &[f64; NX], u: &[f64; NU], p: &Params) -> [[f64; 9];
     let t38 = t34 * (0.6203 * t36 * t8 + t2 * t13 - p.m * t35 * (x[3] * t37 + t22));
     let t39 = t4 * t28;
     let t40 = t27 * (-(t16 * t5) - 2.0 * t30 * t29);
-    let t41 = t34 * (-0.31015 * t36 * t18 + -0.5 * t2 * t19);
+    let t41 = t34 * (-0.31015 * t36 * t18 - 0.5 * t2 * t19);
     let t42 = t35 * (t37 + t3 * t21);
     let t43 = t35 * t2 * t24;
     let t44 = 2.0 * x[0];
     let t45 = 1.0 / t44;
     let t46 = p.cbar * t45;
-    let t47 = -6.796 * t9 + (0.3015 * x[3] - 0.2289);
+    let t47 = 0.3015 * x[3] - 0.2289 - 6.796 * t9;
     let t48 = p.cbar * p.k_M;
     let t49 = t48 * t17;
     let t50 = x[4] * t46;
     let t51 = t47 * t50;
-    let t52 = 5.3261e-6 + 0.036617 * x[3] + (p.c_e * (u[1] - x[3]) + -0.035 * t9) + t51;
+    let t52 = 5.3261e-6 + 0.036617 * x[3] + (p.c_e * (u[1] - x[3]) - 0.035 * t9) + t51;
     let t53 = p.omega_n * p.omega_n;
     let t54 = 1.0 / p.m;
     let t55 = 1.0 / t15;
     let t56 = 0.5 / p.m;
     let t57 = 0.5 / p.I_yy;
-    let t58 = t57 * t49;
-    let t59 = p.k_D * t10;
-    let t60 = p.mu * t55;
+    let t58 = p.mu * t55;
+    let t59 = t57 * t49;
+    let t60 = p.k_D * t10;
     let t61 = t48 * t52;
     [
         [
-            t54 * (t3 * t13 - t59 * t8),
-            -(t5 * t60),
-            t56 * (t59 * t18 - t3 * t19) - t60 * (t55 * (-2.0 * t14 * t4)),
+            t54 * (t3 * t13 - t60 * t8),
+            -(t5 * t58),
+            t58 * (t55 * (2.0 * t14 * t4)) + t56 * (t60 * t18 - t3 * t19),
             -0.5 * t54 * (p.k_D * (0.0043378 + 1.29 * x[3]) * t17 + t22),
             0.0,
             t56 * t3 * t24,
@@ -331,12 +331,12 @@ pub fn dynamics_jacobian(x: &[f64; NX], u: &[f64; NU], p: &Params) -> [[f64; 9];
             2.0 * t57 * (t61 * t8 - t45 * t51 * t49),
             0.0,
             t57 * -(t61 * t18),
-            (-0.07 * x[3] + (0.036617 - p.c_e) + (0.3015 + -13.592 * x[3]) * t50) * t58,
-            t47 * t46 * t58,
+            (0.036617 - p.c_e - 0.07 * x[3] + (0.3015 - 13.592 * x[3]) * t50) * t59,
+            t47 * t46 * t59,
             0.0,
             0.0,
             0.0,
-            p.c_e * t58,
+            p.c_e * t59,
         ],
         [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0],
         [0.0, 0.0, 0.0, 0.0, 0.0, -t53, p.omega_n * (-2.0 * p.zeta), t53, 0.0],
@@ -371,16 +371,16 @@ pub fn w1(x: &[f64; NX], p: &Params) -> [f64; 5] {
     let t19 = 1.0 / p.m;
     let t20 = 1.0 / t13;
     let t21 = 0.5 / p.m;
-    let t22 = t11 * t3;
-    let t23 = p.k_T * t22;
+    let t22 = p.mu * t20;
+    let t23 = t11 * t3;
     let t24 = p.k_D * t10;
-    let t25 = p.mu * t20;
+    let t25 = p.k_T * t23;
     [
-        t19 * (t23 - t24) * t8,
-        -(t5 * t25),
+        t19 * (t25 - t24) * t8,
+        -(t5 * t22),
         -0.5 * t19 * (p.k_D * (0.0043378 + 1.29 * x[3]) * t15 + t11 * t2 * t16),
         t17 * t21 * t3 * t16,
-        t21 * (t24 - t23) * t18 - t25 * (t20 * (-2.0 * t12 * t4)),
+        t22 * (t20 * (2.0 * t12 * t4)) + t21 * (t24 - t25) * t18,
     ]
 }
 
@@ -425,29 +425,30 @@ pub fn omega2(x: &[f64; NX], p: &Params) -> [[f64; 5]; 5] {
     let t32 = 1.0 / t31;
     let t33 = p.mu * t32;
     let t34 = t4 * t33;
-    let t35 = -2.0 * t32;
-    let t36 = -(t35 * (t30 * t5 * t33));
-    let t37 = x[0] * x[0];
-    let t38 = t37 * t7;
-    let t39 = p.k_T * t38;
-    let t40 = t2 * (-0.5 * t19) * t39;
-    let t41 = t37 * t24;
-    let t42 = p.k_T * t41;
-    let t43 = 0.5 / p.m;
-    let t44 = t43 * (t16 * t41 + t15 * t42);
-    let t45 = -0.5 * t20 * t42;
-    let t46 = t0 * t41;
+    let t35 = t30 * t32;
+    let t36 = -2.0 * t35;
+    let t37 = -(t36 * (t5 * t33));
+    let t38 = x[0] * x[0];
+    let t39 = t38 * t7;
+    let t40 = p.k_T * t39;
+    let t41 = t2 * (-0.5 * t19) * t40;
+    let t42 = t38 * t24;
+    let t43 = p.k_T * t42;
+    let t44 = 0.5 / p.m;
+    let t45 = t44 * (t16 * t42 + t15 * t43);
+    let t46 = -0.5 * t20 * t43;
+    let t47 = t0 * t42;
     [
         [t14 * (t28 - t27) * t7, 0.0, t17, t21, t29],
-        [0.0, t34, 0.0, 0.0, t36],
-        [t17, 0.0, -0.5 * t14 * (1.29 * p.k_D * t38 + t26 * t39), t40, t44],
-        [t21, 0.0, t40, 0.0, t45],
+        [0.0, t34, 0.0, 0.0, t37],
+        [t17, 0.0, -0.5 * t14 * (1.29 * p.k_D * t39 + t26 * t40), t41, t45],
+        [t21, 0.0, t41, 0.0, t46],
         [
             t29,
-            t36,
-            t44,
+            t37,
             t45,
-            t43 * (t28 - t27) * t46 - (-4.0 * t31 * t35 - 2.0) * (t32 * t34),
+            t46,
+            t44 * (t28 - t27) * t47 - t32 * t34 * (-4.0 * t30 * t36 - 2.0),
         ],
     ]
 }
@@ -488,15 +489,15 @@ pub fn pi1(x: &[f64; NX], p: &Params) -> [f64; 5] {
     let t27 = 0.5 / t15;
     let t28 = x[3] * p.k_L;
     let t29 = t20 * t2;
-    let t30 = p.k_T * t29;
-    let t31 = 0.6203 * t22;
+    let t30 = 0.6203 * t22;
+    let t31 = p.k_T * t29;
     [
-        t26 * ((0.6203 * t28 + t30) * t23 - p.m * t27 * (x[3] * t31 + t2 * t21))
+        t26 * ((0.6203 * t28 + t31) * t23 - p.m * t27 * (x[3] * t30 + t2 * t21))
             - t11 * (-2.0 * t14 * t5 - t7 * t13),
         t4 * t12,
-        t27 * (t31 + t3 * t21),
+        t27 * (t30 + t3 * t21),
         t2 * (t24 * t27) * t19,
-        t26 * (-0.31015 * t28 - 0.5 * t30) * t25 - t11 * (-(t9 * t5) - 2.0 * t14 * t13),
+        t26 * (-0.31015 * t28 - 0.5 * t31) * t25 - t11 * (-(t9 * t5) - 2.0 * t14 * t13),
     ]
 }
 
@@ -504,7 +505,7 @@ pub fn pi1(x: &[f64; NX], p: &Params) -> [f64; 5] {
 ///
 /// - `H`: `H[i][j] = d2(der (gamma)) / d v_i d v_j` (symmetric), v = `[V, gamma, alpha, beta, h]`.
 ///
-/// 143 operations (29 add/sub, 102 mul, 5 div, 2 neg, 3 calls, 2 comparisons).
+/// 144 operations (29 add/sub, 103 mul, 5 div, 2 neg, 3 calls, 2 comparisons).
 #[allow(non_snake_case, unused_variables, clippy::all)]
 #[inline]
 pub fn pi2(x: &[f64; NX], p: &Params) -> [[f64; 5]; 5] {
@@ -546,47 +547,48 @@ pub fn pi2(x: &[f64; NX], p: &Params) -> [[f64; 5]; 5] {
     let t37 = t32 * (t35 + t3 * t28 - t34 * (t36 + t3 * t23));
     let t38 = if x[5] < 1.0 { 0.02576 } else { 0.00336 };
     let t39 = t38 * t21;
-    let t40 = t32 * t2;
-    let t41 = t40 * (t38 * t27 - t34 * t39);
-    let t42 = 2.0 / t8;
-    let t43 = t42 * (-0.5 * t9 * t5 - t14 * t13);
-    let t44 = t0 * t1;
-    let t45 = p.rho0 * t44;
-    let t46 = p.S * t45;
-    let t47 = t9 * t46;
-    let t48 = p.k_T * t47;
-    let t49 = t22 * t48;
-    let t50 = p.k_L * t47;
-    let t51 = x[0] * t46;
-    let t52 = x[3] * p.k_L;
-    let t53 = t22 * t2;
-    let t54 = p.k_T * t53;
+    let t40 = t32 * t2 * (t38 * t27 - t34 * t39);
+    let t41 = 2.0 / t8;
+    let t42 = t41 * (-0.5 * t9 * t5 - t14 * t13);
+    let t43 = t0 * t1;
+    let t44 = p.rho0 * t43;
+    let t45 = p.S * t44;
+    let t46 = t9 * t45;
+    let t47 = p.k_T * t46;
+    let t48 = t22 * t47;
+    let t49 = p.k_L * t46;
+    let t50 = x[0] * t45;
+    let t51 = x[3] * p.k_L;
+    let t52 = t22 * t2;
+    let t53 = p.k_T * t52;
+    let t54 = -0.31015 * t49;
     let t55 = p.m * t32;
-    let t56 = -0.31015 * t50;
-    let t57 = -0.5 * t49;
-    let t58 = t32 * ((-0.6203 * t52 - t54) * t51 - t55 * (x[3] * t56 + t2 * t57))
-        - t11 * (-2.0 * (x[0] * t5 + t6 * t13 + t14 * t16) - t7 * t43);
-    let t59 = -(t11 * (t9 * t4 - t15 * t30));
-    let t60 = t33 * t3 * t39;
-    let t61 = t32 * (t56 + t3 * t57);
-    let t62 = -0.5 * t38 * t40 * t48;
-    let t63 = t0 * t47;
-    let t64 = 0.6203 * t52;
+    let t56 = 0.5 * t48;
+    let t57 = t32 * ((-0.6203 * t51 - t53) * t50 - t55 * (x[3] * t54 - t2 * t56))
+        - t11 * (-2.0 * (x[0] * t5 + t6 * t13 + t14 * t16) - t7 * t42);
+    let t58 = -(t11 * (t9 * t4 + 2.0 * t14 * t30));
+    let t59 = t33 * t3 * t39;
+    let t60 = t32 * (t54 - t3 * t56);
+    let t61 = -0.5 * t32;
+    let t62 = t61 * (t38 * t2) * t47;
+    let t63 = t0 * t46;
+    let t64 = 0.6203 * t51;
     [
         [
-            t32
-                * ((t64 + t54) * t19
-                    - 2.0 * t55 * (x[3] * t35 + t2 * t28 - t34 * (x[3] * t36 + t24)))
-                - -2.0 * t11 * (t6 * t5 + t7 * t16),
+            2.0 * t11 * (t6 * t5 + t7 * t16)
+                + t32
+                    * ((t64 + t53) * t19
+                        - 2.0 * t55
+                            * (x[3] * t35 + t2 * t28 - t34 * (x[3] * t36 + t24))),
             t31,
             t37,
-            t41,
-            t58,
+            t40,
+            t57,
         ],
-        [t31, t13, 0.0, 0.0, t59],
-        [t37, 0.0, -0.5 * t32 * t24, t60, t61],
-        [t41, 0.0, t60, 0.0, t62],
-        [t58, t59, t61, t62, t33 * (t64 + t54) * t63 - t42 * (t15 * t43 - x[0] * t13)],
+        [t31, t13, 0.0, 0.0, t58],
+        [t37, 0.0, t61 * t24, t59, t60],
+        [t40, 0.0, t59, 0.0, t62],
+        [t57, t58, t60, t62, t33 * (t64 + t53) * t63 - t41 * (t15 * t42 - x[0] * t13)],
     ]
 }
 
@@ -596,7 +598,7 @@ pub fn pi2(x: &[f64; NX], p: &Params) -> [[f64; 5]; 5] {
 /// - `f`: `f[i] = y_i^(r_i)` at `u = 0`, rows `[V, h_dot]`.
 /// - `G`: `G[i][j] = d y_i^(r_i) / d u_j`, rows `[V, h_dot]`, columns `[beta_c, delta_e]`.
 ///
-/// 290 operations (82 add/sub, 193 mul, 8 div, 2 neg, 3 calls, 2 comparisons).
+/// 288 operations (82 add/sub, 191 mul, 8 div, 2 neg, 3 calls, 2 comparisons).
 #[allow(non_snake_case, unused_variables, clippy::all)]
 #[inline]
 pub fn f_g(x: &[f64; NX], p: &Params) -> ([f64; 2], [[f64; 2]; 2]) {
@@ -673,51 +675,52 @@ pub fn f_g(x: &[f64; NX], p: &Params) -> ([f64; 2], [[f64; 2]; 2]) {
     let t70 = 0.5 / p.I_yy;
     let t71 = t70 * t69;
     let t72 = (5.3261e-6 + x[3] * (0.036617 - p.c_e) - 0.035 * t29
-        + x[4] * (-6.796 * t29 + (0.3015 * x[3] - 0.2289)) * (p.cbar / t42)) * t71 - t63;
+        + x[4] * (0.3015 * x[3] - 0.2289 - 6.796 * t29) * (p.cbar / t42)) * t71 - t63;
     let t73 = t2 * t49;
     let t74 = t31 * (t3 * t59 - (t18 * t73 + t28 * t67 + t30 * t65)) - t40;
     let t75 = t33 * t33;
     let t76 = t75 + x[0] * t74;
-    let t77 = p.S
-        * (-4.0 * t53 * t44 - p.rho0 * t9 * (t0 * t1 * t34 - t51 * t52) + t54 * t76);
-    let t78 = p.omega_n * p.omega_n;
-    let t79 = t57 * t16;
-    let t80 = (-2.0 * x[6] * (p.zeta * p.omega_n) - x[5] * t78) * t79 + 2.0 * t58 * t56
-        + p.k_T * t17 * t77;
-    let t81 = t31
-        * (t3 * t80
+    let t77 = 4.0 * t44;
+    let t78 = p.S
+        * (t54 * t76 - (t53 * t77 + p.rho0 * t9 * (t0 * t1 * t34 - t51 * t52)));
+    let t79 = p.omega_n * p.omega_n;
+    let t80 = t57 * t16;
+    let t81 = (-2.0 * x[6] * (p.zeta * p.omega_n) - x[5] * t79) * t80 + 2.0 * t58 * t56
+        + p.k_T * t17 * t78;
+    let t82 = 4.0 * t38;
+    let t83 = t31
+        * (t3 * t81
             - (2.0 * (t67 * t65 + t73 * t59) + t18 * (t49 * t50 + t2 * t72)
-                + (p.k_D * t30 * t77 + t28 * (1.29 * t68 + t66 * t72))))
-        - t26 * (-4.0 * t38 * t40 - t39 * t37 + p.mu * t64);
-    let t82 = t24 * t25 + t4 * t63;
-    let t83 = t48 * t62;
-    let t84 = t78 * t79;
-    let t85 = t31 * t3 * t84;
-    let t86 = p.c_e * t71;
-    let t87 = t31 * -(t86 * (t66 * t28 + t22));
-    let t88 = t20 * t5;
-    let t89 = x[0] * t88;
+                + (p.k_D * t30 * t78 + t28 * (1.29 * t68 + t66 * t72))))
+        - t26 * (p.mu * t64 - (t82 * t40 + t39 * t37));
+    let t84 = t24 * t25 + t4 * t63;
+    let t85 = t48 * t62;
+    let t86 = t79 * t80;
+    let t87 = t31 * t3 * t86;
+    let t88 = p.c_e * t71;
+    let t89 = t31 * -(t88 * (t66 * t28 + t22));
+    let t90 = t20 * t5;
+    let t91 = x[0] * t90;
     (
         [
-            t81,
-            3.0 * (t25 * t74 + t33 * t64) + t4 * t81
+            t83,
+            3.0 * (t25 * t74 + t33 * t64) + t4 * t83
                 + x[0]
-                    * (-2.0 * t41 * t63 - t24 * t82
-                        + t5
-                            * (t11
-                                * (t10 * t82
-                                    + (t12 * (4.0 * t38 * t33 + t42 * t37 + t7 * t74)
-                                        - 2.0 * (t41 * t46 + t43 * t47)
-                                        + t5 * (4.0 * t35 * t44 + t9 * t34 + t45 * t76)))
-                                + t61
-                                    * (0.31015
-                                        * (2.0 * t49 * t60 + t19 * t72 + x[3] * p.k_L * t77)
-                                        - (t83 + (p.m * t23 * t74 + t83))
-                                        + 0.5
-                                            * (2.0 * t50 * t59 + t18 * (t3 * t72 - t49 * t73)
-                                                + t2 * t80)))),
+                    * (t5
+                        * (t11
+                            * (t10 * t84
+                                + (t12 * (t82 * t33 + t42 * t37 + t7 * t74)
+                                    - 2.0 * (t41 * t46 + t43 * t47)
+                                    + t5 * (t35 * t77 + t9 * t34 + t45 * t76)))
+                            + t61
+                                * (0.31015
+                                    * (2.0 * t49 * t60 + t19 * t72 + x[3] * p.k_L * t78)
+                                    - (t85 + (p.m * t23 * t74 + t85))
+                                    + 0.5
+                                        * (2.0 * t50 * t59 + t18 * (t3 * t72 - t49 * t73)
+                                            + t2 * t81))) - (2.0 * t41 * t63 + t24 * t84)),
         ],
-        [[t85, t87], [t2 * t89 * t84 + t4 * t85, (t21 + t32) * (t89 * t86) + t4 * t87]],
+        [[t87, t89], [t2 * t91 * t86 + t4 * t87, (t21 + t32) * (t91 * t88) + t4 * t89]],
     )
 }
 
@@ -725,7 +728,7 @@ pub fn f_g(x: &[f64; NX], p: &Params) -> ([f64; 2], [[f64; 2]; 2]) {
 ///
 /// - `xi`: `xi[k][i] = y_i^(k)` (k-th time derivative), outputs `[V, h_dot]`.
 ///
-/// 118 operations (31 add/sub, 76 mul, 5 div, 1 neg, 3 calls, 2 comparisons).
+/// 119 operations (31 add/sub, 77 mul, 5 div, 1 neg, 3 calls, 2 comparisons).
 #[allow(non_snake_case, unused_variables, clippy::all)]
 #[inline]
 pub fn f_g_transform(x: &[f64; NX], p: &Params) -> [[f64; 2]; 3] {
@@ -740,58 +743,57 @@ pub fn f_g_transform(x: &[f64; NX], p: &Params) -> [[f64; 2]; 3] {
     let t10 = t9 * (p.mu * t4);
     let t11 = x[0] * x[0];
     let t12 = p.rho0 * t1;
-    let t13 = p.S * t12;
-    let t14 = t11 * t13;
-    let t15 = p.k_D * t14;
-    let t16 = x[3] * x[3];
-    let t17 = 0.645 * t16 + (0.003772 + 0.0043378 * x[3]);
-    let t18 = p.k_T * t14;
-    let t19 = if x[5] < 1.0 { 0.02576 * x[5] } else { 0.0224 + 0.00336 * x[5] };
-    let t20 = t19 * t18;
-    let t21 = 0.5 / p.m;
-    let t22 = t3 * t20;
-    let t23 = t21 * (t22 - t17 * t15) - t10;
-    let t24 = x[0] * t8;
-    let t25 = p.mu - t7 * t11;
-    let t26 = 1.0 / t24;
-    let t27 = t25 * t5 * t26;
-    let t28 = x[0] * p.m;
-    let t29 = p.k_L * t14;
-    let t30 = 0.5 / t28;
-    let t31 = t2 * t20;
-    let t32 = t30 * (0.6203 * x[3] * t29 + t31);
-    let t33 = t32 - t27;
-    let t34 = t5 * t33;
-    let t35 = t7 * t6;
-    let t36 = x[0] * t23;
-    let t37 = 2.0 * t36;
-    let t38 = t11 * t6;
-    let t39 = t13 * (t37 - t0 * t38);
-    let t40 = x[4] - t33;
-    let t41 = if x[5] < 1.0 { 0.02576 } else { 0.00336 };
-    let t42 = x[6] * t41 * t18 + p.k_T * t19 * t39;
-    let t43 = 2.0 * t35;
-    let t44 = t21
-        * (t3 * t42
-            - (((0.0043378 + 1.29 * x[3]) * t15 + t31) * t40 + p.k_D * t17 * t39))
-        - t9 * (p.mu * t34 - t10 * t43);
-    let t45 = t4 * t33;
-    let t46 = 2.0 * t23;
+    let t13 = p.S * t11 * t12;
+    let t14 = p.k_D * t13;
+    let t15 = x[3] * x[3];
+    let t16 = 0.645 * t15 + (0.003772 + 0.0043378 * x[3]);
+    let t17 = p.k_T * t13;
+    let t18 = if x[5] < 1.0 { 0.02576 * x[5] } else { 0.0224 + 0.00336 * x[5] };
+    let t19 = t18 * t17;
+    let t20 = 0.5 / p.m;
+    let t21 = t3 * t19;
+    let t22 = t20 * (t21 - t16 * t14) - t10;
+    let t23 = x[0] * t8;
+    let t24 = p.mu - t7 * t11;
+    let t25 = 1.0 / t23;
+    let t26 = t24 * t5 * t25;
+    let t27 = x[0] * p.m;
+    let t28 = p.k_L * t13;
+    let t29 = 0.5 / t27;
+    let t30 = t2 * t19;
+    let t31 = t29 * (0.6203 * x[3] * t28 + t30);
+    let t32 = t31 - t26;
+    let t33 = t5 * t32;
+    let t34 = t7 * t6;
+    let t35 = x[0] * t22;
+    let t36 = 2.0 * t35;
+    let t37 = t11 * t6;
+    let t38 = p.S * t12 * (t36 - t0 * t37);
+    let t39 = x[4] - t32;
+    let t40 = if x[5] < 1.0 { 0.02576 } else { 0.00336 };
+    let t41 = x[6] * t40 * t17 + p.k_T * t18 * t38;
+    let t42 = 2.0 * t34;
+    let t43 = t20
+        * (t3 * t41
+            - (((0.0043378 + 1.29 * x[3]) * t14 + t30) * t39 + p.k_D * t16 * t38))
+        - t9 * (p.mu * t33 - t10 * t42);
+    let t44 = t4 * t32;
+    let t45 = 2.0 * t22;
     [
         [x[0], t6],
-        [t23, t4 * t23 + x[0] * t34],
+        [t22, t4 * t22 + x[0] * t33],
         [
-            t44,
-            t46 * t34 + t4 * t44
+            t43,
+            t45 * t33 + t4 * t43
                 + x[0]
                     * (t5
-                        * (t26
-                            * (t25 * t45 + t27 * (x[0] * t43 + t8 * t23)
-                                + t5 * (t38 + t7 * t37))
-                            + t30
-                                * (t2 * t42
-                                    + (t22 * t40 - p.m * t32 * t46
-                                        + 0.6203 * (t29 * t40 + x[3] * p.k_L * t39)))) - t33 * t45),
+                        * (t25
+                            * (t24 * t44 + t26 * (x[0] * t42 + t8 * t22)
+                                + t5 * (t37 + t7 * t36))
+                            + t29
+                                * (t2 * t41
+                                    + (t21 * t39 - p.m * t31 * t45
+                                        + 0.6203 * (t28 * t39 + x[3] * p.k_L * t38)))) - t32 * t44),
         ],
     ]
 }
@@ -802,7 +804,7 @@ pub fn f_g_transform(x: &[f64; NX], p: &Params) -> [[f64; 2]; 3] {
 /// - `f`: `f` at `u = 0`.
 /// - `G`: `G[i][j] = d row_i / d u_j`, columns `[beta_c, delta_e]`.
 ///
-/// 454 operations (137 add/sub, 301 mul, 10 div, 1 neg, 3 calls, 2 comparisons).
+/// 457 operations (137 add/sub, 304 mul, 10 div, 1 neg, 3 calls, 2 comparisons).
 #[allow(non_snake_case, unused_variables, clippy::all)]
 #[inline]
 pub fn appendix_f_g(x: &[f64; NX], p: &Params) -> ([f64; 2], [[f64; 2]; 2]) {
@@ -852,7 +854,7 @@ pub fn appendix_f_g(x: &[f64; NX], p: &Params) -> ([f64; 2], [[f64; 2]; 2]) {
     let t45 = x[4] - t43;
     let t46 = 2.0 * t44;
     let t47 = t7 * t0;
-    let t48 = t9 * (t46 - t47 * t21);
+    let t48 = p.S * t8 * (t46 - t47 * t21);
     let t49 = p.k_T * t29;
     let t50 = x[6] * t12 + t49 * t48;
     let t51 = 1.0 / t37;
@@ -869,7 +871,7 @@ pub fn appendix_f_g(x: &[f64; NX], p: &Params) -> ([f64; 2], [[f64; 2]; 2]) {
     let t58 = 0.5 / p.I_yy;
     let t59 = t58 * t57;
     let t60 = (5.3261e-6 + x[3] * (0.036617 - p.c_e) - 0.035 * t27
-        + x[4] * (-6.796 * t27 + (0.3015 * x[3] - 0.2289)) * (p.cbar / t55)) * t59 - t56;
+        + x[4] * (0.3015 * x[3] - 0.2289 - 6.796 * t27) * (p.cbar / t55)) * t59 - t56;
     let t61 = 0.0043378 + 1.29 * x[3];
     let t62 = -0.5 * t14;
     let t63 = t61 * t26;
@@ -917,9 +919,10 @@ pub fn appendix_f_g(x: &[f64; NX], p: &Params) -> ([f64; 2], [[f64; 2]; 2]) {
     let t104 = t2 * t73;
     let t105 = t14 * (t61 * t71 + t104);
     let t106 = t49 * t9;
-    let t107 = t64 * t60
+    let t107 = 0.5 * t45;
+    let t108 = t64 * t60
         + (t45
-            * (x[6] * t101 - t105 * t33 + (t21 * t95 + t62 * (1.29 * t26 + t31) * t45))
+            * (t21 * t95 + (x[6] * t101 - t105 * t33) - t14 * (1.29 * t26 + t31) * t107)
             + t21
                 * (t21 * (t32 * (t3 * t91 - t68 * t90) - t23 * (-4.0 * t18 * t80 - t67))
                     - t96 * t43 + (t95 * t45 + (x[6] * t93 + t99 * t33)))
@@ -928,71 +931,71 @@ pub fn appendix_f_g(x: &[f64; NX], p: &Params) -> ([f64; 2], [[f64; 2]; 2]) {
                     - t105 * t45) + x[6] * (t101 * t45 + (t21 * t93 + t103 * t33))
                 + (t89 * t77 + (t17 * t15 + t43 * (t25 * t43 - t21 * t96)))) + t75 * t69
             - t65 * t56);
-    let t108 = t43 * t43;
-    let t109 = t43 * t108;
-    let t110 = x[0] * t18;
-    let t111 = 2.0 / t20;
-    let t112 = t111 * (-0.5 * t7 * t5 - t110 * t36);
-    let t113 = p.k_L * t84;
-    let t114 = -0.31015 * t113;
-    let t115 = t51 * (x[3] * t114 + -0.5 * t94);
-    let t116 = t115 - t112;
-    let t117 = t40 * t100;
-    let t118 = t40 * (t41 + t31);
-    let t119 = t53 * t35;
-    let t120 = -2.0 * t110;
-    let t121 = t35 * (t120 * t5 - t19 * t36);
-    let t122 = p.k_L * t70;
-    let t123 = 0.6203 * t122;
-    let t124 = t51 * (x[3] * t123 + t104 - t52);
-    let t125 = t124 - t121;
-    let t126 = t33 * t125 + (t21 * t116 + (t118 * t45 + (x[6] * t117 + t119 * t43)));
-    let t127 = -0.5 * t51;
-    let t128 = t2 * t127 * t92;
-    let t129 = t51 * (t114 + -0.5 * t87);
-    let t130 = t35 * (t7 * t4 - t120 * t119);
+    let t109 = t43 * t43;
+    let t110 = t43 * t109;
+    let t111 = x[0] * t18;
+    let t112 = 2.0 / t20;
+    let t113 = t112 * (-0.5 * t7 * t5 - t111 * t36);
+    let t114 = p.k_L * t84;
+    let t115 = -0.31015 * t114;
+    let t116 = t51 * (x[3] * t115 - 0.5 * t94);
+    let t117 = t116 - t113;
+    let t118 = t40 * t100;
+    let t119 = t40 * (t41 + t31);
+    let t120 = t53 * t35;
+    let t121 = -2.0 * t111;
+    let t122 = t35 * (t121 * t5 - t19 * t36);
+    let t123 = p.k_L * t70;
+    let t124 = 0.6203 * t123;
+    let t125 = t51 * (x[3] * t124 + t104 - t52);
+    let t126 = t125 - t122;
+    let t127 = t33 * t126 + (t21 * t117 + (t119 * t45 + (x[6] * t118 + t120 * t43)));
+    let t128 = t2 * (-0.5 * t51) * t92;
+    let t129 = t51 * (t115 - 0.5 * t87);
+    let t130 = t35 * (t7 * t4 + 2.0 * t111 * t120);
     let t131 = x[0] * t5;
-    let t132 = t51 * (-0.6203 * t54 * t97 - t2 * t98 - p.m * t115)
-        - t35 * (-2.0 * (t131 + t18 * t36 + t110 * t121) - t19 * t112);
+    let t132 = t51 * (-0.6203 * t54 * t97 - t2 * t98 - p.m * t116)
+        - t35 * (-2.0 * (t131 + t18 * t36 + t111 * t122) - t19 * t113);
     let t133 = t51 * t13;
-    let t134 = t51 * (t2 * t102 - p.m * t117);
-    let t135 = t51 * (t123 + t74 - p.m * t118);
-    let t136 = t35 * (t120 * t4 - t19 * t119);
+    let t134 = t51 * (t2 * t102 - p.m * t118);
+    let t135 = t51 * (t124 + t74 - p.m * t119);
+    let t136 = t35 * (t121 * t4 - t19 * t120);
     let t137 = t16 * t15;
     let t138 = p.c_e * t59;
     let t139 = t138 * t64;
     let t140 = 0.6203 * t54;
     (
         [
-            t107,
-            t4 * t107
+            t108,
+            t4 * t108
                 + (3.0
-                    * ((t5 * t33 - t21 * t43) * t126
+                    * ((t5 * t33 - t21 * t43) * t127
                         + (t66
                             * (t64 * t45 - t65 * t43
-                                + (t21 * t89 + (x[6] * t15 + t75 * t33))) - t76 * t108))
+                                + (t21 * t89 + (x[6] * t15 + t75 * t33))) - t76 * t109))
                     + t131
-                        * (t118 * t60
+                        * (t119 * t60
                             + (t33
                                 * (t33
-                                    * (t51 * (t140 * t9 + t2 * t106 + -2.0 * p.m * t124)
-                                        - -2.0 * t35 * (t18 * t5 + t19 * t121))
+                                    * (2.0 * t35 * (t18 * t5 + t19 * t122)
+                                        + t51 * (t140 * t9 + t2 * t106 - 2.0 * p.m * t125))
                                     + (t45 * t135 + (t136 * t43 + x[6] * t134) + t21 * t132))
                                 + (t21
                                     * (x[6] * t128 - t130 * t43
                                         + (t21
                                             * (t40 * (t140 * t90 + t2 * t91)
-                                                - t111 * (t120 * t112 - x[0] * t36)) + t45 * t129)
+                                                - t112 * (t121 * t113 - x[0] * t36)) + t45 * t129)
                                         + t33 * t132)
-                                    + (t116 * t77
+                                    + (t117 * t77
                                         + x[6] * (t133 * t45 + (t21 * t128 + t33 * t134))
-                                        + (t17 * t117 - t109
+                                        + (t17 * t118 - t110
                                             + t43 * (t36 * t43 + (t136 * t33 - t21 * t130))
                                             + t45
-                                                * (x[6] * t133 + t127 * t38 * t45
-                                                    + (t21 * t129 + t33 * t135))))) + t125 * t69 + t119 * t56))),
+                                                * (x[6] * t133 + t21 * t129
+                                                    + (t33 * t135 - t51 * t38 * t107))))) + t126 * t69
+                                + t120 * t56))),
         ],
-        [[t137, t139], [t16 * t131 * t117 + t4 * t137, t131 * t138 * t118 + t4 * t139]],
+        [[t137, t139], [t16 * t131 * t118 + t4 * t137, t131 * t138 * t119 + t4 * t139]],
     )
 }
 
@@ -1144,7 +1147,7 @@ pub const FUNCTIONS: [FunctionInfo; 9] = [
             },
         ],
         len: 25,
-        operations: 143,
+        operations: 144,
         eval: |x, u, p, out| {
             let _ = u;
             let r = pi2(x, p);
@@ -1171,7 +1174,7 @@ pub const FUNCTIONS: [FunctionInfo; 9] = [
             },
         ],
         len: 6,
-        operations: 290,
+        operations: 288,
         eval: |x, u, p, out| {
             let _ = u;
             let r = f_g(x, p);
@@ -1198,7 +1201,7 @@ pub const FUNCTIONS: [FunctionInfo; 9] = [
             },
         ],
         len: 6,
-        operations: 118,
+        operations: 119,
         eval: |x, u, p, out| {
             let _ = u;
             let r = f_g_transform(x, p);
@@ -1225,7 +1228,7 @@ pub const FUNCTIONS: [FunctionInfo; 9] = [
             },
         ],
         len: 6,
-        operations: 454,
+        operations: 457,
         eval: |x, u, p, out| {
             let _ = u;
             let r = appendix_f_g(x, p);
