@@ -129,15 +129,15 @@ impl Pass {
         for (id, s) in std::mem::take(&mut p.stmts).into_iter().enumerate() {
             pass.site = id;
             let s = match s {
-                Stmt::Let(t, e) => NStmt::Let(t, pass.from_ex(e)),
-                Stmt::SinCos(ts, tc, e) => NStmt::SinCos(ts, tc, pass.from_ex(e)),
+                Stmt::Let(t, e) => NStmt::Let(t, pass.nx_of(e)),
+                Stmt::SinCos(ts, tc, e) => NStmt::SinCos(ts, tc, pass.nx_of(e)),
             };
             pass.stmts.push(Some(s));
             pass.order.push(id);
         }
         pass.site = OUTPUTS;
         for e in std::mem::take(&mut p.outputs) {
-            let n = pass.from_ex(e);
+            let n = pass.nx_of(e);
             pass.outputs.push(n);
         }
         for id in 0..pass.prods.len() {
@@ -146,7 +146,7 @@ impl Pass {
         pass
     }
 
-    fn from_ex(&mut self, e: Ex) -> Nx {
+    fn nx_of(&mut self, e: Ex) -> Nx {
         let b = Box::new;
         if let Some(a) = Atom::of(&e) {
             return Nx::Atom(a);
@@ -155,7 +155,7 @@ impl Pass {
             Ex::Mul(..) => {
                 let mut fs = Vec::new();
                 take_factors(e, &mut fs);
-                let fs = fs.into_iter().map(|f| self.from_ex(f)).collect();
+                let fs = fs.into_iter().map(|f| self.nx_of(f)).collect();
                 self.prods.push(fs);
                 self.prod_site.push(self.site);
                 Nx::Prod(self.prods.len() - 1)
@@ -163,46 +163,46 @@ impl Pass {
             Ex::Add(..) | Ex::Sub(..) => {
                 let mut ts = Vec::new();
                 take_terms(e, true, &mut ts);
-                let ts = ts.into_iter().map(|(s, t)| (s, self.from_ex(t))).collect();
+                let ts = ts.into_iter().map(|(s, t)| (s, self.nx_of(t))).collect();
                 self.sums.push(ts);
                 self.sum_site.push(self.site);
                 Nx::Sum(self.sums.len() - 1)
             }
-            Ex::Div(x, y) => Nx::Div(b(self.from_ex(*x)), b(self.from_ex(*y))),
-            Ex::Neg(x) => Nx::Neg(b(self.from_ex(*x))),
-            Ex::Call(f, x) => Nx::Call(f, b(self.from_ex(*x))),
-            Ex::Call2(f, x, y) => Nx::Call2(f, b(self.from_ex(*x)), b(self.from_ex(*y))),
+            Ex::Div(x, y) => Nx::Div(b(self.nx_of(*x)), b(self.nx_of(*y))),
+            Ex::Neg(x) => Nx::Neg(b(self.nx_of(*x))),
+            Ex::Call(f, x) => Nx::Call(f, b(self.nx_of(*x))),
+            Ex::Call2(f, x, y) => Nx::Call2(f, b(self.nx_of(*x)), b(self.nx_of(*y))),
             Ex::Select(c, parts) => {
                 let [x, y, th, el] = *parts;
-                let ops = [self.from_ex(x), self.from_ex(y)];
+                let ops = [self.nx_of(x), self.nx_of(y)];
                 Nx::Select(c, Box::new(ops), Box::new([th, el]))
             }
             Ex::Const(_) | Ex::Var(_) | Ex::Tmp(_) => Nx::Atom(Atom::Const(0)),
         }
     }
 
-    fn to_ex(&mut self, n: Nx) -> Ex {
+    fn ex_of(&mut self, n: Nx) -> Ex {
         let b = Box::new;
         match n {
             Nx::Atom(a) => a.ex(),
             Nx::Prod(id) => {
                 let fs = std::mem::take(&mut self.prods[id]);
-                let fs = fs.into_iter().map(|f| self.to_ex(f)).collect();
+                let fs = fs.into_iter().map(|f| self.ex_of(f)).collect();
                 product(fs)
             }
             Nx::Sum(id) => {
                 let ts = std::mem::take(&mut self.sums[id]);
-                let ts = ts.into_iter().map(|(s, t)| (s, self.to_ex(t))).collect();
+                let ts = ts.into_iter().map(|(s, t)| (s, self.ex_of(t))).collect();
                 sum(ts)
             }
-            Nx::Div(x, y) => Ex::Div(b(self.to_ex(*x)), b(self.to_ex(*y))),
-            Nx::Neg(x) => Ex::Neg(b(self.to_ex(*x))),
-            Nx::Call(f, x) => Ex::Call(f, b(self.to_ex(*x))),
-            Nx::Call2(f, x, y) => Ex::Call2(f, b(self.to_ex(*x)), b(self.to_ex(*y))),
+            Nx::Div(x, y) => Ex::Div(b(self.ex_of(*x)), b(self.ex_of(*y))),
+            Nx::Neg(x) => Ex::Neg(b(self.ex_of(*x))),
+            Nx::Call(f, x) => Ex::Call(f, b(self.ex_of(*x))),
+            Nx::Call2(f, x, y) => Ex::Call2(f, b(self.ex_of(*x)), b(self.ex_of(*y))),
             Nx::Select(c, ops, branches) => {
                 let [x, y] = *ops;
                 let [th, el] = *branches;
-                let (x, y) = (self.to_ex(x), self.to_ex(y));
+                let (x, y) = (self.ex_of(x), self.ex_of(y));
                 Ex::Select(c, Box::new([x, y, th, el]))
             }
         }
@@ -211,14 +211,14 @@ impl Pass {
     fn write_back(mut self, p: &mut Program) {
         for id in std::mem::take(&mut self.order) {
             let s = match self.stmts[id].take() {
-                Some(NStmt::Let(t, n)) => Stmt::Let(t, self.to_ex(n)),
-                Some(NStmt::SinCos(ts, tc, n)) => Stmt::SinCos(ts, tc, self.to_ex(n)),
+                Some(NStmt::Let(t, n)) => Stmt::Let(t, self.ex_of(n)),
+                Some(NStmt::SinCos(ts, tc, n)) => Stmt::SinCos(ts, tc, self.ex_of(n)),
                 None => continue,
             };
             p.stmts.push(s);
         }
         for n in std::mem::take(&mut self.outputs) {
-            let e = self.to_ex(n);
+            let e = self.ex_of(n);
             p.outputs.push(e);
         }
     }
