@@ -13,48 +13,19 @@
 //! order does. Reassociating changes rounding by a few ulps at most; the derivatives are
 //! exact symbolically and the verifier checks the numbers.
 
-use crate::program::{Ex, Program, Stmt};
+use crate::program::Ex;
 use std::cmp::Reverse;
 use std::collections::BinaryHeap;
 
 const ADD: u32 = 4;
 const MUL: u32 = 4;
-const DIV: u32 = 14;
-const NEG: u32 = 1;
-const CALL: u32 = 20;
+pub(crate) const DIV: u32 = 14;
+pub(crate) const NEG: u32 = 1;
+pub(crate) const CALL: u32 = 20;
 const SELECT: u32 = 2;
 
-/// Rebuilds every sum and product chain of `p` for the earliest finish.
-pub fn balance(p: &mut Program) {
-    let mut ready: Vec<u32> = Vec::new();
-    let set = |ready: &mut Vec<u32>, t: usize, at: u32| {
-        if ready.len() <= t {
-            ready.resize(t + 1, 0);
-        }
-        ready[t] = at;
-    };
-    for s in &mut p.stmts {
-        match s {
-            Stmt::Let(t, e) => {
-                let (b, at) = rebuild(std::mem::replace(e, Ex::Const(0.0)), &ready);
-                *e = b;
-                set(&mut ready, *t, at);
-            }
-            Stmt::SinCos(ts, tc, e) => {
-                let (b, at) = rebuild(std::mem::replace(e, Ex::Const(0.0)), &ready);
-                *e = b;
-                set(&mut ready, *ts, at + CALL);
-                set(&mut ready, *tc, at + CALL);
-            }
-        }
-    }
-    for e in &mut p.outputs {
-        *e = rebuild(std::mem::replace(e, Ex::Const(0.0)), &ready).0;
-    }
-}
-
-/// The expression rebuilt, and when its value is ready.
-fn rebuild(e: Ex, ready: &[u32]) -> (Ex, u32) {
+/// The expression rebuilt, and when its value is ready (`ready`: of each temporary).
+pub(crate) fn rebuild(e: Ex, ready: &[u32]) -> (Ex, u32) {
     let b = Box::new;
     match e {
         Ex::Const(_) | Ex::Var(_) => (e, 0),
@@ -65,34 +36,16 @@ fn rebuild(e: Ex, ready: &[u32]) -> (Ex, u32) {
         Ex::Mul(..) => {
             let mut factors = Vec::new();
             take_factors(e, &mut factors);
-            let operands = factors.into_iter().map(|f| {
-                let (x, at) = rebuild(f, ready);
-                (true, x, at)
-            });
-            let (_, x, at) = combine(operands.collect(), MUL, |_, x, _, y| {
-                (true, Ex::Mul(b(x), b(y)))
-            });
-            (x, at)
+            product(factors.into_iter().map(|f| rebuild(f, ready)).collect())
         }
         Ex::Add(..) | Ex::Sub(..) => {
             let mut terms = Vec::new();
             take_terms(e, true, &mut terms);
-            let operands = terms.into_iter().map(|(sign, t)| {
+            let terms = terms.into_iter().map(|(sign, t)| {
                 let (x, at) = rebuild(t, ready);
                 (sign, x, at)
             });
-            let (sign, x, at) = combine(operands.collect(), ADD, |sx, x, sy, y| match (sx, sy) {
-                (true, true) => (true, Ex::Add(b(x), b(y))),
-                (false, false) => (false, Ex::Add(b(x), b(y))),
-                (true, false) => (true, Ex::Sub(b(x), b(y))),
-                (false, true) => (true, Ex::Sub(b(y), b(x))),
-            });
-            // Some term of a sum is positive, so the whole is (kept as a guard).
-            if sign {
-                (x, at)
-            } else {
-                (Ex::Neg(b(x)), at + NEG)
-            }
+            sum(terms.collect())
         }
         Ex::Div(x, y) => {
             let (x, tx) = rebuild(*x, ready);
@@ -123,6 +76,33 @@ fn rebuild(e: Ex, ready: &[u32]) -> (Ex, u32) {
             let parts = [part(a), part(x), part(th), part(el)];
             (Ex::Select(c, Box::new(parts)), at + SELECT)
         }
+    }
+}
+
+/// The product of factors `(expression, ready)`, the two ready first multiplied first.
+pub(crate) fn product(factors: Vec<(Ex, u32)>) -> (Ex, u32) {
+    let operands = factors.into_iter().map(|(x, at)| (true, x, at)).collect();
+    let (_, x, at) = combine(operands, MUL, |_, x, _, y| {
+        (true, Ex::Mul(Box::new(x), Box::new(y)))
+    });
+    (x, at)
+}
+
+/// The sum of signed terms `(positive, expression, ready)`, at least one positive, the
+/// two ready first added first.
+pub(crate) fn sum(terms: Vec<(bool, Ex, u32)>) -> (Ex, u32) {
+    let b = Box::new;
+    let (sign, x, at) = combine(terms, ADD, |sx, x, sy, y| match (sx, sy) {
+        (true, true) => (true, Ex::Add(b(x), b(y))),
+        (false, false) => (false, Ex::Add(b(x), b(y))),
+        (true, false) => (true, Ex::Sub(b(x), b(y))),
+        (false, true) => (true, Ex::Sub(b(y), b(x))),
+    });
+    // Some term is positive, so the whole is (kept as a guard).
+    if sign {
+        (x, at)
+    } else {
+        (Ex::Neg(b(x)), at + NEG)
     }
 }
 
@@ -189,15 +169,9 @@ mod tests {
         Box::new(Ex::Var(Var::State(i)))
     }
 
-    /// `t0 = x0 / x1` (ready late), then `output`.
+    /// `output` rebuilt, with `t0` ready late (as after a division).
     fn balanced(output: Ex) -> Ex {
-        let mut p = Program {
-            stmts: vec![Stmt::Let(0, Ex::Div(var(0), var(1)))],
-            outputs: vec![output],
-            ops: Default::default(),
-        };
-        balance(&mut p);
-        p.outputs.remove(0)
+        rebuild(output, &[DIV]).0
     }
 
     #[test]

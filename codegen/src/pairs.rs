@@ -13,6 +13,7 @@
 //! Reassociating a product changes its rounding, by a few ulps at most; the derivatives
 //! are exact symbolically and the verifier checks the numbers.
 
+use crate::balance;
 use crate::expr::{Cmp, Func, Func2, Var};
 use crate::program::{Ex, Program, Stmt};
 use rustc_hash::FxHashMap;
@@ -107,6 +108,8 @@ struct Pass {
     seen: usize,
     site: usize,
     next_tmp: usize,
+    /// When each temporary is ready, as statements are written back.
+    ready: Vec<u32>,
 }
 
 impl Pass {
@@ -125,6 +128,7 @@ impl Pass {
             seen: 0,
             site: 0,
             next_tmp,
+            ready: Vec::new(),
         };
         for (id, s) in std::mem::take(&mut p.stmts).into_iter().enumerate() {
             pass.site = id;
@@ -181,44 +185,82 @@ impl Pass {
         }
     }
 
-    fn ex_of(&mut self, n: Nx) -> Ex {
+    /// The expression of `n`, its sums and products associated for the earliest finish
+    /// (see [`crate::balance`]), and when its value is ready.
+    fn ex_of(&mut self, n: Nx) -> (Ex, u32) {
         let b = Box::new;
         match n {
-            Nx::Atom(a) => a.ex(),
+            Nx::Atom(a) => {
+                let at = match a {
+                    Atom::Tmp(t) => self.ready.get(t).copied().unwrap_or(0),
+                    _ => 0,
+                };
+                (a.ex(), at)
+            }
             Nx::Prod(id) => {
                 let fs = std::mem::take(&mut self.prods[id]);
-                let fs = fs.into_iter().map(|f| self.ex_of(f)).collect();
-                product(fs)
+                balance::product(fs.into_iter().map(|f| self.ex_of(f)).collect())
             }
             Nx::Sum(id) => {
                 let ts = std::mem::take(&mut self.sums[id]);
-                let ts = ts.into_iter().map(|(s, t)| (s, self.ex_of(t))).collect();
-                sum(ts)
+                let ts = ts.into_iter().map(|(s, t)| {
+                    let (x, at) = self.ex_of(t);
+                    (s, x, at)
+                });
+                balance::sum(ts.collect())
             }
-            Nx::Div(x, y) => Ex::Div(b(self.ex_of(*x)), b(self.ex_of(*y))),
-            Nx::Neg(x) => Ex::Neg(b(self.ex_of(*x))),
-            Nx::Call(f, x) => Ex::Call(f, b(self.ex_of(*x))),
-            Nx::Call2(f, x, y) => Ex::Call2(f, b(self.ex_of(*x)), b(self.ex_of(*y))),
+            Nx::Div(x, y) => {
+                let ((x, tx), (y, ty)) = (self.ex_of(*x), self.ex_of(*y));
+                (Ex::Div(b(x), b(y)), tx.max(ty) + balance::DIV)
+            }
+            Nx::Neg(x) => {
+                let (x, t) = self.ex_of(*x);
+                (Ex::Neg(b(x)), t + balance::NEG)
+            }
+            Nx::Call(f, x) => {
+                let (x, t) = self.ex_of(*x);
+                (Ex::Call(f, b(x)), t + balance::CALL)
+            }
+            Nx::Call2(f, x, y) => {
+                let ((x, tx), (y, ty)) = (self.ex_of(*x), self.ex_of(*y));
+                (Ex::Call2(f, b(x), b(y)), tx.max(ty) + balance::CALL)
+            }
             Nx::Select(c, ops, branches) => {
                 let [x, y] = *ops;
                 let [th, el] = *branches;
-                let (x, y) = (self.ex_of(x), self.ex_of(y));
-                Ex::Select(c, Box::new([x, y, th, el]))
+                let (x, y) = (self.ex_of(x).0, self.ex_of(y).0);
+                balance::rebuild(Ex::Select(c, Box::new([x, y, th, el])), &self.ready)
             }
         }
+    }
+
+    fn set_ready(&mut self, t: usize, at: u32) {
+        if self.ready.len() <= t {
+            self.ready.resize(t + 1, 0);
+        }
+        self.ready[t] = at;
     }
 
     fn write_back(mut self, p: &mut Program) {
         for id in std::mem::take(&mut self.order) {
             let s = match self.stmts[id].take() {
-                Some(NStmt::Let(t, n)) => Stmt::Let(t, self.ex_of(n)),
-                Some(NStmt::SinCos(ts, tc, n)) => Stmt::SinCos(ts, tc, self.ex_of(n)),
+                Some(NStmt::Let(t, n)) => {
+                    let (e, at) = self.ex_of(n);
+                    self.set_ready(t, at);
+                    Stmt::Let(t, e)
+                }
+                Some(NStmt::SinCos(ts, tc, n)) => {
+                    let (e, at) = self.ex_of(n);
+                    self.set_ready(ts, at + balance::CALL);
+                    self.set_ready(tc, at + balance::CALL);
+                    Stmt::SinCos(ts, tc, e)
+                }
                 None => continue,
             };
             p.stmts.push(s);
         }
         for n in std::mem::take(&mut self.outputs) {
-            let e = self.ex_of(n);
+            let (e, _) = self.ex_of(n);
             p.outputs.push(e);
         }
     }
@@ -517,27 +559,6 @@ fn take_terms(e: Ex, sign: bool, out: &mut Vec<(bool, Ex)>) {
         }
         e => out.push((sign, e)),
     }
-}
-
-/// The factors multiplied left to right.
-fn product(fs: Vec<Ex>) -> Ex {
-    let mut it = fs.into_iter();
-    let first = it.next().unwrap_or(Ex::Const(1.0));
-    it.fold(first, |acc, x| Ex::Mul(Box::new(acc), Box::new(x)))
-}
-
-/// Signed terms added left to right, starting from a positive one (there is one).
-fn sum(mut terms: Vec<(bool, Ex)>) -> Ex {
-    let first = terms.iter().position(|(s, _)| *s).unwrap_or(0);
-    let (_, mut acc) = terms.remove(first);
-    for (sign, t) in terms {
-        acc = if sign {
-            Ex::Add(Box::new(acc), Box::new(t))
-        } else {
-            Ex::Sub(Box::new(acc), Box::new(t))
-        };
-    }
-    acc
 }
 
 /// Numbers the temporaries `0, 1, ...` in the order the statements define them.

@@ -183,7 +183,6 @@ pub fn lower(g: &Graph, roots: &[NodeId]) -> Program {
         ops: l.ops,
     };
     crate::pairs::share_pairs(&mut program, l.next);
-    crate::balance::balance(&mut program);
     program
 }
 
