@@ -2,9 +2,10 @@
 //!
 //! A chain of additions or multiplications can be evaluated in any association; written
 //! left to right, `a + b + c + d` waits for three additions in a row, and a term computed
-//! late waits behind those computed early. The pass rebuilds each chain by always
+//! late waits behind those computed early. [`product`] and [`sum`] build a chain by always
 //! combining the two operands that are ready first (Huffman's rule on ready times), so
-//! operands that arrive late are combined last and independent work overlaps. Signs are
+//! operands that arrive late are combined last and independent work overlaps; the sharing
+//! pass (`pairs.rs`) builds every chain of a program with them. Signs are
 //! carried through sums (`a - b` is the terms `+a`, `-b`), and a chain holds at least one
 //! positive term, so the number of operations is unchanged.
 //!
