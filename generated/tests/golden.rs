@@ -1,30 +1,44 @@
-//! The committed copy of the emitted winged-cone code must match what the build emits, so
-//! every change to the derivatives shows in review.
+//! The committed copies of the emitted winged-cone code (Rust, and the C of
+//! `dynsurf generate --lang c`) must match what the generator emits, so every change to the
+//! derivatives shows in review.
 //!
-//! To refresh it after an intended change: `DYNSURF_BLESS=1 cargo test -p dynsurf-generated --test golden`.
+//! To refresh them after an intended change: `DYNSURF_BLESS=1 cargo test -p dynsurf-generated --test golden`.
 
 const EMITTED: &str = include_str!(concat!(env!("OUT_DIR"), "/winged_cone.rs"));
-const GOLDEN: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/golden/winged_cone.rs");
+const MODEL: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/models/winged_cone.rs");
 
-#[test]
-fn golden_copy_is_fresh() {
-    let committed = std::fs::read_to_string(GOLDEN).unwrap_or_default();
-    if committed == EMITTED {
+/// Compares `emitted` with the committed `golden/<name>`, or rewrites it when blessing.
+fn check(name: &str, emitted: &str) {
+    let path = format!("{}/golden/{name}", env!("CARGO_MANIFEST_DIR"));
+    let committed = std::fs::read_to_string(&path).unwrap_or_default();
+    if committed == emitted {
         return;
     }
     if std::env::var_os("DYNSURF_BLESS").is_some() {
-        std::fs::write(GOLDEN, EMITTED).expect("write the golden copy");
+        std::fs::write(&path, emitted).expect("write the golden copy");
         return;
     }
     let first = committed
         .lines()
-        .zip(EMITTED.lines())
+        .zip(emitted.lines())
         .position(|(a, b)| a != b)
-        .unwrap_or(committed.lines().count().min(EMITTED.lines().count()));
+        .unwrap_or(committed.lines().count().min(emitted.lines().count()));
     panic!(
-        "generated/golden/winged_cone.rs is stale (first difference at line {}).\n\
+        "generated/golden/{name} is stale (first difference at line {}).\n\
          Review the change, then refresh it with:\n    \
          DYNSURF_BLESS=1 cargo test -p dynsurf-generated --test golden",
         first + 1
     );
+}
+
+#[test]
+fn golden_copy_is_fresh() {
+    check("winged_cone.rs", EMITTED);
+}
+
+#[test]
+fn golden_c_copy_is_fresh() {
+    let c = dynsurf_codegen::generate_c_file(MODEL, &Default::default()).expect("model generates");
+    check("winged_cone.h", &c.header);
+    check("winged_cone.c", &c.source);
 }
