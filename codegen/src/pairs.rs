@@ -81,6 +81,12 @@ enum NStmt {
     SinCos(usize, usize, Nx),
 }
 
+/// Sums of more terms are not factored, products of more atoms not paired: the greedy
+/// searches grow with the square of the length, and a hostile model must not stall the
+/// build. Real models stay far below both.
+const MAX_TERMS_FACTORED: usize = 256;
+const MAX_FACTORS_PAIRED: usize = 32;
+
 /// Where the program's outputs sit, as a statement id.
 const OUTPUTS: usize = usize::MAX;
 
@@ -265,7 +271,8 @@ impl Pass {
         }
     }
 
-    /// The distinct pairs of atoms among the factors of a product.
+    /// The distinct pairs of atoms among the factors of a product (none for a product of
+    /// more than [`MAX_FACTORS_PAIRED`] atoms).
     fn pairs_of(&self, id: usize) -> Vec<Pair> {
         let mut atoms: Vec<Atom> = self.prods[id]
             .iter()
@@ -274,6 +281,9 @@ impl Pass {
                 _ => None,
             })
             .collect();
+        if atoms.len() > MAX_FACTORS_PAIRED {
+            return Vec::new();
+        }
         atoms.sort();
         let mut out = Vec::new();
         for i in 0..atoms.len() {
@@ -481,21 +491,23 @@ impl Pass {
     }
 
     fn factor_sum(&mut self, sid: usize) -> usize {
+        if self.sums[sid].len() > MAX_TERMS_FACTORED {
+            return 0;
+        }
         self.normalise_signs(sid);
         // The atom in the most product terms (ties: first seen), if two hold it.
-        let mut count: Vec<(Atom, usize)> = Vec::new();
+        let mut count: FxHashMap<Atom, (usize, usize)> = FxHashMap::default();
         for (_, t) in &self.sums[sid] {
             for a in self.term_atoms(t) {
-                match count.iter_mut().find(|(x, _)| *x == a) {
-                    Some((_, n)) => *n += 1,
-                    None => count.push((a, 1)),
-                }
+                let first = count.len();
+                count.entry(a).or_insert((0, first)).0 += 1;
             }
         }
-        let Some(best) = count.iter().map(|(_, n)| *n).max().filter(|&n| n >= 2) else {
-            return 0;
-        };
-        let Some(atom) = count.iter().find(|(_, n)| *n == best).map(|(a, _)| *a) else {
+        let best = count
+            .iter()
+            .filter(|(_, (n, _))| *n >= 2)
+            .max_by(|x, y| x.1.0.cmp(&y.1.0).then(y.1.1.cmp(&x.1.1)));
+        let Some((&atom, _)) = best else {
             return 0;
         };
         let is_atom = |f: &Nx| matches!(f, Nx::Atom(x) if *x == atom);
