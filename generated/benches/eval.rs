@@ -12,6 +12,12 @@ fn eval(c: &mut Criterion) {
     c.bench_function("f_g (f and G at trim)", |b| {
         b.iter(|| wc::f_g(black_box(&x), black_box(&p)))
     });
+    // The same call with the nominal parameters known to the compiler (a plant that never
+    // changes them): the parameter arithmetic folds away, as it does in CasADi's anchor,
+    // which bakes the parameters in as constants.
+    c.bench_function("f_g, nominal parameters known at compile time", |b| {
+        b.iter(|| wc::f_g(black_box(&x), &Params::NOMINAL))
+    });
     c.bench_function("appendix_f_g", |b| {
         b.iter(|| wc::appendix_f_g(black_box(&x), black_box(&p)))
     });
