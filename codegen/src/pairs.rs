@@ -107,8 +107,6 @@ struct Pass {
     outputs: Vec<Nx>,
     /// How many products hold each pair of atoms, and when it was first seen.
     count: FxHashMap<Pair, (usize, usize)>,
-    /// The products that held each pair at some time (re-checked on use).
-    holders: FxHashMap<Pair, Vec<usize>>,
     /// Pairs by count, then first seen; entries whose count changed since are skipped.
     heap: BinaryHeap<(usize, Reverse<usize>, Pair)>,
     seen: usize,
@@ -116,6 +114,8 @@ struct Pass {
     next_tmp: usize,
     /// When each temporary is ready, as statements are written back.
     ready: Vec<u32>,
+    /// Buffers of `pairs_of`.
+    scratch: (Vec<Atom>, Vec<Pair>),
 }
 
 impl Pass {
@@ -128,13 +128,13 @@ impl Pass {
             stmts: Vec::new(),
             order: Vec::new(),
             outputs: Vec::new(),
-            count: FxHashMap::default(),
-            holders: FxHashMap::default(),
+            count: FxHashMap::with_capacity_and_hasher(4 * p.stmts.len(), Default::default()),
             heap: BinaryHeap::new(),
             seen: 0,
             site: 0,
             next_tmp,
             ready: Vec::new(),
+            scratch: Default::default(),
         };
         for (id, s) in std::mem::take(&mut p.stmts).into_iter().enumerate() {
             pass.site = id;
@@ -273,31 +273,30 @@ impl Pass {
 
     /// The distinct pairs of atoms among the factors of a product (none for a product of
     /// more than [`MAX_FACTORS_PAIRED`] atoms).
-    fn pairs_of(&self, id: usize) -> Vec<Pair> {
-        let mut atoms: Vec<Atom> = self.prods[id]
-            .iter()
-            .filter_map(|f| match f {
-                Nx::Atom(a) => Some(*a),
-                _ => None,
-            })
-            .collect();
+    fn pairs_of(&self, id: usize, atoms: &mut Vec<Atom>, out: &mut Vec<Pair>) {
+        atoms.clear();
+        out.clear();
+        atoms.extend(self.prods[id].iter().filter_map(|f| match f {
+            Nx::Atom(a) => Some(*a),
+            _ => None,
+        }));
         if atoms.len() > MAX_FACTORS_PAIRED {
-            return Vec::new();
+            return;
         }
         atoms.sort();
-        let mut out = Vec::new();
         for i in 0..atoms.len() {
             for j in i + 1..atoms.len() {
                 out.push((atoms[i], atoms[j]));
             }
         }
         out.dedup();
-        out
     }
 
     /// Adds (or removes) the pairs of a product to the counts.
     fn count_prod(&mut self, id: usize, add: bool) {
-        for pair in self.pairs_of(id) {
+        let (mut atoms, mut pairs) = std::mem::take(&mut self.scratch);
+        self.pairs_of(id, &mut atoms, &mut pairs);
+        for &pair in &pairs {
             let seen = &mut self.seen;
             let entry = self.count.entry(pair).or_insert_with(|| {
                 *seen += 1;
@@ -305,7 +304,6 @@ impl Pass {
             });
             if add {
                 entry.0 += 1;
-                self.holders.entry(pair).or_default().push(id);
             } else {
                 entry.0 -= 1;
             }
@@ -313,6 +311,7 @@ impl Pass {
                 self.heap.push((entry.0, Reverse(entry.1), pair));
             }
         }
+        self.scratch = (atoms, pairs);
     }
 
     /// Changes a product, keeping the pair counts current.
@@ -361,10 +360,9 @@ impl Pass {
 
     fn share(&mut self, pair: Pair) -> usize {
         let (a, b) = pair;
-        let mut ids = self.holders.get(&pair).cloned().unwrap_or_default();
-        ids.sort_unstable();
-        ids.dedup();
-        ids.retain(|&id| self.holds(id, pair));
+        let ids: Vec<usize> = (0..self.prods.len())
+            .filter(|&id| self.holds(id, pair))
+            .collect();
         // A statement that is this very product already serves as the shared one.
         let existing = ids.iter().copied().find(|&id| {
             self.prods[id].len() == 2

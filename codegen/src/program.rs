@@ -105,7 +105,8 @@ pub struct Program {
 
 struct Lowering<'g> {
     g: &'g Graph,
-    uses: FxHashMap<NodeId, usize>,
+    /// Uses of each node by the reached nodes and the roots, by node index.
+    uses: Vec<u32>,
     bound: FxHashMap<NodeId, usize>,
     /// `powers[base][n]` = temporary holding `base^n`.
     powers: FxHashMap<NodeId, BTreeMap<i32, usize>>,
@@ -124,10 +125,10 @@ struct Lowering<'g> {
 /// Lowers the given roots of `g` to a straight-line program.
 pub fn lower(g: &Graph, roots: &[NodeId]) -> Program {
     let mut reach: Vec<NodeId> = Vec::new();
-    let mut seen: FxHashMap<NodeId, ()> = FxHashMap::default();
+    let mut seen = vec![false; g.len()];
     let mut stack: Vec<NodeId> = roots.to_vec();
     while let Some(id) = stack.pop() {
-        if seen.insert(id, ()).is_some() {
+        if std::mem::replace(&mut seen[id.index()], true) {
             continue;
         }
         reach.push(id);
@@ -136,8 +137,8 @@ pub fn lower(g: &Graph, roots: &[NodeId]) -> Program {
     reach.sort_unstable();
     let mut l = Lowering {
         g,
-        uses: FxHashMap::default(),
-        bound: FxHashMap::default(),
+        uses: vec![0; g.len()],
+        bound: FxHashMap::with_capacity_and_hasher(reach.len(), Default::default()),
         powers: FxHashMap::default(),
         recip: FxHashMap::default(),
         shared_den: FxHashMap::default(),
@@ -148,12 +149,12 @@ pub fn lower(g: &Graph, roots: &[NodeId]) -> Program {
         next: 0,
     };
     for &r in roots {
-        *l.uses.entry(r).or_default() += 1;
+        l.uses[r.index()] += 1;
     }
     for &id in &reach {
         let node = g.node(id);
         for c in node.children() {
-            *l.uses.entry(c).or_default() += 1;
+            l.uses[c.index()] += 1;
         }
         match node {
             Node::Div(_, d) => *l.shared_den.entry(d).or_default() += 1,
@@ -200,7 +201,7 @@ impl Lowering<'_> {
         if self.is_leaf(id) {
             return false;
         }
-        let many = self.uses.get(&id).copied().unwrap_or(0) >= 2;
+        let many = self.uses[id.index()] >= 2;
         let node = self.g.node(id);
         let pair = match node {
             Node::Unary(Func::Sin | Func::Cos, a) => {
@@ -415,7 +416,7 @@ impl Lowering<'_> {
             };
             for (y, z) in [(y, z), (z, y)] {
                 if let Some(xy) = self.g.find_mul(x, y)
-                    && self.uses.contains_key(&xy)
+                    && self.uses[xy.index()] > 0
                 {
                     return Some((xy, z));
                 }
