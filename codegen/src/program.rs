@@ -112,6 +112,8 @@ struct Lowering<'g> {
     powers: FxHashMap<NodeId, BTreeMap<i32, usize>>,
     /// Hoisted reciprocals by denominator and scale: `recip[(d, s)]` holds `s / d`.
     recip: FxHashMap<(NodeId, u64), usize>,
+    /// The first reciprocal hoisted for each denominator: its scale and temporary.
+    first_recip: FxHashMap<NodeId, (f64, usize)>,
     shared_den: FxHashMap<NodeId, usize>,
     /// The scale `s` of the reciprocal `s / d` that a division by a shared denominator
     /// multiplies by, by division node (1 where none is listed).
@@ -141,6 +143,7 @@ pub fn lower(g: &Graph, roots: &[NodeId]) -> Program {
         bound: FxHashMap::with_capacity_and_hasher(reach.len(), Default::default()),
         powers: FxHashMap::default(),
         recip: FxHashMap::default(),
+        first_recip: FxHashMap::default(),
         shared_den: FxHashMap::default(),
         div_scale: FxHashMap::default(),
         sincos: FxHashMap::default(),
@@ -391,16 +394,27 @@ impl Lowering<'_> {
     }
 
     /// A temporary holding `s / d`.
+    /// A second scale of one denominator is a multiple of the first: scales are powers of
+    /// two, so `s2 / d = (s2 / s1) (s1 / d)` exactly (scaling by a power of two commutes
+    /// with rounding), for a multiplication in place of a division.
     fn reciprocal(&mut self, d: NodeId, s: f64) -> usize {
         if let Some(&t) = self.recip.get(&(d, s.to_bits())) {
             return t;
         }
-        let e = self.reference(d);
-        self.ops.div += 1;
+        let e = match self.first_recip.get(&d) {
+            Some(&(s1, t1)) => {
+                self.ops.mul += 1;
+                Ex::Mul(Box::new(Ex::Const(s / s1)), Box::new(Ex::Tmp(t1)))
+            }
+            None => {
+                self.ops.div += 1;
+                Ex::Div(Box::new(Ex::Const(s)), Box::new(self.reference(d)))
+            }
+        };
         let t = self.tmp();
-        self.stmts
-            .push(Stmt::Let(t, Ex::Div(Box::new(Ex::Const(s)), Box::new(e))));
+        self.stmts.push(Stmt::Let(t, e));
         self.recip.insert((d, s.to_bits()), t);
+        self.first_recip.entry(d).or_insert((s, t));
         t
     }
 

@@ -10,14 +10,14 @@
  * Operation counts after common-subexpression elimination (the same program as the
  * Rust output; a sin/cos pair counts as one call there and is two calls here):
  *   dynamics                    74  (19 add/sub, 43 mul, 7 div, 1 neg, 3 calls, 1 comparisons)
- *   dynamics_jacobian          159  (33 add/sub, 104 mul, 9 div, 8 neg, 3 calls, 2 comparisons)
- *   w1                          56  (9 add/sub, 36 mul, 4 div, 2 neg, 3 calls, 2 comparisons)
- *   omega2                      86  (13 add/sub, 61 mul, 4 div, 3 neg, 3 calls, 2 comparisons)
- *   pi1                         70  (12 add/sub, 47 mul, 4 div, 2 neg, 3 calls, 2 comparisons)
- *   pi2                        144  (29 add/sub, 103 mul, 5 div, 2 neg, 3 calls, 2 comparisons)
- *   f_g                        288  (82 add/sub, 191 mul, 8 div, 2 neg, 3 calls, 2 comparisons)
+ *   dynamics_jacobian          159  (33 add/sub, 106 mul, 7 div, 8 neg, 3 calls, 2 comparisons)
+ *   w1                          56  (9 add/sub, 37 mul, 3 div, 2 neg, 3 calls, 2 comparisons)
+ *   omega2                      86  (13 add/sub, 62 mul, 3 div, 3 neg, 3 calls, 2 comparisons)
+ *   pi1                         70  (12 add/sub, 48 mul, 3 div, 2 neg, 3 calls, 2 comparisons)
+ *   pi2                        143  (29 add/sub, 104 mul, 3 div, 2 neg, 3 calls, 2 comparisons)
+ *   f_g                        288  (82 add/sub, 192 mul, 7 div, 2 neg, 3 calls, 2 comparisons)
  *   f_g_transform              119  (31 add/sub, 77 mul, 5 div, 1 neg, 3 calls, 2 comparisons)
- *   appendix_f_g               457  (137 add/sub, 304 mul, 10 div, 1 neg, 3 calls, 2 comparisons)
+ *   appendix_f_g               456  (137 add/sub, 306 mul, 7 div, 1 neg, 3 calls, 2 comparisons)
  */
 
 #include "winged_cone.h"
@@ -112,7 +112,7 @@ void winged_cone_dynamics_jacobian(const double *x, const double *u, const winge
     const double t32 = x[0] * p->m;
     const double t33 = p->k_L * t17;
     const double t34 = 1.0 / t32;
-    const double t35 = 0.5 / t32;
+    const double t35 = 0.5 * t34;
     const double t36 = x[3] * p->k_L;
     const double t37 = 0.6203 * t33;
     const double t38 = t34 * (0.6203 * t36 * t8 + t2 * t13 - p->m * t35 * (x[3] * t37 + t22));
@@ -120,7 +120,7 @@ void winged_cone_dynamics_jacobian(const double *x, const double *u, const winge
     const double t40 = t27 * (-(t16 * t5) - 2.0 * t30 * t29);
     const double t41 = t34 * (-0.31015 * t36 * t18 - 0.5 * t2 * t19);
     const double t42 = t35 * (t37 + t3 * t21);
-    const double t43 = t35 * t2 * t24;
+    const double t43 = t2 * t35 * t24;
     const double t44 = 2.0 * x[0];
     const double t45 = 1.0 / t44;
     const double t46 = p->cbar * t45;
@@ -133,7 +133,7 @@ void winged_cone_dynamics_jacobian(const double *x, const double *u, const winge
     const double t53 = p->omega_n * p->omega_n;
     const double t54 = 1.0 / p->m;
     const double t55 = 1.0 / t15;
-    const double t56 = 0.5 / p->m;
+    const double t56 = 0.5 * t54;
     const double t57 = 0.5 / p->I_yy;
     const double t58 = p->mu * t55;
     const double t59 = t57 * t49;
@@ -227,7 +227,7 @@ void winged_cone_w1(const double *x, const winged_cone_params *p, double *grad)
     const double t18 = t0 * t15;
     const double t19 = 1.0 / p->m;
     const double t20 = 1.0 / t13;
-    const double t21 = 0.5 / p->m;
+    const double t21 = 0.5 * t19;
     const double t22 = p->mu * t20;
     const double t23 = t11 * t3;
     const double t24 = p->k_D * t10;
@@ -235,7 +235,7 @@ void winged_cone_w1(const double *x, const winged_cone_params *p, double *grad)
     grad[0] = t19 * ((t25 - t24) * t8);
     grad[1] = -(t5 * t22);
     grad[2] = -0.5 * t19 * (p->k_D * (0.0043378 + 1.29 * x[3]) * t15 + t11 * t2 * t16);
-    grad[3] = t17 * t21 * t3 * t16;
+    grad[3] = t3 * (t17 * t21) * t16;
     grad[4] = t22 * (t20 * (2.0 * t12 * t4)) + t21 * ((t24 - t25) * t18);
 }
 
@@ -285,7 +285,7 @@ void winged_cone_omega2(const double *x, const winged_cone_params *p, double *H)
     const double t41 = t2 * (-0.5 * t19) * t40;
     const double t42 = t38 * t24;
     const double t43 = p->k_T * t42;
-    const double t44 = 0.5 / p->m;
+    const double t44 = 0.5 * t14;
     const double t45 = t44 * (t16 * t42 + t15 * t43);
     const double t46 = -0.5 * t20 * t43;
     const double t47 = t0 * t42;
@@ -345,7 +345,7 @@ void winged_cone_pi1(const double *x, const winged_cone_params *p, double *grad)
     const double t24 = x[5] < 1.0 ? 0.02576 : 0.00336;
     const double t25 = t0 * t18;
     const double t26 = 1.0 / t15;
-    const double t27 = 0.5 / t15;
+    const double t27 = 0.5 * t26;
     const double t28 = x[3] * p->k_L;
     const double t29 = t20 * t2;
     const double t30 = 0.6203 * t22;
@@ -353,7 +353,7 @@ void winged_cone_pi1(const double *x, const winged_cone_params *p, double *grad)
     grad[0] = t26 * ((0.6203 * t28 + t31) * t23 - p->m * t27 * (x[3] * t30 + t2 * t21)) - t11 * (-2.0 * t14 * t5 - t7 * t13);
     grad[1] = t4 * t12;
     grad[2] = t27 * (t30 + t3 * t21);
-    grad[3] = t2 * (t24 * t27) * t19;
+    grad[3] = t27 * (t24 * t2) * t19;
     grad[4] = t26 * ((-0.31015 * t28 - 0.5 * t31) * t25) - t11 * (-(t9 * t5) - 2.0 * t14 * t13);
 }
 
@@ -392,7 +392,7 @@ void winged_cone_pi2(const double *x, const winged_cone_params *p, double *H)
     const double t30 = t4 * t12;
     const double t31 = t11 * (t15 * t4 - t7 * t30);
     const double t32 = 1.0 / t17;
-    const double t33 = 0.5 / t17;
+    const double t33 = 0.5 * t32;
     const double t34 = p->m * t33;
     const double t35 = 0.6203 * t29;
     const double t36 = 0.6203 * t25;
@@ -400,7 +400,7 @@ void winged_cone_pi2(const double *x, const winged_cone_params *p, double *H)
     const double t38 = x[5] < 1.0 ? 0.02576 : 0.00336;
     const double t39 = t38 * t21;
     const double t40 = t32 * (t2 * (t38 * t27 - t34 * t39));
-    const double t41 = 2.0 / t8;
+    const double t41 = 2.0 * t11;
     const double t42 = t41 * (-0.5 * t9 * t5 - t14 * t13);
     const double t43 = t0 * t1;
     const double t44 = p->rho0 * t43;
@@ -418,13 +418,13 @@ void winged_cone_pi2(const double *x, const winged_cone_params *p, double *H)
     const double t56 = 0.5 * t48;
     const double t57 = t32 * ((-0.6203 * t51 - t53) * t50 - t55 * (x[3] * t54 - t2 * t56)) - t11 * (-2.0 * (x[0] * t5 + t6 * t13 + t14 * t16) - t7 * t42);
     const double t58 = -(t11 * (t9 * t4 + 2.0 * t14 * t30));
-    const double t59 = t33 * t3 * t39;
+    const double t59 = t3 * t33 * t39;
     const double t60 = t32 * (t54 - t3 * t56);
     const double t61 = -0.5 * t32;
     const double t62 = t61 * (t38 * t2) * t47;
     const double t63 = t0 * t46;
     const double t64 = 0.6203 * t51;
-    H[0] = 2.0 * t11 * (t6 * t5 + t7 * t16) + t32 * ((t64 + t53) * t19 - 2.0 * t55 * (x[3] * t35 + t2 * t28 - t34 * (x[3] * t36 + t24)));
+    H[0] = t41 * (t6 * t5 + t7 * t16) + t32 * ((t64 + t53) * t19 - 2.0 * t55 * (x[3] * t35 + t2 * t28 - t34 * (x[3] * t36 + t24)));
     H[1] = t31;
     H[2] = t37;
     H[3] = t40;
@@ -514,7 +514,7 @@ void winged_cone_f_g(const double *x, const winged_cone_params *p, double *f, do
     const double t58 = x[6] * t57;
     const double t59 = t58 * t16 + t17 * t56;
     const double t60 = p->k_L * t55;
-    const double t61 = 1.0 / t13;
+    const double t61 = 2.0 * t20;
     const double t62 = t61 * (0.31015 * (t19 * t49 + x[3] * t60) - t23 * t48 + 0.5 * (t18 * t50 + t2 * t59));
     const double t63 = t47 + t62;
     const double t64 = t5 * t63 - t24 * t41;
@@ -643,7 +643,7 @@ void winged_cone_appendix_f_g(const double *x, const winged_cone_params *p, doub
     const double t29 = x[5] < 1.0 ? 0.02576 * x[5] : 0.0224 + 0.00336 * x[5];
     const double t30 = t29 * t11;
     const double t31 = t3 * t30;
-    const double t32 = 0.5 / p->m;
+    const double t32 = 0.5 * t14;
     const double t33 = t32 * (t31 - t28 * t26) - t25;
     const double t34 = p->mu - t18 * t7;
     const double t35 = 1.0 / t20;
@@ -662,7 +662,7 @@ void winged_cone_appendix_f_g(const double *x, const winged_cone_params *p, doub
     const double t48 = p->S * (t8 * (t46 - t47 * t21));
     const double t49 = p->k_T * t29;
     const double t50 = x[6] * t12 + t49 * t48;
-    const double t51 = 1.0 / t37;
+    const double t51 = 2.0 * t40;
     const double t52 = p->m * t42;
     const double t53 = t34 * t4;
     const double t54 = x[3] * p->k_L;
@@ -718,44 +718,43 @@ void winged_cone_appendix_f_g(const double *x, const winged_cone_params *p, doub
     const double t104 = t2 * t73;
     const double t105 = t14 * (t61 * t71 + t104);
     const double t106 = t49 * t9;
-    const double t107 = 0.5 * t45;
-    const double t108 = t64 * t60 + (t45 * (t21 * t95 + (x[6] * t101 - t105 * t33) - t14 * (1.29 * t26 + t31) * t107) + t21 * (t21 * (t32 * (t3 * t91 - t68 * t90) - t23 * (-4.0 * t18 * t80 - t67)) - t96 * t43 + (t95 * t45 + (x[6] * t93 + t99 * t33))) + (t33 * (t14 * (t3 * t106 - t68 * t9) * t33 + (x[6] * t103 + t21 * t99) - t105 * t45) + x[6] * (t101 * t45 + (t21 * t93 + t103 * t33)) + (t89 * t77 + (t17 * t15 + t43 * (t25 * t43 - t21 * t96)))) + t75 * t69 - t65 * t56);
-    const double t109 = t43 * t43;
-    const double t110 = t43 * t109;
-    const double t111 = x[0] * t18;
-    const double t112 = 2.0 / t20;
-    const double t113 = t112 * (-0.5 * t7 * t5 - t111 * t36);
-    const double t114 = p->k_L * t84;
-    const double t115 = -0.31015 * t114;
-    const double t116 = t51 * (x[3] * t115 - 0.5 * t94);
-    const double t117 = t116 - t113;
-    const double t118 = t40 * t100;
-    const double t119 = t40 * (t41 + t31);
-    const double t120 = t53 * t35;
-    const double t121 = -2.0 * t111;
-    const double t122 = t35 * (t121 * t5 - t19 * t36);
-    const double t123 = p->k_L * t70;
-    const double t124 = 0.6203 * t123;
-    const double t125 = t51 * (x[3] * t124 + t104 - t52);
-    const double t126 = t125 - t122;
-    const double t127 = t33 * t126 + (t21 * t117 + (t119 * t45 + (x[6] * t118 + t120 * t43)));
-    const double t128 = t2 * (-0.5 * t51) * t92;
-    const double t129 = t51 * (t115 - 0.5 * t87);
-    const double t130 = t35 * (t7 * t4 + 2.0 * t111 * t120);
-    const double t131 = x[0] * t5;
-    const double t132 = t51 * (-0.6203 * t54 * t97 - t2 * t98 - p->m * t116) - t35 * (-2.0 * (t131 + t18 * t36 + t111 * t122) - t19 * t113);
-    const double t133 = t51 * t13;
-    const double t134 = t51 * (t2 * t102 - p->m * t118);
-    const double t135 = t51 * (t124 + t74 - p->m * t119);
-    const double t136 = t35 * (t121 * t4 - t19 * t120);
-    const double t137 = t16 * t15;
-    const double t138 = p->c_e * t59;
-    const double t139 = t138 * t64;
-    const double t140 = 0.6203 * t54;
-    f[0] = t108;
-    f[1] = t131 * (t119 * t60 + (t33 * (t33 * (2.0 * t35 * (t18 * t5 + t19 * t122) + t51 * (t140 * t9 + t2 * t106 - 2.0 * p->m * t125)) + (t45 * t135 + (t136 * t43 + x[6] * t134) + t21 * t132)) + (t21 * (x[6] * t128 - t130 * t43 + (t21 * (t40 * (t140 * t90 + t2 * t91) - t112 * (t121 * t113 - x[0] * t36)) + t45 * t129) + t33 * t132) + (t117 * t77 + x[6] * (t133 * t45 + (t21 * t128 + t33 * t134)) + (t17 * t118 + t43 * (t36 * t43 + (t136 * t33 - t21 * t130)) + t45 * (x[6] * t133 + t21 * t129 + (t33 * t135 - t51 * t38 * t107))))) + t126 * t69 + t120 * t56) - t110) + (3.0 * ((t5 * t33 - t21 * t43) * t127 + (t66 * (t64 * t45 - t65 * t43 + (t21 * t89 + (x[6] * t15 + t75 * t33))) - t76 * t109)) + t4 * t108);
-    G[0] = t137;
-    G[1] = t139;
-    G[2] = t16 * t131 * t118 + t4 * t137;
-    G[3] = t131 * t138 * t119 + t4 * t139;
+    const double t107 = t64 * t60 + (t45 * (x[6] * t101 - t105 * t33 + (t21 * t95 - t32 * (1.29 * t26 + t31) * t45)) + t21 * (t21 * (t32 * (t3 * t91 - t68 * t90) - t23 * (-4.0 * t18 * t80 - t67)) - t96 * t43 + (t95 * t45 + (x[6] * t93 + t99 * t33))) + (t33 * (t14 * (t3 * t106 - t68 * t9) * t33 + (x[6] * t103 + t21 * t99) - t105 * t45) + x[6] * (t101 * t45 + (t21 * t93 + t103 * t33)) + (t89 * t77 + (t17 * t15 + t43 * (t25 * t43 - t21 * t96)))) + t75 * t69 - t65 * t56);
+    const double t108 = t43 * t43;
+    const double t109 = t43 * t108;
+    const double t110 = x[0] * t18;
+    const double t111 = 2.0 * t35;
+    const double t112 = t111 * (-0.5 * t7 * t5 - t110 * t36);
+    const double t113 = p->k_L * t84;
+    const double t114 = -0.31015 * t113;
+    const double t115 = t51 * (x[3] * t114 - 0.5 * t94);
+    const double t116 = t115 - t112;
+    const double t117 = t40 * t100;
+    const double t118 = t40 * (t41 + t31);
+    const double t119 = t53 * t35;
+    const double t120 = -2.0 * t110;
+    const double t121 = t35 * (t120 * t5 - t19 * t36);
+    const double t122 = p->k_L * t70;
+    const double t123 = 0.6203 * t122;
+    const double t124 = t51 * (x[3] * t123 + t104 - t52);
+    const double t125 = t124 - t121;
+    const double t126 = t33 * t125 + (t21 * t116 + (t118 * t45 + (x[6] * t117 + t119 * t43)));
+    const double t127 = t51 * (-0.5 * t2) * t92;
+    const double t128 = t51 * (t114 - 0.5 * t87);
+    const double t129 = t35 * (t7 * t4 + 2.0 * t110 * t119);
+    const double t130 = x[0] * t5;
+    const double t131 = t51 * (-0.6203 * t54 * t97 - t2 * t98 - p->m * t115) - t35 * (-2.0 * (t130 + t18 * t36 + t110 * t121) - t19 * t112);
+    const double t132 = t51 * t13;
+    const double t133 = t51 * (t2 * t102 - p->m * t117);
+    const double t134 = t51 * (t123 + t74 - p->m * t118);
+    const double t135 = t35 * (t120 * t4 - t19 * t119);
+    const double t136 = t16 * t15;
+    const double t137 = p->c_e * t59;
+    const double t138 = t137 * t64;
+    const double t139 = 0.6203 * t54;
+    f[0] = t107;
+    f[1] = t130 * (t118 * t60 + (t33 * (t33 * (t111 * (t18 * t5 + t19 * t121) + t51 * (t139 * t9 + t2 * t106 - 2.0 * p->m * t124)) + (t45 * t134 + (t135 * t43 + x[6] * t133) + t21 * t131)) + (t21 * (x[6] * t127 - t129 * t43 + (t21 * (t40 * (t139 * t90 + t2 * t91) - t111 * (t120 * t112 - x[0] * t36)) + t45 * t128) + t33 * t131) + (t116 * t77 + x[6] * (t132 * t45 + (t21 * t127 + t33 * t133)) + (t17 * t117 + t43 * (t36 * t43 + (t135 * t33 - t21 * t129)) + t45 * (x[6] * t132 - 0.5 * t51 * t38 * t45 + (t21 * t128 + t33 * t134))))) + t125 * t69 + t119 * t56) - t109) + (3.0 * ((t5 * t33 - t21 * t43) * t126 + (t66 * (t64 * t45 - t65 * t43 + (t21 * t89 + (x[6] * t15 + t75 * t33))) - t76 * t108)) + t4 * t107);
+    G[0] = t136;
+    G[1] = t138;
+    G[2] = t16 * t130 * t117 + t4 * t136;
+    G[3] = t130 * t137 * t118 + t4 * t138;
 }

@@ -10,14 +10,14 @@
  * Operation counts after common-subexpression elimination (the same program as the
  * Rust output; a sin/cos pair counts as one call there and is two calls here):
  *   dynamics                    74  (19 add/sub, 43 mul, 7 div, 1 neg, 3 calls, 1 comparisons)
- *   dynamics_jacobian          159  (33 add/sub, 104 mul, 9 div, 8 neg, 3 calls, 2 comparisons)
- *   w1                          56  (9 add/sub, 36 mul, 4 div, 2 neg, 3 calls, 2 comparisons)
- *   omega2                      86  (13 add/sub, 61 mul, 4 div, 3 neg, 3 calls, 2 comparisons)
- *   pi1                         70  (12 add/sub, 47 mul, 4 div, 2 neg, 3 calls, 2 comparisons)
- *   pi2                        144  (29 add/sub, 103 mul, 5 div, 2 neg, 3 calls, 2 comparisons)
- *   f_g                        288  (82 add/sub, 191 mul, 8 div, 2 neg, 3 calls, 2 comparisons)
+ *   dynamics_jacobian          159  (33 add/sub, 106 mul, 7 div, 8 neg, 3 calls, 2 comparisons)
+ *   w1                          56  (9 add/sub, 37 mul, 3 div, 2 neg, 3 calls, 2 comparisons)
+ *   omega2                      86  (13 add/sub, 62 mul, 3 div, 3 neg, 3 calls, 2 comparisons)
+ *   pi1                         70  (12 add/sub, 48 mul, 3 div, 2 neg, 3 calls, 2 comparisons)
+ *   pi2                        143  (29 add/sub, 104 mul, 3 div, 2 neg, 3 calls, 2 comparisons)
+ *   f_g                        288  (82 add/sub, 192 mul, 7 div, 2 neg, 3 calls, 2 comparisons)
  *   f_g_transform              119  (31 add/sub, 77 mul, 5 div, 1 neg, 3 calls, 2 comparisons)
- *   appendix_f_g               457  (137 add/sub, 304 mul, 10 div, 1 neg, 3 calls, 2 comparisons)
+ *   appendix_f_g               456  (137 add/sub, 306 mul, 7 div, 1 neg, 3 calls, 2 comparisons)
  */
 
 #ifndef WINGED_CONE_H
@@ -123,7 +123,7 @@ void winged_cone_dynamics(const double *x, const double *u, const winged_cone_pa
  * Writes:
  * - J[63], row-major 7 x 9 (`J[i][j]` is `J[i * 9 + j]`): `J[i][j] = d row_i / d col_j`, rows `[V', gamma', h', alpha', q', beta', beta_dot']`, columns `[V, gamma, h, alpha, q, beta, beta_dot, beta_c, delta_e]`.
  *
- * 159 operations (33 add/sub, 104 mul, 9 div, 8 neg, 3 calls, 2 comparisons).
+ * 159 operations (33 add/sub, 106 mul, 7 div, 8 neg, 3 calls, 2 comparisons).
  */
 #define WINGED_CONE_DYNAMICS_JACOBIAN_J_LEN 63
 void winged_cone_dynamics_jacobian(const double *x, const double *u, const winged_cone_params *p, double *J);
@@ -135,7 +135,7 @@ void winged_cone_dynamics_jacobian(const double *x, const double *u, const winge
  * Writes:
  * - grad[5]: `d(der (V)) / d[V, gamma, alpha, beta, h]`.
  *
- * 56 operations (9 add/sub, 36 mul, 4 div, 2 neg, 3 calls, 2 comparisons).
+ * 56 operations (9 add/sub, 37 mul, 3 div, 2 neg, 3 calls, 2 comparisons).
  */
 #define WINGED_CONE_W1_GRAD_LEN 5
 void winged_cone_w1(const double *x, const winged_cone_params *p, double *grad);
@@ -147,7 +147,7 @@ void winged_cone_w1(const double *x, const winged_cone_params *p, double *grad);
  * Writes:
  * - H[25], row-major 5 x 5 (`H[i][j]` is `H[i * 5 + j]`): `H[i][j] = d2(der (V)) / d v_i d v_j` (symmetric), v = `[V, gamma, alpha, beta, h]`.
  *
- * 86 operations (13 add/sub, 61 mul, 4 div, 3 neg, 3 calls, 2 comparisons).
+ * 86 operations (13 add/sub, 62 mul, 3 div, 3 neg, 3 calls, 2 comparisons).
  */
 #define WINGED_CONE_OMEGA2_H_LEN 25
 void winged_cone_omega2(const double *x, const winged_cone_params *p, double *H);
@@ -159,7 +159,7 @@ void winged_cone_omega2(const double *x, const winged_cone_params *p, double *H)
  * Writes:
  * - grad[5]: `d(der (gamma)) / d[V, gamma, alpha, beta, h]`.
  *
- * 70 operations (12 add/sub, 47 mul, 4 div, 2 neg, 3 calls, 2 comparisons).
+ * 70 operations (12 add/sub, 48 mul, 3 div, 2 neg, 3 calls, 2 comparisons).
  */
 #define WINGED_CONE_PI1_GRAD_LEN 5
 void winged_cone_pi1(const double *x, const winged_cone_params *p, double *grad);
@@ -171,7 +171,7 @@ void winged_cone_pi1(const double *x, const winged_cone_params *p, double *grad)
  * Writes:
  * - H[25], row-major 5 x 5 (`H[i][j]` is `H[i * 5 + j]`): `H[i][j] = d2(der (gamma)) / d v_i d v_j` (symmetric), v = `[V, gamma, alpha, beta, h]`.
  *
- * 144 operations (29 add/sub, 103 mul, 5 div, 2 neg, 3 calls, 2 comparisons).
+ * 143 operations (29 add/sub, 104 mul, 3 div, 2 neg, 3 calls, 2 comparisons).
  */
 #define WINGED_CONE_PI2_H_LEN 25
 void winged_cone_pi2(const double *x, const winged_cone_params *p, double *H);
@@ -185,7 +185,7 @@ void winged_cone_pi2(const double *x, const winged_cone_params *p, double *H);
  * - f[2]: `f[i] = y_i^(r_i)` at `u = 0`, rows `[V, h_dot]`.
  * - G[4], row-major 2 x 2 (`G[i][j]` is `G[i * 2 + j]`): `G[i][j] = d y_i^(r_i) / d u_j`, rows `[V, h_dot]`, columns `[beta_c, delta_e]`.
  *
- * 288 operations (82 add/sub, 191 mul, 8 div, 2 neg, 3 calls, 2 comparisons).
+ * 288 operations (82 add/sub, 192 mul, 7 div, 2 neg, 3 calls, 2 comparisons).
  */
 #define WINGED_CONE_F_G_F_LEN 2
 #define WINGED_CONE_F_G_G_LEN 4
@@ -212,7 +212,7 @@ void winged_cone_f_g_transform(const double *x, const winged_cone_params *p, dou
  * - f[2]: `f` at `u = 0`.
  * - G[4], row-major 2 x 2 (`G[i][j]` is `G[i * 2 + j]`): `G[i][j] = d row_i / d u_j`, columns `[beta_c, delta_e]`.
  *
- * 457 operations (137 add/sub, 304 mul, 10 div, 1 neg, 3 calls, 2 comparisons).
+ * 456 operations (137 add/sub, 306 mul, 7 div, 1 neg, 3 calls, 2 comparisons).
  */
 #define WINGED_CONE_APPENDIX_F_G_F_LEN 2
 #define WINGED_CONE_APPENDIX_F_G_G_LEN 4

@@ -2,14 +2,14 @@
 //
 // Operation counts after common-subexpression elimination:
 //   dynamics                    74  (19 add/sub, 43 mul, 7 div, 1 neg, 3 calls, 1 comparisons)
-//   dynamics_jacobian          159  (33 add/sub, 104 mul, 9 div, 8 neg, 3 calls, 2 comparisons)
-//   w1                          56  (9 add/sub, 36 mul, 4 div, 2 neg, 3 calls, 2 comparisons)
-//   omega2                      86  (13 add/sub, 61 mul, 4 div, 3 neg, 3 calls, 2 comparisons)
-//   pi1                         70  (12 add/sub, 47 mul, 4 div, 2 neg, 3 calls, 2 comparisons)
-//   pi2                        144  (29 add/sub, 103 mul, 5 div, 2 neg, 3 calls, 2 comparisons)
-//   f_g                        288  (82 add/sub, 191 mul, 8 div, 2 neg, 3 calls, 2 comparisons)
+//   dynamics_jacobian          159  (33 add/sub, 106 mul, 7 div, 8 neg, 3 calls, 2 comparisons)
+//   w1                          56  (9 add/sub, 37 mul, 3 div, 2 neg, 3 calls, 2 comparisons)
+//   omega2                      86  (13 add/sub, 62 mul, 3 div, 3 neg, 3 calls, 2 comparisons)
+//   pi1                         70  (12 add/sub, 48 mul, 3 div, 2 neg, 3 calls, 2 comparisons)
+//   pi2                        143  (29 add/sub, 104 mul, 3 div, 2 neg, 3 calls, 2 comparisons)
+//   f_g                        288  (82 add/sub, 192 mul, 7 div, 2 neg, 3 calls, 2 comparisons)
 //   f_g_transform              119  (31 add/sub, 77 mul, 5 div, 1 neg, 3 calls, 2 comparisons)
-//   appendix_f_g               457  (137 add/sub, 304 mul, 10 div, 1 neg, 3 calls, 2 comparisons)
+//   appendix_f_g               456  (137 add/sub, 306 mul, 7 div, 1 neg, 3 calls, 2 comparisons)
 
 /// Winged-cone hypersonic vehicle, longitudinal dynamics (US customary units).
 pub const MODEL_NAME: &str = "winged_cone";
@@ -248,7 +248,7 @@ pub fn dynamics(x: &[f64; NX], u: &[f64; NU], p: &Params) -> [f64; 7] {
 ///
 /// - `J`: `J[i][j] = d row_i / d col_j`, rows `[V', gamma', h', alpha', q', beta', beta_dot']`, columns `[V, gamma, h, alpha, q, beta, beta_dot, beta_c, delta_e]`.
 ///
-/// 159 operations (33 add/sub, 104 mul, 9 div, 8 neg, 3 calls, 2 comparisons).
+/// 159 operations (33 add/sub, 106 mul, 7 div, 8 neg, 3 calls, 2 comparisons).
 #[allow(non_snake_case, unused_variables, clippy::all)]
 #[inline]
 pub fn dynamics_jacobian(x: &[f64; NX], u: &[f64; NU], p: &Params) -> [[f64; 9]; 7] {
@@ -285,7 +285,7 @@ pub fn dynamics_jacobian(x: &[f64; NX], u: &[f64; NU], p: &Params) -> [[f64; 9];
     let t32 = x[0] * p.m;
     let t33 = p.k_L * t17;
     let t34 = 1.0 / t32;
-    let t35 = 0.5 / t32;
+    let t35 = 0.5 * t34;
     let t36 = x[3] * p.k_L;
     let t37 = 0.6203 * t33;
     let t38 = t34 * (0.6203 * t36 * t8 + t2 * t13 - p.m * t35 * (x[3] * t37 + t22));
@@ -293,7 +293,7 @@ pub fn dynamics_jacobian(x: &[f64; NX], u: &[f64; NU], p: &Params) -> [[f64; 9];
     let t40 = t27 * (-(t16 * t5) - 2.0 * t30 * t29);
     let t41 = t34 * (-0.31015 * t36 * t18 - 0.5 * t2 * t19);
     let t42 = t35 * (t37 + t3 * t21);
-    let t43 = t35 * t2 * t24;
+    let t43 = t2 * t35 * t24;
     let t44 = 2.0 * x[0];
     let t45 = 1.0 / t44;
     let t46 = p.cbar * t45;
@@ -306,7 +306,7 @@ pub fn dynamics_jacobian(x: &[f64; NX], u: &[f64; NU], p: &Params) -> [[f64; 9];
     let t53 = p.omega_n * p.omega_n;
     let t54 = 1.0 / p.m;
     let t55 = 1.0 / t15;
-    let t56 = 0.5 / p.m;
+    let t56 = 0.5 * t54;
     let t57 = 0.5 / p.I_yy;
     let t58 = p.mu * t55;
     let t59 = t57 * t49;
@@ -347,7 +347,7 @@ pub fn dynamics_jacobian(x: &[f64; NX], u: &[f64; NU], p: &Params) -> [[f64; 9];
 ///
 /// - `grad`: `d(der (V)) / d[V, gamma, alpha, beta, h]`.
 ///
-/// 56 operations (9 add/sub, 36 mul, 4 div, 2 neg, 3 calls, 2 comparisons).
+/// 56 operations (9 add/sub, 37 mul, 3 div, 2 neg, 3 calls, 2 comparisons).
 #[allow(non_snake_case, unused_variables, clippy::all)]
 #[inline]
 pub fn w1(x: &[f64; NX], p: &Params) -> [f64; 5] {
@@ -370,7 +370,7 @@ pub fn w1(x: &[f64; NX], p: &Params) -> [f64; 5] {
     let t18 = t0 * t15;
     let t19 = 1.0 / p.m;
     let t20 = 1.0 / t13;
-    let t21 = 0.5 / p.m;
+    let t21 = 0.5 * t19;
     let t22 = p.mu * t20;
     let t23 = t11 * t3;
     let t24 = p.k_D * t10;
@@ -379,7 +379,7 @@ pub fn w1(x: &[f64; NX], p: &Params) -> [f64; 5] {
         t19 * ((t25 - t24) * t8),
         -(t5 * t22),
         -0.5 * t19 * (p.k_D * (0.0043378 + 1.29 * x[3]) * t15 + t11 * t2 * t16),
-        t17 * t21 * t3 * t16,
+        t3 * (t17 * t21) * t16,
         t22 * (t20 * (2.0 * t12 * t4)) + t21 * ((t24 - t25) * t18),
     ]
 }
@@ -388,7 +388,7 @@ pub fn w1(x: &[f64; NX], p: &Params) -> [f64; 5] {
 ///
 /// - `H`: `H[i][j] = d2(der (V)) / d v_i d v_j` (symmetric), v = `[V, gamma, alpha, beta, h]`.
 ///
-/// 86 operations (13 add/sub, 61 mul, 4 div, 3 neg, 3 calls, 2 comparisons).
+/// 86 operations (13 add/sub, 62 mul, 3 div, 3 neg, 3 calls, 2 comparisons).
 #[allow(non_snake_case, unused_variables, clippy::all)]
 #[inline]
 pub fn omega2(x: &[f64; NX], p: &Params) -> [[f64; 5]; 5] {
@@ -434,7 +434,7 @@ pub fn omega2(x: &[f64; NX], p: &Params) -> [[f64; 5]; 5] {
     let t41 = t2 * (-0.5 * t19) * t40;
     let t42 = t38 * t24;
     let t43 = p.k_T * t42;
-    let t44 = 0.5 / p.m;
+    let t44 = 0.5 * t14;
     let t45 = t44 * (t16 * t42 + t15 * t43);
     let t46 = -0.5 * t20 * t43;
     let t47 = t0 * t42;
@@ -457,7 +457,7 @@ pub fn omega2(x: &[f64; NX], p: &Params) -> [[f64; 5]; 5] {
 ///
 /// - `grad`: `d(der (gamma)) / d[V, gamma, alpha, beta, h]`.
 ///
-/// 70 operations (12 add/sub, 47 mul, 4 div, 2 neg, 3 calls, 2 comparisons).
+/// 70 operations (12 add/sub, 48 mul, 3 div, 2 neg, 3 calls, 2 comparisons).
 #[allow(non_snake_case, unused_variables, clippy::all)]
 #[inline]
 pub fn pi1(x: &[f64; NX], p: &Params) -> [f64; 5] {
@@ -486,7 +486,7 @@ pub fn pi1(x: &[f64; NX], p: &Params) -> [f64; 5] {
     let t24 = if x[5] < 1.0 { 0.02576 } else { 0.00336 };
     let t25 = t0 * t18;
     let t26 = 1.0 / t15;
-    let t27 = 0.5 / t15;
+    let t27 = 0.5 * t26;
     let t28 = x[3] * p.k_L;
     let t29 = t20 * t2;
     let t30 = 0.6203 * t22;
@@ -496,7 +496,7 @@ pub fn pi1(x: &[f64; NX], p: &Params) -> [f64; 5] {
             - t11 * (-2.0 * t14 * t5 - t7 * t13),
         t4 * t12,
         t27 * (t30 + t3 * t21),
-        t2 * (t24 * t27) * t19,
+        t27 * (t24 * t2) * t19,
         t26 * ((-0.31015 * t28 - 0.5 * t31) * t25) - t11 * (-(t9 * t5) - 2.0 * t14 * t13),
     ]
 }
@@ -505,7 +505,7 @@ pub fn pi1(x: &[f64; NX], p: &Params) -> [f64; 5] {
 ///
 /// - `H`: `H[i][j] = d2(der (gamma)) / d v_i d v_j` (symmetric), v = `[V, gamma, alpha, beta, h]`.
 ///
-/// 144 operations (29 add/sub, 103 mul, 5 div, 2 neg, 3 calls, 2 comparisons).
+/// 143 operations (29 add/sub, 104 mul, 3 div, 2 neg, 3 calls, 2 comparisons).
 #[allow(non_snake_case, unused_variables, clippy::all)]
 #[inline]
 pub fn pi2(x: &[f64; NX], p: &Params) -> [[f64; 5]; 5] {
@@ -540,7 +540,7 @@ pub fn pi2(x: &[f64; NX], p: &Params) -> [[f64; 5]; 5] {
     let t30 = t4 * t12;
     let t31 = t11 * (t15 * t4 - t7 * t30);
     let t32 = 1.0 / t17;
-    let t33 = 0.5 / t17;
+    let t33 = 0.5 * t32;
     let t34 = p.m * t33;
     let t35 = 0.6203 * t29;
     let t36 = 0.6203 * t25;
@@ -548,7 +548,7 @@ pub fn pi2(x: &[f64; NX], p: &Params) -> [[f64; 5]; 5] {
     let t38 = if x[5] < 1.0 { 0.02576 } else { 0.00336 };
     let t39 = t38 * t21;
     let t40 = t32 * (t2 * (t38 * t27 - t34 * t39));
-    let t41 = 2.0 / t8;
+    let t41 = 2.0 * t11;
     let t42 = t41 * (-0.5 * t9 * t5 - t14 * t13);
     let t43 = t0 * t1;
     let t44 = p.rho0 * t43;
@@ -567,7 +567,7 @@ pub fn pi2(x: &[f64; NX], p: &Params) -> [[f64; 5]; 5] {
     let t57 = t32 * ((-0.6203 * t51 - t53) * t50 - t55 * (x[3] * t54 - t2 * t56))
         - t11 * (-2.0 * (x[0] * t5 + t6 * t13 + t14 * t16) - t7 * t42);
     let t58 = -(t11 * (t9 * t4 + 2.0 * t14 * t30));
-    let t59 = t33 * t3 * t39;
+    let t59 = t3 * t33 * t39;
     let t60 = t32 * (t54 - t3 * t56);
     let t61 = -0.5 * t32;
     let t62 = t61 * (t38 * t2) * t47;
@@ -575,7 +575,7 @@ pub fn pi2(x: &[f64; NX], p: &Params) -> [[f64; 5]; 5] {
     let t64 = 0.6203 * t51;
     [
         [
-            2.0 * t11 * (t6 * t5 + t7 * t16)
+            t41 * (t6 * t5 + t7 * t16)
                 + t32
                     * ((t64 + t53) * t19
                         - 2.0 * t55
@@ -598,7 +598,7 @@ pub fn pi2(x: &[f64; NX], p: &Params) -> [[f64; 5]; 5] {
 /// - `f`: `f[i] = y_i^(r_i)` at `u = 0`, rows `[V, h_dot]`.
 /// - `G`: `G[i][j] = d y_i^(r_i) / d u_j`, rows `[V, h_dot]`, columns `[beta_c, delta_e]`.
 ///
-/// 288 operations (82 add/sub, 191 mul, 8 div, 2 neg, 3 calls, 2 comparisons).
+/// 288 operations (82 add/sub, 192 mul, 7 div, 2 neg, 3 calls, 2 comparisons).
 #[allow(non_snake_case, unused_variables, clippy::all)]
 #[inline]
 pub fn f_g(x: &[f64; NX], p: &Params) -> ([f64; 2], [[f64; 2]; 2]) {
@@ -661,7 +661,7 @@ pub fn f_g(x: &[f64; NX], p: &Params) -> ([f64; 2], [[f64; 2]; 2]) {
     let t58 = x[6] * t57;
     let t59 = t58 * t16 + t17 * t56;
     let t60 = p.k_L * t55;
-    let t61 = 1.0 / t13;
+    let t61 = 2.0 * t20;
     let t62 = t61
         * (0.31015 * (t19 * t49 + x[3] * t60) - t23 * t48
             + 0.5 * (t18 * t50 + t2 * t59));
@@ -804,7 +804,7 @@ pub fn f_g_transform(x: &[f64; NX], p: &Params) -> [[f64; 2]; 3] {
 /// - `f`: `f` at `u = 0`.
 /// - `G`: `G[i][j] = d row_i / d u_j`, columns `[beta_c, delta_e]`.
 ///
-/// 457 operations (137 add/sub, 304 mul, 10 div, 1 neg, 3 calls, 2 comparisons).
+/// 456 operations (137 add/sub, 306 mul, 7 div, 1 neg, 3 calls, 2 comparisons).
 #[allow(non_snake_case, unused_variables, clippy::all)]
 #[inline]
 pub fn appendix_f_g(x: &[f64; NX], p: &Params) -> ([f64; 2], [[f64; 2]; 2]) {
@@ -838,7 +838,7 @@ pub fn appendix_f_g(x: &[f64; NX], p: &Params) -> ([f64; 2], [[f64; 2]; 2]) {
     let t29 = if x[5] < 1.0 { 0.02576 * x[5] } else { 0.0224 + 0.00336 * x[5] };
     let t30 = t29 * t11;
     let t31 = t3 * t30;
-    let t32 = 0.5 / p.m;
+    let t32 = 0.5 * t14;
     let t33 = t32 * (t31 - t28 * t26) - t25;
     let t34 = p.mu - t18 * t7;
     let t35 = 1.0 / t20;
@@ -857,7 +857,7 @@ pub fn appendix_f_g(x: &[f64; NX], p: &Params) -> ([f64; 2], [[f64; 2]; 2]) {
     let t48 = p.S * (t8 * (t46 - t47 * t21));
     let t49 = p.k_T * t29;
     let t50 = x[6] * t12 + t49 * t48;
-    let t51 = 1.0 / t37;
+    let t51 = 2.0 * t40;
     let t52 = p.m * t42;
     let t53 = t34 * t4;
     let t54 = x[3] * p.k_L;
@@ -919,10 +919,9 @@ pub fn appendix_f_g(x: &[f64; NX], p: &Params) -> ([f64; 2], [[f64; 2]; 2]) {
     let t104 = t2 * t73;
     let t105 = t14 * (t61 * t71 + t104);
     let t106 = t49 * t9;
-    let t107 = 0.5 * t45;
-    let t108 = t64 * t60
+    let t107 = t64 * t60
         + (t45
-            * (t21 * t95 + (x[6] * t101 - t105 * t33) - t14 * (1.29 * t26 + t31) * t107)
+            * (x[6] * t101 - t105 * t33 + (t21 * t95 - t32 * (1.29 * t26 + t31) * t45))
             + t21
                 * (t21 * (t32 * (t3 * t91 - t68 * t90) - t23 * (-4.0 * t18 * t80 - t67))
                     - t96 * t43 + (t95 * t45 + (x[6] * t93 + t99 * t33)))
@@ -931,71 +930,71 @@ pub fn appendix_f_g(x: &[f64; NX], p: &Params) -> ([f64; 2], [[f64; 2]; 2]) {
                     - t105 * t45) + x[6] * (t101 * t45 + (t21 * t93 + t103 * t33))
                 + (t89 * t77 + (t17 * t15 + t43 * (t25 * t43 - t21 * t96)))) + t75 * t69
             - t65 * t56);
-    let t109 = t43 * t43;
-    let t110 = t43 * t109;
-    let t111 = x[0] * t18;
-    let t112 = 2.0 / t20;
-    let t113 = t112 * (-0.5 * t7 * t5 - t111 * t36);
-    let t114 = p.k_L * t84;
-    let t115 = -0.31015 * t114;
-    let t116 = t51 * (x[3] * t115 - 0.5 * t94);
-    let t117 = t116 - t113;
-    let t118 = t40 * t100;
-    let t119 = t40 * (t41 + t31);
-    let t120 = t53 * t35;
-    let t121 = -2.0 * t111;
-    let t122 = t35 * (t121 * t5 - t19 * t36);
-    let t123 = p.k_L * t70;
-    let t124 = 0.6203 * t123;
-    let t125 = t51 * (x[3] * t124 + t104 - t52);
-    let t126 = t125 - t122;
-    let t127 = t33 * t126 + (t21 * t117 + (t119 * t45 + (x[6] * t118 + t120 * t43)));
-    let t128 = t2 * (-0.5 * t51) * t92;
-    let t129 = t51 * (t115 - 0.5 * t87);
-    let t130 = t35 * (t7 * t4 + 2.0 * t111 * t120);
-    let t131 = x[0] * t5;
-    let t132 = t51 * (-0.6203 * t54 * t97 - t2 * t98 - p.m * t116)
-        - t35 * (-2.0 * (t131 + t18 * t36 + t111 * t122) - t19 * t113);
-    let t133 = t51 * t13;
-    let t134 = t51 * (t2 * t102 - p.m * t118);
-    let t135 = t51 * (t124 + t74 - p.m * t119);
-    let t136 = t35 * (t121 * t4 - t19 * t120);
-    let t137 = t16 * t15;
-    let t138 = p.c_e * t59;
-    let t139 = t138 * t64;
-    let t140 = 0.6203 * t54;
+    let t108 = t43 * t43;
+    let t109 = t43 * t108;
+    let t110 = x[0] * t18;
+    let t111 = 2.0 * t35;
+    let t112 = t111 * (-0.5 * t7 * t5 - t110 * t36);
+    let t113 = p.k_L * t84;
+    let t114 = -0.31015 * t113;
+    let t115 = t51 * (x[3] * t114 - 0.5 * t94);
+    let t116 = t115 - t112;
+    let t117 = t40 * t100;
+    let t118 = t40 * (t41 + t31);
+    let t119 = t53 * t35;
+    let t120 = -2.0 * t110;
+    let t121 = t35 * (t120 * t5 - t19 * t36);
+    let t122 = p.k_L * t70;
+    let t123 = 0.6203 * t122;
+    let t124 = t51 * (x[3] * t123 + t104 - t52);
+    let t125 = t124 - t121;
+    let t126 = t33 * t125 + (t21 * t116 + (t118 * t45 + (x[6] * t117 + t119 * t43)));
+    let t127 = t51 * (-0.5 * t2) * t92;
+    let t128 = t51 * (t114 - 0.5 * t87);
+    let t129 = t35 * (t7 * t4 + 2.0 * t110 * t119);
+    let t130 = x[0] * t5;
+    let t131 = t51 * (-0.6203 * t54 * t97 - t2 * t98 - p.m * t115)
+        - t35 * (-2.0 * (t130 + t18 * t36 + t110 * t121) - t19 * t112);
+    let t132 = t51 * t13;
+    let t133 = t51 * (t2 * t102 - p.m * t117);
+    let t134 = t51 * (t123 + t74 - p.m * t118);
+    let t135 = t35 * (t120 * t4 - t19 * t119);
+    let t136 = t16 * t15;
+    let t137 = p.c_e * t59;
+    let t138 = t137 * t64;
+    let t139 = 0.6203 * t54;
     (
         [
-            t108,
-            t131
-                * (t119 * t60
+            t107,
+            t130
+                * (t118 * t60
                     + (t33
                         * (t33
-                            * (2.0 * t35 * (t18 * t5 + t19 * t122)
-                                + t51 * (t140 * t9 + t2 * t106 - 2.0 * p.m * t125))
-                            + (t45 * t135 + (t136 * t43 + x[6] * t134) + t21 * t132))
+                            * (t111 * (t18 * t5 + t19 * t121)
+                                + t51 * (t139 * t9 + t2 * t106 - 2.0 * p.m * t124))
+                            + (t45 * t134 + (t135 * t43 + x[6] * t133) + t21 * t131))
                         + (t21
-                            * (x[6] * t128 - t130 * t43
+                            * (x[6] * t127 - t129 * t43
                                 + (t21
-                                    * (t40 * (t140 * t90 + t2 * t91)
-                                        - t112 * (t121 * t113 - x[0] * t36)) + t45 * t129)
-                                + t33 * t132)
-                            + (t117 * t77
-                                + x[6] * (t133 * t45 + (t21 * t128 + t33 * t134))
-                                + (t17 * t118
-                                    + t43 * (t36 * t43 + (t136 * t33 - t21 * t130))
+                                    * (t40 * (t139 * t90 + t2 * t91)
+                                        - t111 * (t120 * t112 - x[0] * t36)) + t45 * t128)
+                                + t33 * t131)
+                            + (t116 * t77
+                                + x[6] * (t132 * t45 + (t21 * t127 + t33 * t133))
+                                + (t17 * t117
+                                    + t43 * (t36 * t43 + (t135 * t33 - t21 * t129))
                                     + t45
-                                        * (x[6] * t133 + t21 * t129
-                                            + (t33 * t135 - t51 * t38 * t107))))) + t126 * t69
-                        + t120 * t56) - t110)
+                                        * (x[6] * t132 - 0.5 * t51 * t38 * t45
+                                            + (t21 * t128 + t33 * t134))))) + t125 * t69 + t119 * t56)
+                    - t109)
                 + (3.0
-                    * ((t5 * t33 - t21 * t43) * t127
+                    * ((t5 * t33 - t21 * t43) * t126
                         + (t66
                             * (t64 * t45 - t65 * t43
-                                + (t21 * t89 + (x[6] * t15 + t75 * t33))) - t76 * t109))
-                    + t4 * t108),
+                                + (t21 * t89 + (x[6] * t15 + t75 * t33))) - t76 * t108))
+                    + t4 * t107),
         ],
-        [[t137, t139], [t16 * t131 * t118 + t4 * t137, t131 * t138 * t119 + t4 * t139]],
+        [[t136, t138], [t16 * t130 * t117 + t4 * t136, t130 * t137 * t118 + t4 * t138]],
     )
 }
 
@@ -1147,7 +1146,7 @@ pub const FUNCTIONS: [FunctionInfo; 9] = [
             },
         ],
         len: 25,
-        operations: 144,
+        operations: 143,
         eval: |x, u, p, out| {
             let _ = u;
             let r = pi2(x, p);
@@ -1228,7 +1227,7 @@ pub const FUNCTIONS: [FunctionInfo; 9] = [
             },
         ],
         len: 6,
-        operations: 457,
+        operations: 456,
         eval: |x, u, p, out| {
             let _ = u;
             let r = appendix_f_g(x, p);
