@@ -727,6 +727,29 @@ mod tests {
     }
 
     #[test]
+    fn a_second_scale_of_a_denominator_is_a_multiple_of_the_first() {
+        // 0.5 a / d, 0.5 b / d and (a + b c) / d: r = 0.5 / d serves the first two, and the
+        // third multiplies by 2 r (exact), not by another division.
+        let mut g = Graph::default();
+        let [a, b, c] = states(&mut g);
+        let d = g.var(Var::State(3));
+        let half = g.constant(0.5);
+        let (ha, hb, bc) = (g.mul(half, a), g.mul(half, b), g.mul(b, c));
+        let abc = g.add(a, bc);
+        let (p, q, r) = (g.div(ha, d), g.div(hb, d), g.div(abc, d));
+        let p = lowered(&g, &[p, q, r]);
+        assert_eq!(p.ops.div, 1);
+        let doubled = Ex::Mul(Box::new(Ex::Const(2.0)), Box::new(Ex::Tmp(0)));
+        assert!(
+            p.stmts
+                .iter()
+                .any(|s| matches!(s, Stmt::Let(_, e) if *e == doubled)),
+            "{:?}",
+            p.stmts
+        );
+    }
+
+    #[test]
     fn a_factor_pair_in_several_products_is_computed_once() {
         // a b c and a b (c + 1): t = a b, then t c and t (c + 1).
         let mut g = Graph::default();
