@@ -127,13 +127,11 @@ pub fn generate_str(src: &str, path: &str) -> Result<Generated, Error> {
 pub fn generate_str_with(src: &str, path: &str, options: Options) -> Result<Generated, Error> {
     // Emission runs on the big stack too: its calling thread formats part of the file, and a
     // panic there becomes an error like one anywhere else.
+    // Each function is lowered by the thread that prints it.
     let (model, functions, operations, code) = on_big_stack(|| {
-        let (model, functions, programs) = derive_and_lower_here(src, options)?;
-        let lowered = pair(&functions, programs);
-        let code = rust::emit(&model, &lowered);
-        let operations: Vec<OpCount> = lowered.iter().map(|l| l.program.ops).collect();
-        drop(lowered);
-        Ok((model, functions, operations, code))
+        let (model, functions) = derive_here(src, options)?;
+        let emitted = rust::lower_and_emit(&model, &functions)?;
+        Ok((model, functions, emitted.operations, emitted.code))
     })
     .map_err(|d| d.in_file(path))?;
     Ok(Generated {
@@ -197,22 +195,22 @@ fn derive_and_lower_here(
     src: &str,
     options: Options,
 ) -> Result<(ModelSpec, Vec<GeneratedFunction>, Vec<Program>), Diag> {
+    let (model, functions) = derive_here(src, options)?;
+    let programs = functions
+        .iter()
+        .map(|f| rust::lower(&model.graph, f))
+        .collect();
+    Ok((model, functions, programs))
+}
+
+/// Parses, resolves and derives every function of a model, on the calling thread, which
+/// must have a big stack.
+fn derive_here(src: &str, options: Options) -> Result<(ModelSpec, Vec<GeneratedFunction>), Diag> {
     let ast = ast::parse_file(src)?;
     let mut model = model::build(&ast, options.node_limit)?;
     check_names(&model)?;
     let functions = derive::derive_all(&mut model)?;
-    let programs = functions
-        .iter()
-        .map(|f| {
-            let roots: Vec<NodeId> = f
-                .blocks
-                .iter()
-                .flat_map(|b| b.nodes.iter().copied())
-                .collect();
-            program::lower(&model.graph, &roots)
-        })
-        .collect();
-    Ok((model, functions, programs))
+    Ok((model, functions))
 }
 
 fn pair(functions: &[GeneratedFunction], programs: Vec<Program>) -> Vec<rust::Lowered<'_>> {

@@ -12,11 +12,13 @@
 //!   `f64` (Rust's `{:?}`), so the code is exact and byte-for-byte deterministic.
 
 use crate::derive::GeneratedFunction;
-use crate::expr::{Cmp, Func, Func2, Var};
+use crate::expr::{Cmp, Func, Func2, NodeId, Var};
 use crate::model::{ModelSpec, Symbol};
 use crate::program::{Ex, OpCount, Program, Stmt};
 use proc_macro2::{Literal, Span};
 use quote::quote;
+use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::{Condvar, Mutex, OnceLock, PoisonError};
 use syntax::{
     array_expr, array_ty, attr_list, bool_expr, call_expr, deref_expr, doc, ident, ident_pat,
     let_stmt, method_call, path, path_expr, ref_expr, ref_ty, slice_ty, str_expr, ty, usize_expr,
@@ -147,14 +149,14 @@ const MATH: [(&str, usize, &str); 13] = [
     ("max", 2, "fmax"),
 ];
 
-/// The names of `mod math` the programs call.
-fn math_used(functions: &[Lowered]) -> Vec<&'static str> {
-    fn walk(e: &Ex, used: &mut Vec<&'static str>) {
-        let mut add = |n: &'static str| {
-            if !used.contains(&n) {
-                used.push(n);
-            }
-        };
+/// The position of a function in [`MATH`].
+fn math_index(name: &str) -> u16 {
+    MATH.iter().position(|m| m.0 == name).map_or(0, |i| 1 << i)
+}
+
+/// The functions of `mod math` a program calls, as a bit set over [`MATH`].
+fn math_mask(program: &Program) -> u16 {
+    fn walk(e: &Ex, used: &mut u16) {
         match e {
             Ex::Const(_) | Ex::Var(_) | Ex::Tmp(_) => {}
             Ex::Add(a, b) | Ex::Sub(a, b) | Ex::Mul(a, b) | Ex::Div(a, b) => {
@@ -163,42 +165,42 @@ fn math_used(functions: &[Lowered]) -> Vec<&'static str> {
             }
             Ex::Neg(a) => walk(a, used),
             Ex::Call(f, a) => {
-                add(func_name(*f));
+                *used |= math_index(func_name(*f));
                 walk(a, used);
             }
             Ex::Call2(f, a, b) => {
-                add(func2_name(*f));
+                *used |= math_index(func2_name(*f));
                 walk(a, used);
                 walk(b, used);
             }
             Ex::Select(_, parts) => parts.iter().for_each(|p| walk(p, used)),
         }
     }
-    let mut used = Vec::new();
-    for l in functions {
-        for s in &l.program.stmts {
-            match s {
-                Stmt::Let(_, e) => walk(e, &mut used),
-                Stmt::SinCos(_, _, e) => {
-                    if !used.contains(&"sin_cos") {
-                        used.push("sin_cos");
-                    }
-                    walk(e, &mut used);
-                }
+    let mut used = 0;
+    for s in &program.stmts {
+        match s {
+            Stmt::Let(_, e) => walk(e, &mut used),
+            Stmt::SinCos(_, _, e) => {
+                used |= math_index("sin_cos");
+                walk(e, &mut used);
             }
         }
-        l.program.outputs.iter().for_each(|e| walk(e, &mut used));
     }
+    program.outputs.iter().for_each(|e| walk(e, &mut used));
     used
 }
 
-/// `mod math`: the float functions the programs call, through `f64` methods (`std`) or, when
-/// the crate that includes the code has the feature `libm`, through the `libm` crate
-/// (`no_std`). Always inlined, so the indirection costs nothing.
-fn math_module(functions: &[Lowered]) -> syn::Item {
-    let used = math_used(functions);
+/// `mod math`: the float functions the programs call (`used`, a bit set over [`MATH`]),
+/// through `f64` methods (`std`) or, when the crate that includes the code has the feature
+/// `libm`, through the `libm` crate (`no_std`). Always inlined, so the indirection costs
+/// nothing.
+fn math_module(used: u16) -> syn::Item {
     let mut items = Vec::new();
-    for &(name, arity, libm) in MATH.iter().filter(|m| used.contains(&m.0)) {
+    for (_, &(name, arity, libm)) in MATH
+        .iter()
+        .enumerate()
+        .filter(|(i, _)| used & (1 << i) != 0)
+    {
         let f64_ty = || ty("f64");
         let mut args = vec![syntax::arg("x", f64_ty())];
         let mut operands = Vec::new();
@@ -484,8 +486,7 @@ impl Printer<'_> {
     }
 
     /// The `FUNCTIONS` table entry: a uniform, flattened call for tools.
-    fn table_entry(&self, l: &Lowered) -> syn::Expr {
-        let f = l.function;
+    fn table_entry(&self, f: &GeneratedFunction, operations: usize) -> syn::Expr {
         let name_str = f.name.as_str();
         let doc_line = f.doc.first().map_or("", |d| d.as_str());
         let mut call_args = vec![path_expr(&["x"])];
@@ -586,7 +587,7 @@ impl Printer<'_> {
                 (ident("uses_input"), bool_expr(f.uses_input)),
                 (ident("blocks"), ref_expr(array_expr(blocks_info))),
                 (ident("len"), usize_expr(len)),
-                (ident("operations"), usize_expr(l.program.ops.total())),
+                (ident("operations"), usize_expr(operations)),
                 (ident("eval"), eval),
             ],
         )
@@ -657,95 +658,265 @@ fn symbol_consts(out: &mut Vec<syn::Item>, prefix: &str, what: &str, syms: &[Sym
 /// Items the emitter defines itself; a spec function may not take these names.
 pub const RESERVED_ITEMS: [&str; 4] = ["Params", "FunctionInfo", "BlockInfo", "FUNCTIONS"];
 
-/// Roughly what the items around the functions cost to build and format, in operations of a
-/// function (for sharing the work between threads).
-fn frame_weight(functions: &[Lowered]) -> usize {
-    200 + 20 * functions.len()
+/// The items around the functions that do not depend on the programs: the head (metadata,
+/// `Params`) and the tail (`BlockInfo`, `FunctionInfo`).
+fn format_frame(spec: &ModelSpec) -> (String, String) {
+    (unparse(head_items(spec)), unparse(tail_items()))
 }
 
-/// The text of the items around the functions: the head (metadata, `Params`, `mod math`) and
-/// the tail (`BlockInfo`, `FunctionInfo`, `FUNCTIONS`).
-fn format_frame(spec: &ModelSpec, functions: &[Lowered]) -> (String, String) {
-    let p = Printer {
-        spec,
-        leaves: Default::default(),
-    };
+/// The items around the functions that depend on the programs: `mod math` (after the head)
+/// and the `FUNCTIONS` table (after the tail).
+fn format_lowered_frame(
+    spec: &ModelSpec,
+    functions: &[GeneratedFunction],
+    summaries: &[Summary],
+) -> (String, String) {
+    let math = summaries.iter().fold(0, |m, s| m | s.math);
+    let table: Vec<(&GeneratedFunction, usize)> = functions
+        .iter()
+        .zip(summaries)
+        .map(|(f, s)| (f, s.ops.total()))
+        .collect();
     (
-        unparse(head_items(spec, functions)),
-        unparse(tail_items(&p, functions)),
+        unparse(vec![math_module(math)]),
+        unparse(vec![functions_table(spec, &table)]),
     )
 }
 
-/// The formatted items around the functions, and each function's text.
-type Formatted = ((String, String), Vec<String>);
+/// Lowers one derived function to its program.
+pub(crate) fn lower(graph: &crate::Graph, f: &GeneratedFunction) -> Program {
+    let roots: Vec<NodeId> = f
+        .blocks
+        .iter()
+        .flat_map(|b| b.nodes.iter().copied())
+        .collect();
+    crate::program::lower(graph, &roots)
+}
 
-/// Every function formatted on its own, in order, and the items around them. The functions
-/// are the bulk of the file, so they are built and formatted on up to as many threads as the
-/// machine has cores (at most 4), the calling thread being one of them and formatting the
-/// surrounding items as well; the text is the same as formatting the whole file at once
-/// (items are printed one after another), and the order is fixed, so the output does not
-/// depend on scheduling.
-fn format_all(spec: &ModelSpec, functions: &[Lowered]) -> Result<Formatted, crate::Error> {
-    let format_group = |group: &[usize]| {
-        let printer = Printer {
+/// What the items around the functions need of a lowered function.
+#[derive(Clone, Copy)]
+struct Summary {
+    ops: OpCount,
+    /// The functions of `mod math` it calls, a bit set over [`MATH`].
+    math: u16,
+}
+
+/// One piece of work of the emitting threads.
+#[derive(Clone, Copy)]
+enum Job {
+    /// Lower, build and format one function.
+    Function(usize),
+    /// Format the items around the functions that do not depend on the programs.
+    Frame,
+}
+
+/// The work shared by the emitting threads: each takes the next job until none is left, and
+/// leaves its result in the job's slot, so the output does not depend on scheduling.
+struct Jobs<'a> {
+    spec: &'a ModelSpec,
+    functions: &'a [GeneratedFunction],
+    /// In the order they are taken: the largest functions first, the frame among the small.
+    order: Vec<Job>,
+    next: AtomicUsize,
+    /// Each function's summary, once it is lowered.
+    lowered: Vec<OnceLock<Summary>>,
+    /// Each function's text, once it is formatted.
+    texts: Vec<OnceLock<Result<String, crate::Error>>>,
+    frame: OnceLock<(String, String)>,
+    /// How many functions are lowered, and how many threads are still taking jobs.
+    progress: Mutex<(usize, usize)>,
+    changed: Condvar,
+}
+
+/// Counts its thread out of those taking jobs when it ends, panicking or not, so no thread
+/// waits for work that will not be done.
+struct Leave<'j, 'a>(&'j Jobs<'a>);
+
+impl Drop for Leave<'_, '_> {
+    fn drop(&mut self) {
+        self.0.update(|p| p.1 -= 1);
+    }
+}
+
+impl<'a> Jobs<'a> {
+    fn new(spec: &'a ModelSpec, functions: &'a [GeneratedFunction]) -> Self {
+        // How big each function is, in nodes it reaches: its cost, roughly, before it is
+        // lowered.
+        let mut seen = vec![usize::MAX; spec.graph.len()];
+        let mut stack = Vec::new();
+        let sizes: Vec<usize> = functions
+            .iter()
+            .enumerate()
+            .map(|(i, f)| {
+                let mut size = 0;
+                stack.extend(f.blocks.iter().flat_map(|b| b.nodes.iter().copied()));
+                while let Some(id) = stack.pop() {
+                    if let Some(mark) = seen.get_mut(id.index())
+                        && *mark != i
+                    {
+                        *mark = i;
+                        size += 1;
+                        stack.extend(spec.graph.node(id).children());
+                    }
+                }
+                size
+            })
+            .collect();
+        let mut order: Vec<usize> = (0..functions.len()).collect();
+        order.sort_by_key(|&i| std::cmp::Reverse(sizes[i]));
+        let mut order: Vec<Job> = order.into_iter().map(Job::Function).collect();
+        order.push(Job::Frame);
+        Jobs {
             spec,
+            functions,
+            order,
+            next: AtomicUsize::new(0),
+            lowered: functions.iter().map(|_| OnceLock::new()).collect(),
+            texts: functions.iter().map(|_| OnceLock::new()).collect(),
+            frame: OnceLock::new(),
+            progress: Mutex::new((0, 0)),
+            changed: Condvar::new(),
+        }
+    }
+
+    fn update(&self, change: impl FnOnce(&mut (usize, usize))) {
+        let mut progress = self.progress.lock().unwrap_or_else(PoisonError::into_inner);
+        change(&mut progress);
+        self.changed.notify_all();
+    }
+
+    /// Takes jobs until none is left; `join` must have counted the thread in.
+    fn work(&self) {
+        let _leave = Leave(self);
+        let printer = Printer {
+            spec: self.spec,
             leaves: Default::default(),
         };
-        group
-            .iter()
-            .map(|&i| {
-                let text = printer
-                    .function(&functions[i])
-                    .map(|item| unparse(vec![item]));
-                (i, text)
-            })
-            .collect::<Vec<_>>()
-    };
+        while let Some(&job) = self.order.get(self.next.fetch_add(1, Ordering::Relaxed)) {
+            match job {
+                Job::Frame => {
+                    let _ = self.frame.set(format_frame(self.spec));
+                }
+                Job::Function(i) => {
+                    let function = &self.functions[i];
+                    let program = lower(&self.spec.graph, function);
+                    let summary = Summary {
+                        ops: program.ops,
+                        math: math_mask(&program),
+                    };
+                    let _ = self.lowered[i].set(summary);
+                    self.update(|p| p.0 += 1);
+                    let text = printer
+                        .function(&Lowered { function, program })
+                        .map(|item| unparse(vec![item]));
+                    let _ = self.texts[i].set(text);
+                }
+            }
+        }
+    }
+
+    /// Counts one more thread in.
+    fn join(&self) {
+        self.update(|p| p.1 += 1);
+    }
+
+    /// Every function's summary, once all are lowered; `None` if a thread panicked while
+    /// lowering one. Called when no job is left to take.
+    fn summaries(&self) -> Option<Vec<Summary>> {
+        let mut progress = self.progress.lock().unwrap_or_else(PoisonError::into_inner);
+        while progress.0 < self.functions.len() && progress.1 > 0 {
+            progress = self
+                .changed
+                .wait(progress)
+                .unwrap_or_else(PoisonError::into_inner);
+        }
+        drop(progress);
+        self.lowered.iter().map(|l| l.get().copied()).collect()
+    }
+}
+
+/// Stack of the emitting threads, which lower the functions: scheduling recurses along the
+/// DAG.
+const WORKER_STACK_BYTES: usize = 256 << 20;
+
+/// The code and the operation counts of a model's derived functions.
+pub(crate) struct Emitted {
+    /// The whole file, formatted, or why it could not be printed.
+    pub(crate) code: Result<String, crate::Error>,
+    /// Operation count of each function, in order.
+    pub(crate) operations: Vec<OpCount>,
+}
+
+/// Lowers every function and prints the whole file. Each function is lowered, built and
+/// formatted on one of up to as many threads as the machine has cores (at most 4), the
+/// calling thread (which must have a big stack) being one of them, largest first; the items
+/// around the functions are formatted on their own, those that need the programs (`mod
+/// math`, the `FUNCTIONS` table) once every function is lowered. The text is the same as
+/// formatting the whole file at once (items are printed one after another), and each piece
+/// goes to its fixed place, so the output does not depend on scheduling.
+///
+/// A panic while lowering is an error of the generator, as it is when the functions are
+/// lowered first; a panic while printing on another thread is an error of the emitter.
+pub(crate) fn lower_and_emit(
+    spec: &ModelSpec,
+    functions: &[GeneratedFunction],
+) -> Result<Emitted, crate::error::Diag> {
+    let jobs = Jobs::new(spec, functions);
     let workers = std::thread::available_parallelism()
         .map_or(1, |n| n.get())
         .min(4)
         .min(functions.len().max(1));
-    // Largest first onto the least loaded worker; worker 0 is the calling thread, which
-    // starts with the surrounding items.
-    let mut order: Vec<usize> = (0..functions.len()).collect();
-    order.sort_by_key(|&i| std::cmp::Reverse(functions[i].program.ops.total()));
-    let mut groups: Vec<(usize, Vec<usize>)> = vec![(0, Vec::new()); workers];
-    groups[0].0 = frame_weight(functions);
-    for i in order {
-        if let Some(lightest) = groups.iter_mut().min_by_key(|(load, _)| *load) {
-            lightest.0 += functions[i].program.ops.total() + 1;
-            lightest.1.push(i);
-        }
-    }
-    let mut texts: Vec<Option<Result<String, crate::Error>>> =
-        (0..functions.len()).map(|_| None).collect();
-    let mut place = |done: Vec<(usize, Result<String, crate::Error>)>| {
-        for (i, text) in done {
-            texts[i] = Some(text);
-        }
-    };
-    let frame = std::thread::scope(|scope| {
-        let handles: Vec<_> = groups[1..]
-            .iter()
-            .map(|(_, group)| scope.spawn(move || format_group(group)))
+    let lowered_frame = std::thread::scope(|scope| {
+        // Counted in before any worker starts, so the count of threads at work cannot drop
+        // to zero while one is still to come.
+        jobs.join();
+        let handles: Vec<_> = (1..workers)
+            .filter_map(|_| {
+                jobs.join();
+                let spawned = std::thread::Builder::new()
+                    .stack_size(WORKER_STACK_BYTES)
+                    .spawn_scoped(scope, || jobs.work());
+                if spawned.is_err() {
+                    // The calling thread takes its share instead.
+                    jobs.update(|p| p.1 -= 1);
+                }
+                spawned.ok()
+            })
             .collect();
-        let frame = format_frame(spec, functions);
-        place(format_group(&groups[0].1));
+        jobs.work();
+        let frame = jobs
+            .summaries()
+            .map(|summaries| (format_lowered_frame(spec, functions, &summaries), summaries));
         for h in handles {
-            // A worker that panicked leaves its entries empty: reported below.
-            if let Ok(done) = h.join() {
-                place(done);
-            }
+            // A worker that panicked leaves its slots empty: reported below.
+            let _ = h.join();
         }
         frame
     });
-    let fns = texts
-        .into_iter()
-        .map(|t| {
-            t.unwrap_or_else(|| Err(crate::Error::Internal("an emitter thread panicked".into())))
-        })
-        .collect::<Result<Vec<_>, _>>()?;
-    Ok((frame, fns))
+    let Some(((math, table), summaries)) = lowered_frame else {
+        return Err(crate::error::Diag::new(
+            1,
+            1,
+            "internal error: the generator panicked",
+        ));
+    };
+    let operations: Vec<OpCount> = summaries.iter().map(|s| s.ops).collect();
+    let code = (|| {
+        let panicked = || crate::Error::Internal("an emitter thread panicked".into());
+        let (head, tail) = jobs.frame.into_inner().ok_or_else(panicked)?;
+        let fns = jobs
+            .texts
+            .into_iter()
+            .map(|t| t.into_inner().unwrap_or_else(|| Err(panicked())))
+            .collect::<Result<Vec<_>, _>>()?;
+        let names: Vec<(&str, &OpCount)> = functions
+            .iter()
+            .zip(&operations)
+            .map(|(f, ops)| (f.name.as_str(), ops))
+            .collect();
+        Ok(assemble(spec, &names, head + &math, &fns, tail + &table))
+    })();
+    Ok(Emitted { code, operations })
 }
 
 /// A float constant, `f64::INFINITY` and `f64::NEG_INFINITY` included.
@@ -760,7 +931,7 @@ fn float_or_inf(v: f64) -> syn::Expr {
 }
 
 /// The items before the functions: metadata, `Params` and `mod math`.
-fn head_items(spec: &ModelSpec, functions: &[Lowered]) -> Vec<syn::Item> {
+fn head_items(spec: &ModelSpec) -> Vec<syn::Item> {
     let mut items = Vec::new();
     let usize_const = |doc_line: &str, name: &str, n: usize| {
         syntax::const_item(vec![doc(doc_line)], name, ty("usize"), usize_expr(n))
@@ -904,12 +1075,12 @@ fn head_items(spec: &ModelSpec, functions: &[Lowered]) -> Vec<syn::Item> {
             block: syntax::block(vec![syn::Stmt::Expr(path_expr(&["Self", "NOMINAL"]), None)]),
         })],
     ));
-    items.push(math_module(functions));
     items
 }
 
-/// The items after the functions: `BlockInfo`, `FunctionInfo` and the `FUNCTIONS` table.
-fn tail_items(p: &Printer, functions: &[Lowered]) -> Vec<syn::Item> {
+/// The items after the functions that do not depend on them: `BlockInfo` and
+/// `FunctionInfo`.
+fn tail_items() -> Vec<syn::Item> {
     let static_ref = |elem: syn::Type| ref_ty(elem, Some("'static"), false);
     let field = |doc_line: &str, name: &str, t: syn::Type| (vec![doc(doc_line)], ident(name), t);
     let derive = || attr_list("derive", quote!(Clone, Copy, Debug));
@@ -969,13 +1140,21 @@ fn tail_items(p: &Printer, functions: &[Lowered]) -> Vec<syn::Item> {
                 ),
             ],
         ),
-        syntax::const_item(
-            vec![doc(" Every generated function, in spec order.")],
-            "FUNCTIONS",
-            array_ty(ty("FunctionInfo"), usize_expr(functions.len())),
-            array_expr(functions.iter().map(|l| p.table_entry(l))),
-        ),
     ]
+}
+
+/// The `FUNCTIONS` table, from each function and its operation count.
+fn functions_table(spec: &ModelSpec, functions: &[(&GeneratedFunction, usize)]) -> syn::Item {
+    let p = Printer {
+        spec,
+        leaves: Default::default(),
+    };
+    syntax::const_item(
+        vec![doc(" Every generated function, in spec order.")],
+        "FUNCTIONS",
+        array_ty(ty("FunctionInfo"), usize_expr(functions.len())),
+        array_expr(functions.iter().map(|&(f, ops)| p.table_entry(f, ops))),
+    )
 }
 
 fn unparse(items: Vec<syn::Item>) -> String {
@@ -987,31 +1166,68 @@ fn unparse(items: Vec<syn::Item>) -> String {
     })
 }
 
-/// The whole file, formatted.
-pub fn emit(spec: &ModelSpec, functions: &[Lowered]) -> Result<String, crate::Error> {
-    let ((head, tail), fns) = format_all(spec, functions)?;
-    // Sections and functions are separated by a blank line, which prettyplease leaves out.
-    let mut body = head;
-    for f in fns {
-        body.push('\n');
-        body.push_str(&f);
-    }
-    body.push('\n');
-    body.push_str(&tail);
-    let mut header = String::new();
-    header.push_str(&format!(
+/// The whole file from its formatted pieces: the header comment, the head, the functions and
+/// the tail.
+fn assemble(
+    spec: &ModelSpec,
+    functions: &[(&str, &OpCount)],
+    head: String,
+    fns: &[String],
+    tail: String,
+) -> String {
+    let mut out = String::with_capacity(
+        head.len() + tail.len() + fns.iter().map(|f| f.len() + 1).sum::<usize>() + 2048,
+    );
+    out.push_str(&format!(
         "// Generated by dynsurf-codegen from the model `{}`. Do not edit: edit the model.\n",
         spec.name
     ));
-    header.push_str("//\n// Operation counts after common-subexpression elimination:\n");
-    for l in functions {
-        header.push_str(&format!(
+    out.push_str("//\n// Operation counts after common-subexpression elimination:\n");
+    for (name, ops) in functions {
+        out.push_str(&format!(
             "//   {:<24} {:>5}  ({})\n",
-            l.function.name,
-            l.program.ops.total(),
-            ops_detail(&l.program.ops)
+            name,
+            ops.total(),
+            ops_detail(ops)
         ));
     }
-    header.push('\n');
-    Ok(header + &body)
+    out.push('\n');
+    // Sections and functions are separated by a blank line, which prettyplease leaves out.
+    out.push_str(&head);
+    for f in fns {
+        out.push('\n');
+        out.push_str(f);
+    }
+    out.push('\n');
+    out.push_str(&tail);
+    out
+}
+
+/// The whole file, formatted, from functions already lowered (on the calling thread).
+pub fn emit(spec: &ModelSpec, functions: &[Lowered]) -> Result<String, crate::Error> {
+    let printer = Printer {
+        spec,
+        leaves: Default::default(),
+    };
+    let fns = functions
+        .iter()
+        .map(|l| printer.function(l).map(|item| unparse(vec![item])))
+        .collect::<Result<Vec<_>, _>>()?;
+    let (head, tail) = format_frame(spec);
+    let math = functions.iter().fold(0, |m, l| m | math_mask(&l.program));
+    let table: Vec<(&GeneratedFunction, usize)> = functions
+        .iter()
+        .map(|l| (l.function, l.program.ops.total()))
+        .collect();
+    let names: Vec<(&str, &OpCount)> = functions
+        .iter()
+        .map(|l| (l.function.name.as_str(), &l.program.ops))
+        .collect();
+    Ok(assemble(
+        spec,
+        &names,
+        head + &unparse(vec![math_module(math)]),
+        &fns,
+        tail + &unparse(vec![functions_table(spec, &table)]),
+    ))
 }
