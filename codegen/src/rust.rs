@@ -267,6 +267,8 @@ struct Printer<'a> {
     /// Built syntax of each constant and leaf, cloned where used: building a literal
     /// re-reads its text, which dominates emission otherwise.
     leaves: std::cell::RefCell<rustc_hash::FxHashMap<LeafKey, syn::Expr>>,
+    /// The name of each temporary `tN`, by `N`, built once (the same in every function).
+    tmps: std::cell::RefCell<Vec<Option<proc_macro2::Ident>>>,
 }
 
 #[derive(Clone, Copy, PartialEq, Eq, Hash)]
@@ -283,6 +285,24 @@ impl Printer<'_> {
         let e = build();
         self.leaves.borrow_mut().insert(key, e.clone());
         e
+    }
+
+    /// The name `tN` of temporary `N`.
+    fn tmp_ident(&self, t: usize) -> proc_macro2::Ident {
+        let mut tmps = self.tmps.borrow_mut();
+        if tmps.len() <= t {
+            tmps.resize(t + 1, None);
+        }
+        tmps[t].get_or_insert_with(|| ident(&tmp_name(t))).clone()
+    }
+
+    /// Temporary `N` read.
+    fn tmp(&self, t: usize) -> syn::Expr {
+        syn::Expr::Path(syn::ExprPath {
+            attrs: Vec::new(),
+            qself: None,
+            path: self.tmp_ident(t).into(),
+        })
     }
 
     fn var(&self, v: Var) -> syn::Expr {
@@ -322,7 +342,7 @@ impl Printer<'_> {
                 prec: 3,
             },
             Ex::Tmp(t) => Code {
-                expr: path_expr(&[&tmp_name(*t)]),
+                expr: self.tmp(*t),
                 prec: 3,
             },
             Ex::Add(a, b) => bin(a, b, syn::BinOp::Add(Default::default()), 0),
@@ -374,16 +394,25 @@ impl Printer<'_> {
         }
     }
 
+    /// `tN` as a pattern.
+    fn tmp_pat(&self, t: usize) -> syn::Pat {
+        syn::Pat::Ident(syn::PatIdent {
+            attrs: Vec::new(),
+            by_ref: None,
+            mutability: None,
+            ident: self.tmp_ident(t),
+            subpat: None,
+        })
+    }
+
     fn stmt(&self, s: &Stmt) -> syn::Stmt {
         match s {
-            Stmt::Let(t, e) => let_stmt(ident_pat(&tmp_name(*t)), self.code(e).expr),
+            Stmt::Let(t, e) => let_stmt(self.tmp_pat(*t), self.code(e).expr),
             Stmt::SinCos(ts, tc, e) => {
                 let pat = syn::Pat::Tuple(syn::PatTuple {
                     attrs: Vec::new(),
                     paren_token: Default::default(),
-                    elems: [ident_pat(&tmp_name(*ts)), ident_pat(&tmp_name(*tc))]
-                        .into_iter()
-                        .collect(),
+                    elems: [self.tmp_pat(*ts), self.tmp_pat(*tc)].into_iter().collect(),
                 });
                 let_stmt(pat, math_call("sin_cos", vec![self.code(e).expr]))
             }
@@ -791,6 +820,7 @@ impl<'a> Jobs<'a> {
         let printer = Printer {
             spec: self.spec,
             leaves: Default::default(),
+            tmps: Default::default(),
         };
         while let Some(&job) = self.order.get(self.next.fetch_add(1, Ordering::Relaxed)) {
             match job {
@@ -1148,6 +1178,7 @@ fn functions_table(spec: &ModelSpec, functions: &[(&GeneratedFunction, usize)]) 
     let p = Printer {
         spec,
         leaves: Default::default(),
+        tmps: Default::default(),
     };
     syntax::const_item(
         vec![doc(" Every generated function, in spec order.")],
@@ -1208,6 +1239,7 @@ pub fn emit(spec: &ModelSpec, functions: &[Lowered]) -> Result<String, crate::Er
     let printer = Printer {
         spec,
         leaves: Default::default(),
+        tmps: Default::default(),
     };
     let fns = functions
         .iter()
