@@ -1075,23 +1075,42 @@ fn head_items(spec: &ModelSpec) -> Vec<syn::Item> {
             .iter()
             .map(|s| (ident(&s.name), float_expr(s.nominal))),
     );
+    let names: Vec<proc_macro2::Ident> = spec.params.iter().map(|s| ident(&s.name)).collect();
+    let index = (0..names.len()).map(proc_macro2::Literal::usize_unsuffixed);
+    let from_values: syn::ImplItem = syn::parse_quote! {
+        /// The parameters from their values in declaration order (that of `PARAM_NAMES`).
+        #[allow(unused_variables)]
+        pub const fn from_values(v: &[f64; NP]) -> Params {
+            Params { #(#names: v[#index]),* }
+        }
+    };
+    let values: syn::ImplItem = syn::parse_quote! {
+        /// The values in declaration order (that of `PARAM_NAMES`).
+        pub const fn values(&self) -> [f64; NP] {
+            [#(self.#names),*]
+        }
+    };
     items.push(syntax::impl_item(
         Vec::new(),
         None,
         "Params",
-        vec![syn::ImplItem::Const(syn::ImplItemConst {
-            attrs: vec![doc(" The nominal parameters.")],
-            vis: syntax::public(),
-            modifiers: Default::default(),
-            const_token: Default::default(),
-            ident: ident("NOMINAL"),
-            generics: Default::default(),
-            colon_token: Default::default(),
-            ty: ty("Params"),
-            eq_token: Default::default(),
-            expr: nominal_params,
-            semi_token: Default::default(),
-        })],
+        vec![
+            syn::ImplItem::Const(syn::ImplItemConst {
+                attrs: vec![doc(" The nominal parameters.")],
+                vis: syntax::public(),
+                modifiers: Default::default(),
+                const_token: Default::default(),
+                ident: ident("NOMINAL"),
+                generics: Default::default(),
+                colon_token: Default::default(),
+                ty: ty("Params"),
+                eq_token: Default::default(),
+                expr: nominal_params,
+                semi_token: Default::default(),
+            }),
+            from_values,
+            values,
+        ],
     ));
     items.push(syntax::impl_item(
         Vec::new(),

@@ -176,6 +176,47 @@ impl Params {
         k_T: 1.0,
         k_M: 1.0,
     };
+    /// The parameters from their values in declaration order (that of `PARAM_NAMES`).
+    #[allow(unused_variables)]
+    pub const fn from_values(v: &[f64; NP]) -> Params {
+        Params {
+            m: v[0],
+            I_yy: v[1],
+            S: v[2],
+            cbar: v[3],
+            c_e: v[4],
+            R_E: v[5],
+            mu: v[6],
+            rho0: v[7],
+            hs: v[8],
+            zeta: v[9],
+            omega_n: v[10],
+            k_L: v[11],
+            k_D: v[12],
+            k_T: v[13],
+            k_M: v[14],
+        }
+    }
+    /// The values in declaration order (that of `PARAM_NAMES`).
+    pub const fn values(&self) -> [f64; NP] {
+        [
+            self.m,
+            self.I_yy,
+            self.S,
+            self.cbar,
+            self.c_e,
+            self.R_E,
+            self.mu,
+            self.rho0,
+            self.hs,
+            self.zeta,
+            self.omega_n,
+            self.k_L,
+            self.k_D,
+            self.k_T,
+            self.k_M,
+        ]
+    }
 }
 impl Default for Params {
     fn default() -> Self {

@@ -17,6 +17,7 @@ fn full_verification(c: &mut Criterion) {
         seed: 1,
         functions: Vec::new(),
         trajectory: true,
+        ..VerifyOptions::default()
     };
     let verification = match Verification::new(model, options) {
         Ok(v) => v,

@@ -26,6 +26,9 @@ pub enum VerifyError {
     /// The number of random points must be at least one.
     #[error("the number of points must be at least 1 (got {0})")]
     NoPoints(usize),
+    /// The parameter spread must lie in [0, 1).
+    #[error("the parameter spread must be at least 0 and below 1 (got {0})")]
+    ParamSpread(f64),
     /// The model file does not parse or derive.
     #[error("the model does not parse: {0}")]
     Model(String),

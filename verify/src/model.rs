@@ -11,9 +11,9 @@ use dynsurf_codegen::eval::Point;
 use dynsurf_codegen::{GeneratedFunction, ModelSpec};
 use std::sync::Arc;
 
-/// A generated function behind a uniform call: `eval(x, u, out)` writes every output,
-/// flattened row-major, into `out` (nominal parameters).
-pub type EvalFn = Arc<dyn Fn(&[f64], &[f64], &mut [f64]) + Send + Sync>;
+/// A generated function behind a uniform call: `eval(x, u, p, out)` writes every output,
+/// flattened row-major, into `out`; `p` holds the parameters in declaration order.
+pub type EvalFn = Arc<dyn Fn(&[f64], &[f64], &[f64], &mut [f64]) + Send + Sync>;
 
 /// One returned block of a function: its name and shape (`[]`, `[n]` or `[rows, cols]`).
 #[derive(Clone, Debug, PartialEq, Eq)]
@@ -55,7 +55,7 @@ impl FunctionUnderTest {
     /// Evaluates it at a point.
     pub fn call(&self, at: &Point) -> Vec<f64> {
         let mut out = vec![f64::NAN; self.len()];
-        (self.eval)(&at.x, &at.u, &mut out);
+        (self.eval)(&at.x, &at.u, &at.p, &mut out);
         out
     }
 
@@ -181,18 +181,19 @@ impl Model {
             })
     }
 
-    /// Replaces a function by itself followed by `edit` on its flattened outputs: the way a
-    /// test plants a deliberate error in one entry.
+    /// Replaces a function by itself followed by `edit(p, outputs)` on its flattened
+    /// outputs (`p`: the parameter values): the way a test plants a deliberate error in one
+    /// entry.
     pub fn map_outputs(
         &mut self,
         name: &str,
-        edit: impl Fn(&mut [f64]) + Send + Sync + 'static,
+        edit: impl Fn(&[f64], &mut [f64]) + Send + Sync + 'static,
     ) -> Result<(), VerifyError> {
         let k = self.function_index(name)?;
         let inner = self.functions[k].eval.clone();
-        self.functions[k].eval = Arc::new(move |x, u, out| {
-            inner(x, u, out);
-            edit(out);
+        self.functions[k].eval = Arc::new(move |x, u, p, out| {
+            inner(x, u, p, out);
+            edit(p, out);
         });
         Ok(())
     }
@@ -230,12 +231,14 @@ fn winged_cone() -> Result<Model, VerifyError> {
                         shape: b.shape.to_vec(),
                     })
                     .collect(),
-                eval: Arc::new(move |x: &[f64], u: &[f64], out: &mut [f64]| {
+                eval: Arc::new(move |x: &[f64], u: &[f64], p: &[f64], out: &mut [f64]| {
                     let x: [f64; wc::NX] =
                         std::array::from_fn(|i| x.get(i).copied().unwrap_or(f64::NAN));
                     let u: [f64; wc::NU] =
                         std::array::from_fn(|i| u.get(i).copied().unwrap_or(f64::NAN));
-                    eval(&x, &u, &wc::Params::NOMINAL, out);
+                    let p: [f64; wc::NP] =
+                        std::array::from_fn(|i| p.get(i).copied().unwrap_or(f64::NAN));
+                    eval(&x, &u, &wc::Params::from_values(&p), out);
                 }),
             }
         })

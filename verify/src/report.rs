@@ -17,6 +17,8 @@ pub struct PointRecord {
     pub x: Vec<f64>,
     /// Inputs, in model order.
     pub u: Vec<f64>,
+    /// Parameters, in model order.
+    pub p: Vec<f64>,
 }
 
 /// Where the worst sample of an entry was found, with its figures.
@@ -132,6 +134,10 @@ pub struct Report {
     pub state_names: Vec<String>,
     /// Input names.
     pub input_names: Vec<String>,
+    /// Parameter names.
+    pub param_names: Vec<String>,
+    /// The relative half-width of the parameter draw at the random points (0: nominal).
+    pub param_spread: f64,
     /// Every point, in order.
     pub points: Vec<PointRecord>,
     /// Every check.
@@ -168,14 +174,22 @@ impl Report {
         let _ = writeln!(md, "# Verification of `{}`: {verdict}\n", self.model);
         let _ = writeln!(
             md,
-            "Trim point, {} boundary point(s) and {} random points of the envelope (seed {}); \
-             a simulated open-loop trajectory.\n",
+            "Trim point, {} boundary point(s) and {} random points of the envelope (seed {}), \
+             {}; a simulated open-loop trajectory (nominal parameters).\n",
             self.points
                 .iter()
                 .filter(|p| p.label.starts_with("boundary"))
                 .count(),
             self.random_points,
-            self.seed
+            self.seed,
+            if self.param_spread > 0.0 {
+                format!(
+                    "each parameter drawn within ±{} % of nominal at the random points",
+                    self.param_spread * 100.0
+                )
+            } else {
+                "at the nominal parameters".to_string()
+            }
         );
         let _ = writeln!(md, "## Summary\n");
         let _ = writeln!(
@@ -241,10 +255,34 @@ impl Report {
         }
         shown.sort_unstable();
         shown.dedup();
-        for i in shown {
+        for &i in &shown {
             let p = &self.points[i];
             let values: Vec<String> = p.x.iter().chain(&p.u).map(|v| format!("{v:.6}")).collect();
             let _ = writeln!(md, "| {i} | {} | {} |", p.label, values.join(" | "));
+        }
+        if self.param_spread > 0.0 {
+            let _ = writeln!(
+                md,
+                "\nParameters at these points, as multiples of nominal:\n"
+            );
+            let _ = writeln!(md, "| # | {} |", self.param_names.join(" | "));
+            let _ = writeln!(md, "| ---: |{}", " ---: |".repeat(self.param_names.len()));
+            let nominal = self.points.first().map(|t| t.p.clone()).unwrap_or_default();
+            for &i in &shown {
+                let p = &self.points[i];
+                let ratios: Vec<String> =
+                    p.p.iter()
+                        .zip(&nominal)
+                        .map(|(v, n)| {
+                            if *n == 0.0 {
+                                format!("{v:.6}")
+                            } else {
+                                format!("{:.4}", v / n)
+                            }
+                        })
+                        .collect();
+                let _ = writeln!(md, "| {i} | {} |", ratios.join(" | "));
+            }
         }
         let _ = writeln!(
             md,

@@ -27,6 +27,10 @@ pub struct VerifyOptions {
     pub functions: Vec<String>,
     /// Also simulate a trajectory and check the transform along it.
     pub trajectory: bool,
+    /// At the random points each parameter is drawn within `nominal (1 ± param_spread)`,
+    /// so a derivative that lost a parameter equal to 1 at nominal (a scale factor) is
+    /// caught; 0 keeps the nominal parameters. At least 0, below 1.
+    pub param_spread: f64,
 }
 
 impl Default for VerifyOptions {
@@ -36,6 +40,7 @@ impl Default for VerifyOptions {
             seed: 1,
             functions: Vec::new(),
             trajectory: true,
+            param_spread: 0.1,
         }
     }
 }
@@ -59,6 +64,9 @@ impl Verification {
     pub fn new(model: Model, options: VerifyOptions) -> Result<Verification, VerifyError> {
         if options.points == 0 {
             return Err(VerifyError::NoPoints(0));
+        }
+        if !(0.0..1.0).contains(&options.param_spread) {
+            return Err(VerifyError::ParamSpread(options.param_spread));
         }
         let only = options
             .functions
@@ -111,6 +119,13 @@ impl Verification {
             }
             for (u, s) in p.u.iter_mut().zip(&model.spec.inputs) {
                 *u = draw(s.nominal, s.range);
+            }
+            let spread = self.options.param_spread;
+            if spread > 0.0 {
+                for (v, s) in p.p.iter_mut().zip(&model.spec.params) {
+                    let (a, b) = (s.nominal * (1.0 - spread), s.nominal * (1.0 + spread));
+                    *v = draw(s.nominal, Some((a.min(b), a.max(b))));
+                }
             }
             points.push((format!("random {}", k + 1), p));
         }
@@ -184,12 +199,15 @@ impl Verification {
             random_points: self.options.points,
             state_names: model.spec.states.iter().map(|s| s.name.clone()).collect(),
             input_names: model.spec.inputs.iter().map(|s| s.name.clone()).collect(),
+            param_names: model.spec.params.iter().map(|s| s.name.clone()).collect(),
+            param_spread: self.options.param_spread,
             points: points
                 .into_iter()
                 .map(|(label, p)| PointRecord {
                     label,
                     x: p.x,
                     u: p.u,
+                    p: p.p,
                 })
                 .collect(),
             checks,

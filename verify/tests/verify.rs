@@ -11,6 +11,7 @@ fn options(points: usize) -> VerifyOptions {
         seed: 11,
         functions: Vec::new(),
         trajectory: true,
+        ..VerifyOptions::default()
     }
 }
 
@@ -62,7 +63,7 @@ fn a_flipped_sign_in_one_entry_of_omega2_is_flagged_alone() {
     let mut model = winged_cone();
     // Omega2[V][alpha] = d2 V' / dV dalpha, row-major in a 5 x 5 block; its mirror [2][0]
     // stays right.
-    let result = model.map_outputs("omega2", |out| out[2] = -out[2]);
+    let result = model.map_outputs("omega2", |_, out| out[2] = -out[2]);
     assert!(result.is_ok());
     let failures = verify(model, 12).failures();
     assert!(!failures.is_empty());
@@ -81,7 +82,7 @@ fn a_flipped_sign_in_one_entry_of_omega2_is_flagged_alone() {
 fn a_wrong_coefficient_in_one_entry_of_g_is_flagged_alone() {
     let mut model = winged_cone();
     // G[h_dot][beta_c] off by 0.1 %: flat layout f[0], f[1], G[0][0], G[0][1], G[1][0], G[1][1].
-    let result = model.map_outputs("f_g", |out| out[4] *= 1.001);
+    let result = model.map_outputs("f_g", |_, out| out[4] *= 1.001);
     assert!(result.is_ok());
     let mut failures = verify(model, 12).failures();
     failures.sort_by(|a, b| format!("{a:?}").cmp(&format!("{b:?}")));
@@ -100,6 +101,55 @@ fn a_wrong_coefficient_in_one_entry_of_g_is_flagged_alone() {
         ),
     ];
     assert_eq!(failures, expected);
+}
+
+#[test]
+fn a_lost_scale_factor_is_caught_only_off_nominal_parameters() {
+    // G[V][delta_e] computed as if the pitching-moment factor k_M were missing: right at
+    // the nominal k_M = 1, wrong anywhere else.
+    let planted = || {
+        let mut model = winged_cone();
+        let k_m = model.spec.params.iter().position(|s| s.name == "k_M");
+        assert!(k_m.is_some());
+        let k_m = k_m.unwrap_or(0);
+        assert!(
+            model
+                .map_outputs("f_g", move |p, out| out[3] /= p[k_m])
+                .is_ok()
+        );
+        model
+    };
+    let nominal_only = VerifyOptions {
+        param_spread: 0.0,
+        ..options(12)
+    };
+    let blind = Verification::new(planted(), nominal_only).map(|v| v.run());
+    assert!(blind.is_ok_and(|r| r.failures().is_empty()));
+    let failures = verify(planted(), 12).failures();
+    assert!(!failures.is_empty());
+    for (function, _, entry) in &failures {
+        let (function, entry) = (function.as_str(), entry.as_str());
+        assert!(
+            (function, entry) == ("f_g", "G[0][1]")
+                || (function, entry) == ("appendix_f_g", "G[0][1]"),
+            "{failures:?}"
+        );
+    }
+}
+
+#[test]
+fn a_parameter_spread_outside_0_to_1_is_refused() {
+    for spread in [-0.1, 1.0, f64::NAN] {
+        let options = VerifyOptions {
+            param_spread: spread,
+            ..options(3)
+        };
+        let refused = Verification::new(winged_cone(), options).err();
+        assert!(
+            matches!(refused, Some(VerifyError::ParamSpread(_))),
+            "{spread}"
+        );
+    }
 }
 
 #[test]

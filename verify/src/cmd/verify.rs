@@ -1,4 +1,4 @@
-//! `dynsurf verify [--model NAME] [--points N] [--seed S] [--function F]... [--out DIR]`.
+//! `dynsurf verify [--model NAME] [--points N] [--seed S] [--function F]... [--param-spread S] [--out DIR]`.
 
 use anyhow::{Result, bail};
 use dynsurf_verify::{Model, Verification, VerifyOptions};
@@ -22,6 +22,9 @@ pub struct Args {
     /// Skip the simulated trajectory.
     #[arg(long)]
     pub no_trajectory: bool,
+    /// Draw each parameter within nominal x (1 ± SPREAD) at the random points (0: nominal).
+    #[arg(long, value_name = "SPREAD", default_value_t = 0.1)]
+    pub param_spread: f64,
     /// Folder for the report (`verify_<model>.md` and `.json`).
     #[arg(long, default_value = "verify-report")]
     pub out: PathBuf,
@@ -35,6 +38,7 @@ pub fn run(args: Args) -> Result<()> {
         seed: args.seed,
         functions: args.functions,
         trajectory: !args.no_trajectory,
+        param_spread: args.param_spread,
     };
     let report = Verification::new(model, options)?.run();
     let (md, json) = report.write(&args.out)?;
