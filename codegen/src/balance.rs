@@ -36,12 +36,12 @@ pub(crate) fn rebuild(e: Ex, ready: &[u32]) -> (Ex, u32) {
         }
         Ex::Mul(..) => {
             let mut factors = Vec::new();
-            take_factors(e, &mut factors);
+            e.into_factors(&mut factors);
             product(factors.into_iter().map(|f| rebuild(f, ready)).collect())
         }
         Ex::Add(..) | Ex::Sub(..) => {
             let mut terms = Vec::new();
-            take_terms(e, true, &mut terms);
+            e.into_terms(true, &mut terms);
             let terms = terms.into_iter().map(|(sign, t)| {
                 let (x, at) = rebuild(t, ready);
                 (sign, x, at)
@@ -134,30 +134,6 @@ fn combine(
         let joined = join(sa, a, sb, b);
         heap.push(Reverse((ta.max(tb) + latency, slots.len())));
         slots.push(Some(joined));
-    }
-}
-
-fn take_factors(e: Ex, out: &mut Vec<Ex>) {
-    match e {
-        Ex::Mul(a, b) => {
-            take_factors(*a, out);
-            take_factors(*b, out);
-        }
-        e => out.push(e),
-    }
-}
-
-fn take_terms(e: Ex, sign: bool, out: &mut Vec<(bool, Ex)>) {
-    match e {
-        Ex::Add(a, b) => {
-            take_terms(*a, sign, out);
-            take_terms(*b, sign, out);
-        }
-        Ex::Sub(a, b) => {
-            take_terms(*a, sign, out);
-            take_terms(*b, !sign, out);
-        }
-        e => out.push((sign, e)),
     }
 }
 

@@ -164,7 +164,7 @@ impl Pass {
         match e {
             Ex::Mul(..) => {
                 let mut fs = Vec::new();
-                take_factors(e, &mut fs);
+                e.into_factors(&mut fs);
                 let fs = fs.into_iter().map(|f| self.nx_of(f)).collect();
                 self.prods.push(fs);
                 self.prod_site.push(self.site);
@@ -172,7 +172,7 @@ impl Pass {
             }
             Ex::Add(..) | Ex::Sub(..) => {
                 let mut ts = Vec::new();
-                take_terms(e, true, &mut ts);
+                e.into_terms(true, &mut ts);
                 let ts = ts.into_iter().map(|(s, t)| (s, self.nx_of(t))).collect();
                 self.sums.push(ts);
                 self.sum_site.push(self.site);
@@ -544,30 +544,6 @@ impl Pass {
         self.sums[sid] = rest;
         // More factors may be common to what is left, or inside the group.
         saved + self.factor_sum(inner) + self.factor_sum(sid)
-    }
-}
-
-fn take_factors(e: Ex, out: &mut Vec<Ex>) {
-    match e {
-        Ex::Mul(a, b) => {
-            take_factors(*a, out);
-            take_factors(*b, out);
-        }
-        e => out.push(e),
-    }
-}
-
-fn take_terms(e: Ex, sign: bool, out: &mut Vec<(bool, Ex)>) {
-    match e {
-        Ex::Add(a, b) => {
-            take_terms(*a, sign, out);
-            take_terms(*b, sign, out);
-        }
-        Ex::Sub(a, b) => {
-            take_terms(*a, sign, out);
-            take_terms(*b, !sign, out);
-        }
-        e => out.push((sign, e)),
     }
 }
 

@@ -48,6 +48,34 @@ pub enum Ex {
     Select(Cmp, Box<[Ex; 4]>),
 }
 
+impl Ex {
+    /// The factors of the product chain rooted here (itself, if no product), in order.
+    pub(crate) fn into_factors(self, out: &mut Vec<Ex>) {
+        match self {
+            Ex::Mul(a, b) => {
+                a.into_factors(out);
+                b.into_factors(out);
+            }
+            e => out.push(e),
+        }
+    }
+
+    /// The signed terms of the sum chain rooted here (`true`: added), in order.
+    pub(crate) fn into_terms(self, sign: bool, out: &mut Vec<(bool, Ex)>) {
+        match self {
+            Ex::Add(a, b) => {
+                a.into_terms(sign, out);
+                b.into_terms(sign, out);
+            }
+            Ex::Sub(a, b) => {
+                a.into_terms(sign, out);
+                b.into_terms(!sign, out);
+            }
+            e => out.push((sign, e)),
+        }
+    }
+}
+
 /// One statement of a program.
 #[derive(Clone, Debug, PartialEq)]
 pub enum Stmt {
