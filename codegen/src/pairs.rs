@@ -429,11 +429,20 @@ impl Pass {
         saved
     }
 
-    /// The distinct atoms of a term that is a product.
+    /// Whether a term is a product of two factors or more (taking a factor out of one
+    /// saves a multiplication; out of a lone factor it would leave nothing).
+    fn is_product(&self, t: &Nx) -> bool {
+        matches!(t, Nx::Prod(id) if self.prods[*id].len() >= 2)
+    }
+
+    /// The distinct atoms of a term that is a product of two factors or more.
     fn term_atoms(&self, t: &Nx) -> Vec<Atom> {
         let Nx::Prod(id) = t else {
             return Vec::new();
         };
+        if self.prods[*id].len() < 2 {
+            return Vec::new();
+        }
         let mut atoms: Vec<Atom> = self.prods[*id]
             .iter()
             .filter_map(|f| match f {
@@ -513,8 +522,9 @@ impl Pass {
         let (mut group, mut rest) = (Vec::new(), Vec::new());
         let mut at = None;
         for (sign, t) in terms {
+            let product = self.is_product(&t);
             match t {
-                Nx::Prod(id) if self.prods[id].iter().any(is_atom) => {
+                Nx::Prod(id) if product && self.prods[id].iter().any(is_atom) => {
                     self.edit_prod(id, |fs| {
                         if let Some(i) = fs.iter().position(is_atom) {
                             fs.remove(i);

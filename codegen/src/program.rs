@@ -841,6 +841,33 @@ mod tests {
     }
 
     #[test]
+    fn a_product_reduced_to_one_factor_keeps_its_value_when_factored() {
+        // t0 = x0 x1; output x0 x1 x2 + x0 x1. Sharing makes the second term `t0` alone;
+        // the sum t0 x2 + t0 must not lose that term when t0 is taken out of it.
+        let x = |i| Box::new(Ex::Var(Var::State(i)));
+        let x01 = || Box::new(Ex::Mul(x(0), x(1)));
+        let mut p = Program {
+            stmts: vec![Stmt::Let(0, Ex::Mul(x(0), x(1)))],
+            outputs: vec![Ex::Add(Box::new(Ex::Mul(x01(), x(2))), x01())],
+            ops: OpCount {
+                add: 1,
+                mul: 4,
+                ..OpCount::default()
+            },
+        };
+        let at = [0.7, -1.3, 2.1];
+        let before = run(&p, &at);
+        crate::pairs::share_pairs(&mut p, 1);
+        let after = run(&p, &at);
+        assert!(
+            (after[0] - before[0]).abs() <= 1e-15 * before[0].abs(),
+            "{p:?}"
+        );
+        // x0 (x1 + x1 x2), beside the statement t0.
+        assert_eq!(p.ops.mul, 3, "{p:?}");
+    }
+
+    #[test]
     fn sin_and_cos_of_one_argument_are_one_call() {
         let mut g = Graph::default();
         let [a, ..] = states(&mut g);
@@ -861,5 +888,80 @@ mod tests {
         let (p2, p3, m3) = (g.powi(a, 2), g.powi(a, 3), g.powi(a, -3));
         let p = lowered(&g, &[p2, p3, m3]);
         assert_eq!((p.ops.mul, p.ops.div), (2, 1));
+    }
+
+    /// A random expression of `+ - *` over four states and a few constants, as a recipe.
+    #[derive(Clone, Debug)]
+    enum Recipe {
+        State(usize),
+        Const(f64),
+        Add(Box<Recipe>, Box<Recipe>),
+        Sub(Box<Recipe>, Box<Recipe>),
+        Mul(Box<Recipe>, Box<Recipe>),
+        Neg(Box<Recipe>),
+    }
+
+    fn recipe() -> impl proptest::strategy::Strategy<Value = Recipe> {
+        use proptest::prelude::*;
+        let leaf = prop_oneof![
+            (0usize..3).prop_map(Recipe::State),
+            prop::sample::select(vec![0.5, 1.0, -1.0, 2.0, -2.0, 3.0]).prop_map(Recipe::Const),
+        ];
+        leaf.prop_recursive(5, 24, 2, |inner| {
+            prop_oneof![
+                (inner.clone(), inner.clone())
+                    .prop_map(|(a, b)| Recipe::Add(Box::new(a), Box::new(b))),
+                (inner.clone(), inner.clone())
+                    .prop_map(|(a, b)| Recipe::Sub(Box::new(a), Box::new(b))),
+                (inner.clone(), inner.clone())
+                    .prop_map(|(a, b)| Recipe::Mul(Box::new(a), Box::new(b))),
+                inner.prop_map(|a| Recipe::Neg(Box::new(a))),
+            ]
+        })
+    }
+
+    fn build(g: &mut Graph, r: &Recipe) -> NodeId {
+        match r {
+            Recipe::State(i) => g.var(Var::State(*i)),
+            Recipe::Const(c) => g.constant(*c),
+            Recipe::Add(a, b) => {
+                let (a, b) = (build(g, a), build(g, b));
+                g.add(a, b)
+            }
+            Recipe::Sub(a, b) => {
+                let (a, b) = (build(g, a), build(g, b));
+                g.sub(a, b)
+            }
+            Recipe::Mul(a, b) => {
+                let (a, b) = (build(g, a), build(g, b));
+                g.mul(a, b)
+            }
+            Recipe::Neg(a) => {
+                let a = build(g, a);
+                g.neg(a)
+            }
+        }
+    }
+
+    proptest::proptest! {
+        #![proptest_config(proptest::test_runner::Config { cases: 2048, ..Default::default() })]
+
+        /// Lowering (sharing, factoring, reassociation) keeps every value: with small
+        /// integer states and dyadic constants all arithmetic is exact, so any association
+        /// must give the same bits as the DAG.
+        #[test]
+        fn lowering_keeps_the_value_of_every_output(
+            rs in proptest::collection::vec(recipe(), 1..4),
+            xs in proptest::collection::vec(-3i32..=3, 4),
+        ) {
+            let mut g = Graph::default();
+            let roots: Vec<NodeId> = rs.iter().map(|r| build(&mut g, r)).collect();
+            let p = lower(&g, &roots);
+            let x: Vec<f64> = xs.iter().map(|&v| f64::from(v)).collect();
+            let at = Point { x: x.clone(), u: vec![], p: vec![] };
+            let want = evaluate(&g, &roots, &at);
+            let got = run(&p, &x);
+            proptest::prop_assert_eq!(want, got, "{:?}", p);
+        }
     }
 }
