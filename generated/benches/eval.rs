@@ -13,8 +13,8 @@ fn eval(c: &mut Criterion) {
         b.iter(|| wc::f_g(black_box(&x), black_box(&p)))
     });
     // The same call with the nominal parameters known to the compiler (a plant that never
-    // changes them): the parameter arithmetic folds away, as it does in CasADi's anchor,
-    // which bakes the parameters in as constants.
+    // changes them), which may fold the parameter arithmetic, as CasADi's anchor does by
+    // baking the parameters in as constants.
     c.bench_function("f_g, nominal parameters known at compile time", |b| {
         b.iter(|| wc::f_g(black_box(&x), &Params::NOMINAL))
     });
