@@ -1,4 +1,5 @@
-//! Symbolic differentiation on the DAG, memoised per node.
+//! Symbolic differentiation on the DAG, memoised per node. A subtree that holds none of the
+//! seeded variables (by the graph's dependence bits) has derivative 0 and is not walked.
 //!
 //! Rules (`a'` is the derivative of operand `a`):
 //! - `(a ± b)' = a' ± b'`, `(a b)' = a' b + a b'`, `(a / b)' = (a' - (a / b) b') / b`
@@ -15,7 +16,7 @@
 //! Likewise `abs(a)' = if a < 0 { -a' } else { a' }` (right-hand at 0), `min(a, b)' =
 //! if a <= b { a' } else { b' }` and `max(a, b)' = if a >= b { a' } else { b' }`.
 
-use crate::expr::{Cmp, Func, Func2, Graph, Node, NodeId, Var};
+use crate::expr::{Cmp, Func, Func2, Graph, Node, NodeId, Var, var_bit};
 use rustc_hash::FxHashMap;
 
 /// Memoised directional derivatives: `d node = sum_v (d node / d v) seed_v`.
@@ -25,6 +26,9 @@ use rustc_hash::FxHashMap;
 /// than summing separate partials.
 pub struct Differentiator {
     seeds: FxHashMap<Var, NodeId>,
+    /// The variable bits of the seeds: a node none of whose bits is among them does not
+    /// depend on a seeded variable, and its derivative is 0 without a walk.
+    seed_bits: u64,
     memo: FxHashMap<NodeId, NodeId>,
 }
 
@@ -33,20 +37,26 @@ impl Differentiator {
     pub fn new(g: &mut Graph, var: Var) -> Self {
         Differentiator {
             seeds: FxHashMap::from_iter([(var, g.constant(1.0))]),
+            seed_bits: var_bit(var),
             memo: FxHashMap::default(),
         }
     }
 
     /// A differentiator along the tangent `seeds` (variables not listed have tangent 0).
     pub fn along(seeds: FxHashMap<Var, NodeId>) -> Self {
+        let seed_bits = seeds.keys().fold(0, |m, &v| m | var_bit(v));
         Differentiator {
             seeds,
+            seed_bits,
             memo: FxHashMap::default(),
         }
     }
 
     /// The derivative of `id` with respect to the variable.
     pub fn diff(&mut self, g: &mut Graph, id: NodeId) -> NodeId {
+        if g.var_mask(id) & self.seed_bits == 0 {
+            return g.constant(0.0);
+        }
         if let Some(&d) = self.memo.get(&id) {
             return d;
         }

@@ -162,6 +162,8 @@ pub struct Graph {
     nodes: Vec<Node>,
     /// `inputs[i]`: bit j set when node i depends on input j (inputs 64 and up share bit 63).
     inputs: Vec<u64>,
+    /// `vars[i]`: the bits (see [`var_bit`]) of the variables node i depends on.
+    vars: Vec<u64>,
 
     index: FxHashMap<Node, NodeId>,
     limit: usize,
@@ -171,6 +173,16 @@ pub struct Graph {
 impl Default for Graph {
     fn default() -> Self {
         Graph::with_limit(DEFAULT_NODE_LIMIT)
+    }
+}
+
+/// One bit per variable, shared by several when there are many (states take bits 0-31,
+/// inputs 32-47, parameters 48-63), so that a clear bit proves independence.
+pub(crate) fn var_bit(v: Var) -> u64 {
+    match v {
+        Var::State(i) => 1 << (i % 32),
+        Var::Input(j) => 1 << (32 + j % 16),
+        Var::Param(k) => 1 << (48 + k % 16),
     }
 }
 
@@ -189,6 +201,7 @@ impl Graph {
         let mut g = Graph {
             nodes: Vec::new(),
             inputs: Vec::new(),
+            vars: Vec::new(),
 
             index: FxHashMap::default(),
             limit,
@@ -248,11 +261,22 @@ impl Graph {
             Node::Var(Var::Input(j)) => 1u64 << j.min(63),
             _ => node.children().fold(0, |m, c| m | self.inputs[c.index()]),
         };
+        let vars = match node {
+            Node::Var(v) => var_bit(v),
+            _ => node.children().fold(0, |m, c| m | self.vars[c.index()]),
+        };
         let id = NodeId(self.nodes.len() as u32);
         self.nodes.push(node);
         self.inputs.push(mask);
+        self.vars.push(vars);
         self.index.insert(node, id);
         id
+    }
+
+    /// The bits of the variables a node depends on: where a bit of [`var_bit`] is clear,
+    /// the node does not depend on any variable with that bit.
+    pub(crate) fn var_mask(&self, id: NodeId) -> u64 {
+        self.vars[id.index()]
     }
 
     /// The node `a * b` if the graph holds it (operands in either order).
@@ -284,6 +308,7 @@ impl Graph {
         let id = NodeId(self.nodes.len() as u32);
         self.nodes.push(node);
         self.inputs.push(0);
+        self.vars.push(0);
         self.index.insert(node, id);
         id
     }
@@ -712,15 +737,21 @@ impl Graph {
     /// Replaces variables by nodes everywhere below `root` and simplifies the result.
     pub fn substitute(&mut self, root: NodeId, with: &FxHashMap<Var, NodeId>) -> NodeId {
         let mut memo = FxHashMap::default();
-        self.substitute_memo(root, with, &mut memo)
+        let bits = with.keys().fold(0, |m, &v| m | var_bit(v));
+        self.substitute_memo(root, with, bits, &mut memo)
     }
 
     fn substitute_memo(
         &mut self,
         id: NodeId,
         with: &FxHashMap<Var, NodeId>,
+        bits: u64,
         memo: &mut FxHashMap<NodeId, NodeId>,
     ) -> NodeId {
+        // A node that holds none of the substituted variables stays as it is.
+        if self.var_mask(id) & bits == 0 {
+            return id;
+        }
         if let Some(&done) = memo.get(&id) {
             return done;
         }
@@ -732,7 +763,7 @@ impl Graph {
                 let mut kids = [NodeId(0); 4];
                 let mut n = 0;
                 for child in node.children() {
-                    kids[n] = self.substitute_memo(child, with, memo);
+                    kids[n] = self.substitute_memo(child, with, bits, memo);
                     n += 1;
                 }
                 self.rebuild(node, &kids[..n])

@@ -329,3 +329,40 @@ fn lie_derivative_is_the_gradient_along_the_field() {
     let want = (-1.1f64) * (-1.1) + 0.4 * -(0.4f64.sin());
     assert!((v - want).abs() < 1e-15, "{v} vs {want}");
 }
+
+#[test]
+fn derivatives_stay_right_when_many_variables_share_a_dependence_bit() {
+    // The differentiator skips subtrees that hold no seeded variable, by a 64-bit mask in
+    // which states 0 and 32 (and inputs, parameters beyond 16) share bits.
+    let mut g = Graph::default();
+    let x0 = g.var(Var::State(0));
+    let x32 = g.var(Var::State(32));
+    let p0 = g.var(Var::Param(0));
+    let p16 = g.var(Var::Param(16));
+    let a = g.mul(x32, p16);
+    let b = g.mul(x0, p0);
+    let s = g.add(a, b);
+    let sin = g.unary(Func::Sin, s);
+    let zero = g.constant(0.0);
+    // d/dx0 sin(x32 p16 + x0 p0) = cos(..) p0; d/dx1 of it = 0 (no shared bit: no walk).
+    let d0 = derivative(&mut g, sin, Var::State(0));
+    let d32 = derivative(&mut g, sin, Var::State(32));
+    let d1 = derivative(&mut g, sin, Var::State(1));
+    let dp16 = derivative(&mut g, sin, Var::Param(16));
+    assert_eq!(d1, zero);
+    let mut at = Point {
+        x: vec![0.0; 33],
+        u: vec![],
+        p: vec![0.0; 17],
+    };
+    at.x[0] = 0.3;
+    at.x[32] = -0.7;
+    at.p[0] = 1.1;
+    at.p[16] = 0.4;
+    let c = (-0.7f64 * 0.4 + 0.3 * 1.1).cos();
+    let got = evaluate(&g, &[d0, d32, dp16], &at);
+    let want = [c * 1.1, c * 0.4, c * -0.7];
+    for (g, w) in got.iter().zip(want) {
+        assert!((g - w).abs() < 1e-15, "{got:?} vs {want:?}");
+    }
+}
