@@ -82,6 +82,9 @@ pub(crate) fn rebuild(e: Ex, ready: &[u32]) -> (Ex, u32) {
 
 /// The product of factors `(expression, ready)`, the two ready first multiplied first.
 pub(crate) fn product(factors: Vec<(Ex, u32)>) -> (Ex, u32) {
+    if factors.is_empty() {
+        return (Ex::Const(1.0), 0);
+    }
     let operands = factors.into_iter().map(|(x, at)| (true, x, at)).collect();
     let (_, x, at) = combine(operands, MUL, |_, x, _, y| {
         (true, Ex::Mul(Box::new(x), Box::new(y)))
@@ -114,6 +117,19 @@ fn combine(
     latency: u32,
     mut join: impl FnMut(bool, Ex, bool, Ex) -> (bool, Ex),
 ) -> (bool, Ex, u32) {
+    // Most chains have two operands: no heap for them (same order as the heap's).
+    if operands.len() == 2 {
+        let mut it = operands.into_iter();
+        if let (Some((sa, a, ta)), Some((sb, b, tb))) = (it.next(), it.next()) {
+            let (sign, x) = if tb < ta {
+                join(sb, b, sa, a)
+            } else {
+                join(sa, a, sb, b)
+            };
+            return (sign, x, ta.max(tb) + latency);
+        }
+        return (true, Ex::Const(0.0), 0);
+    }
     let mut slots: Vec<Option<(bool, Ex)>> = Vec::with_capacity(operands.len() * 2);
     let mut heap = BinaryHeap::new();
     for (sign, x, at) in operands {
