@@ -7,11 +7,15 @@
 //!   written inline where it is used;
 //! - integer powers become multiplications that share a table of powers of their base
 //!   (`x^2`, then `x^3 = x^2 x`), and `x^-n` is `1 / x^n`;
-//! - a denominator shared by several divisions is inverted once and multiplied; when most
-//!   of its numerators carry one constant coefficient `c` (`c x / d`), the hoisted value is
-//!   `c / d`, so the coefficient costs nothing where it is used;
-//! - `sin` and `cos` of one argument come from one `sin_cos` call;
-//! - a pair of factors found in several products is multiplied once (see `pairs.rs`).
+//! - a denominator shared by several divisions is inverted once and multiplied; when its
+//!   numerators carry a power-of-two coefficient `c` (`c x / d`), the hoisted value is
+//!   `c / d`, so the coefficient costs nothing where it is used (a second scale of the same
+//!   denominator is an exact multiple of the first);
+//! - `sin` and `cos` of one argument come from one `sin_cos` call, and calls into the float
+//!   library come first;
+//! - a product `a (y z)` reuses `a y` when the function computes it elsewhere;
+//! - then `pairs.rs` shares factor pairs and common factors of sums, and associates every
+//!   sum and product for a short critical path (`balance.rs`).
 //!
 //! [`OpCount`] counts what the program executes: every `+ - * /`, negation, comparison and
 //! function call (a `sin_cos` pair is one call); of the two branches of a piecewise
