@@ -136,6 +136,8 @@ pub struct Report {
     pub input_names: Vec<String>,
     /// Parameter names.
     pub param_names: Vec<String>,
+    /// Nominal parameter values.
+    pub param_nominal: Vec<f64>,
     /// The relative half-width of the parameter draw at the random points (0: nominal).
     pub param_spread: f64,
     /// Every point, in order.
@@ -267,12 +269,11 @@ impl Report {
             );
             let _ = writeln!(md, "| # | {} |", self.param_names.join(" | "));
             let _ = writeln!(md, "| ---: |{}", " ---: |".repeat(self.param_names.len()));
-            let nominal = self.points.first().map(|t| t.p.clone()).unwrap_or_default();
             for &i in &shown {
                 let p = &self.points[i];
                 let ratios: Vec<String> =
                     p.p.iter()
-                        .zip(&nominal)
+                        .zip(&self.param_nominal)
                         .map(|(v, n)| {
                             if *n == 0.0 {
                                 format!("{v:.6}")

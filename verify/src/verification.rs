@@ -200,6 +200,7 @@ impl Verification {
             state_names: model.spec.states.iter().map(|s| s.name.clone()).collect(),
             input_names: model.spec.inputs.iter().map(|s| s.name.clone()).collect(),
             param_names: model.spec.params.iter().map(|s| s.name.clone()).collect(),
+            param_nominal: model.spec.params.iter().map(|s| s.nominal).collect(),
             param_spread: self.options.param_spread,
             points: points
                 .into_iter()
