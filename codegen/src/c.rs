@@ -19,7 +19,8 @@
 //! the `f`-suffixed math functions (`sinf`, `expf`, ...).
 
 use crate::derive::Block;
-use crate::expr::{Cmp, Func, Func2, Var};
+use crate::expr::{Func, Func2, Var};
+use crate::infix::{self, Conditional, Spelling};
 use crate::model::{ModelSpec, Symbol};
 use crate::program::{Ex, OpCount, Stmt};
 use crate::rust::Lowered;
@@ -173,23 +174,6 @@ fn string_literal(text: &str) -> String {
     out
 }
 
-/// Precedence levels of C: 0 conditional, 1 additive, 2 multiplicative, 3 unary, 4 postfix
-/// and primary.
-struct Code {
-    text: String,
-    prec: u8,
-}
-
-impl Code {
-    fn at_least(self, prec: u8) -> String {
-        if self.prec < prec {
-            format!("({})", self.text)
-        } else {
-            self.text
-        }
-    }
-}
-
 struct Printer<'a> {
     spec: &'a ModelSpec,
     float: CFloat,
@@ -231,97 +215,11 @@ impl Printer<'_> {
         }
     }
 
-    fn var(&self, v: Var) -> String {
-        match v {
-            Var::State(i) => format!("x[{i}]"),
-            Var::Input(i) => format!("u[{i}]"),
-            Var::Param(i) => format!("p->{}", self.spec.params[i].name),
-        }
-    }
-
-    fn code(&self, e: &Ex) -> Result<Code, Error> {
-        let bin = |a: &Ex, b: &Ex, op: &str, prec: u8| -> Result<Code, Error> {
-            let l = self.code(a)?.at_least(prec);
-            let r = self.code(b)?.at_least(prec + 1);
-            Ok(Code {
-                text: format!("{l} {op} {r}"),
-                prec,
-            })
-        };
-        Ok(match e {
-            Ex::Const(v) => Code {
-                text: self.value(*v)?,
-                prec: if v.is_sign_negative() { 3 } else { 4 },
-            },
-            Ex::Var(v) => Code {
-                text: self.var(*v),
-                prec: 4,
-            },
-            Ex::Tmp(t) => Code {
-                text: format!("t{t}"),
-                prec: 4,
-            },
-            Ex::Add(a, b) => bin(a, b, "+", 1)?,
-            Ex::Sub(a, b) => bin(a, b, "-", 1)?,
-            Ex::Mul(a, b) => bin(a, b, "*", 2)?,
-            Ex::Div(a, b) => bin(a, b, "/", 2)?,
-            Ex::Neg(a) => Code {
-                text: format!("-{}", self.code(a)?.at_least(4)),
-                prec: 3,
-            },
-            Ex::Call(f, a) => {
-                let name = match f {
-                    Func::Sqrt => "sqrt",
-                    Func::Exp => "exp",
-                    Func::Ln => "log",
-                    Func::Sin => "sin",
-                    Func::Cos => "cos",
-                    Func::Tan => "tan",
-                    Func::Tanh => "tanh",
-                    Func::Abs => "fabs",
-                };
-                Code {
-                    text: format!("{}({})", self.math(name), self.code(a)?.text),
-                    prec: 4,
-                }
-            }
-            Ex::Call2(f, a, b) => {
-                let name = match f {
-                    Func2::Powf => "pow",
-                    Func2::Atan2 => "atan2",
-                    Func2::Min => "fmin",
-                    Func2::Max => "fmax",
-                };
-                Code {
-                    text: format!(
-                        "{}({}, {})",
-                        self.math(name),
-                        self.code(a)?.text,
-                        self.code(b)?.text
-                    ),
-                    prec: 4,
-                }
-            }
-            Ex::Select(c, parts) => {
-                let [a, b, t, e] = &**parts;
-                let op = match c {
-                    Cmp::Lt => "<",
-                    Cmp::Le => "<=",
-                    Cmp::Gt => ">",
-                    Cmp::Ge => ">=",
-                };
-                Code {
-                    text: format!(
-                        "{} {op} {} ? {} : {}",
-                        self.code(a)?.at_least(1),
-                        self.code(b)?.at_least(1),
-                        self.code(t)?.at_least(1),
-                        self.code(e)?.at_least(1)
-                    ),
-                    prec: 0,
-                }
-            }
-        })
+    /// The text of `e`.
+    fn code(&self, e: &Ex) -> Result<String, Error> {
+        let mut out = String::new();
+        infix::write(self, e, &mut out)?;
+        Ok(out)
     }
 
     /// The declaration of a function, without the final `;` or body.
@@ -413,10 +311,10 @@ impl Printer<'_> {
         for s in &l.program.stmts {
             match s {
                 Stmt::Let(t, e) => {
-                    let _ = writeln!(out, "    const {ty} t{t} = {};", self.code(e)?.text);
+                    let _ = writeln!(out, "    const {ty} t{t} = {};", self.code(e)?);
                 }
                 Stmt::SinCos(ts, tc, e) => {
-                    let arg = self.code(e)?.text;
+                    let arg = self.code(e)?;
                     let (sin, cos) = (self.math("sin"), self.math("cos"));
                     let _ = writeln!(out, "    const {ty} t{ts} = {sin}({arg});");
                     let _ = writeln!(out, "    const {ty} t{tc} = {cos}({arg});");
@@ -426,11 +324,50 @@ impl Printer<'_> {
         let mut outputs = l.program.outputs.iter();
         for b in &f.blocks {
             for (k, e) in outputs.by_ref().take(b.nodes.len()).enumerate() {
-                let _ = writeln!(out, "    {}[{k}] = {};", b.name, self.code(e)?.text);
+                let _ = writeln!(out, "    {}[{k}] = {};", b.name, self.code(e)?);
             }
         }
         out.push_str("}\n\n");
         Ok(())
+    }
+}
+
+impl Spelling for Printer<'_> {
+    const CONDITIONAL: Conditional = Conditional::Ternary;
+
+    fn constant(&self, v: f64, out: &mut String) -> Result<(), Error> {
+        out.push_str(&self.literal(v)?);
+        Ok(())
+    }
+
+    fn var(&self, v: Var, out: &mut String) {
+        let _ = match v {
+            Var::State(i) => write!(out, "x[{i}]"),
+            Var::Input(i) => write!(out, "u[{i}]"),
+            Var::Param(i) => write!(out, "p->{}", self.spec.params[i].name),
+        };
+    }
+
+    fn func(&self, f: Func, out: &mut String) {
+        out.push_str(&self.math(match f {
+            Func::Sqrt => "sqrt",
+            Func::Exp => "exp",
+            Func::Ln => "log",
+            Func::Sin => "sin",
+            Func::Cos => "cos",
+            Func::Tan => "tan",
+            Func::Tanh => "tanh",
+            Func::Abs => "fabs",
+        }));
+    }
+
+    fn func2(&self, f: Func2, out: &mut String) {
+        out.push_str(&self.math(match f {
+            Func2::Powf => "pow",
+            Func2::Atan2 => "atan2",
+            Func2::Min => "fmin",
+            Func2::Max => "fmax",
+        }));
     }
 }
 

@@ -62,6 +62,7 @@ pub mod diff;
 pub mod error;
 pub mod eval;
 pub mod expr;
+mod infix;
 pub mod model;
 mod pairs;
 pub mod program;

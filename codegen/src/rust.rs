@@ -13,6 +13,7 @@
 
 use crate::derive::GeneratedFunction;
 use crate::expr::{Cmp, Func, Func2, NodeId, Var};
+use crate::infix::{self, Conditional, Spelling};
 use crate::model::{ModelSpec, Symbol};
 use crate::program::{Ex, OpCount, Program, Stmt};
 use proc_macro2::{Literal, Span};
@@ -269,6 +270,10 @@ struct Printer<'a> {
     leaves: std::cell::RefCell<rustc_hash::FxHashMap<LeafKey, syn::Expr>>,
     /// The name of each temporary `tN`, by `N`, built once (the same in every function).
     tmps: std::cell::RefCell<Vec<Option<proc_macro2::Ident>>>,
+    /// Whether statements that fit on a line are written as text (the layout prettyplease
+    /// gives them) rather than built as syntax and formatted; off only to test that the
+    /// two agree.
+    text_lines: bool,
 }
 
 #[derive(Clone, Copy, PartialEq, Eq, Hash)]
@@ -453,7 +458,8 @@ impl Printer<'_> {
         })
     }
 
-    fn function(&self, l: &Lowered) -> Result<syn::Item, crate::Error> {
+    /// The formatted text of a function.
+    fn function(&self, l: &Lowered) -> Result<String, crate::Error> {
         let f = l.function;
         let mut attrs: Vec<syn::Attribute> = f.doc.iter().map(|d| doc(&format!(" {d}"))).collect();
         attrs.push(doc(" "));
@@ -497,10 +503,64 @@ impl Printer<'_> {
                 elems: values.into_iter().collect(),
             })
         };
-        let mut stmts: Vec<syn::Stmt> = Vec::with_capacity(l.program.stmts.len() + 1);
-        stmts.extend(l.program.stmts.iter().map(|s| self.stmt(s)));
+        // Statements that fit on a line are written as text in runs, each run standing in
+        // the syntax tree as a marker statement until the function is formatted.
+        let mut stmts: Vec<syn::Stmt> = Vec::new();
+        let mut runs: Vec<String> = Vec::new();
+        let mut run = String::new();
+        for s in &l.program.stmts {
+            if !(self.text_lines && self.line(s, &mut run)) {
+                if !run.is_empty() {
+                    stmts.push(run_marker(runs.len()));
+                    runs.push(std::mem::take(&mut run));
+                }
+                stmts.push(self.stmt(s));
+            }
+        }
+        if !run.is_empty() {
+            stmts.push(run_marker(runs.len()));
+            runs.push(run);
+        }
         stmts.push(syn::Stmt::Expr(value, None));
-        Ok(syntax::fn_item(attrs, syntax::public(), sig, stmts))
+        let item = syntax::fn_item(attrs, syntax::public(), sig, stmts);
+        splice_runs(&unparse(vec![item]), &runs)
+    }
+
+    /// Appends `s` as one line of text, `let tN = ...;` with its newline and without its
+    /// indentation, if it fits within [`LINE_WIDTH`] at [`BODY_INDENT`]: then prettyplease
+    /// would print it so. Returns whether it did; otherwise `out` is as it was.
+    fn line(&self, s: &Stmt, out: &mut String) -> bool {
+        let start = out.len();
+        out.push_str("let ");
+        let e = match s {
+            Stmt::Let(t, e) => {
+                infix::write_tmp(*t, out);
+                out.push_str(" = ");
+                e
+            }
+            Stmt::SinCos(ts, tc, e) => {
+                out.push('(');
+                infix::write_tmp(*ts, out);
+                out.push_str(", ");
+                infix::write_tmp(*tc, out);
+                out.push_str(") = math::sin_cos(");
+                e
+            }
+        };
+        // The Rust spelling has no failing constant: every program constant is finite.
+        let written = infix::write(self, e, out).is_ok();
+        if matches!(s, Stmt::SinCos(..)) {
+            out.push(')');
+        }
+        out.push(';');
+        let line = &out[start..];
+        if written && line.is_ascii() && BODY_INDENT + line.len() <= LINE_WIDTH {
+            out.push('\n');
+            true
+        } else {
+            out.truncate(start);
+            false
+        }
     }
 
     /// `x: &[f64; NX], [u: &[f64; NU],] p: &Params`.
@@ -620,6 +680,98 @@ impl Printer<'_> {
                 (ident("eval"), eval),
             ],
         )
+    }
+}
+
+impl Spelling for Printer<'_> {
+    const CONDITIONAL: Conditional = Conditional::IfElse;
+
+    fn constant(&self, v: f64, out: &mut String) -> Result<(), crate::Error> {
+        use std::fmt::Write;
+        let _ = write!(out, "{v:?}");
+        Ok(())
+    }
+
+    fn var(&self, v: Var, out: &mut String) {
+        use std::fmt::Write;
+        let _ = match v {
+            Var::State(i) => write!(out, "x[{i}]"),
+            Var::Input(i) => write!(out, "u[{i}]"),
+            Var::Param(i) => write!(out, "p.{}", self.spec.params[i].name),
+        };
+    }
+
+    fn func(&self, f: Func, out: &mut String) {
+        out.push_str("math::");
+        out.push_str(func_name(f));
+    }
+
+    fn func2(&self, f: Func2, out: &mut String) {
+        out.push_str("math::");
+        out.push_str(func2_name(f));
+    }
+}
+
+/// The column prettyplease keeps lines within (its margin).
+const LINE_WIDTH: usize = 89;
+
+/// The indentation of a statement in a function body.
+const BODY_INDENT: usize = 4;
+
+/// The name of the marker macro that holds the place of a run of text statements.
+const RUN_MARKER: &str = "dynsurf_run";
+
+/// `dynsurf_run!(k);`: holds the place of run `k` in a function's syntax tree.
+fn run_marker(k: usize) -> syn::Stmt {
+    syn::Stmt::Macro(syn::StmtMacro {
+        attrs: Vec::new(),
+        mac: syn::Macro {
+            path: path(&[RUN_MARKER]),
+            bang_token: Default::default(),
+            delimiter: syn::MacroDelimiter::Paren(Default::default()),
+            tokens: proc_macro2::TokenTree::Literal(Literal::usize_unsuffixed(k)).into(),
+        },
+        semi_token: Some(Default::default()),
+    })
+}
+
+/// A formatted function with each marker line `dynsurf_run!(k);` replaced by the lines of
+/// run `k`, at the marker's indentation (which must be [`BODY_INDENT`], the indentation the
+/// runs were measured at).
+fn splice_runs(text: &str, runs: &[String]) -> Result<String, crate::Error> {
+    if runs.is_empty() {
+        return Ok(text.to_string());
+    }
+    let mut out =
+        String::with_capacity(text.len() + runs.iter().map(|r| r.len() * 9 / 8).sum::<usize>());
+    let mut used = 0;
+    for line in text.split_inclusive('\n') {
+        let body = line.trim_start_matches(' ');
+        let indent = line.len() - body.len();
+        let k = body
+            .strip_prefix(RUN_MARKER)
+            .and_then(|r| r.strip_prefix("!("))
+            .and_then(|r| r.strip_suffix(");\n"))
+            .and_then(|k| k.parse::<usize>().ok());
+        match k {
+            Some(k) if k == used && indent == BODY_INDENT => {
+                for l in runs[k].split_inclusive('\n') {
+                    out.push_str(&line[..indent]);
+                    out.push_str(l);
+                }
+                used += 1;
+            }
+            _ => out.push_str(line),
+        }
+    }
+    if used == runs.len() {
+        Ok(out)
+    } else {
+        Err(crate::Error::Internal(format!(
+            "{} of {} runs of statements found their place in the formatted function",
+            used,
+            runs.len()
+        )))
     }
 }
 
@@ -821,6 +973,7 @@ impl<'a> Jobs<'a> {
             spec: self.spec,
             leaves: Default::default(),
             tmps: Default::default(),
+            text_lines: true,
         };
         while let Some(&job) = self.order.get(self.next.fetch_add(1, Ordering::Relaxed)) {
             match job {
@@ -836,9 +989,7 @@ impl<'a> Jobs<'a> {
                     };
                     let _ = self.lowered[i].set(summary);
                     self.update(|p| p.0 += 1);
-                    let text = printer
-                        .function(&Lowered { function, program })
-                        .map(|item| unparse(vec![item]));
+                    let text = printer.function(&Lowered { function, program });
                     let _ = self.texts[i].set(text);
                 }
             }
@@ -1198,6 +1349,7 @@ fn functions_table(spec: &ModelSpec, functions: &[(&GeneratedFunction, usize)]) 
         spec,
         leaves: Default::default(),
         tmps: Default::default(),
+        text_lines: true,
     };
     syntax::const_item(
         vec![doc(" Every generated function, in spec order.")],
@@ -1255,14 +1407,24 @@ fn assemble(
 
 /// The whole file, formatted, from functions already lowered (on the calling thread).
 pub fn emit(spec: &ModelSpec, functions: &[Lowered]) -> Result<String, crate::Error> {
+    emit_with(spec, functions, true)
+}
+
+/// [`emit`], with statements that fit on a line written as text or not (`text_lines`).
+fn emit_with(
+    spec: &ModelSpec,
+    functions: &[Lowered],
+    text_lines: bool,
+) -> Result<String, crate::Error> {
     let printer = Printer {
         spec,
         leaves: Default::default(),
         tmps: Default::default(),
+        text_lines,
     };
     let fns = functions
         .iter()
-        .map(|l| printer.function(l).map(|item| unparse(vec![item])))
+        .map(|l| printer.function(l))
         .collect::<Result<Vec<_>, _>>()?;
     let (head, tail) = format_frame(spec);
     let math = functions.iter().fold(0, |m, l| m | math_mask(&l.program));
@@ -1281,4 +1443,120 @@ pub fn emit(spec: &ModelSpec, functions: &[Lowered]) -> Result<String, crate::Er
         &fns,
         tail + &unparse(vec![functions_table(spec, &table)]),
     ))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::program::Ex;
+
+    fn model(src: &str) -> crate::Generated {
+        match crate::generate_str(src, "m.rs") {
+            Ok(g) => g,
+            Err(e) => panic!("{e}"),
+        }
+    }
+
+    fn printer(spec: &ModelSpec) -> Printer<'_> {
+        Printer {
+            spec,
+            leaves: Default::default(),
+            tmps: Default::default(),
+            text_lines: true,
+        }
+    }
+
+    /// The body of `fn f() { s }` as prettyplease formats the statement built as syntax.
+    fn formatted(p: &Printer, s: &Stmt) -> String {
+        let item = syntax::fn_item(
+            Vec::new(),
+            syn::Visibility::Inherited,
+            syntax::signature("f", Vec::new(), None),
+            vec![p.stmt(s)],
+        );
+        let text = unparse(vec![item]);
+        let body = text
+            .strip_prefix("fn f() {\n")
+            .and_then(|t| t.strip_suffix("}\n"))
+            .unwrap_or_else(|| panic!("unexpected layout:\n{text}"));
+        body.lines()
+            .map(|l| format!("{}\n", &l[BODY_INDENT..]))
+            .collect()
+    }
+
+    /// Statements of every length around the margin are written as text exactly when
+    /// prettyplease keeps them on one line, and then as prettyplease prints them.
+    #[test]
+    fn a_statement_is_text_exactly_when_prettyplease_keeps_it_on_one_line() {
+        let names = ["a", "bb", "ccc", "dddd", "eeeee", "ffffff", "ggggggg"];
+        let params: String = names
+            .iter()
+            .map(|n| format!("param {n}: \"1\" = 2.0;"))
+            .collect();
+        let src = format!(
+            "model! {{ name = m; state s: \"1\" = 0.0; {params} der s = -s; \
+             fn field = vector_field(); }}"
+        );
+        let g = model(&src);
+        let p = printer(&g.model);
+        let term = |i: usize| {
+            Box::new(Ex::Mul(
+                Box::new(Ex::Var(Var::Param(i % names.len()))),
+                Box::new(Ex::Var(Var::State(0))),
+            ))
+        };
+        let (mut one_line, mut broken) = (0, 0);
+        for n in 1..8 {
+            for first in 0..names.len() {
+                let mut e = Ex::Neg(term(first));
+                for k in 1..n {
+                    e = Ex::Sub(Box::new(e), term(first + k));
+                }
+                let e = Ex::Call(Func::Exp, Box::new(e));
+                for s in [Stmt::Let(12345, e.clone()), Stmt::SinCos(7, 8, e)] {
+                    let expected = formatted(&p, &s);
+                    let mut text = String::new();
+                    if p.line(&s, &mut text) {
+                        assert_eq!(text, expected);
+                        one_line += 1;
+                    } else {
+                        assert!(expected.lines().count() > 1, "{expected}");
+                        broken += 1;
+                    }
+                }
+            }
+        }
+        // Lengths from about 40 to 140: both sides of the margin are tried.
+        assert!(one_line > 20 && broken > 20, "{one_line} {broken}");
+    }
+
+    /// Text lines and syntax give the same file, byte for byte, for models that use every
+    /// construct of the lowered programs.
+    #[test]
+    fn text_lines_give_the_file_that_syntax_gives() {
+        let srcs = [
+            include_str!("../../generated/models/winged_cone.rs").to_string(),
+            "model! { name = m; state a: \"1\" = 0.5; state b: \"1\" = 0.25;
+                input w: \"1\" = 0.0; param k: \"1\" = 2.0;
+                der a = if a < b { k * a.sin() * a.cos() } else { -(a * b).exp() } + w;
+                der b = (a * a + 1.0).sqrt().ln() / b.tanh() + a.atan2(b) * a.powf(b)
+                    - a.min(b).abs() + b.max(0.1) * (a - 1.0).tan() * w;
+                fn field = vector_field(); fn jac = jacobian(vector_field, [x, u]);
+                fn hess = hessian(der(b), [a, b]); }"
+                .to_string(),
+        ];
+        for src in srcs {
+            let g = model(&src);
+            let programs: Vec<Program> = g
+                .functions
+                .iter()
+                .map(|f| lower(&g.model.graph, f))
+                .collect();
+            let lowered = crate::pair(&g.functions, programs);
+            let text = emit_with(&g.model, &lowered, true).map_err(|e| e.to_string());
+            let syntax = emit_with(&g.model, &lowered, false).map_err(|e| e.to_string());
+            assert_eq!(text, syntax);
+            assert_eq!(text.as_deref(), Ok(g.code.as_str()));
+        }
+    }
 }
