@@ -116,6 +116,9 @@ struct Pass {
     ready: Vec<u32>,
     /// Buffers of `pairs_of`.
     scratch: (Vec<Atom>, Vec<Pair>),
+    /// For each atom, the products that have held it (some may no longer): every product
+    /// that holds it is listed, so a pair's products are found without a scan of all.
+    holders: FxHashMap<Atom, Vec<usize>>,
 }
 
 impl Pass {
@@ -135,6 +138,7 @@ impl Pass {
             next_tmp,
             ready: Vec::new(),
             scratch: Default::default(),
+            holders: FxHashMap::default(),
         };
         for (id, s) in std::mem::take(&mut p.stmts).into_iter().enumerate() {
             pass.site = id;
@@ -296,6 +300,14 @@ impl Pass {
     fn count_prod(&mut self, id: usize, add: bool) {
         let (mut atoms, mut pairs) = std::mem::take(&mut self.scratch);
         self.pairs_of(id, &mut atoms, &mut pairs);
+        if add {
+            for &a in &atoms {
+                let holders = self.holders.entry(a).or_default();
+                if holders.last() != Some(&id) {
+                    holders.push(id);
+                }
+            }
+        }
         for &pair in &pairs {
             let seen = &mut self.seen;
             let entry = self.count.entry(pair).or_insert_with(|| {
@@ -360,9 +372,10 @@ impl Pass {
 
     fn share(&mut self, pair: Pair) -> usize {
         let (a, b) = pair;
-        let ids: Vec<usize> = (0..self.prods.len())
-            .filter(|&id| self.holds(id, pair))
-            .collect();
+        let mut ids: Vec<usize> = self.holders.get(&a).cloned().unwrap_or_default();
+        ids.sort_unstable();
+        ids.dedup();
+        ids.retain(|&id| self.holds(id, pair));
         // A statement that is this very product already serves as the shared one.
         let existing = ids.iter().copied().find(|&id| {
             self.prods[id].len() == 2

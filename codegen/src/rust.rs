@@ -896,7 +896,7 @@ enum Job {
 struct Jobs<'a> {
     spec: &'a ModelSpec,
     functions: &'a [GeneratedFunction],
-    /// In the order they are taken: the largest functions first, the frame among the small.
+    /// In the order they are taken: the largest functions first, the frame second.
     order: Vec<Job>,
     next: AtomicUsize,
     /// Each function's summary, once it is lowered.
@@ -946,7 +946,9 @@ impl<'a> Jobs<'a> {
         let mut order: Vec<usize> = (0..functions.len()).collect();
         order.sort_by_key(|&i| std::cmp::Reverse(sizes[i]));
         let mut order: Vec<Job> = order.into_iter().map(Job::Function).collect();
-        order.push(Job::Frame);
+        // The frame costs about as much as a middling function: second, so that the
+        // other thread is not left idle at the end while it is formatted.
+        order.insert(1.min(order.len()), Job::Frame);
         Jobs {
             spec,
             functions,
