@@ -845,23 +845,12 @@ fn format_frame(spec: &ModelSpec) -> (String, String) {
     (unparse(head_items(spec)), unparse(tail_items()))
 }
 
-/// The items around the functions that depend on the programs: `mod math` (after the head)
-/// and the `FUNCTIONS` table (after the tail).
-fn format_lowered_frame(
-    spec: &ModelSpec,
-    functions: &[GeneratedFunction],
-    summaries: &[Summary],
-) -> (String, String) {
-    let math = summaries.iter().fold(0, |m, s| m | s.math);
-    let table: Vec<(&GeneratedFunction, usize)> = functions
-        .iter()
-        .zip(summaries)
-        .map(|(f, s)| (f, s.ops.total()))
-        .collect();
-    (
-        unparse(vec![math_module(math)]),
-        unparse(vec![functions_table(spec, &table)]),
-    )
+/// The item around the functions that depends on every program: `mod math` (after the
+/// head).
+fn format_lowered_frame(summaries: &[Summary]) -> String {
+    unparse(vec![math_module(
+        summaries.iter().fold(0, |m, s| m | s.math),
+    )])
 }
 
 /// Lowers one derived function to its program.
@@ -901,8 +890,9 @@ struct Jobs<'a> {
     next: AtomicUsize,
     /// Each function's summary, once it is lowered.
     lowered: Vec<OnceLock<Summary>>,
-    /// Each function's text, once it is formatted.
-    texts: Vec<OnceLock<Result<String, crate::Error>>>,
+    /// Each function's text and that of its entry in the `FUNCTIONS` table, once they
+    /// are formatted.
+    texts: Vec<OnceLock<Result<(String, String), crate::Error>>>,
     frame: OnceLock<(String, String)>,
     /// How many functions are lowered, and how many threads are still taking jobs.
     progress: Mutex<(usize, usize)>,
@@ -992,7 +982,13 @@ impl<'a> Jobs<'a> {
                     let _ = self.lowered[i].set(summary);
                     self.update(|p| p.0 += 1);
                     let text = printer.function(&Lowered { function, program });
-                    let _ = self.texts[i].set(text);
+                    let entry = table_entry_text(
+                        &printer,
+                        function,
+                        summary.ops.total(),
+                        self.functions.len(),
+                    );
+                    let _ = self.texts[i].set(text.map(|t| (t, entry)));
                 }
             }
         }
@@ -1069,14 +1065,14 @@ pub(crate) fn lower_and_emit(
         jobs.work();
         let frame = jobs
             .summaries()
-            .map(|summaries| (format_lowered_frame(spec, functions, &summaries), summaries));
+            .map(|summaries| (format_lowered_frame(&summaries), summaries));
         for h in handles {
             // A worker that panicked leaves its slots empty: reported below.
             let _ = h.join();
         }
         frame
     });
-    let Some(((math, table), summaries)) = lowered_frame else {
+    let Some((math, summaries)) = lowered_frame else {
         return Err(crate::error::Diag::new(
             1,
             1,
@@ -1087,11 +1083,17 @@ pub(crate) fn lower_and_emit(
     let code = (|| {
         let panicked = || crate::Error::Internal("an emitter thread panicked".into());
         let (head, tail) = jobs.frame.into_inner().ok_or_else(panicked)?;
-        let fns = jobs
+        let (fns, entries): (Vec<String>, Vec<String>) = jobs
             .texts
             .into_iter()
             .map(|t| t.into_inner().unwrap_or_else(|| Err(panicked())))
-            .collect::<Result<Vec<_>, _>>()?;
+            .collect::<Result<Vec<_>, _>>()?
+            .into_iter()
+            .unzip();
+        let table = match entries.is_empty() {
+            true => unparse(vec![functions_table(spec, &[])]),
+            false => join_table(&entries)?,
+        };
         let names: Vec<(&str, &OpCount)> = functions
             .iter()
             .zip(&operations)
@@ -1361,6 +1363,53 @@ fn functions_table(spec: &ModelSpec, functions: &[(&GeneratedFunction, usize)]) 
     )
 }
 
+/// The `FUNCTIONS` table formatted with `f`'s entry alone, for a table of `n` entries; see
+/// [`join_table`].
+fn table_entry_text(p: &Printer, f: &GeneratedFunction, operations: usize, n: usize) -> String {
+    unparse(vec![syntax::const_item(
+        vec![doc(" Every generated function, in spec order.")],
+        "FUNCTIONS",
+        array_ty(ty("FunctionInfo"), usize_expr(n)),
+        array_expr([p.table_entry(f, operations)]),
+    )])
+}
+
+/// The `FUNCTIONS` table from tables of one entry each (see [`table_entry_text`]): the
+/// entries' lines one after another, between the lines around them. An entry spans lines
+/// (its closure has a block), so prettyplease puts each entry of the whole table on lines of
+/// its own, with the indentation and trailing comma it has alone: the text is the same.
+fn join_table(tables: &[String]) -> Result<String, crate::Error> {
+    fn split(t: &str) -> Option<(&str, &str)> {
+        let open = t.find(" = [\n")? + " = [\n".len();
+        let body = t.get(open..)?.strip_suffix("];\n")?;
+        Some((&t[..open], body))
+    }
+    let mut out = String::with_capacity(tables.iter().map(String::len).sum());
+    let mut head = None;
+    for t in tables {
+        let Some((h, body)) = split(t) else {
+            return Err(crate::Error::Internal(format!(
+                "a table entry printed in an unexpected layout:\n{t}"
+            )));
+        };
+        match head {
+            None => {
+                out.push_str(h);
+                head = Some(h);
+            }
+            Some(first) if first != h => {
+                return Err(crate::Error::Internal(
+                    "table entries printed with different heads".into(),
+                ));
+            }
+            Some(_) => {}
+        }
+        out.push_str(body);
+    }
+    out.push_str("];\n");
+    Ok(out)
+}
+
 fn unparse(items: Vec<syn::Item>) -> String {
     prettyplease::unparse(&syn::File {
         shebang: None,
@@ -1438,12 +1487,22 @@ fn emit_with(
         .iter()
         .map(|l| (l.function.name.as_str(), &l.program.ops))
         .collect();
+    // With text lines, as `lower_and_emit` prints it: entry by entry.
+    let table_text = if text_lines && !table.is_empty() {
+        let entries: Vec<String> = table
+            .iter()
+            .map(|&(f, ops)| table_entry_text(&printer, f, ops, table.len()))
+            .collect();
+        join_table(&entries)?
+    } else {
+        unparse(vec![functions_table(spec, &table)])
+    };
     Ok(assemble(
         spec,
         &names,
         head + &unparse(vec![math_module(math)]),
         &fns,
-        tail + &unparse(vec![functions_table(spec, &table)]),
+        tail + &table_text,
     ))
 }
 
