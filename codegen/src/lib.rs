@@ -130,9 +130,18 @@ pub fn generate_str_with(src: &str, path: &str, options: Options) -> Result<Gene
     // panic there becomes an error like one anywhere else.
     // Each function is lowered by the thread that prints it.
     let (model, functions, operations, code) = on_big_stack(|| {
-        let (model, functions) = derive_here(src, options)?;
-        let emitted = rust::lower_and_emit(&model, &functions)?;
-        Ok((model, functions, emitted.operations, emitted.code))
+        let mut model = declare(src, options)?;
+        let declared = model.declarations();
+        std::thread::scope(|scope| {
+            // The items around the functions need only the declarations: they are
+            // formatted on a thread of their own while the functions are derived.
+            let frame = std::thread::Builder::new()
+                .spawn_scoped(scope, || rust::format_frame(&declared))
+                .ok();
+            let functions = derive::derive_all(&mut model)?;
+            let emitted = rust::lower_and_emit(&model, &functions, frame)?;
+            Ok((model, functions, emitted.operations, emitted.code))
+        })
     })
     .map_err(|d| d.in_file(path))?;
     Ok(Generated {
@@ -207,11 +216,17 @@ fn derive_and_lower_here(
 /// Parses, resolves and derives every function of a model, on the calling thread, which
 /// must have a big stack.
 fn derive_here(src: &str, options: Options) -> Result<(ModelSpec, Vec<GeneratedFunction>), Diag> {
-    let ast = ast::parse_file(src)?;
-    let mut model = model::build(&ast, options.node_limit)?;
-    check_names(&model)?;
+    let mut model = declare(src, options)?;
     let functions = derive::derive_all(&mut model)?;
     Ok((model, functions))
+}
+
+/// Parses a model and resolves its declarations and equations, before any derivation.
+fn declare(src: &str, options: Options) -> Result<ModelSpec, Diag> {
+    let ast = ast::parse_file(src)?;
+    let model = model::build(&ast, options.node_limit)?;
+    check_names(&model)?;
+    Ok(model)
 }
 
 fn pair(functions: &[GeneratedFunction], programs: Vec<Program>) -> Vec<rust::Lowered<'_>> {

@@ -139,6 +139,22 @@ pub struct ModelSpec {
 }
 
 impl ModelSpec {
+    /// The declarations alone (name, doc, states, inputs, parameters, outputs), without the
+    /// equations, the spec or the graph.
+    pub fn declarations(&self) -> ModelSpec {
+        ModelSpec {
+            name: self.name.clone(),
+            doc: self.doc.clone(),
+            states: self.states.clone(),
+            inputs: self.inputs.clone(),
+            params: self.params.clone(),
+            outputs: self.outputs.clone(),
+            field: Vec::new(),
+            functions: Vec::new(),
+            graph: Graph::default(),
+        }
+    }
+
     /// The display name of a variable.
     pub fn var_name(&self, v: Var) -> &str {
         match v {

@@ -839,10 +839,20 @@ fn symbol_consts(out: &mut Vec<syn::Item>, prefix: &str, what: &str, syms: &[Sym
 /// Items the emitter defines itself; a spec function may not take these names.
 pub const RESERVED_ITEMS: [&str; 4] = ["Params", "FunctionInfo", "BlockInfo", "FUNCTIONS"];
 
-/// The items around the functions that do not depend on the programs: the head (metadata,
+/// The items around the functions that need only the declarations: the head (metadata,
 /// `Params`) and the tail (`BlockInfo`, `FunctionInfo`).
-fn format_frame(spec: &ModelSpec) -> (String, String) {
-    (unparse(head_items(spec)), unparse(tail_items()))
+pub(crate) struct Frame {
+    head: String,
+    tail: String,
+}
+
+/// Formats the [`Frame`] of a model; `spec` needs only its declarations (see
+/// [`ModelSpec::declarations`]).
+pub(crate) fn format_frame(spec: &ModelSpec) -> Frame {
+    Frame {
+        head: unparse(head_items(spec)),
+        tail: unparse(tail_items()),
+    }
 }
 
 /// The item around the functions that depends on every program: `mod math` (after the
@@ -871,29 +881,20 @@ struct Summary {
     math: u16,
 }
 
-/// One piece of work of the emitting threads.
-#[derive(Clone, Copy)]
-enum Job {
-    /// Lower, build and format one function.
-    Function(usize),
-    /// Format the items around the functions that do not depend on the programs.
-    Frame,
-}
-
-/// The work shared by the emitting threads: each takes the next job until none is left, and
-/// leaves its result in the job's slot, so the output does not depend on scheduling.
+/// The work shared by the emitting threads: each takes the next function to lower, build
+/// and format until none is left, and leaves its result in the function's slot, so the
+/// output does not depend on scheduling.
 struct Jobs<'a> {
     spec: &'a ModelSpec,
     functions: &'a [GeneratedFunction],
-    /// In the order they are taken: the largest functions first, the frame second.
-    order: Vec<Job>,
+    /// The functions in the order they are taken: the largest first.
+    order: Vec<usize>,
     next: AtomicUsize,
     /// Each function's summary, once it is lowered.
     lowered: Vec<OnceLock<Summary>>,
     /// Each function's text and that of its entry in the `FUNCTIONS` table, once they
     /// are formatted.
     texts: Vec<OnceLock<Result<(String, String), crate::Error>>>,
-    frame: OnceLock<(String, String)>,
     /// How many functions are lowered, and how many threads are still taking jobs.
     progress: Mutex<(usize, usize)>,
     changed: Condvar,
@@ -935,10 +936,6 @@ impl<'a> Jobs<'a> {
             .collect();
         let mut order: Vec<usize> = (0..functions.len()).collect();
         order.sort_by_key(|&i| std::cmp::Reverse(sizes[i]));
-        let mut order: Vec<Job> = order.into_iter().map(Job::Function).collect();
-        // The frame costs about as much as a middling function: second, so that the
-        // other thread is not left idle at the end while it is formatted.
-        order.insert(1.min(order.len()), Job::Frame);
         Jobs {
             spec,
             functions,
@@ -946,7 +943,6 @@ impl<'a> Jobs<'a> {
             next: AtomicUsize::new(0),
             lowered: functions.iter().map(|_| OnceLock::new()).collect(),
             texts: functions.iter().map(|_| OnceLock::new()).collect(),
-            frame: OnceLock::new(),
             progress: Mutex::new((0, 0)),
             changed: Condvar::new(),
         }
@@ -967,30 +963,23 @@ impl<'a> Jobs<'a> {
             tmps: Default::default(),
             text_lines: true,
         };
-        while let Some(&job) = self.order.get(self.next.fetch_add(1, Ordering::Relaxed)) {
-            match job {
-                Job::Frame => {
-                    let _ = self.frame.set(format_frame(self.spec));
-                }
-                Job::Function(i) => {
-                    let function = &self.functions[i];
-                    let program = lower(&self.spec.graph, function);
-                    let summary = Summary {
-                        ops: program.ops,
-                        math: math_mask(&program),
-                    };
-                    let _ = self.lowered[i].set(summary);
-                    self.update(|p| p.0 += 1);
-                    let text = printer.function(&Lowered { function, program });
-                    let entry = table_entry_text(
-                        &printer,
-                        function,
-                        summary.ops.total(),
-                        self.functions.len(),
-                    );
-                    let _ = self.texts[i].set(text.map(|t| (t, entry)));
-                }
-            }
+        while let Some(&i) = self.order.get(self.next.fetch_add(1, Ordering::Relaxed)) {
+            let function = &self.functions[i];
+            let program = lower(&self.spec.graph, function);
+            let summary = Summary {
+                ops: program.ops,
+                math: math_mask(&program),
+            };
+            let _ = self.lowered[i].set(summary);
+            self.update(|p| p.0 += 1);
+            let text = printer.function(&Lowered { function, program });
+            let entry = table_entry_text(
+                &printer,
+                function,
+                summary.ops.total(),
+                self.functions.len(),
+            );
+            let _ = self.texts[i].set(text.map(|t| (t, entry)));
         }
     }
 
@@ -1027,18 +1016,20 @@ pub(crate) struct Emitted {
 }
 
 /// Lowers every function and prints the whole file. Each function is lowered, built and
-/// formatted on one of up to as many threads as the machine has cores (at most 4), the
-/// calling thread (which must have a big stack) being one of them, largest first; the items
-/// around the functions are formatted on their own, those that need the programs (`mod
-/// math`, the `FUNCTIONS` table) once every function is lowered. The text is the same as
-/// formatting the whole file at once (items are printed one after another), and each piece
-/// goes to its fixed place, so the output does not depend on scheduling.
+/// formatted, with its entry of the `FUNCTIONS` table, on one of up to as many threads as
+/// the machine has cores (at most 4), the calling thread (which must have a big stack)
+/// being one of them, largest first; `frame` is the [`Frame`] being formatted on a thread
+/// of its own (formatted here if that thread could not start), and `mod math` is formatted
+/// once every function is lowered. The text is the same as formatting the whole file at
+/// once (items are printed one after another), and each piece goes to its fixed place, so
+/// the output does not depend on scheduling.
 ///
 /// A panic while lowering is an error of the generator, as it is when the functions are
 /// lowered first; a panic while printing on another thread is an error of the emitter.
 pub(crate) fn lower_and_emit(
     spec: &ModelSpec,
     functions: &[GeneratedFunction],
+    frame: Option<std::thread::ScopedJoinHandle<'_, Frame>>,
 ) -> Result<Emitted, crate::error::Diag> {
     let jobs = Jobs::new(spec, functions);
     let workers = std::thread::available_parallelism()
@@ -1082,7 +1073,10 @@ pub(crate) fn lower_and_emit(
     let operations: Vec<OpCount> = summaries.iter().map(|s| s.ops).collect();
     let code = (|| {
         let panicked = || crate::Error::Internal("an emitter thread panicked".into());
-        let (head, tail) = jobs.frame.into_inner().ok_or_else(panicked)?;
+        let Frame { head, tail } = match frame {
+            Some(h) => h.join().map_err(|_| panicked())?,
+            None => format_frame(spec),
+        };
         let (fns, entries): (Vec<String>, Vec<String>) = jobs
             .texts
             .into_iter()
@@ -1477,7 +1471,7 @@ fn emit_with(
         .iter()
         .map(|l| printer.function(l))
         .collect::<Result<Vec<_>, _>>()?;
-    let (head, tail) = format_frame(spec);
+    let Frame { head, tail } = format_frame(spec);
     let math = functions.iter().fold(0, |m, l| m | math_mask(&l.program));
     let table: Vec<(&GeneratedFunction, usize)> = functions
         .iter()
