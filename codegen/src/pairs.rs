@@ -156,8 +156,22 @@ impl Pass {
         }
         for id in 0..pass.prods.len() {
             pass.count_prod(id, true);
+            for k in 0..pass.prods[id].len() {
+                if let Nx::Atom(a) = pass.prods[id][k] {
+                    pass.register(id, a);
+                }
+            }
         }
         pass
+    }
+
+    /// Notes that product `id` holds `a` (see `holders`); called wherever an atom enters a
+    /// product.
+    fn register(&mut self, id: usize, a: Atom) {
+        let holders = self.holders.entry(a).or_default();
+        if holders.last() != Some(&id) {
+            holders.push(id);
+        }
     }
 
     fn nx_of(&mut self, e: Ex) -> Nx {
@@ -300,14 +314,6 @@ impl Pass {
     fn count_prod(&mut self, id: usize, add: bool) {
         let (mut atoms, mut pairs) = std::mem::take(&mut self.scratch);
         self.pairs_of(id, &mut atoms, &mut pairs);
-        if add {
-            for &a in &atoms {
-                let holders = self.holders.entry(a).or_default();
-                if holders.last() != Some(&id) {
-                    holders.push(id);
-                }
-            }
-        }
         for &pair in &pairs {
             let seen = &mut self.seen;
             let entry = self.count.entry(pair).or_insert_with(|| {
@@ -405,6 +411,7 @@ impl Pass {
                     fs.remove(ib);
                 }
             });
+            self.register(id, Atom::Tmp(t));
             rewritten += 1;
         }
         match existing {
@@ -423,6 +430,8 @@ impl Pass {
                 self.prod_site.push(site);
                 let id = self.prods.len() - 1;
                 self.count_prod(id, true);
+                self.register(id, a);
+                self.register(id, b);
                 self.stmts.push(Some(NStmt::Let(t, Nx::Prod(id))));
                 self.order.insert(first, site);
                 rewritten.saturating_sub(1)
@@ -448,24 +457,21 @@ impl Pass {
         matches!(t, Nx::Prod(id) if self.prods[*id].len() >= 2)
     }
 
-    /// The distinct atoms of a term that is a product of two factors or more.
-    fn term_atoms(&self, t: &Nx) -> Vec<Atom> {
+    /// The distinct atoms of a term that is a product of two factors or more, into `atoms`.
+    fn term_atoms(&self, t: &Nx, atoms: &mut Vec<Atom>) {
+        atoms.clear();
         let Nx::Prod(id) = t else {
-            return Vec::new();
+            return;
         };
         if self.prods[*id].len() < 2 {
-            return Vec::new();
+            return;
         }
-        let mut atoms: Vec<Atom> = self.prods[*id]
-            .iter()
-            .filter_map(|f| match f {
-                Nx::Atom(a) => Some(*a),
-                _ => None,
-            })
-            .collect();
+        atoms.extend(self.prods[*id].iter().filter_map(|f| match f {
+            Nx::Atom(a) => Some(*a),
+            _ => None,
+        }));
         atoms.sort();
         atoms.dedup();
-        atoms
     }
 
     /// The first negative constant factor of a product term.
@@ -499,11 +505,16 @@ impl Pass {
             if let (Some(i), Nx::Prod(id)) = (f, &*t)
                 && keep != Some(k)
             {
+                let mut flipped = None;
                 self.edit_prod(*id, |fs| {
                     if let Nx::Atom(Atom::Const(c)) = &mut fs[i] {
                         *c = (-f64::from_bits(*c)).to_bits();
+                        flipped = Some(Atom::Const(*c));
                     }
                 });
+                if let Some(a) = flipped {
+                    self.register(*id, a);
+                }
                 *sign = !*sign;
             }
         }
@@ -517,8 +528,10 @@ impl Pass {
         self.normalise_signs(sid);
         // The atom in the most product terms (ties: first seen), if two hold it.
         let mut count: FxHashMap<Atom, (usize, usize)> = FxHashMap::default();
+        let mut atoms = Vec::new();
         for (_, t) in &self.sums[sid] {
-            for a in self.term_atoms(t) {
+            self.term_atoms(t, &mut atoms);
+            for &a in &atoms {
                 let first = count.len();
                 count.entry(a).or_insert((0, first)).0 += 1;
             }
@@ -563,6 +576,7 @@ impl Pass {
         self.prods.push(vec![Nx::Atom(atom), Nx::Sum(inner)]);
         self.prod_site.push(site);
         let pid = self.prods.len() - 1;
+        self.register(pid, atom);
         rest.insert(at.unwrap_or(0), (positive, Nx::Prod(pid)));
         self.sums[sid] = rest;
         // More factors may be common to what is left, or inside the group.
