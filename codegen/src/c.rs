@@ -334,18 +334,15 @@ impl Printer<'_> {
 
 impl Spelling for Printer<'_> {
     const CONDITIONAL: Conditional = Conditional::Ternary;
+    const FIELD: &'static str = "->";
 
     fn constant(&self, v: f64, out: &mut String) -> Result<(), Error> {
         out.push_str(&self.literal(v)?);
         Ok(())
     }
 
-    fn var(&self, v: Var, out: &mut String) {
-        let _ = match v {
-            Var::State(i) => write!(out, "x[{i}]"),
-            Var::Input(i) => write!(out, "u[{i}]"),
-            Var::Param(i) => write!(out, "p->{}", self.spec.params[i].name),
-        };
+    fn param(&self, i: usize) -> &str {
+        &self.spec.params[i].name
     }
 
     fn func(&self, f: Func, out: &mut String) {

@@ -18,8 +18,11 @@ pub(crate) trait Spelling {
     /// Writes a non-negative finite constant.
     fn constant(&self, v: f64, out: &mut String) -> Result<(), Error>;
 
-    /// Writes a state, input or parameter.
-    fn var(&self, v: Var, out: &mut String);
+    /// What comes between the parameters' struct `p` and a parameter's name (`.`, `->`).
+    const FIELD: &'static str;
+
+    /// The name of parameter `i`.
+    fn param(&self, i: usize) -> &str;
 
     /// Writes the name of a one-argument function, up to its `(`.
     fn func(&self, f: Func, out: &mut String);
@@ -86,7 +89,12 @@ pub(crate) fn write<S: Spelling>(sp: &S, e: &Ex, out: &mut String) -> Result<(),
             sp.constant(v.abs(), out)
         }
         Ex::Var(v) => {
-            sp.var(*v, out);
+            use std::fmt::Write;
+            let _ = match v {
+                Var::State(i) => write!(out, "x[{i}]"),
+                Var::Input(i) => write!(out, "u[{i}]"),
+                Var::Param(i) => write!(out, "p{}{}", S::FIELD, sp.param(*i)),
+            };
             Ok(())
         }
         Ex::Tmp(t) => {
@@ -148,6 +156,96 @@ pub(crate) fn write<S: Spelling>(sp: &S, e: &Ex, out: &mut String) -> Result<(),
                     Ok(())
                 }
             }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Plain spellings: parameters `p.k<i>`, functions by their Rust method names.
+    struct Plain;
+
+    impl Spelling for Plain {
+        const CONDITIONAL: Conditional = Conditional::Ternary;
+        const FIELD: &'static str = ".";
+
+        fn constant(&self, v: f64, out: &mut String) -> Result<(), Error> {
+            out.push_str(&format!("{v:?}"));
+            Ok(())
+        }
+
+        fn param(&self, _: usize) -> &str {
+            "k"
+        }
+
+        fn func(&self, _: Func, out: &mut String) {
+            out.push_str("f");
+        }
+
+        fn func2(&self, _: Func2, out: &mut String) {
+            out.push_str("g");
+        }
+    }
+
+    fn text(e: &Ex) -> String {
+        let mut out = String::new();
+        write(&Plain, e, &mut out).map(|()| out).unwrap_or_default()
+    }
+
+    fn b(e: Ex) -> Box<Ex> {
+        Box::new(e)
+    }
+
+    #[test]
+    fn parentheses_go_exactly_where_precedence_and_association_need_them() {
+        let (x, y, z) = (
+            || Ex::Var(Var::State(0)),
+            || Ex::Var(Var::Input(1)),
+            || Ex::Var(Var::Param(0)),
+        );
+        let cases = [
+            (
+                Ex::Sub(b(Ex::Sub(b(x()), b(y()))), b(z())),
+                "x[0] - u[1] - p.k",
+            ),
+            (
+                Ex::Sub(b(x()), b(Ex::Sub(b(y()), b(z())))),
+                "x[0] - (u[1] - p.k)",
+            ),
+            (
+                Ex::Mul(b(Ex::Add(b(x()), b(y()))), b(z())),
+                "(x[0] + u[1]) * p.k",
+            ),
+            (
+                Ex::Div(b(x()), b(Ex::Mul(b(y()), b(z())))),
+                "x[0] / (u[1] * p.k)",
+            ),
+            (Ex::Mul(b(x()), b(Ex::Const(-2.0))), "x[0] * -2.0"),
+            (Ex::Neg(b(Ex::Mul(b(x()), b(y())))), "-(x[0] * u[1])"),
+            (Ex::Neg(b(Ex::Const(-0.5))), "-(-0.5)"),
+            (
+                Ex::Call(Func::Exp, b(Ex::Add(b(x()), b(Ex::Tmp(7))))),
+                "f(x[0] + t7)",
+            ),
+            (
+                Ex::Call2(Func2::Powf, b(x()), b(Ex::Neg(b(y())))),
+                "g(x[0], -u[1])",
+            ),
+            (
+                Ex::Add(
+                    b(Ex::Select(
+                        Cmp::Lt,
+                        Box::new([x(), y(), z(), Ex::Const(1.0)]),
+                    )),
+                    b(x()),
+                ),
+                "(x[0] < u[1] ? p.k : 1.0) + x[0]",
+            ),
+        ];
+        for (e, expected) in cases {
+            assert_eq!(text(&e), expected);
         }
     }
 }

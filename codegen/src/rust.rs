@@ -685,6 +685,7 @@ impl Printer<'_> {
 
 impl Spelling for Printer<'_> {
     const CONDITIONAL: Conditional = Conditional::IfElse;
+    const FIELD: &'static str = ".";
 
     fn constant(&self, v: f64, out: &mut String) -> Result<(), crate::Error> {
         use std::fmt::Write;
@@ -692,13 +693,8 @@ impl Spelling for Printer<'_> {
         Ok(())
     }
 
-    fn var(&self, v: Var, out: &mut String) {
-        use std::fmt::Write;
-        let _ = match v {
-            Var::State(i) => write!(out, "x[{i}]"),
-            Var::Input(i) => write!(out, "u[{i}]"),
-            Var::Param(i) => write!(out, "p.{}", self.spec.params[i].name),
-        };
+    fn param(&self, i: usize) -> &str {
+        &self.spec.params[i].name
     }
 
     fn func(&self, f: Func, out: &mut String) {
