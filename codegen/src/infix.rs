@@ -181,11 +181,11 @@ mod tests {
         }
 
         fn func(&self, _: Func, out: &mut String) {
-            out.push_str("f");
+            out.push('f');
         }
 
         fn func2(&self, _: Func2, out: &mut String) {
-            out.push_str("g");
+            out.push('g');
         }
     }
 
