@@ -12,6 +12,21 @@ fn eval(c: &mut Criterion) {
     c.bench_function("f_g (f and G at trim)", |b| {
         b.iter(|| wc::f_g(black_box(&x), black_box(&p)))
     });
+    // One call after another, each state waiting for the last call's result (as in a
+    // control loop, where the next state depends on this input): the latency of a call,
+    // where the line above measures calls that overlap. `f * 0.0` is not folded (it is NaN
+    // for an infinite f), so the dependence is real; it adds one multiply and one add.
+    c.bench_function("f_g, each call waiting for the last (latency)", |b| {
+        let mut xs = x;
+        b.iter(|| {
+            let r = wc::f_g(&xs, &p);
+            let d = r.0[0] * 0.0;
+            for (xi, x0) in xs.iter_mut().zip(&x) {
+                *xi = x0 + d;
+            }
+            r
+        })
+    });
     // The same call with the nominal parameters known to the compiler (a plant that never
     // changes them), which may fold the parameter arithmetic, as CasADi's anchor does by
     // baking the parameters in as constants.
