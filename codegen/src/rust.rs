@@ -1,6 +1,16 @@
 //! The Rust emitter: one flat function per spec item, a `Params` struct, metadata, and a
 //! table of every function for tools; formatted with prettyplease.
 //!
+//! How the text is made, the same bytes in every case as prettyplease formatting the whole
+//! file at once:
+//! - the items are built as syn trees and formatted by prettyplease one at a time (the
+//!   metadata and `Params` while the functions are derived, each function and its entry of
+//!   the `FUNCTIONS` table by the thread that lowered it), then put one after another;
+//! - in a function body, a statement whose one-line text fits within prettyplease's margin
+//!   is written directly as that line, which is how prettyplease prints it (tested at every
+//!   length around the margin, and on whole files against formatting every statement);
+//!   longer statements and the returned value are built as syntax and formatted.
+//!
 //! Conventions of the emitted code:
 //! - every function takes `x: &[f64; NX]`, then `u: &[f64; NU]` if it reads the inputs, then
 //!   `p: &Params`, and returns fixed-size arrays: `f64` for a scalar, `[f64; n]` for a vector,
