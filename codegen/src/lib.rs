@@ -67,6 +67,7 @@ pub mod model;
 mod pairs;
 pub mod program;
 pub mod rust;
+mod threads;
 
 pub use c::{CFloat, COptions, GeneratedC};
 pub use derive::{Block, GeneratedFunction, LieDerivative};
@@ -76,6 +77,7 @@ pub use model::{FunctionKind, FunctionSpec, ModelSpec, Output, Symbol};
 pub use program::{OpCount, Program};
 
 use std::path::Path;
+use threads::on_big_stack;
 
 /// The result of generating one model.
 #[derive(Debug)]
@@ -89,10 +91,6 @@ pub struct Generated {
     /// Operation count of each function, in the same order.
     pub operations: Vec<OpCount>,
 }
-
-/// Stack for parsing and deriving: hostile nesting errors out at a depth limit long before
-/// this is used up.
-const STACK_BYTES: usize = 256 << 20;
 
 /// Limits of one generation.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -126,22 +124,29 @@ pub fn generate_str(src: &str, path: &str) -> Result<Generated, Error> {
 
 /// [`generate_str`] with explicit limits.
 pub fn generate_str_with(src: &str, path: &str, options: Options) -> Result<Generated, Error> {
-    // Emission runs on the big stack too: its calling thread formats part of the file, and a
-    // panic there becomes an error like one anywhere else.
-    // Each function is lowered by the thread that prints it.
+    // All of it runs on the generator's threads (big stacks, see `threads`), where a panic
+    // becomes an error; each function is lowered by the thread that prints it.
     let (model, functions, operations, code) = on_big_stack(|| {
         let mut model = declare(src, options)?;
         let declared = model.declarations();
-        std::thread::scope(|scope| {
-            // The items around the functions need only the declarations: they are
-            // formatted on a thread of their own while the functions are derived.
-            let frame = std::thread::Builder::new()
-                .spawn_scoped(scope, || rust::format_frame(&declared))
-                .ok();
+        let frame = std::sync::OnceLock::new();
+        let (functions, printed) = rayon::scope(|s| {
+            // The items around the functions need only the declarations: another thread
+            // formats them while the functions are derived.
+            s.spawn(|_| {
+                let _ = frame.set(rust::format_frame(&declared));
+            });
             let functions = derive::derive_all(&mut model)?;
-            let emitted = rust::lower_and_emit(&model, &functions, frame)?;
-            Ok((model, functions, emitted.operations, emitted.code))
-        })
+            let printed = rust::lower_and_print(&model, &functions);
+            Ok::<_, Diag>((functions, printed))
+        })?;
+        // Formatted by now: the scope ends when all it spawned has.
+        let frame = frame
+            .into_inner()
+            .unwrap_or_else(|| rust::format_frame(&declared));
+        let operations = printed.operations();
+        let code = rust::assemble_file(&model, &functions, frame, printed);
+        Ok((model, functions, operations, code))
     })
     .map_err(|d| d.in_file(path))?;
     Ok(Generated {
@@ -267,23 +272,4 @@ fn check_names(model: &ModelSpec) -> Result<(), Diag> {
         }
     }
     Ok(())
-}
-
-/// Runs `work` on a thread with a large stack, so deep but legal expressions recurse safely.
-fn on_big_stack<T: Send>(work: impl FnOnce() -> Result<T, Diag> + Send) -> Result<T, Diag> {
-    std::thread::scope(|s| {
-        let handle = std::thread::Builder::new()
-            .stack_size(STACK_BYTES)
-            .spawn_scoped(s, work);
-        match handle {
-            Ok(h) => h
-                .join()
-                .unwrap_or_else(|_| Err(Diag::new(1, 1, "internal error: the generator panicked"))),
-            Err(e) => Err(Diag::new(
-                1,
-                1,
-                format!("cannot start the generator thread: {e}"),
-            )),
-        }
-    })
 }

@@ -28,8 +28,8 @@ use crate::model::{ModelSpec, Symbol};
 use crate::program::{Ex, OpCount, Program, Stmt};
 use proc_macro2::{Literal, Span};
 use quote::quote;
+use std::sync::OnceLock;
 use std::sync::atomic::{AtomicUsize, Ordering};
-use std::sync::{Condvar, Mutex, OnceLock, PoisonError};
 use syntax::{
     array_expr, array_ty, attr_list, bool_expr, call_expr, deref_expr, doc, ident, ident_pat,
     let_stmt, method_call, path, path_expr, ref_expr, ref_ty, slice_ty, str_expr, ty, usize_expr,
@@ -861,14 +861,6 @@ pub(crate) fn format_frame(spec: &ModelSpec) -> Frame {
     }
 }
 
-/// The item around the functions that depends on every program: `mod math` (after the
-/// head).
-fn format_lowered_frame(summaries: &[Summary]) -> String {
-    unparse(vec![math_module(
-        summaries.iter().fold(0, |m, s| m | s.math),
-    )])
-}
-
 /// Lowers one derived function to its program.
 pub(crate) fn lower(graph: &crate::Graph, f: &GeneratedFunction) -> Program {
     let roots: Vec<NodeId> = f
@@ -896,25 +888,14 @@ struct Jobs<'a> {
     /// The functions in the order they are taken: the largest first.
     order: Vec<usize>,
     next: AtomicUsize,
-    /// Each function's summary, once it is lowered.
-    lowered: Vec<OnceLock<Summary>>,
-    /// Each function's text and that of its entry in the `FUNCTIONS` table, once they
-    /// are formatted.
-    texts: Vec<OnceLock<Result<(String, String), crate::Error>>>,
-    /// How many functions are lowered, and how many threads are still taking jobs.
-    progress: Mutex<(usize, usize)>,
-    changed: Condvar,
+    /// Each function's summary, its text and that of its entry in the `FUNCTIONS` table,
+    /// once they are formatted.
+    done: Vec<OnceLock<Done>>,
 }
 
-/// Counts its thread out of those taking jobs when it ends, panicking or not, so no thread
-/// waits for work that will not be done.
-struct Leave<'j, 'a>(&'j Jobs<'a>);
-
-impl Drop for Leave<'_, '_> {
-    fn drop(&mut self) {
-        self.0.update(|p| p.1 -= 1);
-    }
-}
+/// A function lowered and formatted: its summary, then its text and that of its entry in
+/// the `FUNCTIONS` table (or why they could not be printed).
+type Done = (Summary, Result<(String, String), crate::Error>);
 
 impl<'a> Jobs<'a> {
     fn new(spec: &'a ModelSpec, functions: &'a [GeneratedFunction]) -> Self {
@@ -947,22 +928,12 @@ impl<'a> Jobs<'a> {
             functions,
             order,
             next: AtomicUsize::new(0),
-            lowered: functions.iter().map(|_| OnceLock::new()).collect(),
-            texts: functions.iter().map(|_| OnceLock::new()).collect(),
-            progress: Mutex::new((0, 0)),
-            changed: Condvar::new(),
+            done: functions.iter().map(|_| OnceLock::new()).collect(),
         }
     }
 
-    fn update(&self, change: impl FnOnce(&mut (usize, usize))) {
-        let mut progress = self.progress.lock().unwrap_or_else(PoisonError::into_inner);
-        change(&mut progress);
-        self.changed.notify_all();
-    }
-
-    /// Takes jobs until none is left; `join` must have counted the thread in.
+    /// Takes jobs until none is left.
     fn work(&self) {
-        let _leave = Leave(self);
         let printer = Printer {
             spec: self.spec,
             leaves: Default::default(),
@@ -976,8 +947,6 @@ impl<'a> Jobs<'a> {
                 ops: program.ops,
                 math: math_mask(&program),
             };
-            let _ = self.lowered[i].set(summary);
-            self.update(|p| p.0 += 1);
             let text = printer.function(&Lowered { function, program });
             let entry = table_entry_text(
                 &printer,
@@ -985,123 +954,84 @@ impl<'a> Jobs<'a> {
                 summary.ops.total(),
                 self.functions.len(),
             );
-            let _ = self.texts[i].set(text.map(|t| (t, entry)));
+            let _ = self.done[i].set((summary, text.map(|t| (t, entry))));
         }
-    }
-
-    /// Counts one more thread in.
-    fn join(&self) {
-        self.update(|p| p.1 += 1);
-    }
-
-    /// Every function's summary, once all are lowered; `None` if a thread panicked while
-    /// lowering one. Called when no job is left to take.
-    fn summaries(&self) -> Option<Vec<Summary>> {
-        let mut progress = self.progress.lock().unwrap_or_else(PoisonError::into_inner);
-        while progress.0 < self.functions.len() && progress.1 > 0 {
-            progress = self
-                .changed
-                .wait(progress)
-                .unwrap_or_else(PoisonError::into_inner);
-        }
-        drop(progress);
-        self.lowered.iter().map(|l| l.get().copied()).collect()
     }
 }
 
-/// Stack of the emitting threads, which lower the functions: scheduling recurses along the
-/// DAG.
-const WORKER_STACK_BYTES: usize = 256 << 20;
+/// Every function of a model lowered and formatted, with its entry of the `FUNCTIONS`
+/// table, waiting for the items around them (see [`assemble_file`]).
+pub(crate) struct Printed {
+    done: Vec<Done>,
+}
 
-/// The code and the operation counts of a model's derived functions.
-pub(crate) struct Emitted {
-    /// The whole file, formatted, or why it could not be printed.
-    pub(crate) code: Result<String, crate::Error>,
+impl Printed {
     /// Operation count of each function, in order.
-    pub(crate) operations: Vec<OpCount>,
+    pub(crate) fn operations(&self) -> Vec<OpCount> {
+        self.done.iter().map(|(s, _)| s.ops).collect()
+    }
 }
 
-/// Lowers every function and prints the whole file. Each function is lowered, built and
-/// formatted, with its entry of the `FUNCTIONS` table, on one of up to as many threads as
-/// the machine has cores (at most 4), the calling thread (which must have a big stack)
-/// being one of them, largest first; `frame` is the [`Frame`] being formatted on a thread
-/// of its own (formatted here if that thread could not start), and `mod math` is formatted
-/// once every function is lowered. The text is the same as formatting the whole file at
-/// once (items are printed one after another), and each piece goes to its fixed place, so
-/// the output does not depend on scheduling.
-///
-/// A panic while lowering is an error of the generator, as it is when the functions are
-/// lowered first; a panic while printing on another thread is an error of the emitter.
-pub(crate) fn lower_and_emit(
+/// Lowers, builds and formats every function, largest first, on as many threads of the
+/// generator's pool as there are (it must run on one). Each result goes to the function's
+/// slot, so the output does not depend on scheduling.
+pub(crate) fn lower_and_print(spec: &ModelSpec, functions: &[GeneratedFunction]) -> Printed {
+    let jobs = Jobs::new(spec, functions);
+    let helpers = rayon::current_num_threads().min(functions.len()).max(1) - 1;
+    rayon::scope(|s| {
+        for _ in 0..helpers {
+            s.spawn(|_| jobs.work());
+        }
+        jobs.work();
+    });
+    Printed {
+        done: jobs
+            .done
+            .into_iter()
+            .map(|d| {
+                // Every slot is filled once the scope has ended (a panic would have ended
+                // the generation).
+                d.into_inner().unwrap_or_else(|| {
+                    let ops = OpCount::default();
+                    let lost = crate::Error::Internal("a function was not printed".into());
+                    (Summary { ops, math: 0 }, Err(lost))
+                })
+            })
+            .collect(),
+    }
+}
+
+/// The whole file from its formatted pieces: the [`Frame`], `mod math`, the functions and
+/// the `FUNCTIONS` table, one after another. The text is the same as formatting the whole
+/// file at once.
+pub(crate) fn assemble_file(
     spec: &ModelSpec,
     functions: &[GeneratedFunction],
-    frame: Option<std::thread::ScopedJoinHandle<'_, Frame>>,
-) -> Result<Emitted, crate::error::Diag> {
-    let jobs = Jobs::new(spec, functions);
-    let workers = std::thread::available_parallelism()
-        .map_or(1, |n| n.get())
-        .min(4)
-        .min(functions.len().max(1));
-    let lowered_frame = std::thread::scope(|scope| {
-        // Counted in before any worker starts, so the count of threads at work cannot drop
-        // to zero while one is still to come.
-        jobs.join();
-        let handles: Vec<_> = (1..workers)
-            .filter_map(|_| {
-                jobs.join();
-                let spawned = std::thread::Builder::new()
-                    .stack_size(WORKER_STACK_BYTES)
-                    .spawn_scoped(scope, || jobs.work());
-                if spawned.is_err() {
-                    // The calling thread takes its share instead.
-                    jobs.update(|p| p.1 -= 1);
-                }
-                spawned.ok()
-            })
-            .collect();
-        jobs.work();
-        let frame = jobs
-            .summaries()
-            .map(|summaries| (format_lowered_frame(&summaries), summaries));
-        for h in handles {
-            // A worker that panicked leaves its slots empty: reported below.
-            let _ = h.join();
-        }
-        frame
-    });
-    let Some((math, summaries)) = lowered_frame else {
-        return Err(crate::error::Diag::new(
-            1,
-            1,
-            "internal error: the generator panicked",
-        ));
+    frame: Frame,
+    printed: Printed,
+) -> Result<String, crate::Error> {
+    let math = unparse(vec![math_module(
+        printed.done.iter().fold(0, |m, (s, _)| m | s.math),
+    )]);
+    let operations = printed.operations();
+    let (fns, entries): (Vec<String>, Vec<String>) = printed
+        .done
+        .into_iter()
+        .map(|(_, text)| text)
+        .collect::<Result<Vec<_>, _>>()?
+        .into_iter()
+        .unzip();
+    let table = match entries.is_empty() {
+        true => unparse(vec![functions_table(spec, &[])]),
+        false => join_table(&entries)?,
     };
-    let operations: Vec<OpCount> = summaries.iter().map(|s| s.ops).collect();
-    let code = (|| {
-        let panicked = || crate::Error::Internal("an emitter thread panicked".into());
-        let Frame { head, tail } = match frame {
-            Some(h) => h.join().map_err(|_| panicked())?,
-            None => format_frame(spec),
-        };
-        let (fns, entries): (Vec<String>, Vec<String>) = jobs
-            .texts
-            .into_iter()
-            .map(|t| t.into_inner().unwrap_or_else(|| Err(panicked())))
-            .collect::<Result<Vec<_>, _>>()?
-            .into_iter()
-            .unzip();
-        let table = match entries.is_empty() {
-            true => unparse(vec![functions_table(spec, &[])]),
-            false => join_table(&entries)?,
-        };
-        let names: Vec<(&str, &OpCount)> = functions
-            .iter()
-            .zip(&operations)
-            .map(|(f, ops)| (f.name.as_str(), ops))
-            .collect();
-        Ok(assemble(spec, &names, head + &math, &fns, tail + &table))
-    })();
-    Ok(Emitted { code, operations })
+    let names: Vec<(&str, &OpCount)> = functions
+        .iter()
+        .zip(&operations)
+        .map(|(f, ops)| (f.name.as_str(), ops))
+        .collect();
+    let Frame { head, tail } = frame;
+    Ok(assemble(spec, &names, head + &math, &fns, tail + &table))
 }
 
 /// A float constant, `f64::INFINITY` and `f64::NEG_INFINITY` included.
@@ -1487,7 +1417,7 @@ fn emit_with(
         .iter()
         .map(|l| (l.function.name.as_str(), &l.program.ops))
         .collect();
-    // With text lines, as `lower_and_emit` prints it: entry by entry.
+    // With text lines, as `lower_and_print` prints it: entry by entry.
     let table_text = if text_lines && !table.is_empty() {
         let entries: Vec<String> = table
             .iter()
