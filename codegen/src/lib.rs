@@ -205,14 +205,16 @@ fn derive_and_lower(
     on_big_stack(|| derive_and_lower_here(src, options)).map_err(|d: Diag| d.in_file(path))
 }
 
-/// [`derive_and_lower`] on the calling thread, which must have a big stack.
+/// [`derive_and_lower`] on a thread of the generator's pool.
 fn derive_and_lower_here(
     src: &str,
     options: Options,
 ) -> Result<(ModelSpec, Vec<GeneratedFunction>, Vec<Program>), Diag> {
+    use rayon::prelude::*;
     let (model, functions) = derive_here(src, options)?;
+    // On the generator's threads, one function each, the results in order.
     let programs = functions
-        .iter()
+        .par_iter()
         .map(|f| rust::lower(&model.graph, f))
         .collect();
     Ok((model, functions, programs))
