@@ -1160,21 +1160,57 @@ fn head_items(spec: &ModelSpec) -> Vec<syn::Item> {
             .iter()
             .map(|s| (ident(&s.name), float_expr(s.nominal))),
     );
-    let names: Vec<proc_macro2::Ident> = spec.params.iter().map(|s| ident(&s.name)).collect();
-    let index = (0..names.len()).map(proc_macro2::Literal::usize_unsuffixed);
-    let from_values: syn::ImplItem = syn::parse_quote! {
-        /// The parameters from their values in declaration order (that of `PARAM_NAMES`).
-        #[allow(unused_variables)]
-        pub const fn from_values(v: &[f64; NP]) -> Params {
-            Params { #(#names: v[#index]),* }
-        }
+    // `pub const fn name(inputs) -> ret { value }` in `impl Params`.
+    let const_fn = |attrs: Vec<syn::Attribute>, name: &str, inputs, ret, value| {
+        let mut sig = syntax::signature(name, inputs, Some(ret));
+        sig.constness = Some(Default::default());
+        syn::ImplItem::Fn(syn::ImplItemFn {
+            attrs,
+            vis: syntax::public(),
+            modifiers: Default::default(),
+            sig,
+            block: syntax::block(vec![syn::Stmt::Expr(value, None)]),
+        })
     };
-    let values: syn::ImplItem = syn::parse_quote! {
-        /// The values in declaration order (that of `PARAM_NAMES`).
-        pub const fn values(&self) -> [f64; NP] {
-            [#(self.#names),*]
-        }
-    };
+    let values_ty = || array_ty(ty("f64"), path_expr(&["NP"]));
+    let from_values = const_fn(
+        vec![
+            doc(" The parameters from their values in declaration order (that of `PARAM_NAMES`)."),
+            attr_list("allow", quote!(unused_variables)),
+        ],
+        "from_values",
+        vec![syntax::arg("v", ref_ty(values_ty(), None, false))],
+        ty("Params"),
+        syntax::struct_expr(
+            path(&["Params"]),
+            spec.params
+                .iter()
+                .enumerate()
+                .map(|(i, s)| (ident(&s.name), index_expr("v", i))),
+        ),
+    );
+    let self_ref = syn::FnArg::Receiver(syn::Receiver {
+        attrs: Vec::new(),
+        mutability: None,
+        self_token: Default::default(),
+        kind: syn::ReceiverKind::Reference(Default::default(), None, None),
+    });
+    let values = const_fn(
+        vec![doc(
+            " The values in declaration order (that of `PARAM_NAMES`).",
+        )],
+        "values",
+        vec![self_ref],
+        values_ty(),
+        array_expr(spec.params.iter().map(|s| {
+            syn::Expr::Field(syn::ExprField {
+                attrs: Vec::new(),
+                base: Box::new(path_expr(&["self"])),
+                dot_token: Default::default(),
+                member: syn::Member::Named(ident(&s.name)),
+            })
+        })),
+    );
     items.push(syntax::impl_item(
         Vec::new(),
         None,
