@@ -119,6 +119,9 @@ struct Pass {
     /// For each atom, the products that have held it (some may no longer): every product
     /// that holds it is listed, so a pair's products are found without a scan of all.
     holders: FxHashMap<Atom, Vec<usize>>,
+    /// Buffers of `factor_sum`: how many terms hold each atom (and when it was first
+    /// seen), and one term's atoms.
+    term_scratch: (FxHashMap<Atom, (usize, usize)>, Vec<Atom>),
 }
 
 impl Pass {
@@ -139,6 +142,7 @@ impl Pass {
             ready: Vec::new(),
             scratch: Default::default(),
             holders: FxHashMap::default(),
+            term_scratch: Default::default(),
         };
         for (id, s) in std::mem::take(&mut p.stmts).into_iter().enumerate() {
             pass.site = id;
@@ -527,8 +531,8 @@ impl Pass {
         }
         self.normalise_signs(sid);
         // The atom in the most product terms (ties: first seen), if two hold it.
-        let mut count: FxHashMap<Atom, (usize, usize)> = FxHashMap::default();
-        let mut atoms = Vec::new();
+        let (mut count, mut atoms) = std::mem::take(&mut self.term_scratch);
+        count.clear();
         for (_, t) in &self.sums[sid] {
             self.term_atoms(t, &mut atoms);
             for &a in &atoms {
@@ -539,8 +543,10 @@ impl Pass {
         let best = count
             .iter()
             .filter(|(_, (n, _))| *n >= 2)
-            .max_by(|x, y| x.1.0.cmp(&y.1.0).then(y.1.1.cmp(&x.1.1)));
-        let Some((&atom, _)) = best else {
+            .max_by(|x, y| x.1.0.cmp(&y.1.0).then(y.1.1.cmp(&x.1.1)))
+            .map(|(&atom, _)| atom);
+        self.term_scratch = (count, atoms);
+        let Some(atom) = best else {
             return 0;
         };
         let is_atom = |f: &Nx| matches!(f, Nx::Atom(x) if *x == atom);
