@@ -129,6 +129,22 @@ pub(crate) struct Plan {
     pub trajectories: Vec<(usize, Tape, usize)>,
 }
 
+/// Finite differences of the model's own expressions on `tape`, over `wrt`.
+fn fd_jacobian(tape: &Tape, wrt: &[Var]) -> Method {
+    Method::FdJacobian {
+        parent: Parent::Tape(tape.clone()),
+        wrt: wrt.to_vec(),
+    }
+}
+
+/// Dual numbers through the model's own expressions on `tape`, over `wrt`.
+fn dual_jacobian(tape: Tape, wrt: &[Var]) -> Method {
+    Method::DualJacobian {
+        tape,
+        wrt: wrt.to_vec(),
+    }
+}
+
 fn has_param(wrt: &[Var]) -> bool {
     wrt.iter().any(|v| matches!(v, Var::Param(_)))
 }
@@ -249,24 +265,19 @@ pub(crate) fn plan(model: &Model, only: &[usize]) -> Plan {
                 Method::Value(field.clone()),
             ),
             FunctionKind::Jacobian { of, wrt, .. } => {
+                // The model's own expressions, differentiated both ways.
                 let tape = Tape::new(&graph, of);
                 push(
                     CheckKind::FiniteDifference,
                     "the model's expressions".into(),
                     all_entries.clone(),
-                    Method::FdJacobian {
-                        parent: Parent::Tape(tape.clone()),
-                        wrt: wrt.clone(),
-                    },
+                    fd_jacobian(&tape, wrt),
                 );
                 push(
                     CheckKind::Dual,
                     "the model's expressions over Dual64".into(),
                     all_entries,
-                    Method::DualJacobian {
-                        tape,
-                        wrt: wrt.clone(),
-                    },
+                    dual_jacobian(tape, wrt),
                 );
             }
             FunctionKind::Gradient { of, wrt, of_text } => {
@@ -275,19 +286,13 @@ pub(crate) fn plan(model: &Model, only: &[usize]) -> Plan {
                     CheckKind::FiniteDifference,
                     format!("`{of_text}` as the model writes it"),
                     all_entries.clone(),
-                    Method::FdJacobian {
-                        parent: Parent::Tape(tape.clone()),
-                        wrt: wrt.clone(),
-                    },
+                    fd_jacobian(&tape, wrt),
                 );
                 push(
                     CheckKind::Dual,
                     format!("`{of_text}` over Dual64"),
                     all_entries,
-                    Method::DualJacobian {
-                        tape,
-                        wrt: wrt.clone(),
-                    },
+                    dual_jacobian(tape, wrt),
                 );
             }
             FunctionKind::Hessian { of, wrt, of_text } => {
