@@ -142,6 +142,13 @@ impl RunRecord {
     pub fn diverged(&self) -> bool {
         !self.summary.complete
     }
+
+    /// Every reason the run failed, on one line (`; ` between them); empty when it
+    /// succeeded.
+    pub fn failures_line(&self) -> String {
+        let failures: Vec<String> = self.failures.iter().map(|f| f.to_string()).collect();
+        failures.join("; ")
+    }
 }
 
 /// A finished (or interrupted) campaign.

@@ -79,12 +79,11 @@ pub fn runs_csv(campaign: &Campaign) -> String {
         for f in r.saturated_fraction {
             let _ = write!(s, ",{f}");
         }
-        let failures: Vec<String> = r.failures.iter().map(|f| f.to_string()).collect();
         let _ = writeln!(
             s,
             ",{},\"{}\"",
             r.summary.simulated_time,
-            failures.join("; ").replace('"', "'")
+            r.failures_line().replace('"', "'")
         );
     }
     s
@@ -172,11 +171,7 @@ pub fn write_campaign(
             if r.success() {
                 "succeeded".to_string()
             } else {
-                r.failures
-                    .iter()
-                    .map(|f| f.to_string())
-                    .collect::<Vec<_>>()
-                    .join("; ")
+                r.failures_line()
             },
             rerun_command(campaign, &file)
         );

@@ -197,11 +197,7 @@ pub fn run(args: Args) -> Result<()> {
                 let verdict = if r.success() {
                     "ok".to_string()
                 } else {
-                    r.failures
-                        .iter()
-                        .map(|f| f.to_string())
-                        .collect::<Vec<_>>()
-                        .join("; ")
+                    r.failures_line()
                 };
                 let u = &r.uncertainty;
                 println!(
