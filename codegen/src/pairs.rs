@@ -116,12 +116,6 @@ struct Pass {
     ready: Vec<u32>,
     /// Buffers of `pairs_of`.
     scratch: (Vec<Atom>, Vec<Pair>),
-    /// For each atom, the products that have held it (some may no longer): every product
-    /// that holds it is listed, so a pair's products are found without a scan of all.
-    holders: FxHashMap<Atom, Vec<usize>>,
-    /// Buffers of `factor_sum`: how many terms hold each atom (and when it was first
-    /// seen), and one term's atoms.
-    term_scratch: (FxHashMap<Atom, (usize, usize)>, Vec<Atom>),
 }
 
 impl Pass {
@@ -141,8 +135,6 @@ impl Pass {
             next_tmp,
             ready: Vec::new(),
             scratch: Default::default(),
-            holders: FxHashMap::default(),
-            term_scratch: Default::default(),
         };
         for (id, s) in std::mem::take(&mut p.stmts).into_iter().enumerate() {
             pass.site = id;
@@ -160,22 +152,8 @@ impl Pass {
         }
         for id in 0..pass.prods.len() {
             pass.count_prod(id, true);
-            for k in 0..pass.prods[id].len() {
-                if let Nx::Atom(a) = pass.prods[id][k] {
-                    pass.register(id, a);
-                }
-            }
         }
         pass
-    }
-
-    /// Notes that product `id` holds `a` (see `holders`); called wherever an atom enters a
-    /// product.
-    fn register(&mut self, id: usize, a: Atom) {
-        let holders = self.holders.entry(a).or_default();
-        if holders.last() != Some(&id) {
-            holders.push(id);
-        }
     }
 
     fn nx_of(&mut self, e: Ex) -> Nx {
@@ -382,10 +360,9 @@ impl Pass {
 
     fn share(&mut self, pair: Pair) -> usize {
         let (a, b) = pair;
-        let mut ids: Vec<usize> = self.holders.get(&a).cloned().unwrap_or_default();
-        ids.sort_unstable();
-        ids.dedup();
-        ids.retain(|&id| self.holds(id, pair));
+        let ids: Vec<usize> = (0..self.prods.len())
+            .filter(|&id| self.holds(id, pair))
+            .collect();
         // A statement that is this very product already serves as the shared one.
         let existing = ids.iter().copied().find(|&id| {
             self.prods[id].len() == 2
@@ -415,7 +392,6 @@ impl Pass {
                     fs.remove(ib);
                 }
             });
-            self.register(id, Atom::Tmp(t));
             rewritten += 1;
         }
         match existing {
@@ -434,8 +410,6 @@ impl Pass {
                 self.prod_site.push(site);
                 let id = self.prods.len() - 1;
                 self.count_prod(id, true);
-                self.register(id, a);
-                self.register(id, b);
                 self.stmts.push(Some(NStmt::Let(t, Nx::Prod(id))));
                 self.order.insert(first, site);
                 rewritten.saturating_sub(1)
@@ -461,21 +435,24 @@ impl Pass {
         matches!(t, Nx::Prod(id) if self.prods[*id].len() >= 2)
     }
 
-    /// The distinct atoms of a term that is a product of two factors or more, into `atoms`.
-    fn term_atoms(&self, t: &Nx, atoms: &mut Vec<Atom>) {
-        atoms.clear();
+    /// The distinct atoms of a term that is a product of two factors or more.
+    fn term_atoms(&self, t: &Nx) -> Vec<Atom> {
         let Nx::Prod(id) = t else {
-            return;
+            return Vec::new();
         };
         if self.prods[*id].len() < 2 {
-            return;
+            return Vec::new();
         }
-        atoms.extend(self.prods[*id].iter().filter_map(|f| match f {
-            Nx::Atom(a) => Some(*a),
-            _ => None,
-        }));
+        let mut atoms: Vec<Atom> = self.prods[*id]
+            .iter()
+            .filter_map(|f| match f {
+                Nx::Atom(a) => Some(*a),
+                _ => None,
+            })
+            .collect();
         atoms.sort();
         atoms.dedup();
+        atoms
     }
 
     /// The first negative constant factor of a product term.
@@ -509,16 +486,11 @@ impl Pass {
             if let (Some(i), Nx::Prod(id)) = (f, &*t)
                 && keep != Some(k)
             {
-                let mut flipped = None;
                 self.edit_prod(*id, |fs| {
                     if let Nx::Atom(Atom::Const(c)) = &mut fs[i] {
                         *c = (-f64::from_bits(*c)).to_bits();
-                        flipped = Some(Atom::Const(*c));
                     }
                 });
-                if let Some(a) = flipped {
-                    self.register(*id, a);
-                }
                 *sign = !*sign;
             }
         }
@@ -531,11 +503,9 @@ impl Pass {
         }
         self.normalise_signs(sid);
         // The atom in the most product terms (ties: first seen), if two hold it.
-        let (mut count, mut atoms) = std::mem::take(&mut self.term_scratch);
-        count.clear();
+        let mut count: FxHashMap<Atom, (usize, usize)> = FxHashMap::default();
         for (_, t) in &self.sums[sid] {
-            self.term_atoms(t, &mut atoms);
-            for &a in &atoms {
+            for a in self.term_atoms(t) {
                 let first = count.len();
                 count.entry(a).or_insert((0, first)).0 += 1;
             }
@@ -543,10 +513,8 @@ impl Pass {
         let best = count
             .iter()
             .filter(|(_, (n, _))| *n >= 2)
-            .max_by(|x, y| x.1.0.cmp(&y.1.0).then(y.1.1.cmp(&x.1.1)))
-            .map(|(&atom, _)| atom);
-        self.term_scratch = (count, atoms);
-        let Some(atom) = best else {
+            .max_by(|x, y| x.1.0.cmp(&y.1.0).then(y.1.1.cmp(&x.1.1)));
+        let Some((&atom, _)) = best else {
             return 0;
         };
         let is_atom = |f: &Nx| matches!(f, Nx::Atom(x) if *x == atom);
@@ -582,7 +550,6 @@ impl Pass {
         self.prods.push(vec![Nx::Atom(atom), Nx::Sum(inner)]);
         self.prod_site.push(site);
         let pid = self.prods.len() - 1;
-        self.register(pid, atom);
         rest.insert(at.unwrap_or(0), (positive, Nx::Prod(pid)));
         self.sums[sid] = rest;
         // More factors may be common to what is left, or inside the group.
