@@ -943,20 +943,23 @@ impl<'a> Jobs<'a> {
         while let Some(&i) = self.order.get(self.next.fetch_add(1, Ordering::Relaxed)) {
             let function = &self.functions[i];
             let program = lower(&self.spec.graph, function);
-            let summary = Summary {
-                ops: program.ops,
-                math: math_mask(&program),
-            };
-            let text = printer.function(&Lowered { function, program });
-            let entry = table_entry_text(
-                &printer,
-                function,
-                summary.ops.total(),
-                self.functions.len(),
-            );
-            let _ = self.done[i].set((summary, text.map(|t| (t, entry))));
+            let lowered = Lowered { function, program };
+            let _ = self.done[i].set(print(&printer, &lowered, self.functions.len()));
         }
     }
+}
+
+/// One lowered function of `n` formatted, with its entry of the `FUNCTIONS` table.
+fn print(printer: &Printer, l: &Lowered, n: usize) -> Done {
+    let summary = Summary {
+        ops: l.program.ops,
+        math: math_mask(&l.program),
+    };
+    let text = printer.function(l).map(|text| {
+        let entry = table_entry_text(printer, l.function, summary.ops.total(), n);
+        (text, entry)
+    });
+    (summary, text)
 }
 
 /// Every function of a model lowered and formatted, with its entry of the `FUNCTIONS`
@@ -1004,9 +1007,9 @@ pub(crate) fn lower_and_print(spec: &ModelSpec, functions: &[GeneratedFunction])
 /// The whole file from its formatted pieces: the [`Frame`], `mod math`, the functions and
 /// the `FUNCTIONS` table, one after another. The text is the same as formatting the whole
 /// file at once.
-pub(crate) fn assemble_file(
+pub(crate) fn assemble_file<'a>(
     spec: &ModelSpec,
-    functions: &[GeneratedFunction],
+    functions: impl IntoIterator<Item = &'a GeneratedFunction>,
     frame: Frame,
     printed: Printed,
 ) -> Result<String, crate::Error> {
@@ -1026,7 +1029,7 @@ pub(crate) fn assemble_file(
         false => join_table(&entries)?,
     };
     let names: Vec<(&str, &OpCount)> = functions
-        .iter()
+        .into_iter()
         .zip(&operations)
         .map(|(f, ops)| (f.name.as_str(), ops))
         .collect();
@@ -1439,37 +1442,18 @@ fn emit_with(
         tmps: Default::default(),
         text_lines,
     };
-    let fns = functions
-        .iter()
-        .map(|l| printer.function(l))
-        .collect::<Result<Vec<_>, _>>()?;
-    let Frame { head, tail } = format_frame(spec);
-    let math = functions.iter().fold(0, |m, l| m | math_mask(&l.program));
-    let table: Vec<(&GeneratedFunction, usize)> = functions
-        .iter()
-        .map(|l| (l.function, l.program.ops.total()))
-        .collect();
-    let names: Vec<(&str, &OpCount)> = functions
-        .iter()
-        .map(|l| (l.function.name.as_str(), &l.program.ops))
-        .collect();
-    // With text lines, as `lower_and_print` prints it: entry by entry.
-    let table_text = if text_lines && !table.is_empty() {
-        let entries: Vec<String> = table
+    let printed = Printed {
+        done: functions
             .iter()
-            .map(|&(f, ops)| table_entry_text(&printer, f, ops, table.len()))
-            .collect();
-        join_table(&entries)?
-    } else {
-        unparse(vec![functions_table(spec, &table)])
+            .map(|l| print(&printer, l, functions.len()))
+            .collect(),
     };
-    Ok(assemble(
+    assemble_file(
         spec,
-        &names,
-        head + &unparse(vec![math_module(math)]),
-        &fns,
-        tail + &table_text,
-    ))
+        functions.iter().map(|l| l.function),
+        format_frame(spec),
+        printed,
+    )
 }
 
 #[cfg(test)]
@@ -1557,10 +1541,8 @@ mod tests {
         assert!(one_line > 20 && broken > 20, "{one_line} {broken}");
     }
 
-    /// Text lines and syntax give the same file, byte for byte, for models that use every
-    /// construct of the lowered programs.
-    #[test]
-    fn text_lines_give_the_file_that_syntax_gives() {
+    /// Models that use every construct of the lowered programs, lowered.
+    fn lowered_models() -> Vec<(crate::Generated, Vec<Program>)> {
         let srcs = [
             include_str!("../../generated/models/winged_cone.rs").to_string(),
             "model! { name = m; state a: \"1\" = 0.5; state b: \"1\" = 0.25;
@@ -1572,18 +1554,52 @@ mod tests {
                 fn hess = hessian(der(b), [a, b]); }"
                 .to_string(),
         ];
-        for src in srcs {
-            let g = model(&src);
-            let programs: Vec<Program> = g
-                .functions
-                .iter()
-                .map(|f| lower(&g.model.graph, f))
-                .collect();
+        srcs.iter()
+            .map(|src| {
+                let g = model(src);
+                let programs = g
+                    .functions
+                    .iter()
+                    .map(|f| lower(&g.model.graph, f))
+                    .collect();
+                (g, programs)
+            })
+            .collect()
+    }
+
+    /// Text lines and syntax give the same file, byte for byte, and it is the file the
+    /// generator's threads print.
+    #[test]
+    fn text_lines_give_the_file_that_syntax_gives() {
+        for (g, programs) in lowered_models() {
             let lowered = crate::pair(&g.functions, programs);
             let text = emit_with(&g.model, &lowered, true).map_err(|e| e.to_string());
             let syntax = emit_with(&g.model, &lowered, false).map_err(|e| e.to_string());
             assert_eq!(text, syntax);
             assert_eq!(text.as_deref(), Ok(g.code.as_str()));
+        }
+    }
+
+    /// The `FUNCTIONS` table joined from one-entry tables is the table formatted whole.
+    #[test]
+    fn the_table_joined_from_its_entries_is_the_table_formatted_whole() {
+        for (g, programs) in lowered_models() {
+            let p = printer(&g.model);
+            let n = g.functions.len();
+            let entries: Vec<String> = g
+                .functions
+                .iter()
+                .zip(&programs)
+                .map(|(f, prog)| table_entry_text(&p, f, prog.ops.total(), n))
+                .collect();
+            let table: Vec<(&GeneratedFunction, usize)> = g
+                .functions
+                .iter()
+                .zip(&programs)
+                .map(|(f, prog)| (f, prog.ops.total()))
+                .collect();
+            let whole = unparse(vec![functions_table(&g.model, &table)]);
+            assert_eq!(join_table(&entries).map_err(|e| e.to_string()), Ok(whole));
         }
     }
 }
