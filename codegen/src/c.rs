@@ -23,7 +23,7 @@ use crate::expr::{Func, Func2, Var};
 use crate::infix::{self, Conditional, Spelling};
 use crate::model::{ModelSpec, Symbol};
 use crate::program::{Ex, OpCount, Stmt};
-use crate::rust::Lowered;
+use crate::rust::{self, Lowered};
 use crate::{Error, GeneratedFunction};
 use std::fmt::Write as _;
 
@@ -346,25 +346,11 @@ impl Spelling for Printer<'_> {
     }
 
     fn func(&self, f: Func, out: &mut String) {
-        out.push_str(&self.math(match f {
-            Func::Sqrt => "sqrt",
-            Func::Exp => "exp",
-            Func::Ln => "log",
-            Func::Sin => "sin",
-            Func::Cos => "cos",
-            Func::Tan => "tan",
-            Func::Tanh => "tanh",
-            Func::Abs => "fabs",
-        }));
+        out.push_str(&self.math(rust::libm_name(rust::func_name(f))));
     }
 
     fn func2(&self, f: Func2, out: &mut String) {
-        out.push_str(&self.math(match f {
-            Func2::Powf => "pow",
-            Func2::Atan2 => "atan2",
-            Func2::Min => "fmin",
-            Func2::Max => "fmax",
-        }));
+        out.push_str(&self.math(rust::libm_name(rust::func2_name(f))));
     }
 }
 

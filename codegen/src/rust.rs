@@ -120,7 +120,7 @@ fn math_call(name: &str, args: Vec<syn::Expr>) -> syn::Expr {
 }
 
 /// The name of a one-argument function in the emitted `mod math` (Rust's method names).
-fn func_name(f: Func) -> &'static str {
+pub(crate) fn func_name(f: Func) -> &'static str {
     match f {
         Func::Sqrt => "sqrt",
         Func::Exp => "exp",
@@ -134,7 +134,7 @@ fn func_name(f: Func) -> &'static str {
 }
 
 /// The name of a two-argument function in the emitted `mod math`.
-fn func2_name(f: Func2) -> &'static str {
+pub(crate) fn func2_name(f: Func2) -> &'static str {
     match f {
         Func2::Powf => "powf",
         Func2::Atan2 => "atan2",
@@ -159,6 +159,12 @@ const MATH: [(&str, usize, &str); 13] = [
     ("min", 2, "fmin"),
     ("max", 2, "fmax"),
 ];
+
+/// The C math library's name for the function of `mod math` called `name` (`log` for
+/// `ln`, `fabs` for `abs`): what the `libm` crate and `<math.h>` call it.
+pub(crate) fn libm_name(name: &str) -> &'static str {
+    MATH.iter().find(|m| m.0 == name).map_or("", |m| m.2)
+}
 
 /// The position of a function in [`MATH`].
 fn math_index(name: &str) -> u16 {
