@@ -61,7 +61,7 @@ mod winged_cone;
 pub use campaign::{
     Campaign, CampaignError, CampaignOptions, CampaignStatistics, ChannelStatistics, Criteria,
     Distribution, Failure, PARAMETERS, RunRecord, Spread, SpreadError, Stats, WrittenCampaign,
-    campaign_json, judge, run_campaign, run_rng, runs_csv, write_campaign,
+    campaign_json, judge, run_campaign, run_rng, runs_csv, write_campaign, write_campaign_to,
 };
 pub use control::{ControlLaw, Controller, DEFAULT_SINGULAR_THRESHOLD, Measurement, solve_input};
 pub use dsc::{Dsc, DscConfig};

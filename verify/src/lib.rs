@@ -33,8 +33,10 @@
 //!
 //! # Results on disk
 //!
-//! [`output::write_atomic`] writes a file whole or not at all; every command uses it or
-//! builds its folder aside and moves it into place.
+//! [`output`] holds the one rule of every command that writes: dynsurf replaces or deletes
+//! only what it wrote itself. [`output::write_atomic`] writes a file whole or not at all;
+//! [`output::OutputDir`] builds a folder of results aside and moves it into place, keeping
+//! every file of the user's.
 
 pub mod dual;
 pub mod error;

@@ -7,7 +7,14 @@ mod cmd;
 
 /// dynsurf: exact symbolic derivatives, a dynamic surface controller, and their verification.
 #[derive(Parser)]
-#[command(name = "dynsurf", version, about)]
+#[command(
+    name = "dynsurf",
+    version,
+    about,
+    after_help = "Exit codes: 0 success; 1 the job ran and its answer is negative (a check \
+                  failed, a run diverged, gains are infeasible); 2 bad input or usage; 3 the \
+                  tool could not finish (solver failure, full disk, internal error)."
+)]
 struct Cli {
     #[command(subcommand)]
     command: Command,
@@ -33,11 +40,54 @@ enum Command {
     Campaign(cmd::campaign::Args),
 }
 
-/// Exit code of a command that failed: bad input, or a result that does not hold.
-const FAILURE: u8 = 1;
+/// Exit code: the job ran and its answer is negative.
+const NEGATIVE: u8 = 1;
+/// Exit code: bad input or usage (clap uses it for bad flags too).
+const BAD_INPUT: u8 = 2;
+/// Exit code: the tool could not finish.
+const INTERNAL: u8 = 3;
+/// Exit code of a run stopped by Ctrl-C or SIGTERM (128 + SIGINT, as shells report it).
+const INTERRUPTED: i32 = 130;
+
+/// The exit code of an error: bad input unless something in its chain says the tool failed.
+fn exit_code(e: &anyhow::Error) -> u8 {
+    use dynsurf_verify::output::OutputError;
+    for cause in e.chain() {
+        if cause.is::<cmd::Internal>() {
+            return INTERNAL;
+        }
+        if let Some(o) = cause.downcast_ref::<OutputError>() {
+            return if o.is_usage() { BAD_INPUT } else { INTERNAL };
+        }
+        if let Some(dynsurf_verify::GainError::Solver(_)) = cause.downcast_ref() {
+            return INTERNAL;
+        }
+        if let Some(
+            dynsurf_runtime::SimulationError::Io { .. }
+            | dynsurf_runtime::SimulationError::Plot { .. },
+        ) = cause.downcast_ref()
+        {
+            return INTERNAL;
+        }
+        if let Some(dynsurf_verify::VerifyError::Write { .. }) = cause.downcast_ref() {
+            return INTERNAL;
+        }
+    }
+    BAD_INPUT
+}
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
+    // Ctrl-C or SIGTERM: a campaign stops after its runs in flight (it installs its own
+    // flag through `cmd::campaign::STOP`); any other command removes its staging folders
+    // (so the interrupted run leaves nothing) and exits.
+    let _ = ctrlc::set_handler(|| {
+        if cmd::campaign::request_stop() {
+            return;
+        }
+        dynsurf_verify::output::remove_staging();
+        std::process::exit(INTERRUPTED);
+    });
     let result = match cli.command {
         Command::Report(args) => cmd::report::run(args),
         Command::Generate(args) => cmd::generate::run(args),
@@ -48,11 +98,24 @@ fn main() -> ExitCode {
         Command::Simulate(args) => cmd::simulate::run(args),
         Command::Campaign(args) => cmd::campaign::run(args),
     };
+    if let Some(failure) = cmd::stdout_failure() {
+        if let Err(e) = &result {
+            eprintln!("error: {e:#}");
+        }
+        eprintln!("error: {failure}");
+        return ExitCode::from(INTERNAL);
+    }
     match result {
-        Ok(()) => ExitCode::SUCCESS,
+        Ok(cmd::Status::Success) => ExitCode::SUCCESS,
+        Ok(cmd::Status::Negative(why)) => {
+            if !why.is_empty() {
+                eprintln!("{why}");
+            }
+            ExitCode::from(NEGATIVE)
+        }
         Err(e) => {
             eprintln!("error: {e:#}");
-            ExitCode::from(FAILURE)
+            ExitCode::from(exit_code(&e))
         }
     }
 }

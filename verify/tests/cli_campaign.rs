@@ -85,7 +85,7 @@ fn a_bad_spread_file_is_named() {
         "--spread",
         spread.to_str().expect("utf-8"),
     ]);
-    assert_eq!(out.status.code(), Some(1));
+    assert_eq!(out.status.code(), Some(2));
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert!(stderr.contains("unknown field `mas`"), "{stderr}");
     assert!(stderr.contains("bad.toml"), "{stderr}");

@@ -66,11 +66,22 @@ fn report_writes_every_section_and_links_only_files_it_wrote() {
             "index links {t}, which is not there"
         );
     }
-    // A second run replaces the report but keeps what other commands wrote into its folder.
-    let mine = out.join("simulate").join("mine.txt");
-    std::fs::create_dir_all(mine.parent().expect("parent")).expect("folder");
-    std::fs::write(&mine, "kept").expect("write");
+    // A second run replaces the report but keeps what other commands and the user wrote
+    // into its folder, at any depth; and it removes what older versions left when killed.
+    let mine = [
+        out.join("simulate").join("mine.txt"),
+        out.join("scenarios").join("mine").join("x.txt"),
+        out.join("verification").join("extra.txt"),
+        out.join("gains").join("gains.md.bak"),
+    ];
+    for file in &mine {
+        std::fs::create_dir_all(file.parent().expect("parent")).expect("folder");
+        std::fs::write(file, "kept").expect("write");
+    }
     std::fs::write(out.join("index.md"), "stale").expect("write");
+    let legacy = dir.join(".report.partial-4999999");
+    std::fs::create_dir_all(&legacy).expect("folder");
+    std::fs::write(legacy.join("index.md"), "old staging").expect("write");
     let again = dynsurf()
         .args(["report", "--points", "20", "--out"])
         .arg(&out)
@@ -81,7 +92,13 @@ fn report_writes_every_section_and_links_only_files_it_wrote() {
         "{}",
         String::from_utf8_lossy(&again.stderr)
     );
-    assert_eq!(std::fs::read_to_string(&mine).expect("kept"), "kept");
+    for file in &mine {
+        assert_eq!(
+            std::fs::read_to_string(file).expect("kept"),
+            "kept",
+            "{file:?}"
+        );
+    }
     let index = std::fs::read_to_string(out.join("index.md")).expect("index.md");
     assert!(
         index.contains("How to read this report"),
@@ -101,16 +118,17 @@ fn report_writes_every_section_and_links_only_files_it_wrote() {
 #[test]
 fn bad_arguments_fail_clearly_and_write_nothing() {
     let dir = scratch("bad");
-    let missing = dir.join("no-such-folder").join("report");
+    std::fs::write(dir.join("notes.txt"), "mine").expect("write");
+    let under_a_file = dir.join("notes.txt").join("report");
     let run = dynsurf()
         .args(["report", "--out"])
-        .arg(&missing)
+        .arg(&under_a_file)
         .output()
         .expect("dynsurf runs");
-    assert!(!run.status.success());
+    assert_eq!(run.status.code(), Some(2));
     let stderr = String::from_utf8_lossy(&run.stderr);
-    assert!(stderr.contains("no such folder"), "{stderr}");
-    assert!(!missing.exists());
+    assert!(stderr.contains("is not a folder"), "{stderr}");
+    std::fs::remove_file(dir.join("notes.txt")).expect("remove");
 
     let out = dir.join("report");
     let run = dynsurf()

@@ -6,7 +6,7 @@
 mod output;
 mod spread;
 
-pub use output::{WrittenCampaign, campaign_json, runs_csv, write_campaign};
+pub use output::{WrittenCampaign, campaign_json, runs_csv, write_campaign, write_campaign_to};
 pub use spread::{Criteria, Distribution, PARAMETERS, Spread, SpreadError, compose, factors};
 
 use crate::model::{ControlModel, NU, NY, Uncertainty};

@@ -147,6 +147,17 @@ pub fn write_campaign(
     campaign: &Campaign,
     timing: Option<serde_json::Value>,
 ) -> Result<WrittenCampaign, SimulationError> {
+    write_campaign_to(dir, dir, campaign, timing)
+}
+
+/// [`write_campaign`] into `dir`, for files that will be read from `shown` (a folder the
+/// caller moves `dir` to): the rerun commands and the returned paths name `shown`.
+pub fn write_campaign_to(
+    dir: &Path,
+    shown: &Path,
+    campaign: &Campaign,
+    timing: Option<serde_json::Value>,
+) -> Result<WrittenCampaign, SimulationError> {
     std::fs::create_dir_all(dir).map_err(io(dir))?;
     let stats = campaign.statistics();
     let worst_dir = dir.join("worst");
@@ -159,7 +170,9 @@ pub fn write_campaign(
             continue;
         };
         let scenario = campaign.rerun_scenario(r);
-        let file = worst_dir.join(format!("run-{i:05}.toml"));
+        let name = format!("run-{i:05}.toml");
+        let file = worst_dir.join(&name);
+        let file_shown = shown.join("worst").join(&name);
         let text = toml::to_string(&scenario).map_err(|e| SimulationError::Io {
             path: file.display().to_string(),
             source: std::io::Error::other(e.to_string()),
@@ -173,11 +186,11 @@ pub fn write_campaign(
             } else {
                 r.failures_line()
             },
-            rerun_command(campaign, &file)
+            rerun_command(campaign, &file_shown)
         );
         std::fs::write(&file, header + &text).map_err(io(&file))?;
-        let command = rerun_command(campaign, &file);
-        worst.push((i, file, command));
+        let command = rerun_command(campaign, &file_shown);
+        worst.push((i, file_shown, command));
     }
     let runs = dir.join("runs.csv");
     std::fs::write(&runs, runs_csv(campaign)).map_err(io(&runs))?;
@@ -190,10 +203,10 @@ pub fn write_campaign(
         .unwrap_or_default();
     std::fs::write(&summary, json + "\n").map_err(io(&summary))?;
     Ok(WrittenCampaign {
-        summary,
-        runs,
-        histograms,
-        parameters,
+        summary: shown.join("summary.json"),
+        runs: shown.join("runs.csv"),
+        histograms: shown.join("histograms.svg"),
+        parameters: shown.join("parameters.svg"),
         worst,
     })
 }

@@ -3,15 +3,16 @@
 //! cone over the plant's scale factors (see `dynsurf_runtime::run_campaign` for the success
 //! criteria, the determinism and the spread file).
 
+use super::{Internal, Status, outln};
 use anyhow::{Context, Result};
 use dynsurf_runtime::{
     CampaignOptions, ControllerKind, RunRecord, Scenario, Spread, Stats, WingedCone, campaign_json,
-    run_campaign, write_campaign,
+    run_campaign, write_campaign_to,
 };
+use dynsurf_verify::output::OutputDir;
 use indicatif::{ProgressBar, ProgressStyle};
 use std::io::IsTerminal;
 use std::path::PathBuf;
-use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 use std::time::Instant;
 
@@ -59,17 +60,37 @@ fn cpu_seconds() -> Option<f64> {
     Some((utime + stime) / 100.0)
 }
 
+/// True while a campaign runs: the first Ctrl-C then stops it after the runs in flight.
+static RUNNING: AtomicBool = AtomicBool::new(false);
+/// The campaign's stop flag, set by the first Ctrl-C.
+static STOP: AtomicBool = AtomicBool::new(false);
+
+/// Called by `main`'s Ctrl-C handler: true when a running campaign takes the request (it
+/// stops after the runs in flight and writes what there is); false when nothing runs or the
+/// request is the second, so the caller exits at once.
+pub fn request_stop() -> bool {
+    if !RUNNING.load(Ordering::SeqCst) || STOP.swap(true, Ordering::SeqCst) {
+        return false;
+    }
+    eprintln!("campaign: stopping after the runs in flight (Ctrl-C again to quit now)");
+    true
+}
+
 fn print_stats(name: &str, unit: &str, what: &str, s: &Option<Stats>) {
     if let Some(s) = s {
-        println!(
+        outln!(
             "  {name:<3} {what:<11} median {:.4}, p95 {:.4}, max {:.4} {unit} (mean {:.4}, sd {:.4})",
-            s.median, s.p95, s.max, s.mean, s.sd
+            s.median,
+            s.p95,
+            s.max,
+            s.mean,
+            s.sd
         );
     }
 }
 
 /// Runs `dynsurf campaign`.
-pub fn run(args: Args) -> Result<()> {
+pub fn run(args: Args) -> Result<Status> {
     let scenario = Scenario::load(&args.scenario)?;
     let spread = match &args.spread {
         Some(path) => Spread::load(path, &scenario)?,
@@ -85,20 +106,9 @@ pub fn run(args: Args) -> Result<()> {
         .out
         .clone()
         .unwrap_or_else(|| PathBuf::from("report/campaign").join(&scenario.name));
-
-    let stop = Arc::new(AtomicBool::new(false));
-    {
-        let stop = Arc::clone(&stop);
-        // The first Ctrl-C lets the runs in flight finish and writes what there is; a second
-        // one exits at once.
-        ctrlc::set_handler(move || {
-            if stop.swap(true, Ordering::SeqCst) {
-                std::process::exit(130);
-            }
-            eprintln!("campaign: stopping after the runs in flight (Ctrl-C again to quit now)");
-        })
-        .context("cannot install the Ctrl-C handler")?;
-    }
+    // Before any run: the folder can take the output, and no other run writes there.
+    let folder = OutputDir::open(&out)?;
+    RUNNING.store(true, Ordering::SeqCst);
     let terminal = std::io::stderr().is_terminal();
     let bar = terminal.then(|| {
         let bar = ProgressBar::new(args.runs as u64);
@@ -143,7 +153,9 @@ pub fn run(args: Args) -> Result<()> {
     };
     let threads = pool.current_num_threads();
     let campaign = pool
-        .install(|| run_campaign::<WingedCone, 7>(&scenario, &spread, &options, &stop, &on_done))?;
+        .install(|| run_campaign::<WingedCone, 7>(&scenario, &spread, &options, &STOP, &on_done));
+    RUNNING.store(false, Ordering::SeqCst);
+    let campaign = campaign?;
     let wall = start.elapsed().as_secs_f64();
     let cpu = cpu_seconds().zip(cpu0).map(|(a, b)| a - b);
     if let Some(bar) = &bar {
@@ -154,11 +166,12 @@ pub fn run(args: Args) -> Result<()> {
         "cpu_seconds": cpu,
         "threads": threads,
     });
-    let files = write_campaign(&out, &campaign, Some(timing.clone()))?;
+    let files = write_campaign_to(folder.staging(), &out, &campaign, Some(timing.clone()))
+        .map_err(|e| Internal(e.to_string()))?;
+    folder.commit()?;
     let stats = campaign.statistics();
-
     if args.json {
-        println!(
+        outln!(
             "{}",
             serde_json::to_string_pretty(&campaign_json(
                 &campaign,
@@ -168,7 +181,7 @@ pub fn run(args: Args) -> Result<()> {
             ))?
         );
     } else {
-        println!(
+        outln!(
             "campaign on {} ({}, seed {}): {} of {} runs in {wall:.1} s wall{} on {threads} threads",
             scenario.name,
             args.controller.name(),
@@ -177,7 +190,7 @@ pub fn run(args: Args) -> Result<()> {
             stats.requested,
             cpu.map_or(String::new(), |c| format!(", {c:.1} s CPU")),
         );
-        println!(
+        outln!(
             "  success rate {:.1} % ({} of {}); failures: {} diverged, {} tracking, {} saturation",
             100.0 * stats.success_rate,
             stats.successes,
@@ -191,7 +204,7 @@ pub fn run(args: Args) -> Result<()> {
             print_stats(&c.name, &c.unit, "max error", &c.max_error);
             print_stats(&c.name, &c.unit, "final error", &c.final_error);
         }
-        println!("  worst cases:");
+        outln!("  worst cases:");
         for (i, _, command) in &files.worst {
             if let Some(r) = campaign.records.iter().find(|r| r.index == *i) {
                 let verdict = if r.success() {
@@ -200,14 +213,19 @@ pub fn run(args: Args) -> Result<()> {
                     r.failures_line()
                 };
                 let u = &r.uncertainty;
-                println!(
+                outln!(
                     "    run {i}: lift {:.3} drag {:.3} thrust {:.3} moment {:.3} mass {:.3} inertia {:.3}: {verdict}",
-                    u.lift, u.drag, u.thrust, u.moment, u.mass, u.inertia
+                    u.lift,
+                    u.drag,
+                    u.thrust,
+                    u.moment,
+                    u.mass,
+                    u.inertia
                 );
-                println!("      {command}");
+                outln!("      {command}");
             }
         }
-        println!(
+        outln!(
             "wrote {}, {}, {}, {} and {} worst-case scenario files",
             files.summary.display(),
             files.runs.display(),
@@ -217,12 +235,12 @@ pub fn run(args: Args) -> Result<()> {
         );
     }
     if campaign.interrupted {
-        anyhow::bail!(
+        return Ok(Status::Negative(format!(
             "interrupted: {} of {} runs finished; the results in {} cover those runs only",
             stats.finished,
             stats.requested,
             out.display()
-        );
+        )));
     }
-    Ok(())
+    Ok(Status::Success)
 }

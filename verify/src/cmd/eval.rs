@@ -1,5 +1,6 @@
 //! `dynsurf eval`: every generated function of the built-in model at one state and input.
 
+use super::Status;
 use anyhow::{Result, bail};
 use dynsurf_generated::winged_cone as model;
 use dynsurf_verify::output::print_stdout;
@@ -57,7 +58,7 @@ pub fn parse_assignments<const N: usize>(
 }
 
 /// Evaluates and prints every function; fails when a value is not finite.
-pub fn run(args: Args) -> Result<()> {
+pub fn run(args: Args) -> Result<Status> {
     let x = parse_assignments("x", &args.x, &model::STATE_NAMES, &model::X_NOMINAL)?;
     let u = parse_assignments("u", &args.u, &model::INPUT_NAMES, &model::U_NOMINAL)?;
     let p = model::Params::default();
@@ -142,13 +143,13 @@ pub fn run(args: Args) -> Result<()> {
         print_stdout(&text)?;
     }
     if !undefined.is_empty() {
-        bail!(
+        return Ok(Status::Negative(format!(
             "outside the model's domain: {} value(s) are not finite: {}",
             undefined.len(),
             undefined.join(", ")
-        );
+        )));
     }
-    Ok(())
+    Ok(Status::Success)
 }
 
 fn write_block(text: &mut String, name: &str, shape: &[usize], v: &[f64]) -> std::fmt::Result {

@@ -17,6 +17,7 @@
 //! well; it is a lower bound on the proof's `|(w1, w2, w3, y2, y3)|` (the filter errors `y_i`
 //! are not recorded), so it can refute the prediction but not prove it.
 
+use super::{Status, outln};
 use anyhow::Result;
 use dynsurf_runtime::{ControllerKind, DscConfig, RunResult, Scenario, Summary, WingedCone};
 use dynsurf_verify::gains::{
@@ -29,10 +30,6 @@ use std::path::PathBuf;
 const FEASIBLE: i32 = 0;
 /// Exit code: infeasible / not admissible.
 const INFEASIBLE: i32 = 1;
-/// Exit code: bad input.
-const BAD_INPUT: i32 = 2;
-/// Exit code: the solver failed.
-const SOLVER_FAILED: i32 = 3;
 
 /// Arguments of `dynsurf gains`. Flags override the query file's values; without a file they
 /// override the defaults (docs/gains.md).
@@ -95,20 +92,13 @@ pub struct Args {
     pub b: Option<String>,
 }
 
-/// Runs `dynsurf gains` and exits with the documented code.
-pub fn run(args: Args) -> Result<()> {
-    let code = match body(&args) {
-        Ok(code) => code,
-        Err(e) => {
-            let code = match e {
-                GainError::Solver(_) => SOLVER_FAILED,
-                _ => BAD_INPUT,
-            };
-            eprintln!("dynsurf gains: {e}");
-            code
-        }
-    };
-    std::process::exit(code)
+/// Runs `dynsurf gains`: feasible or admissible is success, infeasible a negative answer;
+/// a solver failure is told apart from bad input by `main` (exit codes 3 and 2).
+pub fn run(args: Args) -> Result<Status> {
+    match body(&args)? {
+        FEASIBLE => Ok(Status::Success),
+        _ => Ok(Status::Negative(String::new())),
+    }
 }
 
 fn read(path: &PathBuf) -> Result<String, GainError> {
@@ -137,11 +127,11 @@ fn body(args: &Args) -> Result<i32, GainError> {
     };
     if args.json {
         match &closed_loop {
-            Some(c) => println!(
+            Some(c) => outln!(
                 "{}",
                 to_json(&serde_json::json!({"outcome": outcome, "closed_loop": c}))
             ),
-            None => println!("{}", to_json(&outcome)),
+            None => outln!("{}", to_json(&outcome)),
         }
     } else {
         print_outcome(&outcome);
@@ -334,28 +324,31 @@ fn print_closed_loop(c: &ClosedLoop) {
         None => "complete".to_string(),
         Some(r) => format!("INCOMPLETE: {r}"),
     };
-    println!(
+    outln!(
         "closed loop on {} (dsc with these gains, {:.1} s): {status}",
-        c.scenario, c.run.simulated_time
+        c.scenario,
+        c.run.simulated_time
     );
-    println!(
+    outln!(
         "  tracking error {}: max {:.6}, final {:.6}",
-        c.signal, c.max_tracking_error, c.final_tracking_error
+        c.signal,
+        c.max_tracking_error,
+        c.final_tracking_error
     );
     for k in &c.confirmations {
-        println!(
+        outln!(
             "  {}: bound sqrt(rho/alpha0) = {:.6}, alpha0 = {:.6} 1/s",
             certificate_name(k.certificate),
             k.tracking_error.bound,
             k.tracking_error.alpha0
         );
-        println!("    |w1| {}", describe(&k.tracking_error));
-        println!(
+        outln!("    |w1| {}", describe(&k.tracking_error));
+        outln!(
             "    |(w1, w2, w3)| (a lower bound on the proof's error norm) {}",
             describe(&k.surface_errors)
         );
     }
-    println!(
+    outln!(
         "  {}",
         if c.confirmed {
             "confirmed: the tracking error ends inside the predicted bound"
@@ -477,7 +470,7 @@ fn num(x: f64) -> String {
 fn print_outcome(outcome: &GainOutcome) {
     match outcome {
         GainOutcome::Infeasible(inf) => {
-            println!("infeasible: {}", inf.explanation);
+            outln!("infeasible: {}", inf.explanation);
         }
         GainOutcome::Feasible(a) => {
             let objective = match a.objective {
@@ -485,19 +478,19 @@ fn print_outcome(outcome: &GainOutcome) {
                 Objective::MinEffort => "min effort",
                 Objective::MinBound => "min ultimate bound",
             };
-            println!("feasible ({objective}: optimum {})", num(a.optimum));
+            outln!("feasible ({objective}: optimum {})", num(a.optimum));
             for (i, k) in a.k.iter().enumerate() {
                 let rows: Vec<String> = k
                     .iter()
                     .map(|r| r.iter().map(|x| num(*x)).collect::<Vec<_>>().join(", "))
                     .collect();
-                println!("  k{}     = {}", i + 1, rows.join("; "));
+                outln!("  k{}     = {}", i + 1, rows.join("; "));
             }
             for i in 0..2 {
-                println!("  tau{}   = {} s", i + 2, num(a.tau[i]));
+                outln!("  tau{}   = {} s", i + 2, num(a.tau[i]));
             }
             for i in 0..3 {
-                println!(
+                outln!(
                     "  network{}: eta = {}, eps = {}, Gamma = {} I",
                     i + 1,
                     num(a.eta[i]),
@@ -505,9 +498,9 @@ fn print_outcome(outcome: &GainOutcome) {
                     num(a.gamma[i])
                 );
             }
-            println!("  effort = {}", num(a.effort));
+            outln!("  effort = {}", num(a.effort));
             if !a.limited_by.is_empty() {
-                println!("  the optimum is limited by: {}", a.limited_by.join(", "));
+                outln!("  the optimum is limited by: {}", a.limited_by.join(", "));
             }
             print_check(&a.check);
         }
@@ -529,23 +522,23 @@ fn print_check(c: &GainCheck) {
     } else {
         "NOT admissible"
     };
-    println!(
+    outln!(
         "{cert}: {verdict}, alpha0 = {} 1/s, binding: {}",
         num(c.alpha0),
         c.binding
     );
     if let Some(m) = c.alpha0_min {
-        println!("  required alpha0 >= {}", num(m));
+        outln!("  required alpha0 >= {}", num(m));
     }
     if let (Some(rho), Some(bound)) = (c.rho, c.ultimate_bound) {
-        println!(
+        outln!(
             "  rho = {}, ultimate bound sqrt(rho/alpha0) = {}",
             num(rho),
             num(bound)
         );
     }
     for s in &c.conditions {
-        println!(
+        outln!(
             "  {:<72} rate {:>12}  slack {:>12}",
             s.name,
             num(s.rate),
@@ -599,11 +592,11 @@ fn check_mode(text: &str, args: &Args) -> Result<i32, GainError> {
     };
     if json {
         match &closed_loop {
-            Some(c) => println!(
+            Some(c) => outln!(
                 "{}",
                 to_json(&serde_json::json!({"checks": checks, "closed_loop": c}))
             ),
-            None => println!("{}", to_json(&checks)),
+            None => outln!("{}", to_json(&checks)),
         }
     } else {
         checks.iter().for_each(print_check);
@@ -653,10 +646,10 @@ fn region_mode(file: &CheckFile, certs: &[Certificate], json: bool) -> Result<i3
         });
     }
     if json {
-        println!("{}", to_json(&regions));
+        outln!("{}", to_json(&regions));
     } else {
         for r in &regions {
-            println!(
+            outln!(
                 "{}: with the given gains alpha0 can reach {} 1/s (tau at the floor {} s)",
                 certificate_name(r.certificate),
                 num(r.alpha0_max),
@@ -690,7 +683,7 @@ fn region_mode(file: &CheckFile, certs: &[Certificate], json: bool) -> Result<i3
                 } else {
                     format!("for alpha0 = {}", num(row.alpha0))
                 };
-                println!("  {at}: {}", parts.join(", "));
+                outln!("  {at}: {}", parts.join(", "));
             }
         }
     }

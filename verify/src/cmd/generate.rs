@@ -1,9 +1,12 @@
 //! `dynsurf generate MODEL -o FILE [--lang rust|c] [--float f64|f32]`: the same code
 //! `cargo build` emits, for use elsewhere; or a C99 header and source pair.
 
+use super::{Status, outln};
 use anyhow::{Context, Result, bail};
 use dynsurf_codegen::{CFloat, COptions, OpCount};
-use dynsurf_verify::output::write_atomic;
+use dynsurf_verify::output::{
+    GENERATED_MARK, check_file_target, check_not_input, check_ours, write_atomic,
+};
 use std::path::{Path, PathBuf};
 
 /// The language of the output.
@@ -42,13 +45,25 @@ pub struct Args {
     pub float: Float,
 }
 
+/// Checks, before generating, that every output path may be written: not the model itself,
+/// not a folder, device, FIFO or socket, and not an existing file that dynsurf did not write.
+fn check_outputs(model: &Path, outputs: &[&Path]) -> Result<()> {
+    for out in outputs {
+        check_not_input(out, &[model])?;
+        let target = check_file_target(out)?;
+        check_ours(&target, GENERATED_MARK)?;
+    }
+    Ok(())
+}
+
 /// Generates and writes the file(s), then prints what they hold.
-pub fn run(args: Args) -> Result<()> {
+pub fn run(args: Args) -> Result<Status> {
     let (written, model, rows) = match args.lang {
         Lang::Rust => {
             if args.float == Float::F32 {
                 bail!("--float f32 is for --lang c only; the Rust output is f64");
             }
+            check_outputs(&args.model, &[&args.out])?;
             let generated = dynsurf_codegen::generate_file(&args.model)?;
             write(&args.out, &generated.code)?;
             let rows = names_and_ops(&generated.functions, &generated.operations);
@@ -56,6 +71,7 @@ pub fn run(args: Args) -> Result<()> {
         }
         Lang::C => {
             let (source, header) = c_paths(&args.out);
+            check_outputs(&args.model, &[&source, &header])?;
             let header_name = header
                 .file_name()
                 .map(|n| n.to_string_lossy().into_owned())
@@ -76,15 +92,15 @@ pub fn run(args: Args) -> Result<()> {
         }
     };
     let shown: Vec<String> = written.iter().map(|p| p.display().to_string()).collect();
-    println!(
+    outln!(
         "wrote {} ({} functions of model `{model}`)",
         shown.join(" and "),
         rows.len()
     );
     for (name, ops) in rows {
-        println!("  {name:<24} {ops:>5} operations");
+        outln!("  {name:<24} {ops:>5} operations");
     }
-    Ok(())
+    Ok(Status::Success)
 }
 
 fn names_and_ops(
@@ -114,5 +130,5 @@ fn c_paths(out: &Path) -> (PathBuf, PathBuf) {
 }
 
 fn write(path: &Path, text: &str) -> Result<()> {
-    write_atomic(path, text.as_bytes()).with_context(|| format!("cannot write {}", path.display()))
+    Ok(write_atomic(path, text.as_bytes())?)
 }

@@ -2,14 +2,16 @@
 //! query for the paper's settings, the `paper` and `xu2004` scenarios with and without the
 //! disturbance, and the controller comparison, into one folder with an `index.md`.
 //!
-//! The report is built in a sibling folder and moved into place at the end, so an
-//! interrupted or failed run leaves the previous report as it was and no partial one.
+//! The report is built in a staging folder and moved into place at the end
+//! (`dynsurf_verify::output::OutputDir`), so an interrupted or failed run leaves the
+//! previous report as it was and no partial one, and nothing of the user's is touched.
 
-use anyhow::{Context, Result, bail};
+use super::Status;
+use anyhow::{Result, bail};
 use dynsurf_generated::winged_cone as model;
 use dynsurf_runtime::{ControllerKind, Scenario, Study, WingedCone, run_study, write_study};
 use dynsurf_verify::gains::{self, GainOutcome, GainQuery};
-use dynsurf_verify::output::write_atomic;
+use dynsurf_verify::output::{OutputDir, write_atomic};
 use dynsurf_verify::{Model, Verification, VerifyOptions};
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
@@ -18,7 +20,8 @@ use std::time::Instant;
 /// Arguments of `dynsurf report`.
 #[derive(clap::Args)]
 pub struct Args {
-    /// Folder of the report; replaced as a whole when the run succeeds.
+    /// Folder of the report: new, empty, or one dynsurf wrote; its files are replaced when
+    /// the run succeeds, and files of the user's in it are kept.
     #[arg(long, default_value = "report")]
     pub out: PathBuf,
     /// Random points of the envelope for the derivative verification.
@@ -46,79 +49,58 @@ fn progress(step: usize, what: &str) {
 }
 
 /// Runs the whole report.
-pub fn run(args: Args) -> Result<()> {
+pub fn run(args: Args) -> Result<Status> {
     if args.points == 0 {
         bail!("--points must be at least 1");
     }
-    let out = args.out.clone();
-    let parent = match out.parent() {
-        Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
-        _ => PathBuf::from("."),
-    };
-    if !parent.is_dir() {
-        bail!(
-            "cannot write the report into {}: no such folder",
-            parent.display()
-        );
-    }
-    let name = out
-        .file_name()
-        .map(|n| n.to_string_lossy().into_owned())
-        .unwrap_or_else(|| "report".into());
-    let staging = parent.join(format!(".{name}.partial-{}", std::process::id()));
-    if staging.exists() {
-        std::fs::remove_dir_all(&staging).ok();
-    }
-    std::fs::create_dir_all(&staging)
-        .with_context(|| format!("cannot create {}", staging.display()))?;
+    remove_legacy_staging(&args.out);
+    // Before any work: the folder can take the report, and no other run writes there.
+    let folder = OutputDir::open(&args.out)?;
     let started = Instant::now();
-    let result = build(&staging, &args);
-    match result {
-        Ok(failures) => {
-            let old = parent.join(format!(".{name}.old-{}", std::process::id()));
-            if out.is_dir() {
-                keep_other_files(&out, &staging)?;
-            }
-            if out.exists() {
-                std::fs::rename(&out, &old)
-                    .with_context(|| format!("cannot move the old report {}", out.display()))?;
-            }
-            std::fs::rename(&staging, &out)
-                .with_context(|| format!("cannot move the report into {}", out.display()))?;
-            if old.exists() {
-                std::fs::remove_dir_all(&old).ok();
-            }
-            eprintln!(
-                "report written in {:.1} s: {}",
-                started.elapsed().as_secs_f64(),
-                out.join("index.md").display()
-            );
-            if failures > 0 {
-                bail!("{failures} section(s) of the report do not hold; see the index");
-            }
-            Ok(())
-        }
-        Err(e) => {
-            std::fs::remove_dir_all(&staging).ok();
-            Err(e)
-        }
+    let failures = build(folder.staging(), &args)?;
+    folder.commit()?;
+    eprintln!(
+        "report written in {:.1} s: {}",
+        started.elapsed().as_secs_f64(),
+        args.out.join("index.md").display()
+    );
+    if failures > 0 {
+        return Ok(Status::Negative(format!(
+            "{failures} section(s) of the report do not hold; see the index"
+        )));
     }
+    Ok(Status::Success)
 }
 
-/// Moves what the old report folder holds besides the report's own files (for example the
-/// `simulate/` and `campaign/` folders other commands write there by default) into the new
-/// one, so that replacing the report loses nothing else.
-fn keep_other_files(old: &Path, new: &Path) -> Result<()> {
-    for entry in std::fs::read_dir(old).with_context(|| format!("cannot read {}", old.display()))? {
-        let entry = entry?;
-        let target = new.join(entry.file_name());
-        if !target.exists() {
-            std::fs::rename(entry.path(), &target).with_context(|| {
-                format!("cannot keep {} in the new report", entry.path().display())
-            })?;
+/// Removes the hidden `.NAME.partial-PID` and `.NAME.old-PID` folders that versions before
+/// the output manifest left beside `out` when interrupted, once their process is gone.
+fn remove_legacy_staging(out: &Path) {
+    let (Some(name), Some(parent)) = (out.file_name(), out.parent()) else {
+        return;
+    };
+    let parent = if parent.as_os_str().is_empty() {
+        Path::new(".")
+    } else {
+        parent
+    };
+    let name = name.to_string_lossy();
+    let Ok(entries) = std::fs::read_dir(parent) else {
+        return;
+    };
+    for entry in entries.filter_map(Result::ok) {
+        let file = entry.file_name().to_string_lossy().into_owned();
+        let pid = [".partial-", ".old-"].iter().find_map(|tag| {
+            file.strip_prefix(&format!(".{name}{tag}"))
+                .and_then(|pid| pid.parse::<u32>().ok())
+        });
+        let is_dir = entry.file_type().is_ok_and(|t| t.is_dir());
+        if let Some(pid) = pid
+            && is_dir
+            && !Path::new(&format!("/proc/{pid}")).exists()
+        {
+            let _ = std::fs::remove_dir_all(entry.path());
         }
     }
-    Ok(())
 }
 
 /// Builds every section into `dir`; returns how many sections fail.

@@ -1,11 +1,13 @@
 //! `dynsurf simulate --scenario NAME|FILE [--controller dsc|dsc-plain|feedback-linearization]
 //! [--out DIR] [--json]`: closed-loop runs of the winged cone with CSV, JSON and SVG results.
 
+use super::{Internal, Status, outln};
 use anyhow::Result;
 use dynsurf_runtime::{
     ControllerKind, Scenario, Summary, WingedCone, run_study, summary_json, write_study,
 };
-use std::path::PathBuf;
+use dynsurf_verify::output::OutputDir;
+use std::path::{Path, PathBuf};
 
 /// Arguments of `dynsurf simulate`.
 #[derive(clap::Args)]
@@ -29,12 +31,12 @@ fn print_summary(s: &Summary) {
         None => "complete".to_string(),
         Some(reason) => format!("INCOMPLETE: {reason}"),
     };
-    println!("{} on {}: {status}", s.controller, s.scenario);
+    outln!("{} on {}: {status}", s.controller, s.scenario);
     for c in &s.channels {
         let settle = c
             .settling_time
             .map_or("not settled".to_string(), |t| format!("{t:.2} s"));
-        println!(
+        outln!(
             "  {:<3} rms {:.4} {u}, max {:.4} {u}, settling to {} {u}: {settle}",
             c.name,
             c.rms_error,
@@ -43,46 +45,54 @@ fn print_summary(s: &Summary) {
             u = c.unit
         );
     }
-    println!(
+    outln!(
         "  saturated steps {:?} of {}, near-singular G {}, max weight norms {:.3?}",
-        s.saturated_steps, s.control_steps, s.singular_steps, s.max_weight_norms
+        s.saturated_steps,
+        s.control_steps,
+        s.singular_steps,
+        s.max_weight_norms
     );
 }
 
 /// Runs `dynsurf simulate`.
-pub fn run(args: Args) -> Result<()> {
+pub fn run(args: Args) -> Result<Status> {
     let scenario = Scenario::load(&args.scenario)?;
-    let study = run_study::<WingedCone, 7>(&scenario, args.controller)?;
     let out = args
         .out
         .unwrap_or_else(|| PathBuf::from("report/simulate").join(&scenario.name));
-    let files = write_study(&out, &study)?;
+    // Before the runs: the folder can take the output, and no other run writes there.
+    let folder = OutputDir::open(&out)?;
+    let study = run_study::<WingedCone, 7>(&scenario, args.controller)?;
+    let files = write_study(folder.staging(), &study).map_err(|e| Internal(e.to_string()))?;
+    folder.commit()?;
+    // The files as the user finds them, in `out` (they were written into the staging folder).
+    let shown = |p: &Path| out.join(p.file_name().unwrap_or_default());
     if args.json {
-        println!("{}", serde_json::to_string_pretty(&summary_json(&study))?);
+        outln!("{}", serde_json::to_string_pretty(&summary_json(&study))?);
     } else {
         for r in &study.comparison {
             print_summary(&r.summary);
         }
-        println!("with the disturbance toggled:");
+        outln!("with the disturbance toggled:");
         print_summary(&study.toggled.summary);
-        println!(
+        outln!(
             "wrote {}, {} and {}",
-            files.csv.display(),
-            files.summary.display(),
+            shown(&files.csv).display(),
+            shown(&files.summary).display(),
             files
                 .plots
                 .iter()
-                .map(|p| p.display().to_string())
+                .map(|p| shown(p).display().to_string())
                 .collect::<Vec<_>>()
                 .join(", ")
         );
     }
     if let Some(reason) = &study.main.summary.stop_reason {
-        anyhow::bail!(
+        return Ok(Status::Negative(format!(
             "the {} run stopped early: {reason}; what was simulated is in {} (marked incomplete)",
             study.controller.name(),
             out.display()
-        );
+        )));
     }
-    Ok(())
+    Ok(Status::Success)
 }

@@ -1,6 +1,7 @@
 //! `dynsurf trim --V 15060 --h 110000 [--gamma 0] [--json]`: trim the winged cone by Newton's
 //! method on the generated Jacobian.
 
+use super::{Status, outln};
 use anyhow::Result;
 use dynsurf_runtime::{WingedCone, trim};
 
@@ -22,7 +23,7 @@ pub struct Args {
 }
 
 /// Runs `dynsurf trim`.
-pub fn run(args: Args) -> Result<()> {
+pub fn run(args: Args) -> Result<Status> {
     let params = dynsurf_generated::winged_cone::Params::default();
     let t = trim::<WingedCone, 7>(
         &[("V", args.v), ("h", args.h), ("gamma", args.gamma)],
@@ -35,25 +36,28 @@ pub fn run(args: Args) -> Result<()> {
             "alpha": alpha, "beta": beta, "beta_c": t.u[0], "delta_e": delta_e,
             "residual": t.residual, "iterations": t.iterations,
         });
-        println!("{}", serde_json::to_string_pretty(&out)?);
+        outln!("{}", serde_json::to_string_pretty(&out)?);
     } else {
-        println!(
+        outln!(
             "trim at V = {} ft/s, h = {} ft, gamma = {} rad",
-            args.v, args.h, args.gamma
+            args.v,
+            args.h,
+            args.gamma
         );
-        println!(
+        outln!(
             "  alpha    = {alpha:.9} rad ({:.6} deg)",
             alpha.to_degrees()
         );
-        println!("  beta     = {beta:.9}  (throttle; beta_c = beta)");
-        println!(
+        outln!("  beta     = {beta:.9}  (throttle; beta_c = beta)");
+        outln!(
             "  delta_e  = {delta_e:.9} rad ({:.6} deg)",
             delta_e.to_degrees()
         );
-        println!(
+        outln!(
             "  residual = {:.3e} (max |x'| of V', gamma', q', beta_dot'), {} Newton iterations",
-            t.residual, t.iterations
+            t.residual,
+            t.iterations
         );
     }
-    Ok(())
+    Ok(Status::Success)
 }

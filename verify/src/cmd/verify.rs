@@ -1,6 +1,8 @@
 //! `dynsurf verify [--model NAME] [--points N] [--seed S] [--function F]... [--param-spread S] [--out DIR]`.
 
-use anyhow::{Result, bail};
+use super::{Status, outln};
+use anyhow::Result;
+use dynsurf_verify::output::OutputDir;
 use dynsurf_verify::{Model, Verification, VerifyOptions};
 use std::path::PathBuf;
 
@@ -30,8 +32,8 @@ pub struct Args {
     pub out: PathBuf,
 }
 
-/// Runs the verification, writes the report, and fails when any check fails.
-pub fn run(args: Args) -> Result<()> {
+/// Runs the verification, writes the report, and answers negative when any check fails.
+pub fn run(args: Args) -> Result<Status> {
     let model = Model::builtin(&args.model)?;
     let options = VerifyOptions {
         points: args.points,
@@ -40,20 +42,28 @@ pub fn run(args: Args) -> Result<()> {
         trajectory: !args.no_trajectory,
         param_spread: args.param_spread,
     };
-    let report = Verification::new(model, options)?.run();
-    let (md, json) = report.write(&args.out)?;
+    let verification = Verification::new(model, options)?;
+    // Before the checks: the folder can take the report, and no other run writes there.
+    let folder = OutputDir::open(&args.out)?;
+    let report = verification.run();
+    let (md, json) = report.write(folder.staging())?;
+    folder.commit()?;
+    let shown = |p: &std::path::Path| args.out.join(p.file_name().unwrap_or_default());
     let failures = report.failures();
-    println!(
+    outln!(
         "{}: {}",
-        md.display(),
+        shown(&md).display(),
         if report.passed { "pass" } else { "FAIL" }
     );
-    println!("{}", json.display());
+    outln!("{}", shown(&json).display());
     if !failures.is_empty() {
         for (function, check, entry) in &failures {
             eprintln!("failed: {function} {entry} ({})", check.name());
         }
-        bail!("{} entries out of tolerance", failures.len());
+        return Ok(Status::Negative(format!(
+            "{} entries out of tolerance",
+            failures.len()
+        )));
     }
-    Ok(())
+    Ok(Status::Success)
 }
