@@ -41,14 +41,16 @@ pub enum VerifyError {
         message: String,
     },
     /// The report folder cannot be created or written.
-    #[error("cannot write the report into {}: {source}", dir.display())]
+    #[error("cannot write the report into {}: {cause}", dir.display())]
     Write {
         /// The folder.
         dir: PathBuf,
-        /// The underlying error.
-        #[source]
-        source: std::io::Error,
+        /// The underlying error (not a `source`: the message says it already).
+        cause: std::io::Error,
     },
+    /// A report file cannot be written.
+    #[error(transparent)]
+    Output(#[from] crate::output::OutputError),
     /// The report cannot be serialized.
     #[error("cannot serialize the report: {0}")]
     Serialize(#[from] serde_json::Error),

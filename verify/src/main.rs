@@ -69,8 +69,10 @@ fn exit_code(e: &anyhow::Error) -> u8 {
         {
             return INTERNAL;
         }
-        if let Some(dynsurf_verify::VerifyError::Write { .. }) = cause.downcast_ref() {
-            return INTERNAL;
+        match cause.downcast_ref() {
+            Some(dynsurf_verify::VerifyError::Write { .. }) => return INTERNAL,
+            Some(dynsurf_verify::VerifyError::Output(o)) if !o.is_usage() => return INTERNAL,
+            _ => {}
         }
     }
     BAD_INPUT

@@ -350,31 +350,19 @@ impl Report {
     }
 
     /// Writes `verify_<model>.md` and `verify_<model>.json` into `dir` (created if missing),
-    /// each through a temporary file renamed into place. Returns the two paths.
+    /// each whole or not at all ([`crate::output::write_atomic`]). Returns the two paths.
     pub fn write(&self, dir: &Path) -> Result<(PathBuf, PathBuf), VerifyError> {
-        let io = |source| VerifyError::Write {
-            dir: dir.to_path_buf(),
-            source,
-        };
         let json = self.to_json()?;
         let md = self.to_markdown();
-        std::fs::create_dir_all(dir).map_err(io)?;
+        std::fs::create_dir_all(dir).map_err(|cause| VerifyError::Write {
+            dir: dir.to_path_buf(),
+            cause,
+        })?;
         let stem = format!("verify_{}", self.model);
         let md_path = dir.join(format!("{stem}.md"));
         let json_path = dir.join(format!("{stem}.json"));
-        let md_tmp = dir.join(format!(".{stem}.md.tmp"));
-        let json_tmp = dir.join(format!(".{stem}.json.tmp"));
-        let result = (|| {
-            std::fs::write(&json_tmp, json)?;
-            std::fs::write(&md_tmp, md)?;
-            std::fs::rename(&json_tmp, &json_path)?;
-            std::fs::rename(&md_tmp, &md_path)
-        })();
-        if let Err(e) = result {
-            let _ = std::fs::remove_file(&json_tmp);
-            let _ = std::fs::remove_file(&md_tmp);
-            return Err(io(e));
-        }
+        crate::output::write_atomic(&json_path, json.as_bytes())?;
+        crate::output::write_atomic(&md_path, md.as_bytes())?;
         Ok((md_path, json_path))
     }
 }

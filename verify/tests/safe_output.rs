@@ -213,6 +213,39 @@ fn a_killed_report_leaves_the_previous_one_and_the_next_run_cleans_up() {
 }
 
 #[test]
+fn sigterm_or_ctrl_c_removes_the_staging_folder_and_keeps_the_previous_report() {
+    use std::io::BufRead;
+    for signal in ["-TERM", "-INT"] {
+        let dir = scratch(&format!("signal{signal}"));
+        put(&dir, "out/index.md", "previous");
+        put(&dir, "out/.dynsurf-manifest", "index.md\n");
+        let before = snapshot(&dir);
+        let mut child = Command::new(env!("CARGO_BIN_EXE_dynsurf"))
+            .args(["report", "--points", "5", "--out", "out"])
+            .current_dir(&dir)
+            .stderr(std::process::Stdio::piped())
+            .spawn()
+            .expect("spawn");
+        let mut lines = std::io::BufReader::new(child.stderr.take().expect("stderr")).lines();
+        let first = lines.next().expect("a progress line").expect("utf-8");
+        assert!(first.starts_with("[1/"), "{first}");
+        let kill = Command::new("kill")
+            .args([signal, &child.id().to_string()])
+            .status()
+            .expect("kill");
+        assert!(kill.success());
+        let status = child.wait().expect("wait");
+        assert_eq!(status.code(), Some(130), "{signal}");
+        let after: BTreeMap<_, _> = snapshot(&dir)
+            .into_iter()
+            .filter(|(k, _)| !k.ends_with(".dynsurf-lock"))
+            .collect();
+        assert_eq!(after, before, "{signal}: staging left or report changed");
+        std::fs::remove_dir_all(&dir).ok();
+    }
+}
+
+#[test]
 fn generate_never_overwrites_its_input_a_users_file_or_a_special_file() {
     let dir = scratch("generate");
     std::fs::copy(MODEL, dir.join("model.rs")).expect("copy");
