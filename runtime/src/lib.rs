@@ -60,8 +60,9 @@ mod winged_cone;
 
 pub use campaign::{
     Campaign, CampaignError, CampaignOptions, CampaignStatistics, ChannelStatistics, Criteria,
-    Distribution, Failure, PARAMETERS, RunRecord, Spread, SpreadError, Stats, WrittenCampaign,
-    campaign_json, judge, run_campaign, run_rng, runs_csv, write_campaign, write_campaign_to,
+    Distribution, Failure, PARAMETERS, RunRecord, Shard, ShardError, ShardHeader, Spread,
+    SpreadError, Stats, WrittenCampaign, campaign_json, judge, merge_shards, run_campaign, run_rng,
+    runs_csv, write_campaign, write_campaign_to, write_shard,
 };
 pub use control::{ControlLaw, Controller, DEFAULT_SINGULAR_THRESHOLD, Measurement, solve_input};
 pub use dsc::{Dsc, DscConfig};

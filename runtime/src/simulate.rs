@@ -48,7 +48,7 @@ pub struct RunSetup<M: ControlModel<NX>, const NX: usize> {
 }
 
 /// Tracking figures of one channel (the output, or its held integral).
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, serde::Deserialize)]
 pub struct ChannelSummary {
     /// What is tracked (`V`, `h`).
     pub name: String,
@@ -70,7 +70,7 @@ pub struct ChannelSummary {
 }
 
 /// Summary of one run.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, serde::Deserialize)]
 pub struct Summary {
     /// Scenario name.
     pub scenario: String,

@@ -13,7 +13,7 @@ use crate::trim::{TrimError, TrimPoint, trim};
 use serde::Serialize;
 
 /// The controllers on the common interface.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, serde::Deserialize)]
 pub enum ControllerKind {
     /// The robust adaptive DSC (networks and robust terms).
     Dsc,

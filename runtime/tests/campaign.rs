@@ -24,6 +24,7 @@ fn short_scenario(dir: &std::path::Path) -> Scenario {
 
 fn options(runs: usize, seed: u64) -> CampaignOptions {
     CampaignOptions {
+        shard: None,
         runs,
         seed,
         controller: ControllerKind::Dsc,

@@ -4,9 +4,11 @@
 //! `docs/campaign.md`.
 
 mod output;
+mod shard;
 mod spread;
 
 pub use output::{WrittenCampaign, campaign_json, runs_csv, write_campaign, write_campaign_to};
+pub use shard::{Shard, ShardError, ShardHeader, merge_shards, write_shard};
 pub use spread::{Criteria, Distribution, PARAMETERS, Spread, SpreadError, compose, factors};
 
 use crate::model::{ControlModel, NU, NY, Uncertainty};
@@ -16,7 +18,7 @@ use crate::simulate::{RunSetup, Summary, Timing, run};
 use crate::study::{ControllerKind, SimulationError, setup};
 use rand::SeedableRng;
 use rayon::prelude::*;
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 use std::sync::atomic::{AtomicBool, Ordering};
 
 /// Why a campaign could not run or be written.
@@ -34,7 +36,7 @@ pub enum CampaignError {
 }
 
 /// How to run a campaign.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct CampaignOptions {
     /// Number of runs.
     pub runs: usize,
@@ -44,10 +46,20 @@ pub struct CampaignOptions {
     pub controller: ControllerKind,
     /// How many worst cases to keep.
     pub worst: usize,
+    /// Run only this shard's runs (`shard` module); all of them when `None`.
+    #[serde(default)]
+    pub shard: Option<Shard>,
+}
+
+impl CampaignOptions {
+    /// How many runs this campaign (or shard) is to run.
+    pub fn expected_runs(&self) -> usize {
+        self.shard.map_or(self.runs, |s| s.len(self.runs))
+    }
 }
 
 /// Why a run failed.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(tag = "kind", rename_all = "kebab-case")]
 pub enum Failure {
     /// The run stopped early.
@@ -113,7 +125,7 @@ impl std::fmt::Display for Failure {
 }
 
 /// One finished run of a campaign.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct RunRecord {
     /// Run index (its random stream).
     pub index: usize,
@@ -232,7 +244,7 @@ pub struct ChannelStatistics {
 /// What a campaign says.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct CampaignStatistics {
-    /// Runs asked for.
+    /// Runs asked for (of this shard, for a shard).
     pub requested: usize,
     /// Runs finished.
     pub finished: usize,
@@ -296,7 +308,7 @@ impl Campaign {
                 .then(a.index.cmp(&b.index))
         });
         CampaignStatistics {
-            requested: self.options.runs,
+            requested: self.options.expected_runs(),
             finished,
             successes,
             success_rate: if finished > 0 {
@@ -441,8 +453,10 @@ where
         return Err(CampaignError::NoRuns);
     }
     let (base, _) = setup::<M, NX>(scenario)?;
+    let shard = options.shard;
     let records: Vec<Option<RunRecord>> = (0..options.runs)
         .into_par_iter()
+        .filter(|&index| shard.is_none_or(|s| s.contains(index)))
         .map(|index| {
             if stop.load(Ordering::Relaxed) {
                 return None;
@@ -494,7 +508,7 @@ where
         spread: spread.clone(),
         options: options.clone(),
         input_names: M::INPUT_NAMES.map(str::to_string),
-        interrupted: records.len() < options.runs,
+        interrupted: records.len() < options.expected_runs(),
         records,
     })
 }

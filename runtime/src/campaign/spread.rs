@@ -56,7 +56,7 @@ pub enum SpreadError {
 }
 
 /// The distribution of one scale factor.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(tag = "distribution", rename_all = "lowercase")]
 pub enum Distribution {
     /// Always `value`.
@@ -118,7 +118,7 @@ impl Distribution {
 }
 
 /// The success criteria of a run (see [`run_campaign`](crate::run_campaign)).
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Criteria {
     /// Largest admissible |value - prefiltered command| over the run, per tracked channel.
     pub max_error: [f64; NY],
@@ -159,7 +159,7 @@ pub const PARAMETERS: [&str; 6] = ["lift", "drag", "thrust", "moment", "mass", "
 /// `{ distribution = "normal", mean, sd [, truncate] }` or `{ distribution = "fixed", value }`,
 /// and an optional `[criteria]` table with the fields of [`Criteria`]; an unknown key is an
 /// error that names it. `runtime/scenarios/spread.toml` spells out every key with its default.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Spread {
     /// The distribution of each scale factor, in [`PARAMETERS`] order.
     pub parameters: [Distribution; 6],

@@ -1,37 +1,44 @@
 //! `dynsurf campaign --scenario NAME|FILE --runs N [--seed S] [--spread FILE] [--out DIR]
-//! [--controller C] [--threads T] [--worst K] [--json]`: a Monte Carlo campaign of the winged
-//! cone over the plant's scale factors (see `dynsurf_runtime::run_campaign` for the success
-//! criteria, the determinism and the spread file).
+//! [--controller C] [--threads T] [--worst K] [--shard K/N|auto] [--json]`: a Monte Carlo
+//! campaign of the winged cone over the plant's scale factors (see
+//! `dynsurf_runtime::run_campaign` for the success criteria, the determinism and the spread
+//! file); and `dynsurf campaign merge OUT DIR...`, which merges shard folders into the one
+//! campaign (see `dynsurf_runtime::merge_shards`).
 
 use super::{Internal, Status, outln};
-use anyhow::{Context, Result};
+use anyhow::{Context, Result, bail};
 use dynsurf_runtime::{
-    CampaignOptions, ControllerKind, RunRecord, Scenario, Spread, Stats, WingedCone, campaign_json,
-    run_campaign, write_campaign_to,
+    Campaign, CampaignOptions, ControllerKind, RunRecord, Scenario, Shard, Spread, Stats,
+    WingedCone, WrittenCampaign, campaign_json, merge_shards, run_campaign, write_campaign_to,
+    write_shard,
 };
 use dynsurf_verify::output::OutputDir;
 use indicatif::{ProgressBar, ProgressStyle};
 use std::io::IsTerminal;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 use std::time::Instant;
 
 /// Arguments of `dynsurf campaign`.
 #[derive(clap::Args)]
+#[command(args_conflicts_with_subcommands = true, subcommand_negates_reqs = true)]
 pub struct Args {
+    /// `merge`: shard folders into one campaign.
+    #[command(subcommand)]
+    pub action: Option<Action>,
     /// A built-in scenario (xu2004, paper, with suffix -dist, -unc or -dist-unc) or a TOML file.
-    #[arg(long)]
-    pub scenario: String,
-    /// Number of runs.
-    #[arg(long)]
-    pub runs: usize,
+    #[arg(long, required = true)]
+    pub scenario: Option<String>,
+    /// Number of runs (of the whole campaign, when sharded).
+    #[arg(long, required = true)]
+    pub runs: Option<usize>,
     /// Seed of the draws (run i uses ChaCha8 with this seed on stream i).
     #[arg(long, default_value_t = 0)]
     pub seed: u64,
     /// The distributions and success criteria (TOML); defaults when left out.
     #[arg(long, value_name = "FILE")]
     pub spread: Option<PathBuf>,
-    /// Output folder (default: report/campaign/SCENARIO).
+    /// Output folder (default: report/campaign/SCENARIO, or .../SCENARIO/shard-K-of-N).
     #[arg(long)]
     pub out: Option<PathBuf>,
     /// The controller of every run.
@@ -43,9 +50,36 @@ pub struct Args {
     /// How many worst cases to keep, with a scenario file each.
     #[arg(long, default_value_t = 5)]
     pub worst: usize,
+    /// Run only shard K of N: the runs i with i mod N = K, seeded as in the whole campaign.
+    /// `auto` takes K and N from an array job's environment (Slurm, or a Kubernetes Indexed
+    /// Job with --shard-count).
+    #[arg(long, value_name = "K/N|auto")]
+    pub shard: Option<String>,
+    /// With `--shard auto` in a Kubernetes Indexed Job: the job's completions (N).
+    #[arg(long, value_name = "N")]
+    pub shard_count: Option<usize>,
     /// Print the JSON summary instead of text.
     #[arg(long)]
     pub json: bool,
+}
+
+/// What `dynsurf campaign` can do besides running one.
+#[derive(clap::Subcommand)]
+pub enum Action {
+    /// Merge the folders of `campaign --shard` runs into the campaign one process would
+    /// have run (runs.csv, summary.json, histograms and worst cases, byte for byte the same
+    /// but for the timing); refuses shards of different campaigns and missing or duplicated
+    /// runs.
+    Merge {
+        /// The merged campaign's folder.
+        out: PathBuf,
+        /// The shard folders.
+        #[arg(required = true)]
+        shards: Vec<PathBuf>,
+        /// Print the JSON summary instead of text.
+        #[arg(long)]
+        json: bool,
+    },
 }
 
 /// CPU time of this process (user + system), from /proc; `None` where unavailable.
@@ -89,29 +123,58 @@ fn print_stats(name: &str, unit: &str, what: &str, s: &Option<Stats>) {
     }
 }
 
-/// Runs `dynsurf campaign`.
+/// The shard of `--shard` (with `--shard-count` for `auto`).
+fn shard_of(args: &Args) -> Result<Option<Shard>> {
+    Ok(match args.shard.as_deref() {
+        None => {
+            if args.shard_count.is_some() {
+                bail!("--shard-count goes with --shard auto");
+            }
+            None
+        }
+        Some("auto") => Some(Shard::from_env(
+            |k| std::env::var(k).ok(),
+            args.shard_count,
+        )?),
+        Some(text) => Some(Shard::parse(text)?),
+    })
+}
+
+/// Runs `dynsurf campaign` (or `campaign merge`).
 pub fn run(args: Args) -> Result<Status> {
-    let scenario = Scenario::load(&args.scenario)?;
+    if let Some(Action::Merge { out, shards, json }) = &args.action {
+        return merge(out, shards, *json);
+    }
+    let (Some(scenario), Some(runs)) = (&args.scenario, args.runs) else {
+        bail!("a campaign needs --scenario and --runs");
+    };
+    let scenario = Scenario::load(scenario)?;
     let spread = match &args.spread {
         Some(path) => Spread::load(path, &scenario)?,
         None => Spread::defaults_for(&scenario),
     };
+    let shard = shard_of(&args)?;
     let options = CampaignOptions {
-        runs: args.runs,
+        runs,
         seed: args.seed,
         controller: args.controller,
         worst: args.worst,
+        shard,
     };
-    let out = args
-        .out
-        .clone()
-        .unwrap_or_else(|| PathBuf::from("report/campaign").join(&scenario.name));
+    let expected = options.expected_runs();
+    let out = args.out.clone().unwrap_or_else(|| {
+        let dir = PathBuf::from("report/campaign").join(&scenario.name);
+        match shard {
+            Some(s) => dir.join(format!("shard-{}-of-{}", s.index, s.count)),
+            None => dir,
+        }
+    });
     // Before any run: the folder can take the output, and no other run writes there.
     let folder = OutputDir::open(&out)?;
     RUNNING.store(true, Ordering::SeqCst);
     let terminal = std::io::stderr().is_terminal();
     let bar = terminal.then(|| {
-        let bar = ProgressBar::new(args.runs as u64);
+        let bar = ProgressBar::new(expected as u64);
         bar.set_style(
             ProgressStyle::with_template(
                 "{elapsed_precise} [{bar:40}] {pos}/{len} runs, {msg} (eta {eta})",
@@ -123,7 +186,7 @@ pub fn run(args: Args) -> Result<Status> {
     });
     let done = AtomicUsize::new(0);
     let failed = AtomicUsize::new(0);
-    let every = (args.runs / 20).max(1);
+    let every = (expected / 20).max(1);
     let on_done = |r: &RunRecord| {
         if !r.success() {
             failed.fetch_add(1, Ordering::Relaxed);
@@ -135,8 +198,8 @@ pub fn run(args: Args) -> Result<Status> {
                 bar.set_message(format!("{f} failed"));
                 bar.inc(1);
             }
-            None if n.is_multiple_of(every) || n == args.runs => {
-                eprintln!("campaign: {n}/{} runs, {f} failed", args.runs);
+            None if n.is_multiple_of(every) || n == expected => {
+                eprintln!("campaign: {n}/{expected} runs, {f} failed");
             }
             None => {}
         }
@@ -168,73 +231,19 @@ pub fn run(args: Args) -> Result<Status> {
     });
     let files = write_campaign_to(folder.staging(), &out, &campaign, Some(timing.clone()))
         .map_err(|e| Internal(e.to_string()))?;
-    folder.commit()?;
-    let stats = campaign.statistics();
-    if args.json {
-        outln!(
-            "{}",
-            serde_json::to_string_pretty(&campaign_json(
-                &campaign,
-                &stats,
-                &files.worst,
-                Some(timing)
-            ))?
-        );
-    } else {
-        outln!(
-            "campaign on {} ({}, seed {}): {} of {} runs in {wall:.1} s wall{} on {threads} threads",
-            scenario.name,
-            args.controller.name(),
-            args.seed,
-            stats.finished,
-            stats.requested,
-            cpu.map_or(String::new(), |c| format!(", {c:.1} s CPU")),
-        );
-        outln!(
-            "  success rate {:.1} % ({} of {}); failures: {} diverged, {} tracking, {} saturation",
-            100.0 * stats.success_rate,
-            stats.successes,
-            stats.finished,
-            stats.diverged,
-            stats.tracking_failures,
-            stats.saturation_failures
-        );
-        for c in &stats.channels {
-            print_stats(&c.name, &c.unit, "rms error", &c.rms_error);
-            print_stats(&c.name, &c.unit, "max error", &c.max_error);
-            print_stats(&c.name, &c.unit, "final error", &c.final_error);
-        }
-        outln!("  worst cases:");
-        for (i, _, command) in &files.worst {
-            if let Some(r) = campaign.records.iter().find(|r| r.index == *i) {
-                let verdict = if r.success() {
-                    "ok".to_string()
-                } else {
-                    r.failures_line()
-                };
-                let u = &r.uncertainty;
-                outln!(
-                    "    run {i}: lift {:.3} drag {:.3} thrust {:.3} moment {:.3} mass {:.3} inertia {:.3}: {verdict}",
-                    u.lift,
-                    u.drag,
-                    u.thrust,
-                    u.moment,
-                    u.mass,
-                    u.inertia
-                );
-                outln!("      {command}");
-            }
-        }
-        outln!(
-            "wrote {}, {}, {}, {} and {} worst-case scenario files",
-            files.summary.display(),
-            files.runs.display(),
-            files.histograms.display(),
-            files.parameters.display(),
-            files.worst.len()
-        );
+    if shard.is_some() {
+        write_shard(folder.staging(), &campaign).map_err(|e| Internal(e.to_string()))?;
     }
+    folder.commit()?;
+    let what = match shard {
+        Some(s) => format!("shard {s} of the campaign"),
+        None => "campaign".to_string(),
+    };
+    let cpu = cpu.map_or(String::new(), |c| format!(", {c:.1} s CPU"));
+    let headline = format!("in {wall:.1} s wall{cpu} on {threads} threads");
+    print_campaign(&campaign, &files, &what, &headline, timing, args.json)?;
     if campaign.interrupted {
+        let stats = campaign.statistics();
         return Ok(Status::Negative(format!(
             "interrupted: {} of {} runs finished; the results in {} cover those runs only",
             stats.finished,
@@ -242,5 +251,101 @@ pub fn run(args: Args) -> Result<Status> {
             out.display()
         )));
     }
+    Ok(Status::Success)
+}
+
+/// Prints what a campaign (run, shard or merged) says: the JSON summary, or text.
+fn print_campaign(
+    campaign: &Campaign,
+    files: &WrittenCampaign,
+    what: &str,
+    headline: &str,
+    timing: serde_json::Value,
+    json: bool,
+) -> Result<()> {
+    let stats = campaign.statistics();
+    if json {
+        let doc = campaign_json(campaign, &stats, &files.worst, Some(timing));
+        outln!("{}", serde_json::to_string_pretty(&doc)?);
+        return Ok(());
+    }
+    outln!(
+        "{what} on {} ({}, seed {}): {} of {} runs {headline}",
+        campaign.scenario.name,
+        campaign.options.controller.name(),
+        campaign.options.seed,
+        stats.finished,
+        stats.requested,
+    );
+    outln!(
+        "  success rate {:.1} % ({} of {}); failures: {} diverged, {} tracking, {} saturation",
+        100.0 * stats.success_rate,
+        stats.successes,
+        stats.finished,
+        stats.diverged,
+        stats.tracking_failures,
+        stats.saturation_failures
+    );
+    for c in &stats.channels {
+        print_stats(&c.name, &c.unit, "rms error", &c.rms_error);
+        print_stats(&c.name, &c.unit, "max error", &c.max_error);
+        print_stats(&c.name, &c.unit, "final error", &c.final_error);
+    }
+    outln!("  worst cases:");
+    for (i, _, command) in &files.worst {
+        if let Some(r) = campaign.records.iter().find(|r| r.index == *i) {
+            let verdict = if r.success() {
+                "ok".to_string()
+            } else {
+                r.failures_line()
+            };
+            let u = &r.uncertainty;
+            outln!(
+                "    run {i}: lift {:.3} drag {:.3} thrust {:.3} moment {:.3} mass {:.3} inertia {:.3}: {verdict}",
+                u.lift,
+                u.drag,
+                u.thrust,
+                u.moment,
+                u.mass,
+                u.inertia
+            );
+            outln!("      {command}");
+        }
+    }
+    outln!(
+        "wrote {}, {}, {}, {} and {} worst-case scenario files",
+        files.summary.display(),
+        files.runs.display(),
+        files.histograms.display(),
+        files.parameters.display(),
+        files.worst.len()
+    );
+    Ok(())
+}
+
+/// `dynsurf campaign merge OUT DIR...`.
+fn merge(out: &Path, shards: &[PathBuf], json: bool) -> Result<Status> {
+    let out_path = std::fs::canonicalize(out).ok();
+    for dir in shards {
+        if out_path.is_some() && std::fs::canonicalize(dir).ok() == out_path {
+            bail!(
+                "the merged campaign's folder {} is one of the shard folders",
+                out.display()
+            );
+        }
+    }
+    let folder = OutputDir::open(out)?;
+    let start = Instant::now();
+    let campaign = merge_shards(shards)?;
+    let wall = start.elapsed().as_secs_f64();
+    let timing = serde_json::json!({
+        "merged_shards": shards.len(),
+        "merge_wall_seconds": wall,
+    });
+    let files = write_campaign_to(folder.staging(), out, &campaign, Some(timing.clone()))
+        .map_err(|e| Internal(e.to_string()))?;
+    folder.commit()?;
+    let headline = format!("merged from {} shards in {wall:.2} s", shards.len());
+    print_campaign(&campaign, &files, "campaign", &headline, timing, json)?;
     Ok(Status::Success)
 }
