@@ -1,6 +1,6 @@
 //! The `dynsurf` command line.
 
-use clap::{Parser, Subcommand};
+use clap::{CommandFactory, Parser, Subcommand};
 use std::process::ExitCode;
 
 mod cmd;
@@ -38,6 +38,13 @@ enum Command {
     Simulate(cmd::simulate::Args),
     /// Run a Monte Carlo campaign over the plant's parameters and summarise it.
     Campaign(cmd::campaign::Args),
+    /// Print a shell completion script (bash, zsh, fish, elvish, powershell).
+    Completions {
+        /// The shell.
+        shell: clap_complete::Shell,
+    },
+    /// Print the manual page (roff; `dynsurf man | man -l -`).
+    Man,
 }
 
 /// Exit code: the job ran and its answer is negative.
@@ -78,6 +85,22 @@ fn exit_code(e: &anyhow::Error) -> u8 {
     BAD_INPUT
 }
 
+/// `dynsurf completions SHELL`.
+fn completions(shell: clap_complete::Shell) -> anyhow::Result<cmd::Status> {
+    let mut text = Vec::new();
+    clap_complete::generate(shell, &mut Cli::command(), "dynsurf", &mut text);
+    cmd::emit(&String::from_utf8_lossy(&text));
+    Ok(cmd::Status::Success)
+}
+
+/// `dynsurf man`.
+fn manual() -> anyhow::Result<cmd::Status> {
+    let mut text = Vec::new();
+    clap_mangen::Man::new(Cli::command()).render(&mut text)?;
+    cmd::emit(&String::from_utf8_lossy(&text));
+    Ok(cmd::Status::Success)
+}
+
 fn main() -> ExitCode {
     let cli = Cli::parse();
     // Ctrl-C or SIGTERM: a campaign stops after its runs in flight (it installs its own
@@ -99,6 +122,8 @@ fn main() -> ExitCode {
         Command::Trim(args) => cmd::trim::run(args),
         Command::Simulate(args) => cmd::simulate::run(args),
         Command::Campaign(args) => cmd::campaign::run(args),
+        Command::Completions { shell } => completions(shell),
+        Command::Man => manual(),
     };
     if let Some(failure) = cmd::stdout_failure() {
         if let Err(e) = &result {
