@@ -42,7 +42,7 @@ pub struct Args {
     #[arg(long)]
     pub out: Option<PathBuf>,
     /// The controller of every run.
-    #[arg(long, default_value = "dsc")]
+    #[arg(long, default_value = "dsc", value_parser = super::controller_parser())]
     pub controller: ControllerKind,
     /// Worker threads (default: one per core).
     #[arg(long)]

@@ -48,11 +48,11 @@ pub struct Args {
     /// Print JSON instead of text.
     #[arg(long)]
     pub json: bool,
-    /// Objective: max-alpha0, min-effort or min-bound.
-    #[arg(long)]
+    /// Objective.
+    #[arg(long, value_parser = ["max-alpha0", "min-effort", "min-bound"])]
     pub objective: Option<String>,
-    /// Certificate: paper, cross-terms or lmi (the last needs the `lmi` feature).
-    #[arg(long)]
+    /// Certificate (lmi needs the `lmi` feature).
+    #[arg(long, value_parser = ["paper", "cross-terms", "lmi"])]
     pub certificate: Option<String>,
     /// Required decay rate alpha0 (1/s).
     #[arg(long, value_name = "A")]

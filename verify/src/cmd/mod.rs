@@ -15,6 +15,16 @@ pub mod simulate;
 pub mod trim;
 pub mod verify;
 
+/// `--controller`: the names of [`dynsurf_runtime::ControllerKind`], listed by `--help`.
+pub fn controller_parser()
+-> impl clap::builder::TypedValueParser<Value = dynsurf_runtime::ControllerKind> {
+    use clap::builder::TypedValueParser as _;
+    clap::builder::PossibleValuesParser::new(
+        dynsurf_runtime::ControllerKind::ALL.map(dynsurf_runtime::ControllerKind::name),
+    )
+    .try_map(|s| s.parse::<dynsurf_runtime::ControllerKind>())
+}
+
 /// What a command that ran answers.
 #[derive(Debug)]
 pub enum Status {

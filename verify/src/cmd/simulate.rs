@@ -16,7 +16,7 @@ pub struct Args {
     #[arg(long)]
     pub scenario: String,
     /// The controller whose run is written as the time series.
-    #[arg(long, default_value = "dsc")]
+    #[arg(long, default_value = "dsc", value_parser = super::controller_parser())]
     pub controller: ControllerKind,
     /// Output folder (default: report/simulate/SCENARIO).
     #[arg(long)]
