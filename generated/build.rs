@@ -1,5 +1,5 @@
 //! Regenerates `OUT_DIR/<model>.rs` from every `models/*.rs` on `cargo build`, and
-//! `OUT_DIR/models.rs`, which declares one module per model.
+//! `OUT_DIR/models.rs`, which declares one module per model and the registry `MODELS`.
 //!
 //! A bad model fails the build with the generator's message (file:line:column), never with
 //! a panic or a compile error inside generated code.
@@ -18,6 +18,7 @@ fn main() {
         Err(e) => fail(&format!("cannot list models/: {e}")),
     };
     let mut modules = String::new();
+    let mut registered = Vec::new();
     for model in models {
         println!("cargo::rerun-if-changed={}", model.display());
         let generated = match dynsurf_codegen::generate_file(&model) {
@@ -37,14 +38,87 @@ fn main() {
              /// The model file this module was generated from.\n    \
              pub const MODEL_SOURCE: &str = include_str!(concat!(env!(\"CARGO_MANIFEST_DIR\"), \"/{file}\"));\n    \
              /// Its path inside the workspace, for messages.\n    \
-             pub const MODEL_PATH: &str = \"generated/{file}\";\n}}\n\n",
+             pub const MODEL_PATH: &str = \"generated/{file}\";\n\n{registry}}}\n\n",
             doc = format!(" {}", generated.model.doc),
+            registry = registry_entry(&generated),
         );
+        registered.push(format!("&{name}::REGISTERED"));
     }
+    let _ = write!(
+        modules,
+        "/// Every generated model, in file-name order.\n\
+         pub static MODELS: &[&registry::RegisteredModel] = &[{}];\n",
+        registered.join(", ")
+    );
     let target = out_dir.join("models.rs");
     if let Err(e) = std::fs::write(&target, modules) {
         fail(&format!("cannot write {}: {e}", target.display()));
     }
+}
+
+/// The model's entry in the registry (`src/registry.rs`): its metadata by name from the
+/// module's consts, and each function behind a slice-based call.
+fn registry_entry(generated: &dynsurf_codegen::Generated) -> String {
+    let mut functions = String::new();
+    for (k, f) in generated.functions.iter().enumerate() {
+        let blocks: Vec<String> = f
+            .blocks
+            .iter()
+            .map(|b| {
+                let shape: Vec<String> = b.shape.iter().map(usize::to_string).collect();
+                format!(
+                    "crate::registry::Block {{ name: {:?}, shape: &[{}] }}",
+                    b.name,
+                    shape.join(", ")
+                )
+            })
+            .collect();
+        let _ = write!(
+            functions,
+            "        crate::registry::RegisteredFunction {{\n            \
+             name: FUNCTIONS[{k}].name,\n            \
+             doc: FUNCTIONS[{k}].doc,\n            \
+             uses_input: FUNCTIONS[{k}].uses_input,\n            \
+             blocks: &[{}],\n            \
+             len: FUNCTIONS[{k}].len,\n            \
+             operations: FUNCTIONS[{k}].operations,\n            \
+             eval: |x, u, p, out| eval_slices({k}, x, u, p, out),\n        }},\n",
+            blocks.join(", ")
+        );
+    }
+    format!(
+        "    /// Function `k` of [`FUNCTIONS`] on slices (see `registry::RegisteredFunction::eval`).\n    \
+         fn eval_slices(k: usize, x: &[f64], u: &[f64], p: &[f64], out: &mut [f64]) {{\n        \
+         let x: [f64; NX] = crate::registry::padded(x);\n        \
+         let u: [f64; NU] = crate::registry::padded(u);\n        \
+         let p = Params::from_values(&crate::registry::padded(p));\n        \
+         (FUNCTIONS[k].eval)(&x, &u, &p, out);\n    \
+         }}\n\n    \
+         /// This model in the registry ([`crate::MODELS`]).\n    \
+         pub const REGISTERED: crate::registry::RegisteredModel = crate::registry::RegisteredModel {{\n        \
+         name: MODEL_NAME,\n        \
+         doc: {doc:?},\n        \
+         source: MODEL_SOURCE,\n        \
+         path: MODEL_PATH,\n        \
+         state_names: &STATE_NAMES,\n        \
+         state_units: &STATE_UNITS,\n        \
+         input_names: &INPUT_NAMES,\n        \
+         input_units: &INPUT_UNITS,\n        \
+         output_names: &OUTPUT_NAMES,\n        \
+         output_units: &OUTPUT_UNITS,\n        \
+         param_names: &PARAM_NAMES,\n        \
+         param_units: &PARAM_UNITS,\n        \
+         params_nominal: &Params::NOMINAL.values(),\n        \
+         x_nominal: &X_NOMINAL,\n        \
+         u_nominal: &U_NOMINAL,\n        \
+         x_min: &X_MIN,\n        \
+         x_max: &X_MAX,\n        \
+         u_min: &U_MIN,\n        \
+         u_max: &U_MAX,\n        \
+         functions: &[\n{functions}        ],\n    \
+         }};\n",
+        doc = generated.model.doc,
+    )
 }
 
 fn model_files(dir: &Path) -> std::io::Result<Vec<PathBuf>> {

@@ -2,8 +2,9 @@
 //!
 //! Every model file becomes one module named after the model, holding its `Params`, metadata
 //! consts, one function per spec item and a `FUNCTIONS` table; the model's own source is kept
-//! beside it as `MODEL_SOURCE`, so that tools can re-read its spec. Adding a model is adding a
-//! file to `models/`.
+//! beside it as `MODEL_SOURCE`, so that tools can re-read its spec. [`MODELS`] registers every
+//! model with its metadata and each function behind one slice-based call ([`registry`]), so
+//! tools take a model by name. Adding a model is adding a file to `models/`.
 //!
 //! The crate is `no_std` without its default feature `std`; the math then comes from the
 //! `libm` crate (feature `libm`): `default-features = false, features = ["libm"]`.
@@ -13,11 +14,22 @@
 //! let (f, g) = wc::f_g(&wc::X_NOMINAL, &Params::default());
 //! assert!((f[0] + 121.326268742).abs() < 1e-6);
 //! assert!((g[1][1] - 2197.14854888).abs() < 1e-6);
+//!
+//! // The same through the registry, by name and on slices.
+//! let m = dynsurf_generated::model("winged_cone").expect("registered");
+//! let f_g = m.function("f_g").expect("a function");
+//! let mut out = vec![0.0; f_g.len];
+//! (f_g.eval)(m.x_nominal, m.u_nominal, m.params_nominal, &mut out);
+//! assert_eq!(out[0], f[0]);
 //! ```
 
 #![cfg_attr(not(feature = "std"), no_std)]
 
 #[cfg(not(any(feature = "std", feature = "libm")))]
 compile_error!("dynsurf-generated needs a source of math: enable its feature `std` or `libm`");
+
+pub mod registry;
+
+pub use registry::{RegisteredFunction, RegisteredModel, model};
 
 include!(concat!(env!("OUT_DIR"), "/models.rs"));

@@ -94,17 +94,19 @@ pub struct Model {
     pub(crate) own_tapes: Vec<Tape>,
 }
 
-/// The names of the built-in models.
-pub const MODELS: &[&str] = &["winged_cone"];
+/// The names of the built-in models: every model of `dynsurf-generated`'s registry.
+pub fn builtin_names() -> Vec<&'static str> {
+    dynsurf_generated::MODELS.iter().map(|m| m.name).collect()
+}
 
 impl Model {
-    /// A built-in model by name.
+    /// A built-in model by name (any model file of `generated/models/`).
     pub fn builtin(name: &str) -> Result<Model, VerifyError> {
-        match name {
-            "winged_cone" => Ok(winged_cone()?),
-            _ => Err(VerifyError::UnknownModel {
+        match dynsurf_generated::model(name) {
+            Some(m) => registered(m),
+            None => Err(VerifyError::UnknownModel {
                 name: name.to_string(),
-                known: MODELS.join(", "),
+                known: builtin_names().join(", "),
             }),
         }
     }
@@ -214,10 +216,10 @@ impl Model {
     }
 }
 
-/// The winged cone of `dynsurf-generated`.
-fn winged_cone() -> Result<Model, VerifyError> {
-    use dynsurf_generated::winged_cone as wc;
-    let functions = wc::FUNCTIONS
+/// A model of `dynsurf-generated`'s registry, its functions called through their slices.
+fn registered(m: &dynsurf_generated::RegisteredModel) -> Result<Model, VerifyError> {
+    let functions = m
+        .functions
         .iter()
         .map(|info| {
             let eval = info.eval;
@@ -232,16 +234,10 @@ fn winged_cone() -> Result<Model, VerifyError> {
                     })
                     .collect(),
                 eval: Arc::new(move |x: &[f64], u: &[f64], p: &[f64], out: &mut [f64]| {
-                    let x: [f64; wc::NX] =
-                        std::array::from_fn(|i| x.get(i).copied().unwrap_or(f64::NAN));
-                    let u: [f64; wc::NU] =
-                        std::array::from_fn(|i| u.get(i).copied().unwrap_or(f64::NAN));
-                    let p: [f64; wc::NP] =
-                        std::array::from_fn(|i| p.get(i).copied().unwrap_or(f64::NAN));
-                    eval(&x, &u, &wc::Params::from_values(&p), out);
+                    eval(x, u, p, out)
                 }),
             }
         })
         .collect();
-    Model::new(wc::MODEL_SOURCE, wc::MODEL_PATH, functions)
+    Model::new(m.source, m.path, functions)
 }

@@ -1,8 +1,8 @@
-//! `dynsurf eval`: every generated function of the built-in model at one state and input.
+//! `dynsurf eval [--model NAME]`: every generated function of a built-in model at one state
+//! and input.
 
 use super::Status;
 use anyhow::{Result, bail};
-use dynsurf_generated::winged_cone as model;
 use dynsurf_verify::output::print_stdout;
 use serde_json::json;
 use std::fmt::Write;
@@ -10,6 +10,9 @@ use std::fmt::Write;
 /// Arguments of `dynsurf eval`.
 #[derive(clap::Args)]
 pub struct Args {
+    /// The model: any model of `generated/models/` by name.
+    #[arg(long, default_value = "winged_cone")]
+    pub model: String,
     /// States as `name=value` pairs, e.g. `V=15060,gamma=0,h=110000`; unnamed ones take
     /// the trim value.
     #[arg(long, value_name = "NAME=VALUE,...", default_value = "")]
@@ -24,14 +27,14 @@ pub struct Args {
 }
 
 /// Parses `name=value,...` over `names`, starting from `defaults`.
-pub fn parse_assignments<const N: usize>(
+pub fn parse_assignments(
     what: &str,
     text: &str,
-    names: &[&str; N],
-    defaults: &[f64; N],
-) -> Result<[f64; N]> {
-    let mut out = *defaults;
-    let mut seen = [false; N];
+    names: &[&str],
+    defaults: &[f64],
+) -> Result<Vec<f64>> {
+    let mut out = defaults.to_vec();
+    let mut seen = vec![false; names.len()];
     for item in text.split(',').map(str::trim).filter(|s| !s.is_empty()) {
         let Some((name, value)) = item.split_once('=') else {
             bail!("--{what}: `{item}` is not of the form name=value");
@@ -59,14 +62,21 @@ pub fn parse_assignments<const N: usize>(
 
 /// Evaluates and prints every function; fails when a value is not finite.
 pub fn run(args: Args) -> Result<Status> {
-    let x = parse_assignments("x", &args.x, &model::STATE_NAMES, &model::X_NOMINAL)?;
-    let u = parse_assignments("u", &args.u, &model::INPUT_NAMES, &model::U_NOMINAL)?;
-    let p = model::Params::default();
+    let Some(model) = dynsurf_generated::model(&args.model) else {
+        bail!(
+            "unknown model `{}` (known: {})",
+            args.model,
+            dynsurf_verify::builtin_names().join(", ")
+        );
+    };
+    let x = parse_assignments("x", &args.x, model.state_names, model.x_nominal)?;
+    let u = parse_assignments("u", &args.u, model.input_names, model.u_nominal)?;
+    let p = model.params_nominal;
     let mut undefined = Vec::new();
     let mut results = Vec::new();
-    for f in &model::FUNCTIONS {
+    for f in model.functions {
         let mut flat = vec![0.0; f.len];
-        (f.eval)(&x, &u, &p, &mut flat);
+        (f.eval)(&x, &u, p, &mut flat);
         let mut at = 0;
         let mut blocks = Vec::new();
         for b in f.blocks {
@@ -102,18 +112,20 @@ pub fn run(args: Args) -> Result<Status> {
                 json!({ "name": f.name, "doc": f.doc, "blocks": blocks })
             })
             .collect();
-        let state: serde_json::Map<_, _> = model::STATE_NAMES
+        let state: serde_json::Map<_, _> = model
+            .state_names
             .iter()
             .zip(x)
             .map(|(n, v)| (n.to_string(), json!(v)))
             .collect();
-        let input: serde_json::Map<_, _> = model::INPUT_NAMES
+        let input: serde_json::Map<_, _> = model
+            .input_names
             .iter()
             .zip(u)
             .map(|(n, v)| (n.to_string(), json!(v)))
             .collect();
         let doc = json!({
-            "model": model::MODEL_NAME,
+            "model": model.name,
             "x": state,
             "u": input,
             "functions": functions,
@@ -121,16 +133,18 @@ pub fn run(args: Args) -> Result<Status> {
         });
         print_stdout(&(serde_json::to_string_pretty(&doc)? + "\n"))?;
     } else {
-        let mut text = format!("model {} at\n", model::MODEL_NAME);
-        for (n, (v, unit)) in model::STATE_NAMES
+        let mut text = format!("model {} at\n", model.name);
+        for (n, (v, unit)) in model
+            .state_names
             .iter()
-            .zip(x.iter().zip(model::STATE_UNITS))
+            .zip(x.iter().zip(model.state_units))
         {
             writeln!(text, "  {n:<10} = {v:<24e} [{unit}]")?;
         }
-        for (n, (v, unit)) in model::INPUT_NAMES
+        for (n, (v, unit)) in model
+            .input_names
             .iter()
-            .zip(u.iter().zip(model::INPUT_UNITS))
+            .zip(u.iter().zip(model.input_units))
         {
             writeln!(text, "  {n:<10} = {v:<24e} [{unit}]")?;
         }
