@@ -3,7 +3,8 @@
 //!
 //! The plant is integrated from the trim point by classic RK4 over the generated `dynamics`
 //! (or the model's equations when the spec has no vector field) with a smooth input
-//! `u(t) = u_trim + a sin(w t)`, at `DT` and at `DT / 2`. The output `y(t) = h(x(t))` is
+//! `u(t) = u_trim + a sin(w t)`, at `DT` and at `DT / 2`, and checked while every state of a
+//! stencil lies in the model's envelope (an open-loop unstable plant leaves it). The output `y(t) = h(x(t))` is
 //! sampled on the fine run and differenced in time (central differences, Richardson, as for
 //! the other checks). The transform is evaluated at the simulated states, so the error
 //! accumulated before a stencil does not matter; what does is how far the simulation strays
@@ -124,8 +125,16 @@ pub(crate) fn run(
     let reach = per_step as usize;
     let mut times = Vec::new();
     let mut samples = Vec::new();
+    // The model claims its equations in its envelope: an open-loop trajectory that leaves it
+    // (an unstable plant falling away from trim) is checked up to there.
+    let inside = |m: usize| {
+        fine[m]
+            .iter()
+            .zip(&model.spec.states)
+            .all(|(x, s)| s.range.is_none_or(|(lo, hi)| (lo..=hi).contains(x)))
+    };
     let mut n = stride;
-    while n + reach < fine.len() {
+    while n + reach < fine.len() && (n - reach..=n + reach).all(inside) {
         let at = point(n);
         let cand = model.functions[function].call(&at);
         let own = model.own_error(function, &at);

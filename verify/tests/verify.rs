@@ -209,7 +209,7 @@ fn bad_arguments_get_clear_errors() {
     let err = Model::builtin("space_shuttle").err().map(|e| e.to_string());
     assert_eq!(
         err.as_deref(),
-        Some("unknown model `space_shuttle` (known: winged_cone)")
+        Some("unknown model `space_shuttle` (known: two_link_arm, winged_cone)")
     );
     let mut opts = options(3);
     opts.functions = vec!["omega3".into()];
@@ -296,5 +296,23 @@ fn the_command_writes_both_files_and_fails_on_bad_arguments() {
             "{args:?}: {stderr}"
         );
         assert!(!bad.exists(), "{args:?} left {}", bad.display());
+    }
+}
+
+/// Every model of `generated/models/` is verified by name, with nothing else to edit: the
+/// registry carries it (here the winged cone and the two-link arm).
+#[test]
+fn every_registered_model_verifies() {
+    let names = dynsurf_verify::builtin_names();
+    assert!(names.contains(&"two_link_arm"), "{names:?}");
+    for name in names {
+        let model = Model::builtin(name).expect("registered");
+        let options = VerifyOptions {
+            points: 50,
+            seed: 3,
+            ..VerifyOptions::default()
+        };
+        let report = Verification::new(model, options).expect("plan").run();
+        assert!(report.passed, "{name}: {:?}", report.failures());
     }
 }
