@@ -10,7 +10,8 @@ use std::fmt::Write;
 /// Arguments of `dynsurf eval`.
 #[derive(clap::Args)]
 pub struct Args {
-    /// The model: any model of `generated/models/` by name.
+    /// The model: any model of `generated/models/` by name, or a model file (evaluated
+    /// through its emitted C, compiled with the system C compiler).
     #[arg(long, default_value = "winged_cone")]
     pub model: String,
     /// States as `name=value` pairs, e.g. `V=15060,gamma=0,h=110000`; unnamed ones take
@@ -60,36 +61,148 @@ pub fn parse_assignments(
     Ok(out)
 }
 
+/// A function as `eval` shows it.
+struct Function {
+    name: String,
+    doc: String,
+    /// Name and shape of each block.
+    blocks: Vec<(String, Vec<usize>)>,
+    eval: dynsurf_verify::EvalFn,
+}
+
+/// What `eval` shows of a model: names, units, nominal values and the functions.
+struct View {
+    name: String,
+    state_names: Vec<String>,
+    state_units: Vec<String>,
+    input_names: Vec<String>,
+    input_units: Vec<String>,
+    x_nominal: Vec<f64>,
+    u_nominal: Vec<f64>,
+    params: Vec<f64>,
+    functions: Vec<Function>,
+}
+
+impl View {
+    /// A model of the registry.
+    fn registered(m: &dynsurf_generated::RegisteredModel) -> Self {
+        let strings = |v: &[&str]| v.iter().map(|s| s.to_string()).collect();
+        View {
+            name: m.name.into(),
+            state_names: strings(m.state_names),
+            state_units: strings(m.state_units),
+            input_names: strings(m.input_names),
+            input_units: strings(m.input_units),
+            x_nominal: m.x_nominal.to_vec(),
+            u_nominal: m.u_nominal.to_vec(),
+            params: m.params_nominal.to_vec(),
+            functions: m
+                .functions
+                .iter()
+                .map(|f| {
+                    let eval = f.eval;
+                    let call: dynsurf_verify::EvalFn = std::sync::Arc::new(eval);
+                    let blocks = f
+                        .blocks
+                        .iter()
+                        .map(|b| (b.name.to_string(), b.shape.to_vec()))
+                        .collect();
+                    Function {
+                        name: f.name.to_string(),
+                        doc: f.doc.to_string(),
+                        blocks,
+                        eval: call,
+                    }
+                })
+                .collect(),
+        }
+    }
+
+    /// A model file, through its compiled C (`model_file`).
+    fn compiled(model: dynsurf_verify::Model) -> Self {
+        let spec = &model.spec;
+        let names = |v: &[dynsurf_codegen::Symbol]| v.iter().map(|s| s.name.clone()).collect();
+        let units = |v: &[dynsurf_codegen::Symbol]| v.iter().map(|s| s.unit.clone()).collect();
+        let nominal = |v: &[dynsurf_codegen::Symbol]| v.iter().map(|s| s.nominal).collect();
+        View {
+            name: model.name.clone(),
+            state_names: names(&spec.states),
+            state_units: units(&spec.states),
+            input_names: names(&spec.inputs),
+            input_units: units(&spec.inputs),
+            x_nominal: nominal(&spec.states),
+            u_nominal: nominal(&spec.inputs),
+            params: nominal(&spec.params),
+            functions: model
+                .functions
+                .iter()
+                .map(|f| {
+                    let doc = model
+                        .derived
+                        .iter()
+                        .find(|d| d.name == f.name)
+                        .and_then(|d| d.doc.first().cloned())
+                        .unwrap_or_default();
+                    let blocks = f
+                        .blocks
+                        .iter()
+                        .map(|b| (b.name.clone(), b.shape.clone()))
+                        .collect();
+                    Function {
+                        name: f.name.clone(),
+                        doc,
+                        blocks,
+                        eval: f.eval.clone(),
+                    }
+                })
+                .collect(),
+        }
+    }
+}
+
+fn refs(v: &[String]) -> Vec<&str> {
+    v.iter().map(String::as_str).collect()
+}
+
 /// Evaluates and prints every function; fails when a value is not finite.
 pub fn run(args: Args) -> Result<Status> {
-    let Some(model) = dynsurf_generated::model(&args.model) else {
-        bail!(
-            "unknown model `{}` (known: {})",
-            args.model,
-            dynsurf_verify::builtin_names().join(", ")
-        );
+    let model = if super::model_file::is_path(&args.model) {
+        View::compiled(super::model_file::compiled_model(std::path::Path::new(
+            &args.model,
+        ))?)
+    } else {
+        match dynsurf_generated::model(&args.model) {
+            Some(m) => View::registered(m),
+            None => bail!(
+                "unknown model `{}` (known: {}; or a path to a model file)",
+                args.model,
+                dynsurf_verify::builtin_names().join(", ")
+            ),
+        }
     };
-    let x = parse_assignments("x", &args.x, model.state_names, model.x_nominal)?;
-    let u = parse_assignments("u", &args.u, model.input_names, model.u_nominal)?;
-    let p = model.params_nominal;
+    let x = parse_assignments("x", &args.x, &refs(&model.state_names), &model.x_nominal)?;
+    let u = parse_assignments("u", &args.u, &refs(&model.input_names), &model.u_nominal)?;
+    let p = &model.params;
     let mut undefined = Vec::new();
     let mut results = Vec::new();
-    for f in model.functions {
-        let mut flat = vec![0.0; f.len];
+    for f in &model.functions {
+        let (name, shapes) = (&f.name, &f.blocks);
+        let len = shapes.iter().map(|b| b.1.iter().product::<usize>()).sum();
+        let mut flat = vec![0.0; len];
         (f.eval)(&x, &u, p, &mut flat);
         let mut at = 0;
         let mut blocks = Vec::new();
-        for b in f.blocks {
-            let n: usize = b.shape.iter().product();
+        for b in shapes {
+            let n: usize = b.1.iter().product();
             let values = &flat[at..at + n];
             for (k, v) in values.iter().enumerate() {
                 if !v.is_finite() {
-                    let index = match b.shape {
+                    let index = match b.1.as_slice() {
                         [_, cols] => format!("[{}][{}]", k / cols, k % cols),
                         [_] => format!("[{k}]"),
                         _ => String::new(),
                     };
-                    undefined.push(format!("{}.{}{index}", f.name, b.name));
+                    undefined.push(format!("{name}.{}{index}", b.0));
                 }
             }
             blocks.push((b, values.to_vec()));
@@ -106,7 +219,7 @@ pub fn run(args: Args) -> Result<Status> {
                     .map(|(b, v)| {
                         let values: Vec<_> =
                             v.iter().map(|v| v.is_finite().then_some(*v)).collect();
-                        json!({ "name": b.name, "shape": b.shape, "values": values })
+                        json!({ "name": b.0, "shape": b.1, "values": values })
                     })
                     .collect();
                 json!({ "name": f.name, "doc": f.doc, "blocks": blocks })
@@ -115,13 +228,13 @@ pub fn run(args: Args) -> Result<Status> {
         let state: serde_json::Map<_, _> = model
             .state_names
             .iter()
-            .zip(x)
+            .zip(&x)
             .map(|(n, v)| (n.to_string(), json!(v)))
             .collect();
         let input: serde_json::Map<_, _> = model
             .input_names
             .iter()
-            .zip(u)
+            .zip(&u)
             .map(|(n, v)| (n.to_string(), json!(v)))
             .collect();
         let doc = json!({
@@ -137,21 +250,21 @@ pub fn run(args: Args) -> Result<Status> {
         for (n, (v, unit)) in model
             .state_names
             .iter()
-            .zip(x.iter().zip(model.state_units))
+            .zip(x.iter().zip(&model.state_units))
         {
             writeln!(text, "  {n:<10} = {v:<24e} [{unit}]")?;
         }
         for (n, (v, unit)) in model
             .input_names
             .iter()
-            .zip(u.iter().zip(model.input_units))
+            .zip(u.iter().zip(&model.input_units))
         {
             writeln!(text, "  {n:<10} = {v:<24e} [{unit}]")?;
         }
         for (f, blocks) in &results {
             writeln!(text, "\n{}: {}", f.name, f.doc)?;
             for (b, v) in blocks {
-                write_block(&mut text, b.name, b.shape, v)?;
+                write_block(&mut text, &b.0, &b.1, v)?;
             }
         }
         print_stdout(&text)?;

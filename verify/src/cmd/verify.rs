@@ -9,7 +9,8 @@ use std::path::PathBuf;
 /// Arguments of `dynsurf verify`.
 #[derive(clap::Args)]
 pub struct Args {
-    /// The model to verify.
+    /// The model to verify: a built-in model's name, or a model file (its emitted C is
+    /// compiled with the system C compiler and checked).
     #[arg(long, default_value = "winged_cone")]
     pub model: String,
     /// Number of random points of the envelope (besides the trim and boundary points).
@@ -34,7 +35,11 @@ pub struct Args {
 
 /// Runs the verification, writes the report, and answers negative when any check fails.
 pub fn run(args: Args) -> Result<Status> {
-    let model = Model::builtin(&args.model)?;
+    let model = if super::model_file::is_path(&args.model) {
+        super::model_file::compiled_model(std::path::Path::new(&args.model))?
+    } else {
+        Model::builtin(&args.model)?
+    };
     let options = VerifyOptions {
         points: args.points,
         seed: args.seed,
