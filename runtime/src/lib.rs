@@ -56,12 +56,13 @@ mod simulate;
 mod study;
 mod toy;
 mod trim;
+pub mod validate;
 mod winged_cone;
 
 pub use campaign::{
     Campaign, CampaignError, CampaignOptions, CampaignStatistics, ChannelStatistics, Criteria,
-    Distribution, Failure, PARAMETERS, RunRecord, Spread, SpreadError, Stats, WrittenCampaign,
-    campaign_json, judge, run_campaign, run_rng, runs_csv, write_campaign,
+    Distribution, Failure, MAX_RUNS, PARAMETERS, RunRecord, Spread, SpreadError, Stats,
+    WrittenCampaign, campaign_json, judge, run_campaign, run_rng, runs_csv, write_campaign,
 };
 pub use control::{ControlLaw, Controller, DEFAULT_SINGULAR_THRESHOLD, Measurement, solve_input};
 pub use dsc::{Dsc, DscConfig};
@@ -78,5 +79,5 @@ pub use scenario::{
 pub use simulate::{ChannelSummary, RunResult, RunSetup, Summary, Timing, run};
 pub use study::{ControllerKind, SimulationError, Study, run_scenario, run_study, setup};
 pub use toy::{ToyChain, ToyParams};
-pub use trim::{TrimError, TrimPoint, trim};
+pub use trim::{Limit, TrimError, TrimPoint, check_limits, trim};
 pub use winged_cone::{WINGED_CONE_NX, WingedCone};

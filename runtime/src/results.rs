@@ -78,7 +78,7 @@ pub struct WrittenFiles {
 pub fn write_study(dir: &Path, study: &Study) -> Result<WrittenFiles, SimulationError> {
     let io = |path: &Path| {
         let path = path.display().to_string();
-        move |source| SimulationError::Io { path, source }
+        move |error| SimulationError::Io { path, error }
     };
     std::fs::create_dir_all(dir).map_err(io(dir))?;
     let csv = dir.join("timeseries.csv");

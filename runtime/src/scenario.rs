@@ -45,6 +45,7 @@ use crate::feedback::FeedbackConfig;
 use crate::model::{NY, Uncertainty};
 use crate::plant::PitchTorque;
 use crate::reference::{Prefilter, Step};
+use crate::validate::{self, BadValue};
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 use std::path::Path;
@@ -64,12 +65,12 @@ pub enum ScenarioError {
         builtins: String,
     },
     /// The file could not be read.
-    #[error("cannot read scenario file {path}: {source}")]
+    #[error("cannot read scenario file {path}: {error}")]
     Read {
         /// The file.
         path: String,
-        /// The I/O error.
-        source: std::io::Error,
+        /// The I/O error (in the message, so not also a `source`).
+        error: std::io::Error,
     },
     /// The file is not a valid scenario (the message names an unknown field).
     #[error("invalid scenario file {path}: {message}")]
@@ -86,6 +87,14 @@ pub enum ScenarioError {
         scenario: String,
         /// What is wrong.
         message: String,
+    },
+    /// A key of a scenario file has a value the run cannot use (see [`crate::validate`]).
+    #[error("invalid scenario file {path}: {bad}")]
+    InvalidValue {
+        /// The file.
+        path: String,
+        /// The key, its value and its rule.
+        bad: BadValue,
     },
 }
 
@@ -274,12 +283,14 @@ impl Scenario {
     pub fn from_toml(text: &str, origin: &str) -> Result<Self, ScenarioError> {
         toml::from_str(text).map_err(|e| ScenarioError::Parse {
             path: origin.to_string(),
-            message: e.to_string(),
+            message: validate::toml_message(text, &e),
         })
     }
 
     /// A built-in scenario by name, or else a TOML file at that path (its name defaults to
-    /// the file stem).
+    /// the file stem, made a safe name by [`validate::sanitise_name`]). Every number of the
+    /// file is checked ([`validate::check_scenario`]), and a `name` it gives must be a safe
+    /// name ([`validate::check_name`]).
     pub fn load(name_or_path: &str) -> Result<Self, ScenarioError> {
         if let Some(s) = Self::builtin(name_or_path) {
             return Ok(s);
@@ -291,59 +302,40 @@ impl Scenario {
                 builtins: BUILTIN_SCENARIOS.join(", "),
             });
         }
-        let text = std::fs::read_to_string(path).map_err(|source| ScenarioError::Read {
+        let text = std::fs::read_to_string(path).map_err(|error| ScenarioError::Read {
             path: name_or_path.to_string(),
-            source,
+            error,
         })?;
         let mut s = Self::from_toml(&text, name_or_path)?;
+        let invalid = |bad| ScenarioError::InvalidValue {
+            path: name_or_path.to_string(),
+            bad,
+        };
         let names_itself = text
             .parse::<toml::Table>()
             .is_ok_and(|t| t.contains_key("name"));
-        if !names_itself {
-            s.name = path
-                .file_stem()
-                .map(|f| f.to_string_lossy().into_owned())
-                .unwrap_or_default();
+        if names_itself {
+            validate::check_name(&s.name)
+                .map_err(|rule| invalid(BadValue::new("name", format!("{:?}", s.name), rule)))?;
+        } else {
+            s.name = validate::sanitise_name(
+                &path
+                    .file_stem()
+                    .map(|f| f.to_string_lossy().into_owned())
+                    .unwrap_or_default(),
+            );
         }
+        validate::check_scenario(&s).map_err(invalid)?;
         Ok(s)
     }
 
-    /// Checks the values a run cannot use.
+    /// Checks the values a run cannot use: every number finite and in its range, and the
+    /// sizes within the limits of [`crate::validate`].
     pub fn validate(&self) -> Result<(), ScenarioError> {
-        let bad = |message: String| {
-            Err(ScenarioError::Invalid {
-                scenario: self.name.clone(),
-                message,
-            })
-        };
-        if !(self.dt > 0.0 && self.dt.is_finite()) {
-            return bad(format!("dt must be positive, got {}", self.dt));
-        }
-        if !(self.duration >= 0.0 && self.duration.is_finite()) {
-            return bad(format!(
-                "duration must be non-negative, got {}",
-                self.duration
-            ));
-        }
-        if self.control_every == 0 || self.record_every == 0 {
-            return bad("control_every and record_every must be at least 1".into());
-        }
-        if self.dsc.tau.iter().any(|t| *t <= 0.0) {
-            return bad("dsc.tau must be positive".into());
-        }
-        for (i, f) in self.reference.prefilter.iter().enumerate() {
-            if f.bandwidth <= 0.0 {
-                return bad(format!(
-                    "reference.prefilter[{i}].bandwidth must be positive"
-                ));
-            }
-        }
-        for (i, n) in self.dsc.networks.iter().enumerate() {
-            if n.width <= 0.0 {
-                return bad(format!("dsc.networks[{i}].width must be positive"));
-            }
-        }
-        Ok(())
+        validate::check_scenario(self).map_err(|bad| ScenarioError::Invalid {
+            scenario: self.name.clone(),
+            message: bad.to_string(),
+        })
     }
 }
 

@@ -9,7 +9,8 @@ use crate::plant::Plant;
 use crate::reference::{CommandSignal, Reference};
 use crate::scenario::{Scenario, ScenarioError};
 use crate::simulate::{RunResult, RunSetup, Timing, run};
-use crate::trim::{TrimError, TrimPoint, trim};
+use crate::trim::{TrimError, TrimPoint, check_limits, trim};
+use crate::validate::{self, BadValue};
 use serde::Serialize;
 
 /// The controllers on the common interface.
@@ -61,9 +62,9 @@ pub enum SimulationError {
     /// The scenario is invalid.
     #[error(transparent)]
     Scenario(#[from] ScenarioError),
-    /// Its trim failed.
+    /// Its trim failed or lies outside the envelope or the actuator limits.
     #[error("trim failed: {0}")]
-    Trim(#[from] TrimError),
+    Trim(TrimError),
     /// An envelope override names no state.
     #[error("envelope override names unknown state `{name}` (the states are {states})")]
     UnknownEnvelopeState {
@@ -73,12 +74,20 @@ pub enum SimulationError {
         states: String,
     },
     /// Writing results failed.
-    #[error("cannot write {path}: {source}")]
+    #[error("cannot write {path}: {error}")]
     Io {
         /// The file.
         path: String,
-        /// The I/O error.
-        source: std::io::Error,
+        /// The I/O error (in the message, so not also a `source`).
+        error: std::io::Error,
+    },
+    /// The time series of a recorded run would exceed its size limit.
+    #[error("invalid scenario `{scenario}`: {bad}")]
+    TooLong {
+        /// The scenario.
+        scenario: String,
+        /// The key, its value and the limit.
+        bad: BadValue,
     },
     /// Drawing a plot failed.
     #[error("cannot draw {path}: {message}")]
@@ -90,7 +99,14 @@ pub enum SimulationError {
     },
 }
 
-/// The run setup of `scenario` for model `M`, and the trim it starts from.
+impl From<TrimError> for SimulationError {
+    fn from(e: TrimError) -> Self {
+        SimulationError::Trim(e)
+    }
+}
+
+/// The run setup of `scenario` for model `M`, and the trim it starts from, which must lie
+/// within the scenario's envelope and the actuator limits.
 pub fn setup<M: ControlModel<NX>, const NX: usize>(
     scenario: &Scenario,
 ) -> Result<(RunSetup<M, NX>, TrimPoint<NX>), SimulationError> {
@@ -101,7 +117,14 @@ pub fn setup<M: ControlModel<NX>, const NX: usize>(
         .iter()
         .map(|(k, v)| (k.as_str(), *v))
         .collect();
+    let envelope = validate::envelope_of::<M, NX>(scenario).map_err(|name| {
+        SimulationError::UnknownEnvelopeState {
+            name,
+            states: M::STATE_NAMES.join(", "),
+        }
+    })?;
     let trim = trim::<M, NX>(&fixed, &nominal)?;
+    check_limits::<M, NX>(&trim, &envelope)?;
     let xs0 = M::transform(&trim.x, &nominal);
     let spec = &scenario.reference;
     let channels: [CommandSignal; NY] = std::array::from_fn(|i| CommandSignal {
@@ -112,14 +135,6 @@ pub fn setup<M: ControlModel<NX>, const NX: usize>(
         steps: spec.steps[i].clone(),
         prefilter: spec.prefilter[i],
     });
-    let mut envelope: [[f64; 2]; NX] = std::array::from_fn(|i| [M::X_MIN[i], M::X_MAX[i]]);
-    for (name, bounds) in &scenario.envelope {
-        let i = M::state_index(name).ok_or_else(|| SimulationError::UnknownEnvelopeState {
-            name: name.clone(),
-            states: M::STATE_NAMES.join(", "),
-        })?;
-        envelope[i] = *bounds;
-    }
     let plant = Plant::new(
         M::perturbed(&nominal, &scenario.uncertainty),
         scenario.disturbance,
@@ -152,6 +167,10 @@ pub fn run_scenario<M: ControlModel<NX>, const NX: usize>(
     scenario: &Scenario,
     kind: ControllerKind,
 ) -> Result<RunResult, SimulationError> {
+    validate::check_rows(scenario).map_err(|bad| SimulationError::TooLong {
+        scenario: scenario.name.clone(),
+        bad,
+    })?;
     let (setup, _) = setup::<M, NX>(scenario)?;
     let mut controller = kind.build::<NX>(scenario);
     Ok(run(&setup, controller.as_mut()))

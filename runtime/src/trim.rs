@@ -41,6 +41,102 @@ pub enum TrimError {
         /// Max-norm of the residual at the end.
         residual: f64,
     },
+    /// A fixed value is NaN or infinite.
+    #[error("`{name}` = {value}: a trim needs finite values")]
+    NotFinite {
+        /// The state.
+        name: String,
+        /// The value given.
+        value: f64,
+    },
+    /// The model's vector field is not finite at the starting point (outside its domain).
+    #[error(
+        "the model is not defined at {at}: {derivative}' = {value} there (outside the model's domain)"
+    )]
+    Domain {
+        /// The fixed values, `name = value unit, ...`.
+        at: String,
+        /// The first state whose derivative is not finite.
+        derivative: String,
+        /// That derivative.
+        value: f64,
+    },
+    /// The trim lies outside the envelope or the actuator limits.
+    #[error("the trim lies outside the model's limits: {}", join(.0))]
+    OutOfLimits(Vec<Limit>),
+}
+
+fn join(limits: &[Limit]) -> String {
+    let parts: Vec<String> = limits.iter().map(Limit::to_string).collect();
+    parts.join("; ")
+}
+
+/// A trim value outside its range.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Limit {
+    /// The state or input.
+    pub name: String,
+    /// Its value at the trim.
+    pub value: f64,
+    /// Its unit (empty for none).
+    pub unit: String,
+    /// `envelope` (a state) or `actuator limits` (an input).
+    pub kind: &'static str,
+    /// The range `[lo, hi]`.
+    pub range: [f64; 2],
+}
+
+impl std::fmt::Display for Limit {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let unit = match self.unit.as_str() {
+            "" | "1" => String::new(),
+            u => format!(" {u}"),
+        };
+        let [lo, hi] = self.range;
+        write!(
+            f,
+            "{} = {:.6}{unit} is outside the {} [{lo}, {hi}]{unit}",
+            self.name, self.value, self.kind
+        )
+    }
+}
+
+/// Every entry of a trim point outside `envelope` (per state) or the actuator limits
+/// `[M::U_MIN, M::U_MAX]`, as one error.
+pub fn check_limits<M: ControlModel<NX>, const NX: usize>(
+    t: &TrimPoint<NX>,
+    envelope: &[[f64; 2]; NX],
+) -> Result<(), TrimError> {
+    let outside = |v: f64, [lo, hi]: [f64; 2]| !(lo..=hi).contains(&v);
+    let mut limits = Vec::new();
+    for (i, &range) in envelope.iter().enumerate() {
+        if outside(t.x[i], range) {
+            limits.push(Limit {
+                name: M::STATE_NAMES[i].to_string(),
+                value: t.x[i],
+                unit: M::STATE_UNITS[i].to_string(),
+                kind: "envelope",
+                range,
+            });
+        }
+    }
+    for j in 0..NU {
+        let range = [M::U_MIN[j], M::U_MAX[j]];
+        if outside(t.u[j], range) {
+            limits.push(Limit {
+                name: M::INPUT_NAMES[j].to_string(),
+                value: t.u[j],
+                unit: String::new(),
+                kind: "actuator limits",
+                range,
+            });
+        }
+    }
+    if limits.is_empty() {
+        Ok(())
+    } else {
+        Err(TrimError::OutOfLimits(limits))
+    }
 }
 
 /// A trim point.
@@ -92,6 +188,12 @@ pub fn trim<M: ControlModel<NX>, const NX: usize>(
         if free.contains(&i) {
             return Err(TrimError::FreeStateFixed(name.to_string()));
         }
+        if !value.is_finite() {
+            return Err(TrimError::NotFinite {
+                name: name.to_string(),
+                value: *value,
+            });
+        }
         xu[i] = *value;
     }
     let split = |xu: &[f64]| -> ([f64; NX], [f64; NU]) {
@@ -107,6 +209,27 @@ pub fn trim<M: ControlModel<NX>, const NX: usize>(
     };
     let max_norm = |r: &[f64]| r.iter().fold(0.0f64, |m, v| m.max(v.abs()));
 
+    {
+        let (x, u) = split(&xu);
+        let dx = M::dynamics(&x, &u, p);
+        if let Some(i) = dx.iter().position(|v| !v.is_finite()) {
+            let at: Vec<String> = fixed
+                .iter()
+                .map(|(name, value)| {
+                    let unit = M::state_index(name).map_or("", |i| M::STATE_UNITS[i]);
+                    match unit {
+                        "" | "1" => format!("{name} = {value}"),
+                        u => format!("{name} = {value} {u}"),
+                    }
+                })
+                .collect();
+            return Err(TrimError::Domain {
+                at: at.join(", "),
+                derivative: M::STATE_NAMES[i].to_string(),
+                value: dx[i],
+            });
+        }
+    }
     let mut r = residual(&xu);
     for iteration in 0..MAX_ITERATIONS {
         let (x, u) = split(&xu);

@@ -31,7 +31,18 @@ pub enum CampaignError {
     /// Zero runs were asked for.
     #[error("a campaign needs at least one run")]
     NoRuns,
+    /// More runs than [`MAX_RUNS`] were asked for.
+    #[error(
+        "--runs {0}: a campaign has at most {MAX_RUNS} runs (it keeps every run's record in \
+         memory for the percentiles, the worst cases and runs.csv)"
+    )]
+    TooManyRuns(usize),
 }
+
+/// The most runs of one campaign: each finished run keeps a record of about 1 KB (for the
+/// percentiles, the worst cases and `runs.csv`), so this bounds the campaign's memory to
+/// about 100 MB.
+pub const MAX_RUNS: usize = 100_000;
 
 /// How to run a campaign.
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -321,10 +332,11 @@ impl Campaign {
     pub fn rerun_scenario(&self, record: &RunRecord) -> Scenario {
         let mut s = self.scenario.clone();
         s.uncertainty = record.uncertainty;
-        s.name = format!(
-            "{}-seed{}-run{}",
-            self.scenario.name, self.options.seed, record.index
-        );
+        let suffix = format!("-seed{}-run{}", self.options.seed, record.index);
+        // Cut the base so that the rerun's name stays a valid name (validate::MAX_NAME_LEN).
+        let keep = crate::validate::MAX_NAME_LEN.saturating_sub(suffix.len());
+        let base: String = self.scenario.name.chars().take(keep).collect();
+        s.name = format!("{base}{suffix}");
         s
     }
 }
@@ -440,10 +452,15 @@ where
     if options.runs == 0 {
         return Err(CampaignError::NoRuns);
     }
+    if options.runs > MAX_RUNS {
+        return Err(CampaignError::TooManyRuns(options.runs));
+    }
     let (base, _) = setup::<M, NX>(scenario)?;
-    let records: Vec<Option<RunRecord>> = (0..options.runs)
+    // `filter_map` (not `map` to `Option`s): the records grow with the finished runs, not
+    // with the count asked for.
+    let records: Vec<RunRecord> = (0..options.runs)
         .into_par_iter()
-        .map(|index| {
+        .filter_map(|index| {
             if stop.load(Ordering::Relaxed) {
                 return None;
             }
@@ -488,7 +505,6 @@ where
             Some(record)
         })
         .collect();
-    let records: Vec<RunRecord> = records.into_iter().flatten().collect();
     Ok(Campaign {
         scenario: scenario.clone(),
         spread: spread.clone(),

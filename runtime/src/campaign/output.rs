@@ -25,7 +25,7 @@ pub struct WrittenCampaign {
 
 fn io(path: &Path) -> impl FnOnce(std::io::Error) -> SimulationError + use<> {
     let path = path.display().to_string();
-    move |source| SimulationError::Io { path, source }
+    move |error| SimulationError::Io { path, error }
 }
 
 /// The command that reruns a worst case from its scenario file.
@@ -162,7 +162,7 @@ pub fn write_campaign(
         let file = worst_dir.join(format!("run-{i:05}.toml"));
         let text = toml::to_string(&scenario).map_err(|e| SimulationError::Io {
             path: file.display().to_string(),
-            source: std::io::Error::other(e.to_string()),
+            error: std::io::Error::other(e.to_string()),
         })?;
         let header = format!(
             "# Run {i} of the campaign on `{}` (seed {}): {}\n# Rerun alone: {}\n\n",

@@ -28,12 +28,12 @@ use serde::{Deserialize, Serialize};
 #[derive(Debug, thiserror::Error)]
 pub enum SpreadError {
     /// The file could not be read.
-    #[error("cannot read spread file {path}: {source}")]
+    #[error("cannot read spread file {path}: {error}")]
     Read {
         /// The file.
         path: String,
-        /// The I/O error.
-        source: std::io::Error,
+        /// The I/O error (in the message, so not also a `source`).
+        error: std::io::Error,
     },
     /// The file is not valid TOML or has an unknown key (the message names it).
     #[error("invalid spread file {path}: {message}")]
@@ -185,9 +185,9 @@ impl Spread {
     /// Reads a spread file; missing keys take [`Spread::defaults_for`] `scenario`.
     pub fn load(path: &std::path::Path, scenario: &Scenario) -> Result<Self, SpreadError> {
         let name = path.display().to_string();
-        let text = std::fs::read_to_string(path).map_err(|source| SpreadError::Read {
+        let text = std::fs::read_to_string(path).map_err(|error| SpreadError::Read {
             path: name.clone(),
-            source,
+            error,
         })?;
         Self::from_toml(&text, &name, scenario)
     }
@@ -196,7 +196,7 @@ impl Spread {
     pub fn from_toml(text: &str, origin: &str, scenario: &Scenario) -> Result<Self, SpreadError> {
         let raw: RawSpread = toml::from_str(text).map_err(|e| SpreadError::Parse {
             path: origin.to_string(),
-            message: e.to_string(),
+            message: crate::validate::toml_message(text, &e),
         })?;
         let invalid = |key: String, message: String| SpreadError::Invalid {
             path: origin.to_string(),
@@ -230,8 +230,11 @@ impl Spread {
                 ),
             ] {
                 if let Some(v) = value {
-                    if let Some(bad) = v.iter().find(|x| x.is_nan() || **x <= 0.0) {
-                        return Err(invalid(key.into(), format!("must be positive, got {bad}")));
+                    if let Some(bad) = v.iter().find(|x| !(x.is_finite() && **x > 0.0)) {
+                        return Err(invalid(
+                            key.into(),
+                            format!("must be positive and finite, got {bad}"),
+                        ));
                     }
                     *slot = v;
                 }
