@@ -75,11 +75,7 @@ pub fn derive_all(spec: &mut ModelSpec) -> Result<Vec<GeneratedFunction>, Diag> 
             if ctx.g.over_budget() {
                 return Err(Diag::at(
                     f.span,
-                    format!(
-                        "deriving `{}` exceeds the budget of {} expression nodes; the expression blows up",
-                        f.name,
-                        ctx.g.limit()
-                    ),
+                    crate::error::over_budget(&format!("deriving `{}`", f.name), ctx.g.limit()),
                 ));
             }
         }
@@ -174,7 +170,10 @@ impl Ctx<'_> {
             if self.g.over_budget() {
                 return Err(Diag::at(
                     span,
-                    format!("the Lie derivatives of `{name}` blow up past the node budget"),
+                    crate::error::over_budget(
+                        &format!("the Lie derivatives of `{name}`"),
+                        self.g.limit(),
+                    ),
                 ));
             }
             if row.iter().any(|&n| !is_zero(self.g, n)) {

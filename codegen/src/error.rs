@@ -26,13 +26,12 @@ pub enum Error {
     #[error("{0}")]
     Unsupported(String),
     /// A model file that could not be read.
-    #[error("{path}: cannot read the model file: {source}")]
+    #[error("{path}: cannot read the model file: {error}")]
     Read {
         /// The model file as given.
         path: String,
-        /// The underlying error.
-        #[source]
-        source: std::io::Error,
+        /// The underlying error (in the message, so not also a `source`).
+        error: std::io::Error,
     },
 }
 
@@ -52,6 +51,16 @@ impl Error {
             Error::Read { .. } | Error::Internal(_) | Error::Unsupported(_) => None,
         }
     }
+}
+
+/// The message when `what` (`deriving \`f\``, `the model's expressions`) needs more
+/// expression nodes than the budget `limit` allows.
+pub(crate) fn over_budget(what: &str, limit: usize) -> String {
+    format!(
+        "{what} needs more than {limit} expression nodes, the size limit of one generation \
+         (about 60 bytes a node); raise it with `dynsurf generate --node-limit N` or \
+         `Options::node_limit`"
+    )
 }
 
 /// A position in a model file (line and column from 1).

@@ -72,8 +72,9 @@ mod threads;
 pub use c::{CFloat, COptions, GeneratedC};
 pub use derive::{Block, GeneratedFunction, LieDerivative};
 pub use error::{Diag, Error, Pos};
+pub use expr::DEFAULT_NODE_LIMIT;
 pub use expr::{Graph, Node, NodeId, Var};
-pub use model::{FunctionKind, FunctionSpec, ModelSpec, Output, Symbol};
+pub use model::{FunctionKind, FunctionSpec, MAX_LIE_ORDER, ModelSpec, Output, Symbol};
 pub use program::{OpCount, Program};
 
 use std::path::Path;
@@ -187,9 +188,9 @@ pub fn generate_c_str(src: &str, path: &str, options: &COptions) -> Result<Gener
 pub fn generate_c_file(path: impl AsRef<Path>, options: &COptions) -> Result<GeneratedC, Error> {
     let path = path.as_ref();
     let shown = path.display().to_string();
-    let src = std::fs::read_to_string(path).map_err(|source| Error::Read {
+    let src = std::fs::read_to_string(path).map_err(|error| Error::Read {
         path: shown.clone(),
-        source,
+        error,
     })?;
     generate_c_str(&src, &shown, options)
 }
@@ -246,13 +247,18 @@ fn pair(functions: &[GeneratedFunction], programs: Vec<Program>) -> Vec<rust::Lo
 
 /// Reads a model file and generates its Rust code.
 pub fn generate_file(path: impl AsRef<Path>) -> Result<Generated, Error> {
+    generate_file_with(path, Options::default())
+}
+
+/// [`generate_file`] with explicit limits.
+pub fn generate_file_with(path: impl AsRef<Path>, options: Options) -> Result<Generated, Error> {
     let path = path.as_ref();
     let shown = path.display().to_string();
-    let src = std::fs::read_to_string(path).map_err(|source| Error::Read {
+    let src = std::fs::read_to_string(path).map_err(|error| Error::Read {
         path: shown.clone(),
-        source,
+        error,
     })?;
-    generate_str(&src, &shown)
+    generate_str_with(&src, &shown, options)
 }
 
 /// Spec function names must not collide with each other's companions or the emitter's items.

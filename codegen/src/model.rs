@@ -4,7 +4,7 @@
 use crate::ast::{Decl, ModelAst, Role, SymbolDecl, literal_value};
 use crate::error::Diag;
 use crate::error::Pos;
-use crate::expr::{Cmp, Func, Func2, Graph, NodeId, Var};
+use crate::expr::{Cmp, Func, Func2, Graph, Node, NodeId, Var};
 use proc_macro2::Span;
 use rustc_hash::FxHashMap;
 use syn::spanned::Spanned;
@@ -367,7 +367,7 @@ pub(crate) fn build(ast: &ModelAst, node_limit: usize) -> Result<ModelSpec, Diag
     if b.graph.over_budget() {
         return Err(Diag::at(
             ast.span,
-            "the model's expressions exceed the node budget",
+            crate::error::over_budget("the model's expressions", b.graph.limit()),
         ));
     }
     Ok(ModelSpec {
@@ -430,6 +430,19 @@ enum FuncKind {
     Binary(Func2),
     Powi,
 }
+
+/// A constant for a message: `1e300`, not 301 digits.
+fn short(v: f64) -> String {
+    if v != 0.0 && !(1e-5..1e16).contains(&v.abs()) {
+        format!("{v:e}")
+    } else {
+        v.to_string()
+    }
+}
+
+/// The highest order of `lie_derivative(e, k)`: the work grows with the order even where the
+/// expressions stay small, and orders past a model's relative degrees are seldom useful.
+pub const MAX_LIE_ORDER: i32 = 100;
 
 /// The names of the supported functions, for error messages.
 pub const SUPPORTED_FUNCTIONS: &str =
@@ -524,11 +537,19 @@ impl Builder<'_> {
             Expr::Binary(bin) => {
                 let a = self.lower(&bin.left, d)?;
                 let b = self.lower(&bin.right, d)?;
-                match bin.op {
+                let node = match bin.op {
                     BinOp::Add(_) => self.graph.add(a, b),
                     BinOp::Sub(_) => self.graph.sub(a, b),
                     BinOp::Mul(_) => self.graph.mul(a, b),
-                    BinOp::Div(_) => self.graph.div(a, b),
+                    BinOp::Div(_) => {
+                        if self.graph.as_const(b) == Some(0.0) {
+                            return Err(Diag::at(
+                                bin.op.span(),
+                                "division by zero: the divisor is the constant 0, so this is never finite",
+                            ));
+                        }
+                        self.graph.div(a, b)
+                    }
                     BinOp::Lt(_) | BinOp::Le(_) | BinOp::Gt(_) | BinOp::Ge(_) => {
                         return Err(Diag::at(
                             bin.op.span(),
@@ -541,7 +562,8 @@ impl Builder<'_> {
                             "unsupported operator: the model language has + - * / and comparisons in `if` conditions",
                         ));
                     }
-                }
+                };
+                self.finite_constant(node, bin.op.span())?
             }
             Expr::MethodCall(m) => {
                 let mut args: Vec<&Expr> = vec![&m.receiver];
@@ -625,7 +647,7 @@ impl Builder<'_> {
             ));
         }
         let a = self.lower(args[0], depth)?;
-        Ok(match kind {
+        let node = match kind {
             FuncKind::Unary(f) => self.graph.unary(f, a),
             FuncKind::Binary(f) => {
                 let b = self.lower(args[1], depth)?;
@@ -640,7 +662,48 @@ impl Builder<'_> {
                 })?;
                 self.graph.powi(a, n)
             }
-        })
+        };
+        self.finite_constant(node, name.span())
+    }
+
+    /// `node` unless it is an operation on constants whose value is not finite (the graph
+    /// folds only finite constants), which is an error at `at`: code that always returns
+    /// inf or NaN.
+    fn finite_constant(&self, node: NodeId, at: Span) -> Result<NodeId, Diag> {
+        let n = self.graph.node(node);
+        let operands: Option<Vec<f64>> = n.children().map(|c| self.graph.as_const(c)).collect();
+        let (what, value) = match (n, operands.as_deref()) {
+            (Node::Unary(f, _), Some(&[x])) => (
+                format!(
+                    "`{}` of the constant {}",
+                    crate::rust::func_name(f),
+                    short(x)
+                ),
+                crate::expr::eval_unary(f, x),
+            ),
+            (Node::Powi(_, k), Some(&[x])) => (format!("{} to the power {k}", short(x)), x.powi(k)),
+            (Node::Binary(f, ..), Some(&[x, y])) => (
+                format!(
+                    "`{}` of the constants {} and {}",
+                    crate::rust::func2_name(f),
+                    short(x),
+                    short(y)
+                ),
+                crate::expr::eval_binary(f, x, y),
+            ),
+            (Node::Add(..), Some(&[x, y])) => (format!("{} + {}", short(x), short(y)), x + y),
+            (Node::Sub(..), Some(&[x, y])) => (format!("{} - {}", short(x), short(y)), x - y),
+            (Node::Mul(..), Some(&[x, y])) => (format!("{} * {}", short(x), short(y)), x * y),
+            (Node::Div(..), Some(&[x, y])) => (format!("{} / {}", short(x), short(y)), x / y),
+            _ => return Ok(node),
+        };
+        if value.is_finite() {
+            return Ok(node);
+        }
+        Err(Diag::at(
+            at,
+            format!("{what} is {value}: this expression is never finite"),
+        ))
     }
 
     fn lower_if(&mut self, i: &syn::ExprIf, depth: usize) -> Result<NodeId, Diag> {
@@ -790,6 +853,15 @@ impl Builder<'_> {
                             "the order of a Lie derivative is an integer >= 1",
                         )
                     })?;
+                if order > MAX_LIE_ORDER {
+                    return Err(Diag::at(
+                        start(args[1]),
+                        format!(
+                            "the order of a Lie derivative is at most {MAX_LIE_ORDER} (got {order}): \
+                             each order differentiates the whole previous one"
+                        ),
+                    ));
+                }
                 FunctionKind::LieDerivative {
                     of_text: expr_text(args[0]),
                     of,

@@ -169,7 +169,58 @@ fn blow_up_is_an_error_within_the_node_budget() {
         generate_str_with(&src, "m.rs", Options { node_limit: 20_000 }).expect_err("must blow up");
     assert_eq!(
         err.to_string(),
-        "m.rs:16:8: deriving `big` exceeds the budget of 20000 expression nodes; the expression blows up"
+        "m.rs:16:8: deriving `big` needs more than 20000 expression nodes, the size limit of \
+         one generation (about 60 bytes a node); raise it with `dynsurf generate --node-limit N` \
+         or `Options::node_limit`"
+    );
+}
+
+#[test]
+fn a_lie_derivative_of_order_100000_is_refused_up_front() {
+    check(
+        &with_line(16, "    fn big = lie_derivative(a, 100000);"),
+        "m.rs:16:32: the order of a Lie derivative is at most 100 (got 100000): each order \
+         differentiates the whole previous one",
+    );
+    // The limit itself is accepted.
+    let src = BASE.replace(
+        "    fn f_g = io_linearization([y], [2]);",
+        "    fn f_g = io_linearization([y], [2]);\n    fn deep = lie_derivative(w, 100);",
+    );
+    let g = generate_str(&src, "m.rs").expect("order 100");
+    assert!(g.code.contains("pub fn deep("));
+}
+
+#[test]
+fn a_division_by_a_literal_zero_is_an_error() {
+    check(
+        &with_line(12, "    der b = -k * a.sin() / 0.0 + w;"),
+        "m.rs:12:26: division by zero: the divisor is the constant 0, so this is never finite",
+    );
+    // Also when the zero is folded from other constants.
+    check(
+        &with_line(12, "    der b = (a + w) / (2.0 - 2.0);"),
+        "m.rs:12:21: division by zero: the divisor is the constant 0, so this is never finite",
+    );
+}
+
+#[test]
+fn ln_and_sqrt_of_a_negative_constant_are_errors() {
+    check(
+        &with_line(12, "    der b = -k * (-2.0).ln() + w;"),
+        "m.rs:12:25: `ln` of the constant -2 is NaN: this expression is never finite",
+    );
+    check(
+        &with_line(12, "    der b = -k * a + (1.0 - 5.0).sqrt() + w;"),
+        "m.rs:12:34: `sqrt` of the constant -4 is NaN: this expression is never finite",
+    );
+    check(
+        &with_line(12, "    der b = -k * a + 0.0.ln() + w;"),
+        "m.rs:12:26: `ln` of the constant 0 is -inf: this expression is never finite",
+    );
+    check(
+        &with_line(12, "    der b = 1e300 * 1e300 * a + w;"),
+        "m.rs:12:19: 1e300 * 1e300 is inf: this expression is never finite",
     );
 }
 

@@ -475,14 +475,18 @@ fn model() -> impl Strategy<Value = Model> {
     })
 }
 
-/// The errors a valid model may give: only the node budget.
+/// The errors a valid model may give: the node budget, and an operation on constants that is
+/// never finite (a random expression may divide by a constant 0 or take `ln` of one).
 fn is_budget_error(err: &Error, limit: usize) -> bool {
     let m = err.message();
-    m == "the model's expressions exceed the node budget"
-        || (m.starts_with("deriving `")
-            && m.ends_with(&format!(
-                "` exceeds the budget of {limit} expression nodes; the expression blows up"
-            )))
+    let budget = format!(
+        " needs more than {limit} expression nodes, the size limit of one generation (about 60 \
+         bytes a node); raise it with `dynsurf generate --node-limit N` or `Options::node_limit`"
+    );
+    (m.starts_with("the model's expressions") || m.starts_with("deriving `"))
+        && m.ends_with(&budget)
+        || m.ends_with(": this expression is never finite")
+        || m == "division by zero: the divisor is the constant 0, so this is never finite"
 }
 
 proptest! {

@@ -40,16 +40,23 @@ pub struct Args {
     /// The floating-point type; `f32` is for C only.
     #[arg(long, value_enum, default_value = "f64")]
     pub float: Float,
+    /// The most expression nodes the model and its derivations may create (about 60 bytes
+    /// each); past it the generation stops with an error naming the function.
+    #[arg(long, value_name = "N", default_value_t = dynsurf_codegen::DEFAULT_NODE_LIMIT)]
+    pub node_limit: usize,
 }
 
 /// Generates and writes the file(s), then prints what they hold.
 pub fn run(args: Args) -> Result<()> {
+    let limits = dynsurf_codegen::Options {
+        node_limit: args.node_limit,
+    };
     let (written, model, rows) = match args.lang {
         Lang::Rust => {
             if args.float == Float::F32 {
                 bail!("--float f32 is for --lang c only; the Rust output is f64");
             }
-            let generated = dynsurf_codegen::generate_file(&args.model)?;
+            let generated = dynsurf_codegen::generate_file_with(&args.model, limits)?;
             write(&args.out, &generated.code)?;
             let rows = names_and_ops(&generated.functions, &generated.operations);
             (vec![args.out.clone()], generated.model.name, rows)
@@ -66,7 +73,7 @@ pub fn run(args: Args) -> Result<()> {
                     Float::F32 => CFloat::F32,
                 },
                 header_name: Some(header_name),
-                ..COptions::default()
+                limits,
             };
             let generated = dynsurf_codegen::generate_c_file(&args.model, &options)?;
             write(&header, &generated.header)?;
