@@ -26,6 +26,13 @@ pub enum VerifyError {
     /// The number of random points must be at least one.
     #[error("the number of points must be at least 1 (got {0})")]
     NoPoints(usize),
+    /// More random points than [`crate::verification::MAX_POINTS`].
+    #[error(
+        "--points {0}: a verification has at most {max} random points (the report lists every \
+         point, about 800 bytes each)",
+        max = crate::verification::MAX_POINTS
+    )]
+    TooManyPoints(usize),
     /// The parameter spread must lie in [0, 1).
     #[error("the parameter spread must be at least 0 and below 1 (got {0})")]
     ParamSpread(f64),
@@ -41,15 +48,20 @@ pub enum VerifyError {
         message: String,
     },
     /// The report folder cannot be created or written.
-    #[error("cannot write the report into {}: {source}", dir.display())]
+    #[error("cannot write the report into {}: {error}", dir.display())]
     Write {
         /// The folder.
         dir: PathBuf,
-        /// The underlying error.
-        #[source]
-        source: std::io::Error,
+        /// The underlying error (in the message, so not also a `source`).
+        error: std::io::Error,
     },
     /// The report cannot be serialized.
     #[error("cannot serialize the report: {0}")]
-    Serialize(#[from] serde_json::Error),
+    Serialize(serde_json::Error),
+}
+
+impl From<serde_json::Error> for VerifyError {
+    fn from(e: serde_json::Error) -> Self {
+        VerifyError::Serialize(e)
+    }
 }

@@ -352,9 +352,9 @@ impl Report {
     /// Writes `verify_<model>.md` and `verify_<model>.json` into `dir` (created if missing),
     /// each through a temporary file renamed into place. Returns the two paths.
     pub fn write(&self, dir: &Path) -> Result<(PathBuf, PathBuf), VerifyError> {
-        let io = |source| VerifyError::Write {
+        let io = |error| VerifyError::Write {
             dir: dir.to_path_buf(),
-            source,
+            error,
         };
         let json = self.to_json()?;
         let md = self.to_markdown();

@@ -59,11 +59,22 @@ enum At {
     Time(f64),
 }
 
+/// The most random points of one verification: the report lists every point (about 800
+/// bytes each in the JSON), so this keeps it under about 80 MB; the checks run on
+/// [`POINTS_PER_CHUNK`] points at a time, so their memory does not grow with the count.
+pub const MAX_POINTS: usize = 100_000;
+
+/// Points whose samples are held at once.
+const POINTS_PER_CHUNK: usize = 1024;
+
 impl Verification {
     /// Checks the options against the model.
     pub fn new(model: Model, options: VerifyOptions) -> Result<Verification, VerifyError> {
         if options.points == 0 {
             return Err(VerifyError::NoPoints(0));
+        }
+        if options.points > MAX_POINTS {
+            return Err(VerifyError::TooManyPoints(options.points));
         }
         if !(0.0..1.0).contains(&options.param_spread) {
             return Err(VerifyError::ParamSpread(options.param_spread));
@@ -137,25 +148,40 @@ impl Verification {
         let model = &self.model;
         let plan: Plan = plan::plan(model, &self.only);
         let points = self.points(&plan.kinks);
-        let per_point: Vec<Vec<Vec<Sample>>> = points
-            .par_iter()
-            .map(|(_, p)| {
-                plan.checks
-                    .iter()
-                    .map(|c| run::run_check(model, &plan, c, p))
-                    .collect()
+        let labels: Vec<Vec<String>> = plan
+            .checks
+            .iter()
+            .map(|c| {
+                let f = &model.functions[c.function];
+                c.entries.iter().map(|&e| f.entry_label(e)).collect()
             })
             .collect();
-        let mut checks = Vec::new();
-        for (ci, c) in plan.checks.iter().enumerate() {
-            let f = &model.functions[c.function];
-            let labels: Vec<String> = c.entries.iter().map(|&e| f.entry_label(e)).collect();
-            let samples = per_point
-                .iter()
-                .enumerate()
-                .map(|(p, s)| (At::Point(p), &s[ci]));
-            checks.push(aggregate(&f.name, c.kind, &c.reference, &labels, samples));
+        let mut aggregates: Vec<Aggregate> = labels.iter().map(|l| Aggregate::new(l)).collect();
+        // The samples of a chunk of points at a time, in parallel, folded in point order: the
+        // memory does not grow with the number of points.
+        for (chunk_index, chunk) in points.chunks(POINTS_PER_CHUNK).enumerate() {
+            let per_point: Vec<Vec<Vec<Sample>>> = chunk
+                .par_iter()
+                .map(|(_, p)| {
+                    plan.checks
+                        .iter()
+                        .map(|c| run::run_check(model, &plan, c, p))
+                        .collect()
+                })
+                .collect();
+            for (k, samples) in per_point.iter().enumerate() {
+                let at = At::Point(chunk_index * POINTS_PER_CHUNK + k);
+                for (ci, row) in samples.iter().enumerate() {
+                    aggregates[ci].add(at, row, &labels[ci]);
+                }
+            }
         }
+        let mut checks: Vec<CheckResult> = plan
+            .checks
+            .iter()
+            .zip(aggregates)
+            .map(|(c, a)| a.finish(&model.functions[c.function].name, c.kind, &c.reference))
+            .collect();
         if self.options.trajectory {
             let runs: Vec<_> = plan
                 .trajectories
@@ -173,12 +199,11 @@ impl Verification {
                 let f = &model.functions[*k];
                 let n = outputs.len() * (*degree).min(3);
                 let labels: Vec<String> = (0..n).map(|e| f.entry_label(e)).collect();
-                let samples = run
-                    .times
-                    .iter()
-                    .zip(&run.samples)
-                    .map(|(t, s)| (At::Time(*t), s));
-                checks.push(aggregate(
+                let mut a = Aggregate::new(&labels);
+                for (t, s) in run.times.iter().zip(&run.samples) {
+                    a.add(At::Time(*t), s, &labels);
+                }
+                checks.push(a.finish(
                     &f.name,
                     CheckKind::Trajectory,
                     &format!(
@@ -187,8 +212,6 @@ impl Verification {
                         trajectory::DURATION,
                         trajectory::AMPLITUDE
                     ),
-                    &labels,
-                    samples,
                 ));
             }
         }
@@ -246,35 +269,42 @@ fn method_notes() -> Vec<String> {
     ]
 }
 
-fn aggregate<'a>(
-    function: &str,
-    kind: CheckKind,
-    reference: &str,
-    labels: &[String],
-    samples: impl Iterator<Item = (At, &'a Vec<Sample>)>,
-) -> CheckResult {
-    let mut entries: Vec<EntryResult> = labels
-        .iter()
-        .map(|l| EntryResult {
-            entry: l.clone(),
-            compared: 0,
-            undefined: 0,
-            max_abs_error: 0.0,
-            max_rel_error: None,
-            worst: None,
-            passed: true,
-        })
-        .collect();
-    let mut worst_ratio = vec![-1.0f64; labels.len()];
-    let mut undefined: Vec<UndefinedAt> = Vec::new();
-    for (at, row) in samples {
+/// The results of one check so far, sample row by sample row.
+struct Aggregate {
+    entries: Vec<EntryResult>,
+    worst_ratio: Vec<f64>,
+    undefined: Vec<UndefinedAt>,
+}
+
+impl Aggregate {
+    fn new(labels: &[String]) -> Self {
+        Aggregate {
+            entries: labels
+                .iter()
+                .map(|l| EntryResult {
+                    entry: l.clone(),
+                    compared: 0,
+                    undefined: 0,
+                    max_abs_error: 0.0,
+                    max_rel_error: None,
+                    worst: None,
+                    passed: true,
+                })
+                .collect(),
+            worst_ratio: vec![-1.0f64; labels.len()],
+            undefined: Vec::new(),
+        }
+    }
+
+    /// Folds in the samples of one place (a point or a time), one per entry.
+    fn add(&mut self, at: At, row: &[Sample], labels: &[String]) {
         let (point, time) = match at {
             At::Point(p) => (Some(p), None),
             At::Time(t) => (None, Some(t)),
         };
         let mut missing: Vec<(String, &'static str)> = Vec::new();
         for (k, s) in row.iter().enumerate() {
-            let e = &mut entries[k];
+            let e = &mut self.entries[k];
             match *s {
                 Sample::Undefined(why) => {
                     e.undefined += 1;
@@ -305,8 +335,8 @@ fn aggregate<'a>(
                     } else {
                         abs / tol
                     };
-                    if ratio > worst_ratio[k] {
-                        worst_ratio[k] = ratio;
+                    if ratio > self.worst_ratio[k] {
+                        self.worst_ratio[k] = ratio;
                         e.worst = Some(Worst {
                             point,
                             time,
@@ -325,7 +355,7 @@ fn aggregate<'a>(
         let mut reasons: Vec<&'static str> = missing.iter().map(|m| m.1).collect();
         reasons.dedup();
         for why in reasons {
-            undefined.push(UndefinedAt {
+            self.undefined.push(UndefinedAt {
                 point,
                 time,
                 entries: missing
@@ -337,13 +367,16 @@ fn aggregate<'a>(
             });
         }
     }
-    let passed = entries.iter().all(|e| e.passed);
-    CheckResult {
-        function: function.to_string(),
-        check: kind,
-        reference: reference.to_string(),
-        entries,
-        undefined,
-        passed,
+
+    fn finish(self, function: &str, kind: CheckKind, reference: &str) -> CheckResult {
+        let passed = self.entries.iter().all(|e| e.passed);
+        CheckResult {
+            function: function.to_string(),
+            check: kind,
+            reference: reference.to_string(),
+            entries: self.entries,
+            undefined: self.undefined,
+            passed,
+        }
     }
 }
