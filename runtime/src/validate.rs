@@ -63,21 +63,27 @@ impl BadValue {
     }
 }
 
-/// The first non-finite number anywhere in `value`, with its dotted key.
-fn first_non_finite(value: &toml::Value, key: &str) -> Option<BadValue> {
+/// The first number anywhere in `value` (floats and integers, in key order) for which `bad`
+/// holds, with its dotted key under `key` (`""` at the top).
+pub fn find_number(
+    value: &toml::Value,
+    key: &str,
+    bad: &dyn Fn(f64) -> bool,
+) -> Option<(String, f64)> {
     match value {
-        toml::Value::Float(x) if !x.is_finite() => Some(BadValue::new(key, x, "must be finite")),
+        toml::Value::Float(x) if bad(*x) => Some((key.to_string(), *x)),
+        toml::Value::Integer(i) if bad(*i as f64) => Some((key.to_string(), *i as f64)),
         toml::Value::Array(items) => items
             .iter()
             .enumerate()
-            .find_map(|(i, v)| first_non_finite(v, &format!("{key}[{i}]"))),
+            .find_map(|(i, v)| find_number(v, &format!("{key}[{i}]"), bad)),
         toml::Value::Table(t) => t.iter().find_map(|(k, v)| {
             let key = if key.is_empty() {
                 k.clone()
             } else {
                 format!("{key}.{k}")
             };
-            first_non_finite(v, &key)
+            find_number(v, &key, bad)
         }),
         _ => None,
     }
@@ -88,9 +94,9 @@ fn first_non_finite(value: &toml::Value, key: &str) -> Option<BadValue> {
 pub fn check_scenario(s: &Scenario) -> Result<(), BadValue> {
     // Every number, whatever its key (also keys added later): finite.
     if let Ok(value) = toml::Value::try_from(s)
-        && let Some(bad) = first_non_finite(&value, "")
+        && let Some((key, x)) = find_number(&value, "", &|x| !x.is_finite())
     {
-        return Err(bad);
+        return Err(BadValue::new(key, x, "must be finite"));
     }
     let positive = |key: &str, x: f64| {
         if x > 0.0 {

@@ -121,7 +121,7 @@ fn body(args: &Args) -> Result<i32, GainError> {
         return check_mode(&read(path)?, args);
     }
     let mut raw: RawQuery = match &args.query {
-        Some(path) => toml::from_str(&read(path)?).map_err(|e| GainError::Toml(e.to_string()))?,
+        Some(path) => gains::GainQuery::raw_from_toml(&read(path)?)?,
         None => RawQuery::default(),
     };
     apply_flags(&mut raw, args)?;

@@ -307,6 +307,32 @@ fn number(field: &str, v: &toml::Value) -> Result<f64, GainError> {
 
 /// A number (times the identity), a list (a diagonal) or a list of rows (a full symmetric matrix).
 fn matrix(field: &str, v: &toml::Value, max_dim: Option<usize>) -> Result<DMatrix<f64>, GainError> {
+    // The size first: a list of 1e6 entries must not allocate a 1e6 x 1e6 matrix.
+    if let toml::Value::Array(items) = v {
+        match max_dim {
+            Some(max) if items.len() > max => {
+                return Err(GainError::field(
+                    field,
+                    format!(
+                        "must be a number or a {max}x{max} matrix (got {} entries)",
+                        items.len()
+                    ),
+                ));
+            }
+            None if items.len() > super::MAX_GAMMA_DIM => {
+                return Err(GainError::field(
+                    field,
+                    format!(
+                        "has {} entries: Gamma is at most {max}x{max} (a network has at most \
+                         {max} nodes, and Gamma is held as a dense matrix)",
+                        items.len(),
+                        max = super::MAX_GAMMA_DIM
+                    ),
+                ));
+            }
+            _ => {}
+        }
+    }
     let m = match v {
         toml::Value::Array(items) if items.is_empty() => {
             return Err(GainError::field(field, "empty array"));
@@ -397,7 +423,7 @@ fn optional_positive(
 impl CheckFile {
     /// Reads and validates a check file.
     pub fn from_toml(text: &str) -> Result<Self, GainError> {
-        let raw: RawGainSet = toml::from_str(text).map_err(|e| GainError::Toml(e.to_string()))?;
+        let raw: RawGainSet = super::parse(text)?;
         let mut missing = Vec::new();
         let k = [
             matrix("k1", &raw.k1, Some(2))?,

@@ -48,6 +48,37 @@ pub enum GainError {
     Solver(String),
 }
 
+/// The largest magnitude of a number in a gain file: the conditions square and add the
+/// entries, so this keeps every intermediate value finite (no overflow becomes an answer).
+pub const MAX_MAGNITUDE: f64 = 1e100;
+
+/// The largest `Gamma_i` (entries of a diagonal, rows of a matrix): a network has at most
+/// [`dynsurf_runtime::validate::MAX_NODES`] nodes, and `Gamma_i` is held as a dense matrix
+/// whose eigenvalues cost `n^3`.
+pub const MAX_GAMMA_DIM: usize = dynsurf_runtime::validate::MAX_NODES;
+
+/// Parses a gain file (`T` is a check or a query as written): TOML errors show an excerpt of
+/// the offending line, and a number past [`MAX_MAGNITUDE`] is an error naming its key.
+pub(crate) fn parse<T: serde::de::DeserializeOwned>(text: &str) -> Result<T, GainError> {
+    let toml_error =
+        |e: toml::de::Error| GainError::Toml(dynsurf_runtime::validate::toml_message(text, &e));
+    let value: toml::Table = toml::from_str(text).map_err(toml_error)?;
+    if let Some((key, x)) =
+        dynsurf_runtime::validate::find_number(&toml::Value::Table(value), "", &|x| {
+            !x.is_finite() || x.abs() > MAX_MAGNITUDE
+        })
+    {
+        return Err(GainError::field(
+            &key,
+            format!(
+                "{x:e} is out of range: a gain file's numbers are finite and at most \
+                 {MAX_MAGNITUDE:e} in magnitude (so that the conditions cannot overflow)"
+            ),
+        ));
+    }
+    toml::from_str(text).map_err(toml_error)
+}
+
 impl GainError {
     /// An error in `field` (a dotted TOML path or a flag).
     pub fn field(field: &str, message: impl Into<String>) -> Self {

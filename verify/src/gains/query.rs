@@ -205,14 +205,20 @@ impl GainQuery {
         }
     }
 
+    /// The query as written in `text`, without its flags.
+    pub fn raw_from_toml(text: &str) -> Result<RawQuery, GainError> {
+        super::parse(text)
+    }
+
     /// Reads and validates a query written in TOML.
     pub fn from_toml(text: &str) -> Result<Self, GainError> {
-        let raw: RawQuery = toml::from_str(text).map_err(|e| GainError::Toml(e.to_string()))?;
+        let raw: RawQuery = super::parse(text)?;
         raw.into_query()
     }
 }
 
 /// The query as written: every field optional, unknown keys rejected. Flags fill this in too.
+/// Parse it with [`GainQuery::raw_from_toml`].
 #[derive(Clone, Debug, Default, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct RawQuery {
