@@ -62,7 +62,8 @@ mod winged_cone;
 pub use campaign::{
     Campaign, CampaignError, CampaignOptions, CampaignStatistics, ChannelStatistics, Criteria,
     Distribution, Failure, MAX_RUNS, PARAMETERS, RunRecord, Spread, SpreadError, Stats,
-    WrittenCampaign, campaign_json, judge, run_campaign, run_rng, runs_csv, write_campaign,
+    WrittenCampaign, campaign_json, judge, run_campaign, run_rng, runs_csv, worker_threads,
+    write_campaign,
 };
 pub use control::{ControlLaw, Controller, DEFAULT_SINGULAR_THRESHOLD, Measurement, solve_input};
 pub use dsc::{Dsc, DscConfig};

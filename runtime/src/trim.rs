@@ -93,10 +93,13 @@ impl std::fmt::Display for Limit {
             u => format!(" {u}"),
         };
         let [lo, hi] = self.range;
+        // Six decimals without trailing zeros: 3000, 0.716137, 126.55656.
+        let value = format!("{:.6}", self.value);
+        let value = value.trim_end_matches('0').trim_end_matches('.');
         write!(
             f,
-            "{} = {:.6}{unit} is outside the {} [{lo}, {hi}]{unit}",
-            self.name, self.value, self.kind
+            "{} = {value}{unit} is outside the {} [{lo}, {hi}]{unit}",
+            self.name, self.kind
         )
     }
 }

@@ -194,10 +194,10 @@ fn a_scenario_whose_trim_lies_outside_the_envelope_is_an_error_before_the_run() 
     let err = run_scenario::<WingedCone, 7>(&s, ControllerKind::Dsc).expect_err("outside");
     assert_eq!(
         err.to_string(),
-        "trim failed: the trim lies outside the model's limits: V = 3000.000000 ft/s is outside \
+        "trim failed: the trim lies outside the model's limits: V = 3000 ft/s is outside \
          the envelope [7000, 16000] ft/s; alpha = 0.716137 rad is outside the envelope \
-         [-0.05, 0.15] rad; beta = 126.556560 is outside the envelope [0.05, 0.95]; beta_c = \
-         126.556560 is outside the actuator limits [0.05, 0.95]; delta_e = 0.432634 is outside \
+         [-0.05, 0.15] rad; beta = 126.55656 is outside the envelope [0.05, 0.95]; beta_c = \
+         126.55656 is outside the actuator limits [0.05, 0.95]; delta_e = 0.432634 is outside \
          the actuator limits [-0.35, 0.35]"
     );
 }

@@ -31,6 +31,9 @@ pub enum CampaignError {
     /// Zero runs were asked for.
     #[error("a campaign needs at least one run")]
     NoRuns,
+    /// Zero worker threads were asked for.
+    #[error("--threads 0: a campaign needs at least one worker thread")]
+    NoThreads,
     /// More runs than [`MAX_RUNS`] were asked for.
     #[error(
         "--runs {0}: a campaign has at most {MAX_RUNS} runs (it keeps every run's record in \
@@ -341,6 +344,34 @@ impl Campaign {
     }
 }
 
+/// The worker threads of a campaign of `runs` runs on a machine with `cores` cores, for
+/// `requested` threads (one per core when `None`): at most one per core, since the runs are
+/// CPU-bound and more threads only cost their start-up, and at most one per run. With the
+/// count, a note when the request was capped.
+pub fn worker_threads(
+    requested: Option<usize>,
+    runs: usize,
+    cores: usize,
+) -> Result<(usize, Option<String>), CampaignError> {
+    let cap = cores.max(1).min(runs.max(1));
+    match requested {
+        None => Ok((cap, None)),
+        Some(0) => Err(CampaignError::NoThreads),
+        Some(t) if t > cap => Ok((
+            cap,
+            Some(format!(
+                "--threads {t} capped at {cap}: {}",
+                if cap == runs && runs < cores {
+                    format!("one per run ({runs} runs)")
+                } else {
+                    format!("one per core ({cores} cores; the runs are CPU-bound)")
+                }
+            )),
+        )),
+        Some(t) => Ok((t, None)),
+    }
+}
+
 /// The random generator of run `index`: ChaCha8 with the campaign seed, on stream `index`.
 pub fn run_rng(seed: u64, index: usize) -> rand_chacha::ChaCha8Rng {
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
@@ -595,6 +626,33 @@ mod tests {
             &INPUTS,
         );
         assert_eq!(failures.len(), 2);
+    }
+
+    #[test]
+    fn threads_are_capped_at_the_cores_and_the_runs_with_a_note() {
+        assert_eq!(
+            worker_threads(Some(10_000), 3, 2).expect("capped"),
+            (
+                2,
+                Some(
+                    "--threads 10000 capped at 2: one per core (2 cores; the runs are CPU-bound)"
+                        .into()
+                )
+            )
+        );
+        assert_eq!(
+            worker_threads(Some(10_000), 3, 8).expect("capped"),
+            (
+                3,
+                Some("--threads 10000 capped at 3: one per run (3 runs)".into())
+            )
+        );
+        assert_eq!(worker_threads(Some(2), 100, 8).expect("kept"), (2, None));
+        assert_eq!(worker_threads(None, 100, 8).expect("default"), (8, None));
+        assert!(matches!(
+            worker_threads(Some(0), 100, 8),
+            Err(CampaignError::NoThreads)
+        ));
     }
 
     #[test]

@@ -6,7 +6,7 @@
 use anyhow::{Context, Result};
 use dynsurf_runtime::{
     CampaignOptions, ControllerKind, RunRecord, Scenario, Spread, Stats, WingedCone, campaign_json,
-    run_campaign, write_campaign,
+    run_campaign, worker_threads, write_campaign,
 };
 use indicatif::{ProgressBar, ProgressStyle};
 use std::io::IsTerminal;
@@ -134,13 +134,15 @@ pub fn run(args: Args) -> Result<()> {
 
     let cpu0 = cpu_seconds();
     let start = Instant::now();
-    let pool = {
-        let mut b = rayon::ThreadPoolBuilder::new();
-        if let Some(t) = args.threads {
-            b = b.num_threads(t);
-        }
-        b.build().context("cannot start the worker threads")?
-    };
+    let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+    let (threads, note) = worker_threads(args.threads, args.runs, cores)?;
+    if let Some(note) = note {
+        eprintln!("campaign: {note}");
+    }
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .context("cannot start the worker threads")?;
     let threads = pool.current_num_threads();
     let campaign = pool
         .install(|| run_campaign::<WingedCone, 7>(&scenario, &spread, &options, &stop, &on_done))?;

@@ -2,10 +2,11 @@
 //! method on the generated Jacobian.
 
 use anyhow::Result;
-use dynsurf_runtime::{WingedCone, trim};
+use dynsurf_runtime::{ControlModel, WingedCone, check_limits, trim};
 
 /// Arguments of `dynsurf trim`.
 #[derive(clap::Args)]
+#[command(allow_negative_numbers = true)]
 pub struct Args {
     /// Airspeed (ft/s).
     #[arg(long = "V", value_name = "FT_PER_S")]
@@ -28,6 +29,9 @@ pub fn run(args: Args) -> Result<()> {
         &[("V", args.v), ("h", args.h), ("gamma", args.gamma)],
         &params,
     )?;
+    // A trim outside the envelope or the actuator limits is no answer.
+    let envelope = std::array::from_fn(|i| [WingedCone::X_MIN[i], WingedCone::X_MAX[i]]);
+    check_limits::<WingedCone, 7>(&t, &envelope)?;
     let (alpha, beta, delta_e) = (t.x[3], t.x[5], t.u[1]);
     if args.json {
         let out = serde_json::json!({
