@@ -58,6 +58,10 @@ struct Ctx<'a> {
     input_fields: Option<Vec<Vec<NodeId>>>,
 }
 
+/// The most entries of one generated function (a 500 x 500 Jacobian): the emitted code holds
+/// every entry, zeros included, and emitting it takes about 500 bytes an entry.
+pub const MAX_ENTRIES: usize = 250_000;
+
 /// Derives every function of the spec.
 pub fn derive_all(spec: &mut ModelSpec) -> Result<Vec<GeneratedFunction>, Diag> {
     let mut g = std::mem::take(&mut spec.graph);
@@ -71,6 +75,22 @@ pub fn derive_all(spec: &mut ModelSpec) -> Result<Vec<GeneratedFunction>, Diag> 
         let mut out = Vec::new();
         let functions = ctx.spec.functions.clone();
         for f in &functions {
+            let entries = match &f.kind {
+                FunctionKind::Jacobian { of, wrt, .. } => of.len().saturating_mul(wrt.len()),
+                FunctionKind::Hessian { wrt, .. } => wrt.len().saturating_mul(wrt.len()),
+                _ => 0,
+            };
+            if entries > MAX_ENTRIES {
+                return Err(Diag::at(
+                    f.span,
+                    format!(
+                        "`{}` would have {entries} entries: a generated function has at most \
+                         {MAX_ENTRIES} (its code holds every entry, and generating it takes \
+                         about 500 bytes of memory an entry)",
+                        f.name
+                    ),
+                ));
+            }
             ctx.function(f, &mut out)?;
             if ctx.g.over_budget() {
                 return Err(Diag::at(

@@ -191,6 +191,49 @@ fn a_lie_derivative_of_order_100000_is_refused_up_front() {
     assert!(g.code.contains("pub fn deep("));
 }
 
+/// A model of `n` states `s0..`, each `der si = s(i+1) * si + w`, with `function` last.
+fn wide(n: usize, function: &str) -> String {
+    let mut src =
+        String::from("model! {\n    name = wide;\n    /// w\n    input w: \"1\" = 0.0;\n");
+    for i in 0..n {
+        src.push_str(&format!("    /// s{i}\n    state s{i}: \"1\" = 0.0;\n"));
+    }
+    for i in 0..n {
+        src.push_str(&format!("    der s{i} = s{} * s{i} + w;\n", (i + 1) % n));
+    }
+    src.push_str(&format!("    /// f\n{function}\n}}\n"));
+    src
+}
+
+#[test]
+fn a_jacobian_or_hessian_past_250000_entries_is_refused_before_deriving() {
+    let n = 501;
+    let line = 4 + 2 * n + n + 2;
+    check(
+        &wide(n, "    fn jac = jacobian(vector_field, [x, u]);"),
+        &format!(
+            "m.rs:{line}:8: `jac` would have 251502 entries: a generated function has at most \
+             250000 (its code holds every entry, and generating it takes about 500 bytes of \
+             memory an entry)"
+        ),
+    );
+    check(
+        &wide(n, "    fn hess = hessian(s0, [x]);"),
+        &format!(
+            "m.rs:{line}:8: `hess` would have 251001 entries: a generated function has at most \
+             250000 (its code holds every entry, and generating it takes about 500 bytes of \
+             memory an entry)"
+        ),
+    );
+    // A 499-state Jacobian (499 x 500) is within the limit.
+    let g = generate_str(
+        &wide(499, "    fn jac = jacobian(vector_field, [x, u]);"),
+        "m.rs",
+    )
+    .expect("within the limit");
+    assert!(g.code.contains("pub fn jac("));
+}
+
 #[test]
 fn a_division_by_a_literal_zero_is_an_error() {
     check(
