@@ -302,6 +302,30 @@ fn trim_takes_a_negative_altitude_as_a_number() {
 }
 
 #[test]
+fn negative_numbers_reach_their_checks_in_every_command() {
+    let err = fails(&["verify", "--param-spread", "-0.1"]);
+    assert!(
+        err.contains("the parameter spread must be at least 0 and below 1 (got -0.1)"),
+        "{err}"
+    );
+    let err = fails(&["gains", "--alpha0-min", "-1"]);
+    assert!(
+        err.contains("alpha0_min: must be a positive number (got -1)"),
+        "{err}"
+    );
+    let err = fails(&["gains", "--k1", "-1:2"]);
+    assert!(
+        err.contains("gains.k1: bounds must not be negative (got [-1, 2])"),
+        "{err}"
+    );
+    let err = fails(&["campaign", "--scenario", "xu2004", "--runs", "-5"]);
+    assert!(
+        err.contains("invalid value '-5' for '--runs <RUNS>'"),
+        "{err}"
+    );
+}
+
+#[test]
 fn simulate_refuses_a_scenario_whose_trim_lies_outside_the_envelope() {
     let d = dir("simulate-trim");
     let file = write(&d, "slow.toml", "[trim]\nV = 3000.0\n");

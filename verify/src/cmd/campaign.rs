@@ -17,6 +17,7 @@ use std::time::Instant;
 
 /// Arguments of `dynsurf campaign`.
 #[derive(clap::Args)]
+#[command(allow_negative_numbers = true)]
 pub struct Args {
     /// A built-in scenario (xu2004, paper, with suffix -dist, -unc or -dist-unc) or a TOML file.
     #[arg(long)]

@@ -37,6 +37,7 @@ const SOLVER_FAILED: i32 = 3;
 /// Arguments of `dynsurf gains`. Flags override the query file's values; without a file they
 /// override the defaults (docs/gains.md).
 #[derive(clap::Args)]
+#[command(allow_negative_numbers = true)]
 pub struct Args {
     /// A gain query (TOML): bounds, a required alpha0 and an objective.
     #[arg(long, value_name = "FILE", conflicts_with = "check")]
@@ -61,37 +62,37 @@ pub struct Args {
     #[arg(long, value_name = "A")]
     pub alpha0_min: Option<f64>,
     /// Bounds on k1, as LO:HI or one value.
-    #[arg(long, value_name = "LO:HI")]
+    #[arg(long, value_name = "LO:HI", allow_hyphen_values = true)]
     pub k1: Option<String>,
     /// Bounds on k2.
-    #[arg(long, value_name = "LO:HI")]
+    #[arg(long, value_name = "LO:HI", allow_hyphen_values = true)]
     pub k2: Option<String>,
     /// Bounds on k3.
-    #[arg(long, value_name = "LO:HI")]
+    #[arg(long, value_name = "LO:HI", allow_hyphen_values = true)]
     pub k3: Option<String>,
     /// Bounds on tau2 (s).
-    #[arg(long, value_name = "LO:HI")]
+    #[arg(long, value_name = "LO:HI", allow_hyphen_values = true)]
     pub tau2: Option<String>,
     /// Bounds on tau3 (s).
-    #[arg(long, value_name = "LO:HI")]
+    #[arg(long, value_name = "LO:HI", allow_hyphen_values = true)]
     pub tau3: Option<String>,
     /// Bounds on eta_i, all three networks.
-    #[arg(long, value_name = "LO:HI")]
+    #[arg(long, value_name = "LO:HI", allow_hyphen_values = true)]
     pub eta: Option<String>,
     /// Bounds on eps_iH, all three networks.
-    #[arg(long, value_name = "LO:HI")]
+    #[arg(long, value_name = "LO:HI", allow_hyphen_values = true)]
     pub eps: Option<String>,
     /// Bounds on the diagonal entries of Gamma_i, all three networks.
-    #[arg(long, value_name = "LO:HI")]
+    #[arg(long, value_name = "LO:HI", allow_hyphen_values = true)]
     pub gamma: Option<String>,
     /// The controller's sample time (s).
     #[arg(long, value_name = "S")]
     pub sample_time: Option<f64>,
     /// Estimates of |W_1*|, |W_2*|, |W_3*| (comma-separated).
-    #[arg(long, value_name = "W1,W2,W3")]
+    #[arg(long, value_name = "W1,W2,W3", allow_hyphen_values = true)]
     pub w_star: Option<String>,
     /// Estimates of B_2, B_3 (comma-separated).
-    #[arg(long, value_name = "B2,B3")]
+    #[arg(long, value_name = "B2,B3", allow_hyphen_values = true)]
     pub b: Option<String>,
 }
 

@@ -17,6 +17,7 @@ use std::time::Instant;
 
 /// Arguments of `dynsurf report`.
 #[derive(clap::Args)]
+#[command(allow_negative_numbers = true)]
 pub struct Args {
     /// Folder of the report; replaced as a whole when the run succeeds.
     #[arg(long, default_value = "report")]

@@ -6,6 +6,7 @@ use std::path::PathBuf;
 
 /// Arguments of `dynsurf verify`.
 #[derive(clap::Args)]
+#[command(allow_negative_numbers = true)]
 pub struct Args {
     /// The model to verify.
     #[arg(long, default_value = "winged_cone")]
