@@ -259,6 +259,35 @@ fn a_billion_runs_are_refused_before_anything_runs() {
 }
 
 #[test]
+fn a_campaign_refuses_a_name_that_would_break_its_rerun_files() {
+    let s = Scenario {
+        name: "x\n# injected".into(),
+        duration: 0.01,
+        ..Scenario::default()
+    };
+    let options = CampaignOptions {
+        runs: 1,
+        seed: 0,
+        controller: ControllerKind::Dsc,
+        worst: 1,
+    };
+    let err = run_campaign::<WingedCone, 7>(
+        &s,
+        &Spread::defaults_for(&s),
+        &options,
+        &AtomicBool::new(false),
+        &|_| {},
+    )
+    .expect_err("unsafe name");
+    assert_eq!(
+        err.to_string(),
+        "invalid scenario `x\\n# injected`: `name` = \"x\\n# injected\": a scenario name is 1 to \
+         100 characters from A-Z a-z 0-9 . _ - and does not start with `.` or `-` (it names a \
+         folder and a file)"
+    );
+}
+
+#[test]
 fn a_missing_file_is_named_once() {
     let err = Spread::load(
         std::path::Path::new("/nonexistent/spread.toml"),

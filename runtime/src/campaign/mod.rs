@@ -486,6 +486,13 @@ where
     if options.runs > MAX_RUNS {
         return Err(CampaignError::TooManyRuns(options.runs));
     }
+    // The name becomes comment text and a name in the rerun files.
+    crate::validate::check_name(&scenario.name).map_err(|rule| {
+        SimulationError::Scenario(crate::scenario::ScenarioError::Invalid {
+            scenario: scenario.name.escape_debug().to_string(),
+            message: format!("`name` = {:?}: {rule}", scenario.name),
+        })
+    })?;
     let (base, _) = setup::<M, NX>(scenario)?;
     // `filter_map` (not `map` to `Option`s): the records grow with the finished runs, not
     // with the count asked for.
