@@ -224,15 +224,15 @@ fn gains_check_refuses_a_gamma_of_1e4_and_1e6_entries() {
 fn gains_check_with_k_1_7e308_is_an_error_not_alpha0_inf() {
     assert_eq!(
         check_error(&format!("k1 = 1.7e308\n{PAPER_GAINS}")),
-        "k1: 1.7e308 is out of range: a gain file's numbers are finite and at most 1e100 in \
-         magnitude (so that the conditions cannot overflow)"
+        "k1: 1.7e308 is out of range: the numbers of a gain query or check are finite and at \
+         most 1e100 in magnitude (so that the conditions cannot overflow)"
     );
     // The same in a query, and the limit itself is accepted.
     match GainQuery::from_toml("[gains]\nk1 = [0, 1.7e308]\n") {
         Err(e) => assert_eq!(
             e.to_string(),
-            "gains.k1[1]: 1.7e308 is out of range: a gain file's numbers are finite and at most \
-             1e100 in magnitude (so that the conditions cannot overflow)"
+            "gains.k1[1]: 1.7e308 is out of range: the numbers of a gain query or check are \
+             finite and at most 1e100 in magnitude (so that the conditions cannot overflow)"
         ),
         Ok(_) => panic!("accepted"),
     }
@@ -253,6 +253,28 @@ fn gains_check_with_k_1_7e308_is_an_error_not_alpha0_inf() {
         assert!(!all.contains("inf"), "{all}");
         assert!(all.contains("1.7e308 is out of range"), "{all}");
     }
+}
+
+#[test]
+fn gains_flags_past_1e100_are_errors_too() {
+    let err = fails(&[
+        "gains",
+        "--check",
+        concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/../docs/gains/paper-settings.toml"
+        ),
+        "--w-star",
+        "1e308,1,1",
+        "--b",
+        "1,1",
+    ]);
+    assert!(
+        err.contains("--w-star: 1e308 is out of range: the numbers of a gain query or check"),
+        "{err}"
+    );
+    let err = fails(&["gains", "--k1", "0:1.7e308"]);
+    assert!(err.contains("--k1: 1.7e308 is out of range"), "{err}");
 }
 
 #[test]

@@ -372,9 +372,11 @@ fn to_json(v: &impl serde::Serialize) -> String {
 
 fn range_flag(flag: &str, text: &str) -> Result<Range, GainError> {
     let num = |s: &str| {
-        s.trim()
+        let x = s
+            .trim()
             .parse::<f64>()
-            .map_err(|_| GainError::field(&format!("--{flag}"), format!("not a number: {s:?}")))
+            .map_err(|_| GainError::field(&format!("--{flag}"), format!("not a number: {s:?}")))?;
+        gains::in_range(&format!("--{flag}"), x)
     };
     match text.split_once(':') {
         Some((lo, hi)) => Ok(Range::new(num(lo)?, num(hi)?)),
@@ -393,6 +395,9 @@ fn list_flag<const N: usize>(flag: &str, text: &str) -> Result<[f64; N], GainErr
                 format!("not a list of numbers: {text:?}"),
             )
         })?;
+    for x in &values {
+        gains::in_range(&format!("--{flag}"), *x)?;
+    }
     values.try_into().map_err(|_| {
         GainError::field(
             &format!("--{flag}"),

@@ -64,19 +64,30 @@ pub(crate) fn parse<T: serde::de::DeserializeOwned>(text: &str) -> Result<T, Gai
         |e: toml::de::Error| GainError::Toml(dynsurf_runtime::validate::toml_message(text, &e));
     let value: toml::Table = toml::from_str(text).map_err(toml_error)?;
     if let Some((key, x)) =
-        dynsurf_runtime::validate::find_number(&toml::Value::Table(value), "", &|x| {
-            !x.is_finite() || x.abs() > MAX_MAGNITUDE
-        })
+        dynsurf_runtime::validate::find_number(&toml::Value::Table(value), "", &out_of_range)
     {
-        return Err(GainError::field(
-            &key,
-            format!(
-                "{x:e} is out of range: a gain file's numbers are finite and at most \
-                 {MAX_MAGNITUDE:e} in magnitude (so that the conditions cannot overflow)"
-            ),
-        ));
+        in_range(&key, x)?;
     }
     toml::from_str(text).map_err(toml_error)
+}
+
+fn out_of_range(x: f64) -> bool {
+    !x.is_finite() || x.abs() > MAX_MAGNITUDE
+}
+
+/// `x` if it is finite and at most [`MAX_MAGNITUDE`] in magnitude; otherwise an error naming
+/// `field` (a key or a flag).
+pub fn in_range(field: &str, x: f64) -> Result<f64, GainError> {
+    if !out_of_range(x) {
+        return Ok(x);
+    }
+    Err(GainError::field(
+        field,
+        format!(
+            "{x:e} is out of range: the numbers of a gain query or check are finite and at \
+             most {MAX_MAGNITUDE:e} in magnitude (so that the conditions cannot overflow)"
+        ),
+    ))
 }
 
 impl GainError {
