@@ -339,6 +339,22 @@ mod tests {
     }
 
     #[test]
+    fn a_non_finite_number_is_found_under_any_key() {
+        let mut s = Scenario::default();
+        s.dsc.networks[2].centres = Some(vec![[0.0; 6], [0.0, 0.0, 0.0, f64::NAN, 0.0, 0.0]]);
+        assert_eq!(
+            check_scenario(&s).map_err(|e| e.to_string()),
+            Err("`dsc.networks[2].centres[1][3]` = NaN: must be finite".into())
+        );
+        let mut s = Scenario::default();
+        s.dsc.normalisation.scale[1] = f64::NEG_INFINITY;
+        assert_eq!(
+            check_scenario(&s).map_err(|e| e.to_string()),
+            Err("`dsc.normalisation.scale[1]` = -inf: must be finite".into())
+        );
+    }
+
+    #[test]
     fn names() {
         for ok in ["xu2004", "paper-dist-unc", "a.b_c-1", "x"] {
             assert_eq!(check_name(ok), Ok(()), "{ok}");
