@@ -235,7 +235,8 @@ pub fn check_rows(s: &Scenario) -> Result<(), BadValue> {
     Ok(())
 }
 
-/// The state names of the envelope overrides exist in `M`.
+/// The envelope of `M` with the scenario's `[envelope]` overrides; an override that names no
+/// state of `M` is returned as the error.
 pub fn envelope_of<M: ControlModel<NX>, const NX: usize>(
     s: &Scenario,
 ) -> Result<[[f64; 2]; NX], String> {
