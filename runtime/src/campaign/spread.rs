@@ -516,6 +516,32 @@ mod tests {
     }
 
     #[test]
+    fn non_finite_numbers_name_the_key_and_the_value() {
+        for (text, expect) in [
+            (
+                "lift = { distribution = \"uniform\", lo = nan, hi = 1.2 }",
+                "invalid spread file spread.toml: `lift.lo`: must be finite, got NaN",
+            ),
+            (
+                "drag = { distribution = \"normal\", mean = 1.0, sd = inf }",
+                "invalid spread file spread.toml: `drag.sd`: must be finite, got inf",
+            ),
+            (
+                "[criteria]\nmax_error = [inf, 100.0]",
+                "invalid spread file spread.toml: `criteria.max_error`: must be positive and \
+                 finite, got inf",
+            ),
+            (
+                "[criteria]\nmax_saturated_fraction = nan",
+                "invalid spread file spread.toml: `criteria.max_saturated_fraction`: must be in \
+                 [0, 1], got NaN",
+            ),
+        ] {
+            assert_eq!(error(text), expect, "{text}");
+        }
+    }
+
+    #[test]
     fn draws_stay_in_the_support_and_match_the_moments() {
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(7);
         let normal = Distribution::Normal {
