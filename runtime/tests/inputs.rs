@@ -27,6 +27,24 @@ fn load_error(dir: &std::path::Path, file: &str, text: &str) -> String {
     }
 }
 
+/// The error of a campaign of `runs` runs on `s` (which must fail).
+fn campaign_error(s: &Scenario, runs: usize) -> CampaignError {
+    let options = CampaignOptions {
+        runs,
+        seed: 0,
+        controller: ControllerKind::Dsc,
+        worst: 1,
+    };
+    run_campaign::<WingedCone, 7>(
+        s,
+        &Spread::defaults_for(s),
+        &options,
+        &AtomicBool::new(false),
+        &|_| {},
+    )
+    .expect_err("the campaign must fail")
+}
+
 #[test]
 fn a_run_of_1e10_steps_is_refused_up_front() {
     let dir = tmp("steps");
@@ -233,21 +251,7 @@ fn trims_outside_the_domain_or_with_non_finite_values_are_named() {
 
 #[test]
 fn a_billion_runs_are_refused_before_anything_runs() {
-    let s = Scenario::default();
-    let options = CampaignOptions {
-        runs: 1_000_000_000,
-        seed: 0,
-        controller: ControllerKind::Dsc,
-        worst: 5,
-    };
-    let err = run_campaign::<WingedCone, 7>(
-        &s,
-        &Spread::defaults_for(&s),
-        &options,
-        &AtomicBool::new(false),
-        &|_| {},
-    )
-    .expect_err("too many");
+    let err = campaign_error(&Scenario::default(), 1_000_000_000);
     assert!(matches!(err, CampaignError::TooManyRuns(1_000_000_000)));
     assert_eq!(
         err.to_string(),
@@ -265,20 +269,7 @@ fn a_campaign_refuses_a_name_that_would_break_its_rerun_files() {
         duration: 0.01,
         ..Scenario::default()
     };
-    let options = CampaignOptions {
-        runs: 1,
-        seed: 0,
-        controller: ControllerKind::Dsc,
-        worst: 1,
-    };
-    let err = run_campaign::<WingedCone, 7>(
-        &s,
-        &Spread::defaults_for(&s),
-        &options,
-        &AtomicBool::new(false),
-        &|_| {},
-    )
-    .expect_err("unsafe name");
+    let err = campaign_error(&s, 1);
     assert_eq!(
         err.to_string(),
         "invalid scenario `x\\n# injected`: `name` = \"x\\n# injected\": a scenario name is 1 to \

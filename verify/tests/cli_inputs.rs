@@ -37,6 +37,18 @@ fn write(dir: &Path, name: &str, text: &str) -> String {
     path.to_str().expect("utf-8 path").to_string()
 }
 
+/// `dynsurf simulate --scenario FILE --out DIR`, which must fail: standard error.
+#[track_caller]
+fn simulate_fails(file: &str, out: &Path) -> String {
+    fails(&[
+        "simulate",
+        "--scenario",
+        file,
+        "--out",
+        out.to_str().unwrap_or(""),
+    ])
+}
+
 /// The names of everything under `dir`, sorted.
 fn listing(dir: &Path) -> Vec<String> {
     let mut names: Vec<String> = std::fs::read_dir(dir)
@@ -56,13 +68,7 @@ const PAPER_GAINS: &str = "k2 = 3\nk3 = 3\n[network1]\ngamma = 10\n[network2]\ng
 fn simulate_refuses_a_run_of_1e7_seconds_before_allocating() {
     let d = dir("simulate-long");
     let file = write(&d, "long.toml", "duration = 1e7\n");
-    let err = fails(&[
-        "simulate",
-        "--scenario",
-        &file,
-        "--out",
-        d.to_str().unwrap_or(""),
-    ]);
+    let err = simulate_fails(&file, &d);
     assert!(
         err.contains(
             "`duration` = 10000000: with dt = 0.001 that is 1.000e10 plant steps; a run is \
@@ -77,22 +83,10 @@ fn simulate_refuses_a_run_of_1e7_seconds_before_allocating() {
 fn simulate_refuses_1e30_seconds_and_a_tiny_step_over_1e9_seconds() {
     let d = dir("simulate-huge");
     let huge = write(&d, "huge.toml", "duration = 1e30\n");
-    let err = fails(&[
-        "simulate",
-        "--scenario",
-        &huge,
-        "--out",
-        d.to_str().unwrap_or(""),
-    ]);
+    let err = simulate_fails(&huge, &d);
     assert!(err.contains("1.000e33 plant steps"), "{err}");
     let tiny = write(&d, "tiny.toml", "duration = 1e9\ndt = 1e-12\n");
-    let err = fails(&[
-        "simulate",
-        "--scenario",
-        &tiny,
-        "--out",
-        d.to_str().unwrap_or(""),
-    ]);
+    let err = simulate_fails(&tiny, &d);
     assert!(err.contains("1.000e21 plant steps"), "{err}");
 }
 
@@ -351,13 +345,7 @@ fn negative_numbers_reach_their_checks_in_every_command() {
 fn simulate_refuses_a_scenario_whose_trim_lies_outside_the_envelope() {
     let d = dir("simulate-trim");
     let file = write(&d, "slow.toml", "[trim]\nV = 3000.0\n");
-    let err = fails(&[
-        "simulate",
-        "--scenario",
-        &file,
-        "--out",
-        d.to_str().unwrap_or(""),
-    ]);
+    let err = simulate_fails(&file, &d);
     assert!(
         err.contains("trim failed: the trim lies outside the model's limits: V = 3000 ft/s"),
         "{err}"
@@ -369,13 +357,7 @@ fn simulate_refuses_a_scenario_whose_trim_lies_outside_the_envelope() {
 fn simulate_names_the_file_key_and_value_of_a_nan_gain() {
     let d = dir("simulate-nan");
     let file = write(&d, "nan.toml", "[dsc]\nk = [3.0, nan, 3.0]\n");
-    let err = fails(&[
-        "simulate",
-        "--scenario",
-        &file,
-        "--out",
-        d.to_str().unwrap_or(""),
-    ]);
+    let err = simulate_fails(&file, &d);
     assert!(
         err.contains(&format!(
             "invalid scenario file {file}: `dsc.k[1]` = NaN: must be finite"
@@ -445,33 +427,24 @@ fn a_model_dividing_by_zero_or_of_lie_order_100000_is_a_model_error() {
              fn f = vector_field();\n    fn lie = lie_derivative(a, 100000);\n}}\n"
         )
     };
-    let file = write(&d, "div.rs", &model("a / 0.0 + w"));
-    let err = fails(&[
-        "generate",
-        &file,
-        "-o",
-        d.join("out.rs").to_str().unwrap_or(""),
-    ]);
-    assert!(
-        err.contains(&format!(
-            "{file}:7:15: division by zero: the divisor is the constant 0, so this is never finite"
-        )),
-        "{err}"
-    );
-    let file = write(&d, "lie.rs", &model("-a + w"));
-    let err = fails(&[
-        "generate",
-        &file,
-        "-o",
-        d.join("out.rs").to_str().unwrap_or(""),
-    ]);
-    assert!(
-        err.contains(&format!(
-            "{file}:11:32: the order of a Lie derivative is at most 100 (got 100000)"
-        )),
-        "{err}"
-    );
-    assert!(!d.join("out.rs").exists());
+    let out = d.join("out.rs");
+    for (name, line, expect) in [
+        (
+            "div.rs",
+            "a / 0.0 + w",
+            ":7:15: division by zero: the divisor is the constant 0, so this is never finite",
+        ),
+        (
+            "lie.rs",
+            "-a + w",
+            ":11:32: the order of a Lie derivative is at most 100 (got 100000)",
+        ),
+    ] {
+        let file = write(&d, name, &model(line));
+        let err = fails(&["generate", &file, "-o", out.to_str().unwrap_or("")]);
+        assert!(err.contains(&format!("{file}{expect}")), "{err}");
+    }
+    assert!(!out.exists());
 }
 
 // --- messages --------------------------------------------------------------------------------
@@ -509,13 +482,7 @@ fn a_toml_error_on_a_33_mb_line_is_cut() {
         "long.toml",
         &format!("dt = [{}oops]\n", "1.0, ".repeat(6_600_000)),
     );
-    let err = fails(&[
-        "simulate",
-        "--scenario",
-        &file,
-        "--out",
-        d.to_str().unwrap_or(""),
-    ]);
+    let err = simulate_fails(&file, &d);
     assert!(err.len() < 1000, "{} bytes of error", err.len());
     assert!(err.contains("line 1, column 33000007: "), "{err}");
 }
