@@ -8,8 +8,8 @@
 //! the number of plant steps, so both are bounded up front:
 //! - [`MAX_STEPS`] plant steps per run (`duration / dt`): 1e8, about 100 000 s at the default
 //!   1 ms, some minutes of computing;
-//! - [`MAX_ROWS`] time-series rows per run (`duration / (dt record_every)`): 1e6, about 270 MB
-//!   in memory for the winged cone's 33 columns (a study holds four runs);
+//! - [`MAX_ROWS`] time-series rows per run (`duration / (dt record_every)`): 1e6, about 240 MB
+//!   in memory for the winged cone's 30 columns (a study holds four runs);
 //! - [`MAX_NODES`] nodes per network: 1000 (each control step evaluates every node);
 //! - [`MAX_REFERENCE_STEPS`] steps per reference channel and a prefilter order of at most
 //!   [`MAX_PREFILTER_ORDER`] (each control step sums over both).
