@@ -44,6 +44,12 @@ impl Error {
         }
     }
 
+    /// True when the model file is at fault (a model error, an unreadable file, a model the
+    /// output cannot express), false for a bug of the generator.
+    pub fn is_bad_input(&self) -> bool {
+        !matches!(self, Error::Internal(_))
+    }
+
     /// `(line, column)` of a model error.
     pub fn position(&self) -> Option<(usize, usize)> {
         match self {

@@ -235,6 +235,13 @@ fn a_jacobian_or_hessian_past_250000_entries_is_refused_before_deriving() {
 }
 
 #[test]
+fn model_errors_are_bad_input_and_internal_errors_are_not() {
+    let err = generate_str(&with_line(11, "    der a = c;"), "m.rs").expect_err("unknown");
+    assert!(err.is_bad_input());
+    assert!(!dynsurf_codegen::Error::Internal("unparsable output".into()).is_bad_input());
+}
+
+#[test]
 fn a_division_by_a_literal_zero_is_an_error() {
     check(
         &with_line(12, "    der b = -k * a.sin() / 0.0 + w;"),

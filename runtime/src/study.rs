@@ -99,6 +99,20 @@ pub enum SimulationError {
     },
 }
 
+impl SimulationError {
+    /// True when the scenario is at fault (see [`TrimError::is_bad_input`] for its trim),
+    /// false for a failure of the solver or of writing the results.
+    pub fn is_bad_input(&self) -> bool {
+        match self {
+            SimulationError::Scenario(_)
+            | SimulationError::UnknownEnvelopeState { .. }
+            | SimulationError::TooLong { .. } => true,
+            SimulationError::Trim(e) => e.is_bad_input(),
+            SimulationError::Io { .. } | SimulationError::Plot { .. } => false,
+        }
+    }
+}
+
 impl From<TrimError> for SimulationError {
     fn from(e: TrimError) -> Self {
         SimulationError::Trim(e)

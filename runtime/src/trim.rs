@@ -66,6 +66,24 @@ pub enum TrimError {
     OutOfLimits(Vec<Limit>),
 }
 
+impl TrimError {
+    /// True when the request itself is at fault (an unknown or non-finite value, a point
+    /// outside the domain, the envelope or the actuator limits), false for a failure of the
+    /// model or of Newton's method.
+    pub fn is_bad_input(&self) -> bool {
+        match self {
+            TrimError::UnknownState { .. }
+            | TrimError::FreeStateFixed(_)
+            | TrimError::NotFinite { .. }
+            | TrimError::Domain { .. }
+            | TrimError::OutOfLimits(_) => true,
+            TrimError::NotSquare { .. }
+            | TrimError::SingularJacobian(_)
+            | TrimError::NoConvergence { .. } => false,
+        }
+    }
+}
+
 fn join(limits: &[Limit]) -> String {
     let parts: Vec<String> = limits.iter().map(Limit::to_string).collect();
     parts.join("; ")

@@ -279,6 +279,32 @@ fn a_campaign_refuses_a_name_that_would_break_its_rerun_files() {
 }
 
 #[test]
+fn errors_tell_bad_input_from_solver_failures() {
+    let p = Params::default();
+    let at = |v: f64| trim::<WingedCone, 7>(&[("V", v), ("h", 110_000.0)], &p);
+    assert!(at(f64::NAN).expect_err("NaN").is_bad_input());
+    assert!(at(0.0).expect_err("domain").is_bad_input());
+    assert!(!TrimError::SingularJacobian(0).is_bad_input());
+    assert!(
+        !TrimError::NoConvergence {
+            iterations: 50,
+            residual: 1.0
+        }
+        .is_bad_input()
+    );
+    let s = Scenario {
+        duration: 1e30,
+        ..Scenario::default()
+    };
+    assert!(campaign_error(&s, 1).is_bad_input());
+    assert!(campaign_error(&Scenario::default(), 0).is_bad_input());
+    let mut slow = Scenario::default();
+    slow.trim.insert("V".into(), 3000.0);
+    let err = run_scenario::<WingedCone, 7>(&slow, ControllerKind::Dsc).expect_err("outside");
+    assert!(err.is_bad_input());
+}
+
+#[test]
 fn a_missing_file_is_named_once() {
     let err = Spread::load(
         std::path::Path::new("/nonexistent/spread.toml"),

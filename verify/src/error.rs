@@ -60,6 +60,24 @@ pub enum VerifyError {
     Serialize(serde_json::Error),
 }
 
+impl VerifyError {
+    /// True when the request (model, function, options) is at fault, false for a failure of
+    /// the generator or of writing the report.
+    pub fn is_bad_input(&self) -> bool {
+        match self {
+            VerifyError::UnknownModel { .. }
+            | VerifyError::UnknownFunction { .. }
+            | VerifyError::NoPoints(_)
+            | VerifyError::TooManyPoints(_)
+            | VerifyError::ParamSpread(_) => true,
+            VerifyError::Model(_)
+            | VerifyError::Mismatch { .. }
+            | VerifyError::Write { .. }
+            | VerifyError::Serialize(_) => false,
+        }
+    }
+}
+
 impl From<serde_json::Error> for VerifyError {
     fn from(e: serde_json::Error) -> Self {
         VerifyError::Serialize(e)

@@ -150,6 +150,7 @@ fn verify_refuses_a_billion_points() {
         .err()
         .expect("too many points");
     assert!(matches!(err, VerifyError::TooManyPoints(1_000_000_000)));
+    assert!(err.is_bad_input());
     assert_eq!(
         err.to_string(),
         "--points 1000000000: a verification has at most 100000 random points (the report \

@@ -42,6 +42,20 @@ pub enum CampaignError {
     TooManyRuns(usize),
 }
 
+impl CampaignError {
+    /// True when the request (scenario, spread, options) is at fault, false for a failure of
+    /// the solver or of writing the results.
+    pub fn is_bad_input(&self) -> bool {
+        match self {
+            CampaignError::Spread(_)
+            | CampaignError::NoRuns
+            | CampaignError::NoThreads
+            | CampaignError::TooManyRuns(_) => true,
+            CampaignError::Simulation(e) => e.is_bad_input(),
+        }
+    }
+}
+
 /// The most runs of one campaign: each finished run keeps a record of about 1 KB (for the
 /// percentiles, the worst cases and `runs.csv`), so this bounds the campaign's memory to
 /// about 100 MB.
