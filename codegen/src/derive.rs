@@ -191,7 +191,7 @@ impl Ctx<'_> {
                 return Err(Diag::at(
                     span,
                     crate::error::over_budget(
-                        &format!("the Lie derivatives of `{name}`"),
+                        &format!("computing the Lie derivatives of `{name}`"),
                         self.g.limit(),
                     ),
                 ));

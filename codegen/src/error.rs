@@ -59,7 +59,7 @@ impl Error {
     }
 }
 
-/// The message when `what` (`deriving \`f\``, `the model's expressions`) needs more
+/// The message when `what` (`deriving \`f\``, `the model`) needs more
 /// expression nodes than the budget `limit` allows.
 pub(crate) fn over_budget(what: &str, limit: usize) -> String {
     format!(

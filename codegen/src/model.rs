@@ -367,7 +367,7 @@ pub(crate) fn build(ast: &ModelAst, node_limit: usize) -> Result<ModelSpec, Diag
     if b.graph.over_budget() {
         return Err(Diag::at(
             ast.span,
-            crate::error::over_budget("the model's expressions", b.graph.limit()),
+            crate::error::over_budget("the model", b.graph.limit()),
         ));
     }
     Ok(ModelSpec {
@@ -542,7 +542,9 @@ impl Builder<'_> {
                     BinOp::Sub(_) => self.graph.sub(a, b),
                     BinOp::Mul(_) => self.graph.mul(a, b),
                     BinOp::Div(_) => {
-                        if self.graph.as_const(b) == Some(0.0) {
+                        // Past the budget, constructors return 0 as a placeholder: the budget
+                        // error is reported instead.
+                        if self.graph.as_const(b) == Some(0.0) && !self.graph.over_budget() {
                             return Err(Diag::at(
                                 bin.op.span(),
                                 "division by zero: the divisor is the constant 0, so this is never finite",
@@ -670,6 +672,10 @@ impl Builder<'_> {
     /// folds only finite constants), which is an error at `at`: code that always returns
     /// inf or NaN.
     fn finite_constant(&self, node: NodeId, at: Span) -> Result<NodeId, Diag> {
+        if self.graph.over_budget() {
+            // Placeholders, not the model's constants: the budget error is reported instead.
+            return Ok(node);
+        }
         let n = self.graph.node(node);
         let operands: Option<Vec<f64>> = n.children().map(|c| self.graph.as_const(c)).collect();
         let (what, value) = match (n, operands.as_deref()) {

@@ -235,6 +235,25 @@ fn a_jacobian_or_hessian_past_250000_entries_is_refused_before_deriving() {
 }
 
 #[test]
+fn past_the_node_budget_the_placeholders_are_not_taken_for_a_division_by_zero() {
+    // Past the budget the graph returns 0 for every new node; `k * a.sin()` is one of them
+    // here, and must not be reported as a divisor of 0.
+    let src = with_line(12, "    der b = w / (k * a.sin()) + w;");
+    for limit in [0, 4, 8] {
+        let err = generate_str_with(&src, "m.rs", Options { node_limit: limit })
+            .expect_err("over the budget");
+        assert_eq!(
+            err.to_string(),
+            format!(
+                "m.rs:1:1: the model needs more than {limit} expression nodes, the size limit of \
+                 one generation (about 60 bytes a node); raise it with `dynsurf generate \
+                 --node-limit N` or `Options::node_limit`"
+            )
+        );
+    }
+}
+
+#[test]
 fn model_errors_are_bad_input_and_internal_errors_are_not() {
     let err = generate_str(&with_line(11, "    der a = c;"), "m.rs").expect_err("unknown");
     assert!(err.is_bad_input());

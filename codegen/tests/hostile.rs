@@ -483,8 +483,7 @@ fn is_budget_error(err: &Error, limit: usize) -> bool {
         " needs more than {limit} expression nodes, the size limit of one generation (about 60 \
          bytes a node); raise it with `dynsurf generate --node-limit N` or `Options::node_limit`"
     );
-    (m.starts_with("the model's expressions") || m.starts_with("deriving `"))
-        && m.ends_with(&budget)
+    (m.starts_with("the model needs") || m.starts_with("deriving `")) && m.ends_with(&budget)
         || m.ends_with(": this expression is never finite")
         || m == "division by zero: the divisor is the constant 0, so this is never finite"
 }
