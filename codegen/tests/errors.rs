@@ -169,7 +169,127 @@ fn blow_up_is_an_error_within_the_node_budget() {
         generate_str_with(&src, "m.rs", Options { node_limit: 20_000 }).expect_err("must blow up");
     assert_eq!(
         err.to_string(),
-        "m.rs:16:8: deriving `big` exceeds the budget of 20000 expression nodes; the expression blows up"
+        "m.rs:16:8: deriving `big` needs more than 20000 expression nodes, the size limit of \
+         one generation (about 60 bytes a node); raise it with `dynsurf generate --node-limit N` \
+         or `Options::node_limit`"
+    );
+}
+
+#[test]
+fn a_lie_derivative_of_order_100000_is_refused_up_front() {
+    check(
+        &with_line(16, "    fn big = lie_derivative(a, 100000);"),
+        "m.rs:16:32: the order of a Lie derivative is at most 100 (got 100000): each order \
+         differentiates the whole previous one",
+    );
+    // The limit itself is accepted.
+    let src = BASE.replace(
+        "    fn f_g = io_linearization([y], [2]);",
+        "    fn f_g = io_linearization([y], [2]);\n    fn deep = lie_derivative(w, 100);",
+    );
+    let g = generate_str(&src, "m.rs").expect("order 100");
+    assert!(g.code.contains("pub fn deep("));
+}
+
+/// A model of `n` states `s0..`, each `der si = s(i+1) * si + w`, with `function` last.
+fn wide(n: usize, function: &str) -> String {
+    let mut src =
+        String::from("model! {\n    name = wide;\n    /// w\n    input w: \"1\" = 0.0;\n");
+    for i in 0..n {
+        src.push_str(&format!("    /// s{i}\n    state s{i}: \"1\" = 0.0;\n"));
+    }
+    for i in 0..n {
+        src.push_str(&format!("    der s{i} = s{} * s{i} + w;\n", (i + 1) % n));
+    }
+    src.push_str(&format!("    /// f\n{function}\n}}\n"));
+    src
+}
+
+#[test]
+fn a_jacobian_or_hessian_past_250000_entries_is_refused_before_deriving() {
+    let n = 501;
+    let line = 4 + 2 * n + n + 2;
+    check(
+        &wide(n, "    fn jac = jacobian(vector_field, [x, u]);"),
+        &format!(
+            "m.rs:{line}:8: `jac` would have 251502 entries: a generated function has at most \
+             250000 (its code holds every entry, and generating it takes about 500 bytes of \
+             memory an entry)"
+        ),
+    );
+    check(
+        &wide(n, "    fn hess = hessian(s0, [x]);"),
+        &format!(
+            "m.rs:{line}:8: `hess` would have 251001 entries: a generated function has at most \
+             250000 (its code holds every entry, and generating it takes about 500 bytes of \
+             memory an entry)"
+        ),
+    );
+    // A 499-state Jacobian (499 x 500) is within the limit.
+    let g = generate_str(
+        &wide(499, "    fn jac = jacobian(vector_field, [x, u]);"),
+        "m.rs",
+    )
+    .expect("within the limit");
+    assert!(g.code.contains("pub fn jac("));
+}
+
+#[test]
+fn past_the_node_budget_the_placeholders_are_not_taken_for_a_division_by_zero() {
+    // Past the budget the graph returns 0 for every new node; `k * a.sin()` is one of them
+    // here, and must not be reported as a divisor of 0.
+    let src = with_line(12, "    der b = w / (k * a.sin()) + w;");
+    for limit in [0, 4, 8] {
+        let err = generate_str_with(&src, "m.rs", Options { node_limit: limit })
+            .expect_err("over the budget");
+        assert_eq!(
+            err.to_string(),
+            format!(
+                "m.rs:1:1: the model needs more than {limit} expression nodes, the size limit of \
+                 one generation (about 60 bytes a node); raise it with `dynsurf generate \
+                 --node-limit N` or `Options::node_limit`"
+            )
+        );
+    }
+}
+
+#[test]
+fn model_errors_are_bad_input_and_internal_errors_are_not() {
+    let err = generate_str(&with_line(11, "    der a = c;"), "m.rs").expect_err("unknown");
+    assert!(err.is_bad_input());
+    assert!(!dynsurf_codegen::Error::Internal("unparsable output".into()).is_bad_input());
+}
+
+#[test]
+fn a_division_by_a_literal_zero_is_an_error() {
+    check(
+        &with_line(12, "    der b = -k * a.sin() / 0.0 + w;"),
+        "m.rs:12:26: division by zero: the divisor is the constant 0, so this is never finite",
+    );
+    // Also when the zero is folded from other constants.
+    check(
+        &with_line(12, "    der b = (a + w) / (2.0 - 2.0);"),
+        "m.rs:12:21: division by zero: the divisor is the constant 0, so this is never finite",
+    );
+}
+
+#[test]
+fn ln_and_sqrt_of_a_negative_constant_are_errors() {
+    check(
+        &with_line(12, "    der b = -k * (-2.0).ln() + w;"),
+        "m.rs:12:25: `ln` of the constant -2 is NaN: this expression is never finite",
+    );
+    check(
+        &with_line(12, "    der b = -k * a + (1.0 - 5.0).sqrt() + w;"),
+        "m.rs:12:34: `sqrt` of the constant -4 is NaN: this expression is never finite",
+    );
+    check(
+        &with_line(12, "    der b = -k * a + 0.0.ln() + w;"),
+        "m.rs:12:26: `ln` of the constant 0 is -inf: this expression is never finite",
+    );
+    check(
+        &with_line(12, "    der b = 1e300 * 1e300 * a + w;"),
+        "m.rs:12:19: 1e300 * 1e300 is inf: this expression is never finite",
     );
 }
 

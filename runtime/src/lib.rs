@@ -56,13 +56,15 @@ mod simulate;
 mod study;
 mod toy;
 mod trim;
+pub mod validate;
 mod winged_cone;
 
 pub use campaign::{
     Campaign, CampaignError, CampaignOptions, CampaignStatistics, ChannelStatistics, Criteria,
-    Distribution, Failure, PARAMETERS, RunRecord, Shard, ShardError, ShardHeader, Spread,
-    SpreadError, Stats, WrittenCampaign, campaign_json, judge, merge_shards, run_campaign, run_rng,
-    runs_csv, write_campaign, write_campaign_to, write_shard,
+    Distribution, Failure, MAX_RUNS, MAX_TOTAL_RUNS, PARAMETERS, RunRecord, Shard, ShardError,
+    ShardHeader, Spread, SpreadError, Stats, WrittenCampaign, campaign_json, judge, merge_shards,
+    run_campaign, run_rng, runs_csv, worker_threads, write_campaign, write_campaign_to,
+    write_shard,
 };
 pub use control::{ControlLaw, Controller, DEFAULT_SINGULAR_THRESHOLD, Measurement, solve_input};
 pub use dsc::{Dsc, DscConfig};
@@ -79,5 +81,5 @@ pub use scenario::{
 pub use simulate::{ChannelSummary, RunResult, RunSetup, Summary, Timing, run};
 pub use study::{ControllerKind, SimulationError, Study, run_scenario, run_study, setup};
 pub use toy::{ToyChain, ToyParams};
-pub use trim::{TrimError, TrimPoint, trim};
+pub use trim::{Limit, TrimError, TrimPoint, check_limits, trim};
 pub use winged_cone::{WINGED_CONE_NX, WingedCone};

@@ -26,6 +26,13 @@ pub enum VerifyError {
     /// The number of random points must be at least one.
     #[error("the number of points must be at least 1 (got {0})")]
     NoPoints(usize),
+    /// More random points than [`crate::verification::MAX_POINTS`].
+    #[error(
+        "--points {0}: a verification has at most {max} random points (the report lists every \
+         point, about 800 bytes each)",
+        max = crate::verification::MAX_POINTS
+    )]
+    TooManyPoints(usize),
     /// The parameter spread must lie in [0, 1).
     #[error("the parameter spread must be at least 0 and below 1 (got {0})")]
     ParamSpread(f64),
@@ -41,17 +48,42 @@ pub enum VerifyError {
         message: String,
     },
     /// The report folder cannot be created or written.
-    #[error("cannot write the report into {}: {cause}", dir.display())]
+    #[error("cannot write the report into {}: {error}", dir.display())]
     Write {
         /// The folder.
         dir: PathBuf,
-        /// The underlying error (not a `source`: the message says it already).
-        cause: std::io::Error,
+        /// The underlying error (in the message, so not also a `source`).
+        error: std::io::Error,
     },
     /// A report file cannot be written.
     #[error(transparent)]
     Output(#[from] crate::output::OutputError),
     /// The report cannot be serialized.
     #[error("cannot serialize the report: {0}")]
-    Serialize(#[from] serde_json::Error),
+    Serialize(serde_json::Error),
+}
+
+impl VerifyError {
+    /// True when the request (model, function, options) is at fault, false for a failure of
+    /// the generator or of writing the report.
+    pub fn is_bad_input(&self) -> bool {
+        match self {
+            VerifyError::UnknownModel { .. }
+            | VerifyError::UnknownFunction { .. }
+            | VerifyError::NoPoints(_)
+            | VerifyError::TooManyPoints(_)
+            | VerifyError::ParamSpread(_) => true,
+            VerifyError::Output(o) => o.is_usage(),
+            VerifyError::Model(_)
+            | VerifyError::Mismatch { .. }
+            | VerifyError::Write { .. }
+            | VerifyError::Serialize(_) => false,
+        }
+    }
+}
+
+impl From<serde_json::Error> for VerifyError {
+    fn from(e: serde_json::Error) -> Self {
+        VerifyError::Serialize(e)
+    }
 }

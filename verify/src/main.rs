@@ -56,30 +56,34 @@ const INTERNAL: u8 = 3;
 /// Exit code of a run stopped by Ctrl-C or SIGTERM (128 + SIGINT, as shells report it).
 const INTERRUPTED: i32 = 130;
 
-/// The exit code of an error: bad input unless something in its chain says the tool failed.
+/// The exit code of an error: the first typed error in its chain says whether the input is
+/// at fault (2) or the tool (3); an error of the binary's own (a bad flag value) is bad input.
 fn exit_code(e: &anyhow::Error) -> u8 {
-    use dynsurf_verify::output::OutputError;
+    let code = |bad_input: bool| if bad_input { BAD_INPUT } else { INTERNAL };
     for cause in e.chain() {
         if cause.is::<cmd::Internal>() {
             return INTERNAL;
         }
-        if let Some(o) = cause.downcast_ref::<OutputError>() {
-            return if o.is_usage() { BAD_INPUT } else { INTERNAL };
+        if let Some(o) = cause.downcast_ref::<dynsurf_verify::output::OutputError>() {
+            return code(o.is_usage());
         }
-        if let Some(dynsurf_verify::GainError::Solver(_)) = cause.downcast_ref() {
-            return INTERNAL;
+        if let Some(g) = cause.downcast_ref::<dynsurf_verify::GainError>() {
+            return code(!matches!(g, dynsurf_verify::GainError::Solver(_)));
         }
-        if let Some(
-            dynsurf_runtime::SimulationError::Io { .. }
-            | dynsurf_runtime::SimulationError::Plot { .. },
-        ) = cause.downcast_ref()
-        {
-            return INTERNAL;
+        if let Some(v) = cause.downcast_ref::<dynsurf_verify::VerifyError>() {
+            return code(v.is_bad_input());
         }
-        match cause.downcast_ref() {
-            Some(dynsurf_verify::VerifyError::Write { .. }) => return INTERNAL,
-            Some(dynsurf_verify::VerifyError::Output(o)) if !o.is_usage() => return INTERNAL,
-            _ => {}
+        if let Some(c) = cause.downcast_ref::<dynsurf_runtime::CampaignError>() {
+            return code(c.is_bad_input());
+        }
+        if let Some(s) = cause.downcast_ref::<dynsurf_runtime::SimulationError>() {
+            return code(s.is_bad_input());
+        }
+        if let Some(t) = cause.downcast_ref::<dynsurf_runtime::TrimError>() {
+            return code(t.is_bad_input());
+        }
+        if let Some(c) = cause.downcast_ref::<dynsurf_codegen::Error>() {
+            return code(c.is_bad_input());
         }
     }
     BAD_INPUT

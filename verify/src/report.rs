@@ -354,9 +354,9 @@ impl Report {
     pub fn write(&self, dir: &Path) -> Result<(PathBuf, PathBuf), VerifyError> {
         let json = self.to_json()?;
         let md = self.to_markdown();
-        std::fs::create_dir_all(dir).map_err(|cause| VerifyError::Write {
+        std::fs::create_dir_all(dir).map_err(|error| VerifyError::Write {
             dir: dir.to_path_buf(),
-            cause,
+            error,
         })?;
         let stem = format!("verify_{}", self.model);
         let md_path = dir.join(format!("{stem}.md"));

@@ -33,7 +33,40 @@ pub enum CampaignError {
     /// Zero runs were asked for.
     #[error("a campaign needs at least one run")]
     NoRuns,
+    /// Zero worker threads were asked for.
+    #[error("--threads 0: a campaign needs at least one worker thread")]
+    NoThreads,
+    /// More runs than [`MAX_RUNS`] for one process, or than [`MAX_TOTAL_RUNS`] in all.
+    #[error(
+        "--runs {0}: one campaign process (a whole campaign, a shard or a merge) holds at most \
+         {MAX_RUNS} runs (it keeps every run's record in memory, about 1.2 KB each, for the \
+         percentiles, the worst cases and runs.csv), and a sharded campaign has at most \
+         {MAX_TOTAL_RUNS}; split it into more shards"
+    )]
+    TooManyRuns(usize),
 }
+
+impl CampaignError {
+    /// True when the request (scenario, spread, options) is at fault, false for a failure of
+    /// the solver or of writing the results.
+    pub fn is_bad_input(&self) -> bool {
+        match self {
+            CampaignError::Spread(_)
+            | CampaignError::NoRuns
+            | CampaignError::NoThreads
+            | CampaignError::TooManyRuns(_) => true,
+            CampaignError::Simulation(e) => e.is_bad_input(),
+        }
+    }
+}
+
+/// The most runs one process keeps (a whole campaign, a shard, or a merge of shards): each
+/// finished run keeps a record of about 1.2 KB (for the percentiles, the worst cases and
+/// `runs.csv`), so this bounds its memory to about 1.2 GB.
+pub const MAX_RUNS: usize = 1_000_000;
+
+/// The most runs of a sharded campaign in all (each shard still at most [`MAX_RUNS`]).
+pub const MAX_TOTAL_RUNS: usize = 1_000_000_000;
 
 /// How to run a campaign.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -333,11 +366,40 @@ impl Campaign {
     pub fn rerun_scenario(&self, record: &RunRecord) -> Scenario {
         let mut s = self.scenario.clone();
         s.uncertainty = record.uncertainty;
-        s.name = format!(
-            "{}-seed{}-run{}",
-            self.scenario.name, self.options.seed, record.index
-        );
+        let suffix = format!("-seed{}-run{}", self.options.seed, record.index);
+        // Cut the base so that the rerun's name stays a valid name (validate::MAX_NAME_LEN).
+        let keep = crate::validate::MAX_NAME_LEN.saturating_sub(suffix.len());
+        let base: String = self.scenario.name.chars().take(keep).collect();
+        s.name = format!("{base}{suffix}");
         s
+    }
+}
+
+/// The worker threads of a campaign of `runs` runs on a machine with `cores` cores, for
+/// `requested` threads (one per core when `None`): at most one per core, since the runs are
+/// CPU-bound and more threads only cost their start-up, and at most one per run. With the
+/// count, a note when the request was capped.
+pub fn worker_threads(
+    requested: Option<usize>,
+    runs: usize,
+    cores: usize,
+) -> Result<(usize, Option<String>), CampaignError> {
+    let cap = cores.max(1).min(runs.max(1));
+    match requested {
+        None => Ok((cap, None)),
+        Some(0) => Err(CampaignError::NoThreads),
+        Some(t) if t > cap => Ok((
+            cap,
+            Some(format!(
+                "--threads {t} capped at {cap}: {}",
+                if cap == runs && runs < cores {
+                    format!("one per run ({runs} runs)")
+                } else {
+                    format!("one per core ({cores} cores; the runs are CPU-bound)")
+                }
+            )),
+        )),
+        Some(t) => Ok((t, None)),
     }
 }
 
@@ -452,12 +514,24 @@ where
     if options.runs == 0 {
         return Err(CampaignError::NoRuns);
     }
+    if options.runs > MAX_TOTAL_RUNS || options.expected_runs() > MAX_RUNS {
+        return Err(CampaignError::TooManyRuns(options.runs));
+    }
+    // The name becomes comment text and a name in the rerun files.
+    crate::validate::check_name(&scenario.name).map_err(|rule| {
+        SimulationError::Scenario(crate::scenario::ScenarioError::Invalid {
+            scenario: scenario.name.escape_debug().to_string(),
+            message: format!("`name` = {:?}: {rule}", scenario.name),
+        })
+    })?;
     let (base, _) = setup::<M, NX>(scenario)?;
+    // `filter_map` (not `map` to `Option`s): the records grow with the finished runs, not
+    // with the count asked for.
     let shard = options.shard;
-    let records: Vec<Option<RunRecord>> = (0..options.runs)
+    let records: Vec<RunRecord> = (0..options.runs)
         .into_par_iter()
         .filter(|&index| shard.is_none_or(|s| s.contains(index)))
-        .map(|index| {
+        .filter_map(|index| {
             if stop.load(Ordering::Relaxed) {
                 return None;
             }
@@ -502,7 +576,6 @@ where
             Some(record)
         })
         .collect();
-    let records: Vec<RunRecord> = records.into_iter().flatten().collect();
     Ok(Campaign {
         scenario: scenario.clone(),
         spread: spread.clone(),
@@ -593,6 +666,33 @@ mod tests {
             &INPUTS,
         );
         assert_eq!(failures.len(), 2);
+    }
+
+    #[test]
+    fn threads_are_capped_at_the_cores_and_the_runs_with_a_note() {
+        assert_eq!(
+            worker_threads(Some(10_000), 3, 2).expect("capped"),
+            (
+                2,
+                Some(
+                    "--threads 10000 capped at 2: one per core (2 cores; the runs are CPU-bound)"
+                        .into()
+                )
+            )
+        );
+        assert_eq!(
+            worker_threads(Some(10_000), 3, 8).expect("capped"),
+            (
+                3,
+                Some("--threads 10000 capped at 3: one per run (3 runs)".into())
+            )
+        );
+        assert_eq!(worker_threads(Some(2), 100, 8).expect("kept"), (2, None));
+        assert_eq!(worker_threads(None, 100, 8).expect("default"), (8, None));
+        assert!(matches!(
+            worker_threads(Some(0), 100, 8),
+            Err(CampaignError::NoThreads)
+        ));
     }
 
     #[test]

@@ -85,6 +85,13 @@ pub enum ShardError {
         /// The first indices, with the shards that should hold them.
         list: String,
     },
+    /// The merged campaign would hold more records than one process keeps.
+    #[error(
+        "the shards are of a campaign of {0} runs; a merge holds at most {max} (every record in \
+         memory), so merge fewer runs at a time",
+        max = super::MAX_RUNS
+    )]
+    TooManyRuns(usize),
     /// Nothing to merge.
     #[error("campaign merge needs at least one shard folder")]
     NoShards,
@@ -338,6 +345,9 @@ pub fn merge_shards(dirs: &[PathBuf]) -> Result<Campaign, ShardError> {
         }
     }
     let runs = first.options.runs;
+    if runs > super::MAX_RUNS {
+        return Err(ShardError::TooManyRuns(runs));
+    }
     // Which folder holds each run, for the duplicate and missing lists.
     let mut owner: Vec<Option<usize>> = vec![None; runs];
     let mut duplicated = Vec::new();

@@ -9,8 +9,8 @@ use super::{Internal, Status, outln};
 use anyhow::{Context, Result, bail};
 use dynsurf_runtime::{
     Campaign, CampaignOptions, ControllerKind, RunRecord, Scenario, Shard, Spread, Stats,
-    WingedCone, WrittenCampaign, campaign_json, merge_shards, run_campaign, write_campaign_to,
-    write_shard,
+    WingedCone, WrittenCampaign, campaign_json, merge_shards, run_campaign, worker_threads,
+    write_campaign_to, write_shard,
 };
 use dynsurf_verify::output::OutputDir;
 use indicatif::{ProgressBar, ProgressStyle};
@@ -21,7 +21,11 @@ use std::time::Instant;
 
 /// Arguments of `dynsurf campaign`.
 #[derive(clap::Args)]
-#[command(args_conflicts_with_subcommands = true, subcommand_negates_reqs = true)]
+#[command(
+    args_conflicts_with_subcommands = true,
+    subcommand_negates_reqs = true,
+    allow_negative_numbers = true
+)]
 pub struct Args {
     /// `merge`: shard folders into one campaign.
     #[command(subcommand)]
@@ -207,13 +211,15 @@ pub fn run(args: Args) -> Result<Status> {
 
     let cpu0 = cpu_seconds();
     let start = Instant::now();
-    let pool = {
-        let mut b = rayon::ThreadPoolBuilder::new();
-        if let Some(t) = args.threads {
-            b = b.num_threads(t);
-        }
-        b.build().context("cannot start the worker threads")?
-    };
+    let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+    let (threads, note) = worker_threads(args.threads, expected, cores)?;
+    if let Some(note) = note {
+        eprintln!("campaign: {note}");
+    }
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .context("cannot start the worker threads")?;
     let threads = pool.current_num_threads();
     let campaign = pool
         .install(|| run_campaign::<WingedCone, 7>(&scenario, &spread, &options, &STOP, &on_done));

@@ -34,6 +34,7 @@ const INFEASIBLE: i32 = 1;
 /// Arguments of `dynsurf gains`. Flags override the query file's values; without a file they
 /// override the defaults (docs/gains.md).
 #[derive(clap::Args)]
+#[command(allow_negative_numbers = true)]
 pub struct Args {
     /// A gain query (TOML): bounds, a required alpha0 and an objective.
     #[arg(long, value_name = "FILE", conflicts_with = "check")]
@@ -58,37 +59,37 @@ pub struct Args {
     #[arg(long, value_name = "A")]
     pub alpha0_min: Option<f64>,
     /// Bounds on k1, as LO:HI or one value.
-    #[arg(long, value_name = "LO:HI")]
+    #[arg(long, value_name = "LO:HI", allow_hyphen_values = true)]
     pub k1: Option<String>,
     /// Bounds on k2.
-    #[arg(long, value_name = "LO:HI")]
+    #[arg(long, value_name = "LO:HI", allow_hyphen_values = true)]
     pub k2: Option<String>,
     /// Bounds on k3.
-    #[arg(long, value_name = "LO:HI")]
+    #[arg(long, value_name = "LO:HI", allow_hyphen_values = true)]
     pub k3: Option<String>,
     /// Bounds on tau2 (s).
-    #[arg(long, value_name = "LO:HI")]
+    #[arg(long, value_name = "LO:HI", allow_hyphen_values = true)]
     pub tau2: Option<String>,
     /// Bounds on tau3 (s).
-    #[arg(long, value_name = "LO:HI")]
+    #[arg(long, value_name = "LO:HI", allow_hyphen_values = true)]
     pub tau3: Option<String>,
     /// Bounds on eta_i, all three networks.
-    #[arg(long, value_name = "LO:HI")]
+    #[arg(long, value_name = "LO:HI", allow_hyphen_values = true)]
     pub eta: Option<String>,
     /// Bounds on eps_iH, all three networks.
-    #[arg(long, value_name = "LO:HI")]
+    #[arg(long, value_name = "LO:HI", allow_hyphen_values = true)]
     pub eps: Option<String>,
     /// Bounds on the diagonal entries of Gamma_i, all three networks.
-    #[arg(long, value_name = "LO:HI")]
+    #[arg(long, value_name = "LO:HI", allow_hyphen_values = true)]
     pub gamma: Option<String>,
     /// The controller's sample time (s).
     #[arg(long, value_name = "S")]
     pub sample_time: Option<f64>,
     /// Estimates of |W_1*|, |W_2*|, |W_3*| (comma-separated).
-    #[arg(long, value_name = "W1,W2,W3")]
+    #[arg(long, value_name = "W1,W2,W3", allow_hyphen_values = true)]
     pub w_star: Option<String>,
     /// Estimates of B_2, B_3 (comma-separated).
-    #[arg(long, value_name = "B2,B3")]
+    #[arg(long, value_name = "B2,B3", allow_hyphen_values = true)]
     pub b: Option<String>,
 }
 
@@ -111,7 +112,7 @@ fn body(args: &Args) -> Result<i32, GainError> {
         return check_mode(&read(path)?, args);
     }
     let mut raw: RawQuery = match &args.query {
-        Some(path) => toml::from_str(&read(path)?).map_err(|e| GainError::Toml(e.to_string()))?,
+        Some(path) => gains::GainQuery::raw_from_toml(&read(path)?)?,
         None => RawQuery::default(),
     };
     apply_flags(&mut raw, args)?;
@@ -364,9 +365,11 @@ fn to_json(v: &impl serde::Serialize) -> String {
 
 fn range_flag(flag: &str, text: &str) -> Result<Range, GainError> {
     let num = |s: &str| {
-        s.trim()
+        let x = s
+            .trim()
             .parse::<f64>()
-            .map_err(|_| GainError::field(&format!("--{flag}"), format!("not a number: {s:?}")))
+            .map_err(|_| GainError::field(&format!("--{flag}"), format!("not a number: {s:?}")))?;
+        gains::in_range(&format!("--{flag}"), x)
     };
     match text.split_once(':') {
         Some((lo, hi)) => Ok(Range::new(num(lo)?, num(hi)?)),
@@ -385,6 +388,9 @@ fn list_flag<const N: usize>(flag: &str, text: &str) -> Result<[f64; N], GainErr
                 format!("not a list of numbers: {text:?}"),
             )
         })?;
+    for x in &values {
+        gains::in_range(&format!("--{flag}"), *x)?;
+    }
     values.try_into().map_err(|_| {
         GainError::field(
             &format!("--{flag}"),

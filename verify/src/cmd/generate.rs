@@ -43,9 +43,13 @@ pub struct Args {
     /// The floating-point type; `f32` is for C only.
     #[arg(long, value_enum, default_value = "f64")]
     pub float: Float,
+    /// The most expression nodes the model and its derivations may create (about 60 bytes
+    /// each); past it the generation stops with an error naming the function.
+    #[arg(long, value_name = "N", default_value_t = dynsurf_codegen::DEFAULT_NODE_LIMIT)]
+    pub node_limit: usize,
 }
 
-/// Checks, before generating, that every output path may be written: not the model itself,
+/// Checks, before writing, that every output path may be written: not the model itself,
 /// not a folder, device, FIFO or socket, and not an existing file that dynsurf did not write.
 fn check_outputs(model: &Path, outputs: &[&Path]) -> Result<()> {
     for out in outputs {
@@ -58,20 +62,22 @@ fn check_outputs(model: &Path, outputs: &[&Path]) -> Result<()> {
 
 /// Generates and writes the file(s), then prints what they hold.
 pub fn run(args: Args) -> Result<Status> {
+    let limits = dynsurf_codegen::Options {
+        node_limit: args.node_limit,
+    };
     let (written, model, rows) = match args.lang {
         Lang::Rust => {
             if args.float == Float::F32 {
                 bail!("--float f32 is for --lang c only; the Rust output is f64");
             }
+            let generated = dynsurf_codegen::generate_file_with(&args.model, limits)?;
             check_outputs(&args.model, &[&args.out])?;
-            let generated = dynsurf_codegen::generate_file(&args.model)?;
             write(&args.out, &generated.code)?;
             let rows = names_and_ops(&generated.functions, &generated.operations);
             (vec![args.out.clone()], generated.model.name, rows)
         }
         Lang::C => {
             let (source, header) = c_paths(&args.out);
-            check_outputs(&args.model, &[&source, &header])?;
             let header_name = header
                 .file_name()
                 .map(|n| n.to_string_lossy().into_owned())
@@ -82,9 +88,10 @@ pub fn run(args: Args) -> Result<Status> {
                     Float::F32 => CFloat::F32,
                 },
                 header_name: Some(header_name),
-                ..COptions::default()
+                limits,
             };
             let generated = dynsurf_codegen::generate_c_file(&args.model, &options)?;
+            check_outputs(&args.model, &[&source, &header])?;
             write(&header, &generated.header)?;
             write(&source, &generated.source)?;
             let rows = names_and_ops(&generated.functions, &generated.operations);

@@ -19,6 +19,7 @@ use std::time::Instant;
 
 /// Arguments of `dynsurf report`.
 #[derive(clap::Args)]
+#[command(allow_negative_numbers = true)]
 pub struct Args {
     /// Folder of the report: new, empty, or one dynsurf wrote; its files are replaced when
     /// the run succeeds, and files of the user's in it are kept.

@@ -8,6 +8,7 @@ use std::path::PathBuf;
 
 /// Arguments of `dynsurf verify`.
 #[derive(clap::Args)]
+#[command(allow_negative_numbers = true)]
 pub struct Args {
     /// The model to verify: a built-in model's name, or a model file (its emitted C is
     /// compiled with the system C compiler and checked).

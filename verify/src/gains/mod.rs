@@ -48,6 +48,48 @@ pub enum GainError {
     Solver(String),
 }
 
+/// The largest magnitude of a number in a gain file: the conditions square and add the
+/// entries, so this keeps every intermediate value finite (no overflow becomes an answer).
+pub const MAX_MAGNITUDE: f64 = 1e100;
+
+/// The largest `Gamma_i` (entries of a diagonal, rows of a matrix): a network has at most
+/// [`dynsurf_runtime::validate::MAX_NODES`] nodes, and `Gamma_i` is held as a dense matrix
+/// whose eigenvalues cost `n^3`.
+pub const MAX_GAMMA_DIM: usize = dynsurf_runtime::validate::MAX_NODES;
+
+/// Parses a gain file (`T` is a check or a query as written): TOML errors show an excerpt of
+/// the offending line, and a number past [`MAX_MAGNITUDE`] is an error naming its key.
+pub(crate) fn parse<T: serde::de::DeserializeOwned>(text: &str) -> Result<T, GainError> {
+    let toml_error =
+        |e: toml::de::Error| GainError::Toml(dynsurf_runtime::validate::toml_message(text, &e));
+    let value: toml::Table = toml::from_str(text).map_err(toml_error)?;
+    if let Some((key, x)) =
+        dynsurf_runtime::validate::find_number(&toml::Value::Table(value), "", &out_of_range)
+    {
+        in_range(&key, x)?;
+    }
+    toml::from_str(text).map_err(toml_error)
+}
+
+fn out_of_range(x: f64) -> bool {
+    !x.is_finite() || x.abs() > MAX_MAGNITUDE
+}
+
+/// `x` if it is finite and at most [`MAX_MAGNITUDE`] in magnitude; otherwise an error naming
+/// `field` (a key or a flag).
+pub fn in_range(field: &str, x: f64) -> Result<f64, GainError> {
+    if !out_of_range(x) {
+        return Ok(x);
+    }
+    Err(GainError::field(
+        field,
+        format!(
+            "{x:e} is out of range: the numbers of a gain query or check are finite and at \
+             most {MAX_MAGNITUDE:e} in magnitude (so that the conditions cannot overflow)"
+        ),
+    ))
+}
+
 impl GainError {
     /// An error in `field` (a dotted TOML path or a flag).
     pub fn field(field: &str, message: impl Into<String>) -> Self {
