@@ -10,8 +10,12 @@ fn dir() -> PathBuf {
     d
 }
 
+/// The scenario file, one per call: the tests run in parallel, and a file rewritten while
+/// another test's `dynsurf` reads it was once read empty (so as the default scenario).
 fn short_scenario() -> PathBuf {
-    let f = dir().join("short.toml");
+    static CALLS: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
+    let n = CALLS.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+    let f = dir().join(format!("short-{}-{n}.toml", std::process::id()));
     std::fs::write(
         &f,
         "duration = 5.0\n[disturbance]\nenabled = true\n[uncertainty]\nlift = 0.8\ndrag = 1.2\n",
