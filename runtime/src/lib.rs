@@ -10,9 +10,11 @@
 //!   disturbance), [`trim`] by Newton's method on the model's Jacobian, prefiltered references
 //!   ([`Reference`]);
 //! - scenarios ([`Scenario`], built in or from TOML), closed-loop runs ([`run_scenario`],
-//!   [`run_study`]) and their CSV, JSON and SVG output ([`write_study`]);
-//! - Monte Carlo campaigns over the plant's scale factors ([`run_campaign`], [`Spread`],
-//!   [`write_campaign`]).
+//!   [`run_study`]) as values;
+//! - Monte Carlo campaigns over the plant's scale factors ([`run_campaign`], [`Spread`]), as
+//!   values, shardable over an array job ([`Shard`]).
+//!
+//! It writes no file: the `dynsurf` crate turns runs and campaigns into CSV, JSON and SVG.
 //!
 //! A closed-loop run on the crate's own test model, [`ToyChain`] (two outputs, each of relative
 //! degree 3):
@@ -47,10 +49,8 @@ mod feedback;
 mod filter;
 mod model;
 mod plant;
-mod plots;
 mod rbf;
 mod reference;
-mod results;
 mod scenario;
 mod simulate;
 mod study;
@@ -62,9 +62,7 @@ mod winged_cone;
 pub use campaign::{
     Campaign, CampaignError, CampaignOptions, CampaignStatistics, ChannelStatistics, Criteria,
     Distribution, Failure, MAX_RUNS, MAX_TOTAL_RUNS, PARAMETERS, RunRecord, Shard, ShardError,
-    ShardHeader, Spread, SpreadError, Stats, WrittenCampaign, campaign_json, judge, merge_shards,
-    run_campaign, run_rng, runs_csv, worker_threads, write_campaign, write_campaign_to,
-    write_shard,
+    Spread, SpreadError, Stats, factors, judge, run_campaign, run_rng, worker_threads,
 };
 pub use control::{ControlLaw, Controller, DEFAULT_SINGULAR_THRESHOLD, Measurement, solve_input};
 pub use dsc::{Dsc, DscConfig};
@@ -74,7 +72,6 @@ pub use model::{ControlModel, NETWORK_INPUTS, NU, NY, Uncertainty};
 pub use plant::{PAPER_TORQUE_AMPLITUDE_LBF_FT, PitchTorque, Plant};
 pub use rbf::{InputNormalisation, NetworkConfig, RbfNetwork};
 pub use reference::{CommandSignal, Prefilter, Reference, ReferenceSample, Step};
-pub use results::{WrittenFiles, csv_text, summary_json, write_study};
 pub use scenario::{
     BUILTIN_SCENARIOS, BUILTIN_UNCERTAINTY, ReferenceSpec, Scenario, ScenarioError,
 };

@@ -73,14 +73,6 @@ pub enum SimulationError {
         /// The model's state names.
         states: String,
     },
-    /// Writing results failed.
-    #[error("cannot write {path}: {error}")]
-    Io {
-        /// The file.
-        path: String,
-        /// The I/O error (in the message, so not also a `source`).
-        error: std::io::Error,
-    },
     /// The time series of a recorded run would exceed its size limit.
     #[error("invalid scenario `{scenario}`: {bad}")]
     TooLong {
@@ -88,14 +80,6 @@ pub enum SimulationError {
         scenario: String,
         /// The key, its value and the limit.
         bad: BadValue,
-    },
-    /// Drawing a plot failed.
-    #[error("cannot draw {path}: {message}")]
-    Plot {
-        /// The file.
-        path: String,
-        /// What went wrong.
-        message: String,
     },
 }
 
@@ -108,7 +92,6 @@ impl SimulationError {
             | SimulationError::UnknownEnvelopeState { .. }
             | SimulationError::TooLong { .. } => true,
             SimulationError::Trim(e) => e.is_bad_input(),
-            SimulationError::Io { .. } | SimulationError::Plot { .. } => false,
         }
     }
 }

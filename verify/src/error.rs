@@ -1,7 +1,5 @@
 //! Errors of the verifier.
 
-use std::path::PathBuf;
-
 /// What can go wrong before or while writing a verification report.
 #[derive(Debug, thiserror::Error)]
 pub enum VerifyError {
@@ -47,17 +45,6 @@ pub enum VerifyError {
         /// What does not match.
         message: String,
     },
-    /// The report folder cannot be created or written.
-    #[error("cannot write the report into {}: {error}", dir.display())]
-    Write {
-        /// The folder.
-        dir: PathBuf,
-        /// The underlying error (in the message, so not also a `source`).
-        error: std::io::Error,
-    },
-    /// A report file cannot be written.
-    #[error(transparent)]
-    Output(#[from] crate::output::OutputError),
     /// The report cannot be serialized.
     #[error("cannot serialize the report: {0}")]
     Serialize(serde_json::Error),
@@ -73,11 +60,9 @@ impl VerifyError {
             | VerifyError::NoPoints(_)
             | VerifyError::TooManyPoints(_)
             | VerifyError::ParamSpread(_) => true,
-            VerifyError::Output(o) => o.is_usage(),
-            VerifyError::Model(_)
-            | VerifyError::Mismatch { .. }
-            | VerifyError::Write { .. }
-            | VerifyError::Serialize(_) => false,
+            VerifyError::Model(_) | VerifyError::Mismatch { .. } | VerifyError::Serialize(_) => {
+                false
+            }
         }
     }
 }

@@ -1,5 +1,6 @@
-//! dynsurf-verify: evidence that the generated derivatives are right, gain-feasibility
-//! queries for the controller's stability proof, and the `dynsurf` command line.
+//! dynsurf-verify: evidence that the generated derivatives are right, and gain-feasibility
+//! queries for the controller's stability proof. It reads no path and writes no file: the
+//! `dynsurf` crate (`cli/`) owns the command line and the disk.
 //!
 //! # Verification of generated derivatives
 //!
@@ -30,20 +31,12 @@
 //! [`gains`] answers which controller gains the paper's stability proof admits (an LP with
 //! clarabel), checks a given gain set, explains infeasible queries from the solver's
 //! certificate, and certifies a wider set by keeping the proof's cross terms.
-//!
-//! # Results on disk
-//!
-//! [`output`] holds the one rule of every command that writes: dynsurf replaces or deletes
-//! only what it wrote itself. [`output::write_atomic`] writes a file whole or not at all;
-//! [`output::OutputDir`] builds a folder of results aside and moves it into place, keeping
-//! every file of the user's.
 
 pub mod dual;
 pub mod error;
 pub mod finite_diff;
 pub mod gains;
 pub mod model;
-pub mod output;
 pub mod plan;
 pub mod report;
 pub mod run;

@@ -6,7 +6,6 @@ use crate::error::VerifyError;
 use crate::plan::{CheckKind, Skipped};
 use serde::Serialize;
 use std::fmt::Write as _;
-use std::path::{Path, PathBuf};
 
 /// A point of the run: the trim point, boundary points, then the random points.
 #[derive(Clone, Debug, Serialize)]
@@ -349,20 +348,8 @@ impl Report {
         md
     }
 
-    /// Writes `verify_<model>.md` and `verify_<model>.json` into `dir` (created if missing),
-    /// each whole or not at all ([`crate::output::write_atomic`]). Returns the two paths.
-    pub fn write(&self, dir: &Path) -> Result<(PathBuf, PathBuf), VerifyError> {
-        let json = self.to_json()?;
-        let md = self.to_markdown();
-        std::fs::create_dir_all(dir).map_err(|error| VerifyError::Write {
-            dir: dir.to_path_buf(),
-            error,
-        })?;
-        let stem = format!("verify_{}", self.model);
-        let md_path = dir.join(format!("{stem}.md"));
-        let json_path = dir.join(format!("{stem}.json"));
-        crate::output::write_atomic(&json_path, json.as_bytes())?;
-        crate::output::write_atomic(&md_path, md.as_bytes())?;
-        Ok((md_path, json_path))
+    /// The stem of the report's files: `verify_<model>` (`.md` and `.json`).
+    pub fn file_stem(&self) -> String {
+        format!("verify_{}", self.model)
     }
 }

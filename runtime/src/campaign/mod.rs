@@ -3,12 +3,10 @@
 //! [`Criteria`], and summarised ([`write_campaign`]). See [`run_campaign`] and
 //! `docs/campaign.md`.
 
-mod output;
 mod shard;
 mod spread;
 
-pub use output::{WrittenCampaign, campaign_json, runs_csv, write_campaign, write_campaign_to};
-pub use shard::{Shard, ShardError, ShardHeader, merge_shards, write_shard};
+pub use shard::{Shard, ShardError};
 pub use spread::{Criteria, Distribution, PARAMETERS, Spread, SpreadError, compose, factors};
 
 use crate::model::{ControlModel, NU, NY, Uncertainty};

@@ -52,19 +52,18 @@ pub enum GainError {
 /// entries, so this keeps every intermediate value finite (no overflow becomes an answer).
 pub const MAX_MAGNITUDE: f64 = 1e100;
 
-/// The largest `Gamma_i` (entries of a diagonal, rows of a matrix): a network has at most
-/// [`dynsurf_runtime::validate::MAX_NODES`] nodes, and `Gamma_i` is held as a dense matrix
-/// whose eigenvalues cost `n^3`.
-pub const MAX_GAMMA_DIM: usize = dynsurf_runtime::validate::MAX_NODES;
+/// The largest `Gamma_i` (entries of a diagonal, rows of a matrix): a network of the runtime
+/// has at most 1000 nodes (`dynsurf_runtime::validate::MAX_NODES`; a test of the `dynsurf`
+/// crate ties the two), and `Gamma_i` is held as a dense matrix whose eigenvalues cost `n^3`.
+pub const MAX_GAMMA_DIM: usize = 1000;
 
 /// Parses a gain file (`T` is a check or a query as written): TOML errors show an excerpt of
 /// the offending line, and a number past [`MAX_MAGNITUDE`] is an error naming its key.
 pub(crate) fn parse<T: serde::de::DeserializeOwned>(text: &str) -> Result<T, GainError> {
-    let toml_error =
-        |e: toml::de::Error| GainError::Toml(dynsurf_runtime::validate::toml_message(text, &e));
+    let toml_error = |e: toml::de::Error| GainError::Toml(dynsurf_input::toml_message(text, &e));
     let value: toml::Table = toml::from_str(text).map_err(toml_error)?;
     if let Some((key, x)) =
-        dynsurf_runtime::validate::find_number(&toml::Value::Table(value), "", &out_of_range)
+        dynsurf_input::find_number(&toml::Value::Table(value), "", &out_of_range)
     {
         in_range(&key, x)?;
     }

@@ -48,7 +48,7 @@ static STDOUT_FAILURE: std::sync::Mutex<Option<String>> = std::sync::Mutex::new(
 /// quietly; any other failure is kept for [`stdout_failure`], so the command ends with an
 /// error instead of a panic.
 pub fn emit(text: &str) {
-    if let Err(e) = dynsurf_verify::output::print_stdout(text)
+    if let Err(e) = dynsurf::output::print_stdout(text)
         && let Ok(mut first) = STDOUT_FAILURE.lock()
         && first.is_none()
     {

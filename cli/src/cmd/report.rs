@@ -3,15 +3,16 @@
 //! disturbance, and the controller comparison, into one folder with an `index.md`.
 //!
 //! The report is built in a staging folder and moved into place at the end
-//! (`dynsurf_verify::output::OutputDir`), so an interrupted or failed run leaves the
+//! (`dynsurf::output::OutputDir`), so an interrupted or failed run leaves the
 //! previous report as it was and no partial one, and nothing of the user's is touched.
 
 use super::Status;
 use anyhow::{Result, bail};
+use dynsurf::output::{OutputDir, write_atomic};
+use dynsurf::results::write_study;
 use dynsurf_generated::winged_cone as model;
-use dynsurf_runtime::{ControllerKind, Scenario, Study, WingedCone, run_study, write_study};
+use dynsurf_runtime::{ControllerKind, Scenario, Study, WingedCone, run_study};
 use dynsurf_verify::gains::{self, GainOutcome, GainQuery};
-use dynsurf_verify::output::{OutputDir, write_atomic};
 use dynsurf_verify::{Model, Verification, VerifyOptions};
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
@@ -191,7 +192,7 @@ fn verification(dir: &Path, points: usize) -> Result<Entry> {
     let report = Verification::new(model, options)?.run();
     let sub = dir.join("verification");
     std::fs::create_dir_all(&sub)?;
-    let (md, _json) = report.write(&sub)?;
+    let (md, _json) = dynsurf::results::write_verification(&sub, &report)?;
     let failures = report.failures().len();
     let name = md
         .file_name()

@@ -5,9 +5,9 @@
 #![allow(missing_docs)]
 
 use criterion::{Criterion, criterion_group, criterion_main};
+use dynsurf::shard_files::{merge_shards, write_shard};
 use dynsurf_runtime::{
-    CampaignOptions, ControllerKind, Scenario, Shard, Spread, WingedCone, merge_shards,
-    run_campaign, write_shard,
+    CampaignOptions, ControllerKind, Scenario, Shard, Spread, WingedCone, run_campaign,
 };
 use std::path::PathBuf;
 use std::sync::atomic::AtomicBool;

@@ -2,7 +2,7 @@
 
 use super::{Status, outln};
 use anyhow::Result;
-use dynsurf_verify::output::OutputDir;
+use dynsurf::output::OutputDir;
 use dynsurf_verify::{Model, Verification, VerifyOptions};
 use std::path::PathBuf;
 
@@ -52,7 +52,7 @@ pub fn run(args: Args) -> Result<Status> {
     // Before the checks: the folder can take the report, and no other run writes there.
     let folder = OutputDir::open(&args.out)?;
     let report = verification.run();
-    let (md, json) = report.write(folder.staging())?;
+    let (md, json) = dynsurf::results::write_verification(folder.staging(), &report)?;
     folder.commit()?;
     let shown = |p: &std::path::Path| args.out.join(p.file_name().unwrap_or_default());
     let failures = report.failures();

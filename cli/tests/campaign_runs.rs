@@ -1,9 +1,10 @@
 //! Campaigns on the winged cone, on short horizons: determinism across thread counts,
 //! interruption, an impossible criterion, and the worst-case rerun files.
 
+use dynsurf::campaign_files::write_campaign;
 use dynsurf_runtime::{
     Campaign, CampaignOptions, ControllerKind, Failure, RunRecord, Scenario, Spread, WingedCone,
-    run_campaign, run_scenario, write_campaign,
+    run_campaign, run_scenario,
 };
 use std::path::PathBuf;
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
@@ -61,8 +62,8 @@ fn a_seed_gives_the_same_campaign_on_any_number_of_threads() {
     assert_eq!(one, three);
     assert_eq!(one.statistics(), three.statistics());
     assert_eq!(
-        dynsurf_runtime::runs_csv(&one),
-        dynsurf_runtime::runs_csv(&three)
+        dynsurf::campaign_files::runs_csv(&one),
+        dynsurf::campaign_files::runs_csv(&three)
     );
     // The draws differ from run to run and from seed to seed.
     assert_ne!(one.records[0].drawn, one.records[1].drawn);

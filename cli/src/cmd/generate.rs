@@ -3,10 +3,10 @@
 
 use super::{Status, outln};
 use anyhow::{Context, Result, bail};
-use dynsurf_codegen::{CFloat, COptions, OpCount};
-use dynsurf_verify::output::{
+use dynsurf::output::{
     GENERATED_MARK, check_file_target, check_not_input, check_ours, write_atomic,
 };
+use dynsurf_codegen::{CFloat, COptions, OpCount};
 use std::path::{Path, PathBuf};
 
 /// The language of the output.

@@ -7,12 +7,13 @@
 
 use super::{Internal, Status, outln};
 use anyhow::{Context, Result, bail};
+use dynsurf::campaign_files::{WrittenCampaign, campaign_json, write_campaign_to};
+use dynsurf::output::OutputDir;
+use dynsurf::shard_files::{merge_shards, write_shard};
 use dynsurf_runtime::{
     Campaign, CampaignOptions, ControllerKind, RunRecord, Scenario, Shard, Spread, Stats,
-    WingedCone, WrittenCampaign, campaign_json, merge_shards, run_campaign, worker_threads,
-    write_campaign_to, write_shard,
+    WingedCone, run_campaign, worker_threads,
 };
-use dynsurf_verify::output::OutputDir;
 use indicatif::{ProgressBar, ProgressStyle};
 use std::io::IsTerminal;
 use std::path::{Path, PathBuf};

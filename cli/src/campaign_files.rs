@@ -1,8 +1,8 @@
 //! Writing a campaign: the JSON summary, one CSV row per run, SVG histograms, and a scenario
 //! file for each worst case that reruns it alone.
 
-use super::{Campaign, CampaignStatistics, PARAMETERS, RunRecord, factors};
-use crate::study::SimulationError;
+use crate::output::FileError;
+use dynsurf_runtime::{Campaign, CampaignStatistics, PARAMETERS, RunRecord, factors};
 use plotters::coord::types::RangedCoordf64;
 use plotters::prelude::*;
 use std::fmt::Write as _;
@@ -23,9 +23,9 @@ pub struct WrittenCampaign {
     pub worst: Vec<(usize, PathBuf, String)>,
 }
 
-fn io(path: &Path) -> impl FnOnce(std::io::Error) -> SimulationError + use<> {
+fn io(path: &Path) -> impl FnOnce(std::io::Error) -> FileError + use<> {
     let path = path.display().to_string();
-    move |error| SimulationError::Io { path, error }
+    move |error| FileError::Io { path, error }
 }
 
 /// The command that reruns a worst case from its scenario file.
@@ -146,7 +146,7 @@ pub fn write_campaign(
     dir: &Path,
     campaign: &Campaign,
     timing: Option<serde_json::Value>,
-) -> Result<WrittenCampaign, SimulationError> {
+) -> Result<WrittenCampaign, FileError> {
     write_campaign_to(dir, dir, campaign, timing)
 }
 
@@ -157,7 +157,7 @@ pub fn write_campaign_to(
     shown: &Path,
     campaign: &Campaign,
     timing: Option<serde_json::Value>,
-) -> Result<WrittenCampaign, SimulationError> {
+) -> Result<WrittenCampaign, FileError> {
     std::fs::create_dir_all(dir).map_err(io(dir))?;
     let stats = campaign.statistics();
     let worst_dir = dir.join("worst");
@@ -173,7 +173,7 @@ pub fn write_campaign_to(
         let name = format!("run-{i:05}.toml");
         let file = worst_dir.join(&name);
         let file_shown = shown.join("worst").join(&name);
-        let text = toml::to_string(&scenario).map_err(|e| SimulationError::Io {
+        let text = toml::to_string(&scenario).map_err(|e| FileError::Io {
             path: file.display().to_string(),
             error: std::io::Error::other(e.to_string()),
         })?;
@@ -223,8 +223,8 @@ fn draw_histograms(
     path: &Path,
     campaign: &Campaign,
     stats: &CampaignStatistics,
-) -> Result<(), SimulationError> {
-    let err = |e: String| SimulationError::Plot {
+) -> Result<(), FileError> {
+    let err = |e: String| FileError::Plot {
         path: path.display().to_string(),
         message: e,
     };
@@ -341,11 +341,9 @@ fn count_axes<'a, 'b>(
     caption: &str,
     x: std::ops::Range<f64>,
     top: f64,
-) -> Result<
-    ChartContext<'a, SVGBackend<'b>, Cartesian2d<RangedCoordf64, RangedCoordf64>>,
-    SimulationError,
-> {
-    let err = |e: String| SimulationError::Plot {
+) -> Result<ChartContext<'a, SVGBackend<'b>, Cartesian2d<RangedCoordf64, RangedCoordf64>>, FileError>
+{
+    let err = |e: String| FileError::Plot {
         path: path.display().to_string(),
         message: e,
     };
@@ -366,8 +364,8 @@ fn count_axes<'a, 'b>(
     Ok(chart)
 }
 
-fn draw_parameters(path: &Path, campaign: &Campaign) -> Result<(), SimulationError> {
-    let err = |e: String| SimulationError::Plot {
+fn draw_parameters(path: &Path, campaign: &Campaign) -> Result<(), FileError> {
+    let err = |e: String| FileError::Plot {
         path: path.display().to_string(),
         message: e,
     };

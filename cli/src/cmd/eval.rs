@@ -3,7 +3,7 @@
 
 use super::Status;
 use anyhow::{Result, bail};
-use dynsurf_verify::output::print_stdout;
+use dynsurf::output::print_stdout;
 use serde_json::json;
 use std::fmt::Write;
 

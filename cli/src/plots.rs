@@ -3,8 +3,8 @@
 //! Panels: the two tracked channels with their command (dashed), the tracking errors, and
 //! every state and input of the model that is not already shown.
 
-use crate::simulate::RunResult;
-use crate::study::SimulationError;
+use crate::output::FileError;
+use dynsurf_runtime::RunResult;
 use plotters::prelude::*;
 use std::path::Path;
 
@@ -95,12 +95,8 @@ fn series(run: &RunResult, column: &str, minus: Option<&str>) -> Vec<(f64, f64)>
 }
 
 /// Draws the runs, labelled, into an SVG file at `path`.
-pub fn draw_runs(
-    path: &Path,
-    title: &str,
-    runs: &[(&RunResult, &str)],
-) -> Result<(), SimulationError> {
-    let err = |e: String| SimulationError::Plot {
+pub fn draw_runs(path: &Path, title: &str, runs: &[(&RunResult, &str)]) -> Result<(), FileError> {
+    let err = |e: String| FileError::Plot {
         path: path.display().to_string(),
         message: e,
     };

@@ -1,8 +1,9 @@
 //! Writing runs: the CSV time series, the JSON summary and the SVG plots.
 
+use crate::output::FileError;
 use crate::plots;
-use crate::simulate::RunResult;
-use crate::study::{SimulationError, Study};
+use dynsurf_runtime::RunResult;
+use dynsurf_runtime::Study;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
@@ -75,10 +76,10 @@ pub struct WrittenFiles {
 
 /// Writes `timeseries.csv`, `summary.json`, `responses.svg` (with and without disturbance)
 /// and `comparison.svg` (the three controllers) into `dir`, creating it.
-pub fn write_study(dir: &Path, study: &Study) -> Result<WrittenFiles, SimulationError> {
+pub fn write_study(dir: &Path, study: &Study) -> Result<WrittenFiles, FileError> {
     let io = |path: &Path| {
         let path = path.display().to_string();
-        move |error| SimulationError::Io { path, error }
+        move |error| FileError::Io { path, error }
     };
     std::fs::create_dir_all(dir).map_err(io(dir))?;
     let csv = dir.join("timeseries.csv");
@@ -121,4 +122,28 @@ pub fn write_study(dir: &Path, study: &Study) -> Result<WrittenFiles, Simulation
         summary,
         plots: vec![responses, comparison],
     })
+}
+
+/// Writes a verification report as `verify_<model>.md` and `verify_<model>.json` into `dir`
+/// (created if missing), each whole or not at all. Returns the two paths.
+pub fn write_verification(
+    dir: &Path,
+    report: &dynsurf_verify::Report,
+) -> Result<(PathBuf, PathBuf), crate::output::OutputError> {
+    let stem = report.file_stem();
+    let md_path = dir.join(format!("{stem}.md"));
+    let json_path = dir.join(format!("{stem}.json"));
+    let json = report
+        .to_json()
+        .map_err(|e| crate::output::OutputError::Io {
+            path: json_path.clone(),
+            cause: std::io::Error::other(e.to_string()),
+        })?;
+    std::fs::create_dir_all(dir).map_err(|cause| crate::output::OutputError::Io {
+        path: dir.to_path_buf(),
+        cause,
+    })?;
+    crate::output::write_atomic(&json_path, json.as_bytes())?;
+    crate::output::write_atomic(&md_path, report.to_markdown().as_bytes())?;
+    Ok((md_path, json_path))
 }

@@ -9,7 +9,7 @@
 //! - [`print_stdout`] prints, ending quietly on a closed pipe.
 //!
 //! ```
-//! use dynsurf_verify::output::OutputDir;
+//! use dynsurf::output::OutputDir;
 //! let dir = std::env::temp_dir().join(format!("dynsurf-doc-output-{}", std::process::id()));
 //! let out = OutputDir::open(&dir)?;
 //! std::fs::write(out.staging().join("summary.json"), "{}\n").expect("staging is writable");
@@ -22,7 +22,7 @@
 //! assert!(again.commit().is_err());
 //! assert_eq!(std::fs::read_to_string(dir.join("notes.txt")).expect("kept"), "mine");
 //! # std::fs::remove_dir_all(&dir).ok();
-//! # Ok::<(), dynsurf_verify::output::OutputError>(())
+//! # Ok::<(), dynsurf::output::OutputError>(())
 //! ```
 
 mod file;
@@ -73,6 +73,28 @@ pub enum OutputError {
     /// Standard output cannot be written (a full device).
     #[error("cannot write to standard output: {0}")]
     Stdout(std::io::Error),
+}
+
+/// A result file that cannot be written or drawn (always a failure of the machine or of the
+/// plotting, never of the input).
+#[derive(Debug, thiserror::Error)]
+pub enum FileError {
+    /// Writing failed.
+    #[error("cannot write {path}: {error}")]
+    Io {
+        /// The file.
+        path: String,
+        /// The I/O error (in the message, so not also a `source`).
+        error: std::io::Error,
+    },
+    /// Drawing a plot failed.
+    #[error("cannot draw {path}: {message}")]
+    Plot {
+        /// The file.
+        path: String,
+        /// What went wrong.
+        message: String,
+    },
 }
 
 impl OutputError {

@@ -1,8 +1,7 @@
 //! The whole study path on the toy chain: runs, files, divergence handling.
 
-use dynsurf_runtime::{
-    ControllerKind, Scenario, Step, ToyChain, run_scenario, run_study, write_study,
-};
+use dynsurf::results::write_study;
+use dynsurf_runtime::{ControllerKind, Scenario, Step, ToyChain, run_scenario, run_study};
 
 fn toy_scenario() -> Scenario {
     let mut s = Scenario {

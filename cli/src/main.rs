@@ -64,7 +64,7 @@ fn exit_code(e: &anyhow::Error) -> u8 {
         if cause.is::<cmd::Internal>() {
             return INTERNAL;
         }
-        if let Some(o) = cause.downcast_ref::<dynsurf_verify::output::OutputError>() {
+        if let Some(o) = cause.downcast_ref::<dynsurf::output::OutputError>() {
             return code(o.is_usage());
         }
         if let Some(g) = cause.downcast_ref::<dynsurf_verify::GainError>() {
@@ -114,7 +114,7 @@ fn main() -> ExitCode {
         if cmd::campaign::request_stop() {
             return;
         }
-        dynsurf_verify::output::remove_staging();
+        dynsurf::output::remove_staging();
         std::process::exit(INTERRUPTED);
     });
     let result = match cli.command {

@@ -3,10 +3,9 @@
 
 use super::{Internal, Status, outln};
 use anyhow::Result;
-use dynsurf_runtime::{
-    ControllerKind, Scenario, Summary, WingedCone, run_study, summary_json, write_study,
-};
-use dynsurf_verify::output::OutputDir;
+use dynsurf::output::OutputDir;
+use dynsurf::results::{summary_json, write_study};
+use dynsurf_runtime::{ControllerKind, Scenario, Summary, WingedCone, run_study};
 use std::path::{Path, PathBuf};
 
 /// Arguments of `dynsurf simulate`.
