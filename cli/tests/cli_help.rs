@@ -44,3 +44,31 @@ fn completions_and_the_manual_cover_every_command() {
     let (code, _) = dynsurf(&["completions", "tcsh"]);
     assert_eq!(code, Some(2), "an unknown shell is a usage error");
 }
+
+#[test]
+fn trim_takes_the_point_as_eval_does_and_the_older_flags_too() {
+    let (code, new) = dynsurf(&["trim", "--x", "V=15060,h=110000,gamma=0", "--json"]);
+    assert_eq!(code, Some(0));
+    let (code, old) = dynsurf(&["trim", "--V", "15060", "--h", "110000", "--json"]);
+    assert_eq!(code, Some(0));
+    assert_eq!(new, old);
+    let v: serde_json::Value = serde_json::from_str(&new).expect("json");
+    assert!(
+        (v["alpha"].as_f64().expect("alpha") - 0.0312267).abs() < 1e-6,
+        "{v}"
+    );
+    let (code, _) = dynsurf(&["trim", "--x", "V=15060"]);
+    assert_eq!(code, Some(2), "h is needed");
+}
+
+#[test]
+fn every_command_that_writes_takes_o_for_its_output() {
+    for command in ["report", "simulate", "campaign", "verify", "generate"] {
+        let help = Command::new(env!("CARGO_BIN_EXE_dynsurf"))
+            .args([command, "--help"])
+            .output()
+            .expect("dynsurf runs");
+        let text = String::from_utf8_lossy(&help.stdout);
+        assert!(text.contains("-o, --out <"), "{command}: {text}");
+    }
+}

@@ -44,7 +44,7 @@ pub struct Args {
     #[arg(long, value_name = "FILE")]
     pub spread: Option<PathBuf>,
     /// Output folder (default: report/campaign/SCENARIO, or .../SCENARIO/shard-K-of-N).
-    #[arg(long)]
+    #[arg(short, long)]
     pub out: Option<PathBuf>,
     /// The controller of every run.
     #[arg(long, default_value = "dsc", value_parser = super::controller_parser())]

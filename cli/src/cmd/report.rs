@@ -24,7 +24,7 @@ use std::time::Instant;
 pub struct Args {
     /// Folder of the report: new, empty, or one dynsurf wrote; its files are replaced when
     /// the run succeeds, and files of the user's in it are kept.
-    #[arg(long, default_value = "report")]
+    #[arg(short, long, default_value = "report")]
     pub out: PathBuf,
     /// Random points of the envelope for the derivative verification.
     #[arg(long, default_value_t = 1000)]

@@ -18,7 +18,7 @@ pub struct Args {
     #[arg(long, default_value = "dsc", value_parser = super::controller_parser())]
     pub controller: ControllerKind,
     /// Output folder (default: report/simulate/SCENARIO).
-    #[arg(long)]
+    #[arg(short, long)]
     pub out: Option<PathBuf>,
     /// Print the JSON summary instead of text.
     #[arg(long)]

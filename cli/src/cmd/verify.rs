@@ -30,7 +30,7 @@ pub struct Args {
     #[arg(long, value_name = "SPREAD", default_value_t = 0.1)]
     pub param_spread: f64,
     /// Folder for the report (`verify_<model>.md` and `.json`).
-    #[arg(long, default_value = "verify-report")]
+    #[arg(short, long, default_value = "verify-report")]
     pub out: PathBuf,
 }
 
