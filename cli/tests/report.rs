@@ -58,6 +58,28 @@ fn report_writes_every_section_and_links_only_files_it_wrote() {
         index.contains("| pass (21 checks) |"),
         "verification verdict:\n{index}"
     );
+    // Provenance: the version, the command, and the model file with its hash.
+    use sha2::Digest as _;
+    let model = std::fs::read(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../generated/models/winged_cone.rs"
+    ))
+    .expect("model file");
+    let hash: String = sha2::Sha256::digest(&model)
+        .iter()
+        .map(|b| format!("{b:02x}"))
+        .collect();
+    assert!(
+        index.contains(&format!(
+            "| model file | `generated/models/winged_cone.rs`, SHA-256 `{hash}` |"
+        )),
+        "{index}"
+    );
+    assert!(
+        index.contains(&format!("| dynsurf | {}", env!("CARGO_PKG_VERSION"))),
+        "{index}"
+    );
+    assert!(index.contains("report --points 20 --out"), "{index}");
     let targets = links(&index);
     assert!(targets.len() >= 15, "{targets:?}");
     for t in targets {

@@ -327,12 +327,39 @@ fn scenario(dir: &Path, name: &str) -> Result<(Entry, Study)> {
     ))
 }
 
+/// Which dynsurf, when, how, and from which model: the report's first lines.
+fn provenance() -> String {
+    use sha2::Digest as _;
+    let commit = option_env!("DYNSURF_COMMIT").filter(|c| !c.is_empty());
+    let hash = sha2::Sha256::digest(model::MODEL_SOURCE.as_bytes());
+    let hash: String = hash.iter().map(|b| format!("{b:02x}")).collect();
+    let command: Vec<String> = std::env::args()
+        .map(|a| {
+            if a.is_empty() || a.contains(|c: char| c.is_whitespace() || c == '\'') {
+                format!("'{}'", a.replace('\'', "'\\''"))
+            } else {
+                a
+            }
+        })
+        .collect();
+    format!(
+        "| | |\n| --- | --- |\n| dynsurf | {}{} |\n| date | {} |\n| command | `{}` |\n\
+         | model file | `{}`, SHA-256 `{hash}` |\n\n",
+        env!("CARGO_PKG_VERSION"),
+        commit.map_or(String::new(), |c| format!(", commit {c}")),
+        humantime::format_rfc3339_seconds(std::time::SystemTime::now()),
+        command.join(" "),
+        model::MODEL_PATH,
+    )
+}
+
 fn index(entries: &[Entry], studies: &[Study]) -> String {
     let mut md = String::from("# dynsurf report: winged cone\n\n");
     md.push_str(
         "Everything below was produced by `dynsurf report` in one run, from the model file \
          `generated/models/winged_cone.rs`.\n\n",
     );
+    md.push_str(&provenance());
     md.push_str("| section | files | result |\n| --- | --- | --- |\n");
     for e in entries {
         let link = if e.link.starts_with('[') {
