@@ -22,7 +22,7 @@ fn main() {
     };
     println!("cargo::rustc-env=DYNSURF_COMMIT={commit}");
     // A new commit or checkout changes HEAD or the ref it names.
-    for path in ["../.git/HEAD", "../.git/index"] {
+    for path in ["../.git/HEAD", "../.git/index", "../.git/logs/HEAD"] {
         if std::path::Path::new(path).exists() {
             println!("cargo::rerun-if-changed={path}");
         }
