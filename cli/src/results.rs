@@ -94,6 +94,13 @@ pub fn write_study(dir: &Path, study: &Study) -> Result<WrittenFiles, FileError>
         (&study.toggled, &study.main)
     };
     let responses = dir.join("responses.svg");
+    // The runtime's plant is the winged cone (its runs carry no units of their own).
+    let units = dynsurf_generated::model("winged_cone")
+        .map(plots::Units::of)
+        .unwrap_or(plots::Units {
+            units: Vec::new(),
+            limits: Vec::new(),
+        });
     plots::draw_runs(
         &responses,
         &format!(
@@ -105,6 +112,7 @@ pub fn write_study(dir: &Path, study: &Study) -> Result<WrittenFiles, FileError>
             (without, "no disturbance"),
             (with, "pitch torque disturbance"),
         ],
+        &units,
     )?;
     let comparison = dir.join("comparison.svg");
     let labelled: Vec<(&RunResult, &str)> = study
@@ -116,6 +124,7 @@ pub fn write_study(dir: &Path, study: &Study) -> Result<WrittenFiles, FileError>
         &comparison,
         &format!("{}: the three controllers", study.scenario.name),
         &labelled,
+        &units,
     )?;
     Ok(WrittenFiles {
         csv,
