@@ -1,10 +1,12 @@
 //! Derivations: from the spec of a model to the nodes of each function to generate.
 //!
-//! Input-output linearization follows the usual definitions with `F(x, u) = F0(x) + sum_j
-//! g_j(x) u_j`: `F0 = F(x, 0)`, `g_j = dF/du_j`, and for each output `h` the relative degree
-//! `r` is the least `k` with `L_g L_F0^(k-1) h` not identically zero (structurally, after
-//! simplification). Then `h^(r) = L_F0^r h + sum_j L_gj L_F0^(r-1) h u_j`, that is `f` and the
-//! row of `G`.
+//! Input-output linearization follows the usual definitions with `F0 = F(x, 0)` and `g_j =
+//! dF/du_j`: for each output `h` the relative degree `r` is the least `k` with `L_g
+//! L_F0^(k-1) h` not identically zero (structurally, after simplification). Then `h^(r) =
+//! L_F0^r h + sum_j L_gj L_F0^(r-1) h u_j`, that is `f` and the row of `G`. This needs `F`
+//! affine in `u` only in the equations the derivatives reach: those of the states that some
+//! `L_F0^k h`, `k < r`, depends on. An output that depends on the inputs directly has
+//! relative degree 0: `f = h(x, 0)` and `G = dh/du`, when `h` is affine in `u`.
 
 use crate::diff::{derivative, gradient, hessian, jacobian, lie_derivative};
 use crate::error::{Diag, Pos};
@@ -129,42 +131,87 @@ impl Ctx<'_> {
         d
     }
 
-    /// `g_j = dF/du_j`; errors unless F is affine in u.
-    fn input_fields(&mut self, span: Pos) -> Result<Vec<Vec<NodeId>>, Diag> {
+    /// `g_j = dF/du_j` for every input `j`, computed once. They depend on the inputs where
+    /// an equation is not affine in them; [`Ctx::check_affine_where_reached`] refuses a
+    /// derivative that reaches such an equation.
+    fn input_fields(&mut self) -> Vec<Vec<NodeId>> {
         if let Some(gs) = &self.input_fields {
-            return Ok(gs.clone());
+            return gs.clone();
         }
         let field = self.spec.field.clone();
-        let mut gs = Vec::new();
-        for j in 0..self.nu() {
-            let gj: Vec<NodeId> = field
-                .iter()
-                .map(|&fi| derivative(self.g, fi, Var::Input(j)))
-                .collect();
-            for (i, &gij) in gj.iter().enumerate() {
-                if self.g.depends_on_inputs(gij) {
-                    return Err(Diag::at(
-                        span,
-                        format!(
-                            "the equation of `{}` is not affine in the inputs, so y^(r) = f + G u does not hold",
-                            self.spec.states[i].name
-                        ),
-                    ));
-                }
-            }
-            gs.push(gj);
-        }
+        let gs: Vec<Vec<NodeId>> = (0..self.nu())
+            .map(|j| {
+                field
+                    .iter()
+                    .map(|&fi| derivative(self.g, fi, Var::Input(j)))
+                    .collect()
+            })
+            .collect();
         self.input_fields = Some(gs.clone());
-        Ok(gs)
+        gs
     }
 
-    /// The Lie chain of output `h` up to its relative degree.
+    /// The states whose equation is not affine in the inputs.
+    fn non_affine_states(&mut self) -> Vec<usize> {
+        let gs = self.input_fields();
+        (0..self.nx())
+            .filter(|&i| gs.iter().any(|gj| self.g.depends_on_inputs(gj[i])))
+            .collect()
+    }
+
+    /// The next derivative of `prev` along `F(x, u)` is `L_F0 prev + sum_j L_gj prev u_j`
+    /// when every equation whose state `prev` depends on is affine in u: only those matter.
+    fn check_affine_where_reached(
+        &mut self,
+        prev: NodeId,
+        name: &str,
+        span: Pos,
+    ) -> Result<(), Diag> {
+        for i in self.non_affine_states() {
+            if self.g.depends_on(prev, Var::State(i)) {
+                return Err(Diag::at(
+                    span,
+                    format!(
+                        "the equation of `{}` is not affine in the inputs and the derivatives of `{name}` reach it, so y^(r) = f + G u does not hold",
+                        self.spec.states[i].name
+                    ),
+                ));
+            }
+        }
+        Ok(())
+    }
+
+    /// The Lie chain of output `h` up to its relative degree. An output that depends on the
+    /// inputs itself has relative degree 0: `y = h(x, 0) + (dh/du) u`, when affine in u.
     fn lie_chain(&mut self, h: NodeId, name: &str, span: Pos) -> Result<LieDerivative, Diag> {
+        if self.g.depends_on_inputs(h) {
+            let zero = self.g.constant(0.0);
+            let with: FxHashMap<Var, NodeId> =
+                (0..self.nu()).map(|j| (Var::Input(j), zero)).collect();
+            let f = self.g.substitute(h, &with);
+            let row: Vec<NodeId> = (0..self.nu())
+                .map(|j| derivative(self.g, h, Var::Input(j)))
+                .collect();
+            if row.iter().any(|&n| self.g.depends_on_inputs(n)) {
+                return Err(Diag::at(
+                    span,
+                    format!(
+                        "output `{name}` is not affine in the inputs, so y = f + G u does not hold"
+                    ),
+                ));
+            }
+            return Ok(LieDerivative {
+                chain: vec![f],
+                g_row: row,
+                degree: 0,
+            });
+        }
         let drift = self.drift();
-        let gs = self.input_fields(span)?;
+        let gs = self.input_fields();
         let mut chain = vec![h];
         for k in 1..=self.nx() {
             let prev = chain[k - 1];
+            self.check_affine_where_reached(prev, name, span)?;
             let row: Vec<NodeId> = gs
                 .iter()
                 .map(|gj| lie_derivative(self.g, prev, gj))
@@ -353,8 +400,10 @@ impl Ctx<'_> {
                         },
                     ],
                 });
+                // With all degrees equal to r >= 1, the coordinates y, ..., y^(r-1) (none for
+                // r = 0: the outputs are the linearization itself).
                 let r = chains[0].degree;
-                if chains.iter().all(|c| c.degree == r) {
+                if r >= 1 && chains.iter().all(|c| c.degree == r) {
                     let nodes: Vec<NodeId> = (0..r)
                         .flat_map(|k| chains.iter().map(move |c| c.chain[k]))
                         .collect();

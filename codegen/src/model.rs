@@ -842,8 +842,8 @@ impl Builder<'_> {
                 }
                 let mut degs = Vec::new();
                 for e in &degrees.elems {
-                    let k = integer_literal(e).filter(|&k| k >= 1).ok_or_else(|| {
-                        Diag::at(start(e), "a relative degree is an integer >= 1")
+                    let k = integer_literal(e).filter(|&k| k >= 0).ok_or_else(|| {
+                        Diag::at(start(e), "a relative degree is an integer >= 0")
                     })?;
                     degs.push((k as usize, Pos::from(start(e))));
                 }

@@ -134,7 +134,23 @@ fn relative_degree_differs_from_spec() {
 fn input_that_is_not_affine() {
     check(
         &with_line(12, "    der b = -k * a.sin() + w * w;"),
-        "m.rs:16:32: the equation of `b` is not affine in the inputs, so y^(r) = f + G u does not hold",
+        "m.rs:16:32: the equation of `b` is not affine in the inputs and the derivatives of `y` reach it, so y^(r) = f + G u does not hold",
+    );
+}
+
+#[test]
+fn output_with_an_input_term_has_relative_degree_zero() {
+    check(
+        &with_line(14, r#"    output y: "1" = a + w;"#),
+        "m.rs:16:37: output `y` has relative degree 0, not 2 as the spec asks",
+    );
+    check(
+        &with_line(14, r#"    output y: "1" = a + w * w;"#),
+        "m.rs:16:32: output `y` is not affine in the inputs, so y = f + G u does not hold",
+    );
+    check(
+        &with_line(16, "    fn f_g = io_linearization([y], [-1]);"),
+        "m.rs:16:37: a relative degree is an integer >= 0",
     );
 }
 

@@ -111,13 +111,14 @@ pub fn lie_derivatives(field: &Tape, outputs: &Tape, at: &Point, order: usize) -
 }
 
 /// The input-output linearization `y^(r) = f + G u` at `at.x` for outputs of relative
-/// degree `r <= 3`: `f` (at `u = 0`) and `G[i][j] = d y_i^(r) / d u_j` from dual numbers in
+/// degree `r <= 3` (0 for an output with an input term): `f` (at `u = 0`) and `G[i][j] = d y_i^(r) / d u_j` from dual numbers in
 /// each input. Returns `f` then `G` row-major.
 pub fn io_linearization(field: &Tape, outputs: &Tape, at: &Point, degree: usize) -> Vec<f64> {
     let nu = at.u.len();
     let ny = outputs.len();
     let r = degree.min(MAX_LIE_ORDER);
     let pick = |y: &Dual3<Dual64>| match r {
+        0 => y.re,
         1 => y.v1,
         2 => y.v2,
         _ => y.v3,

@@ -114,7 +114,8 @@ pub(crate) struct IoLin {
     pub function: usize,
     pub transform: Option<usize>,
     pub outputs: Vec<NodeId>,
-    pub degree: usize,
+    /// The relative degree of every output, `None` when they differ.
+    pub degree: Option<usize>,
 }
 
 /// Everything a verification run needs besides the points.
@@ -177,7 +178,7 @@ pub(crate) fn plan(model: &Model, only: &[usize]) -> Plan {
                     None
                 },
                 outputs: outputs.iter().map(|&j| spec.outputs[j].node).collect(),
-                degree: if equal { degree } else { 0 },
+                degree: equal.then_some(degree),
             });
         }
     }
@@ -222,7 +223,8 @@ pub(crate) fn plan(model: &Model, only: &[usize]) -> Plan {
                 (0..ny).collect(),
                 Method::Value(outputs.clone()),
             );
-            for order in 1..lin.degree {
+            let degree = lin.degree.unwrap_or(0);
+            for order in 1..degree {
                 push(
                     CheckKind::FiniteDifference,
                     format!("d/dt of row {} of this function along F(x, u)", order - 1),
@@ -236,8 +238,8 @@ pub(crate) fn plan(model: &Model, only: &[usize]) -> Plan {
                     },
                 );
             }
-            if lin.degree <= crate::dual::MAX_LIE_ORDER + 1 {
-                let rows: Vec<(usize, usize)> = (0..lin.degree)
+            if degree <= crate::dual::MAX_LIE_ORDER + 1 {
+                let rows: Vec<(usize, usize)> = (0..degree)
                     .flat_map(|order| (0..ny).map(move |i| (i, order)))
                     .collect();
                 push(
@@ -250,7 +252,7 @@ pub(crate) fn plan(model: &Model, only: &[usize]) -> Plan {
                     },
                 );
             }
-            trajectories.push((k, outputs, lin.degree));
+            trajectories.push((k, outputs, degree));
             continue;
         }
         let Some(kind) = kind else {
@@ -398,7 +400,7 @@ pub(crate) fn plan(model: &Model, only: &[usize]) -> Plan {
                             function: k,
                             transform: None,
                             outputs: rows,
-                            degree: 3,
+                            degree: Some(3),
                         };
                         io_linearization_checks(
                             k,
@@ -437,9 +439,8 @@ fn io_linearization_checks(
     skip: &mut impl FnMut(usize, CheckKind, String),
 ) {
     let ny = lin.outputs.len();
-    let degree = lin.degree;
-    match lin.transform {
-        Some(t) if degree >= 1 => push(
+    match (lin.transform, lin.degree) {
+        (Some(t), Some(degree)) if degree >= 1 => push(
             CheckKind::FiniteDifference,
             format!(
                 "d/dt of y^({}) (the transform's last row) along F(x, u), then in u",
@@ -455,14 +456,19 @@ fn io_linearization_checks(
                 ny,
             },
         ),
+        (_, Some(0)) => skip(
+            k,
+            CheckKind::FiniteDifference,
+            "relative degree 0: no transform (y, y', ...) to difference".into(),
+        ),
         _ => skip(
             k,
             CheckKind::FiniteDifference,
             "no transform (y, y', ...) to difference: the relative degrees differ".into(),
         ),
     }
-    if (1..=crate::dual::MAX_LIE_ORDER).contains(&degree) {
-        push(
+    match lin.degree {
+        Some(degree) if degree <= crate::dual::MAX_LIE_ORDER => push(
             CheckKind::Dual,
             format!("y^({degree}) along the flow of F, Dual3 over Dual64 in each input"),
             entries.to_vec(),
@@ -470,12 +476,16 @@ fn io_linearization_checks(
                 outputs: Tape::new(graph, &lin.outputs),
                 degree,
             },
-        );
-    } else {
-        skip(
+        ),
+        Some(_) => skip(
             k,
             CheckKind::Dual,
             "dual numbers reach relative degree 3 only".into(),
-        );
+        ),
+        None => skip(
+            k,
+            CheckKind::Dual,
+            "the relative degrees differ: no one order of dual numbers".into(),
+        ),
     }
 }
