@@ -75,81 +75,6 @@ pub struct GeneratedC {
     pub operations: Vec<OpCount>,
 }
 
-/// C99 keywords and the identifiers `<math.h>` defines as macros, which no emitted name may be.
-const RESERVED: [&str; 54] = [
-    "auto",
-    "break",
-    "case",
-    "char",
-    "const",
-    "continue",
-    "default",
-    "do",
-    "double",
-    "else",
-    "enum",
-    "extern",
-    "float",
-    "for",
-    "goto",
-    "if",
-    "inline",
-    "int",
-    "long",
-    "register",
-    "restrict",
-    "return",
-    "short",
-    "signed",
-    "sizeof",
-    "static",
-    "struct",
-    "switch",
-    "typedef",
-    "union",
-    "unsigned",
-    "void",
-    "volatile",
-    "while",
-    "asm",
-    "bool",
-    "true",
-    "false",
-    "HUGE_VAL",
-    "HUGE_VALF",
-    "INFINITY",
-    "NAN",
-    "fpclassify",
-    "isfinite",
-    "isinf",
-    "isnan",
-    "isnormal",
-    "signbit",
-    "isgreater",
-    "isgreaterequal",
-    "isless",
-    "islessequal",
-    "islessgreater",
-    "isunordered",
-];
-
-/// A name is usable in C when it is an ASCII identifier, not a keyword or a `<math.h>`
-/// macro, and not reserved to the implementation (`_X...`, `__...`).
-fn check_name(name: &str, what: &str) -> Result<(), Error> {
-    let ascii = !name.is_empty()
-        && name.chars().all(|c| c.is_ascii_alphanumeric() || c == '_')
-        && !name.starts_with(|c: char| c.is_ascii_digit());
-    let reserved = RESERVED.contains(&name)
-        || name.starts_with("__")
-        || (name.starts_with('_') && name[1..].starts_with(|c: char| c.is_ascii_uppercase()));
-    if !ascii || reserved {
-        return Err(Error::Unsupported(format!(
-            "the {what} `{name}` is not a usable C identifier"
-        )));
-    }
-    Ok(())
-}
-
 /// Text safe inside a `/* */` comment, continued lines starting with ` * `.
 fn comment(text: &str) -> String {
     text.replace("*/", "* /").replace('\n', "\n * ")
@@ -405,13 +330,7 @@ pub fn emit(
     options: &COptions,
 ) -> Result<(String, String, String), Error> {
     let model = spec.name.as_str();
-    check_name(model, "model name")?;
-    for s in &spec.params {
-        check_name(&s.name, "parameter name")?;
-    }
-    for l in functions {
-        check_name(&l.function.name, "function name")?;
-    }
+    // Every name was checked for both outputs when the model was read (see `names`).
     let p = Printer {
         spec,
         float: options.float,
@@ -699,14 +618,17 @@ mod tests {
     }
 
     #[test]
-    fn names_that_c_cannot_take_are_errors() {
+    fn names_that_c_cannot_take_are_errors_at_their_position() {
         for name in ["int", "restrict", "INFINITY", "_Bool", "__x"] {
             let err = emit_c(&model(name, "1.0"), CFloat::F64).map(|_| ()).err();
+            let why = if name.starts_with('_') {
+                "is reserved to the C implementation (`__` or `_` and a capital)"
+            } else {
+                "is a C keyword or a macro of <math.h>"
+            };
             assert_eq!(
                 err.map(|e| e.to_string()),
-                Some(format!(
-                    "the parameter name `{name}` is not a usable C identifier"
-                ))
+                Some(format!("m.rs:1:46: the parameter name `{name}` {why}"))
             );
         }
         assert!(emit_c(&model("_k", "1.0"), CFloat::F64).is_ok());

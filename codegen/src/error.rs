@@ -21,8 +21,7 @@ pub enum Error {
     /// A bug in the generator itself: emitted code that does not parse.
     #[error("internal error of the generator: {0}")]
     Internal(String),
-    /// A model the chosen output cannot express (a name that is a C keyword, a constant
-    /// past the range of `float`).
+    /// A model the chosen output cannot express (a constant past the range of `float`).
     #[error("{0}")]
     Unsupported(String),
     /// A model file that could not be read.

@@ -64,6 +64,7 @@ pub mod eval;
 pub mod expr;
 mod infix;
 pub mod model;
+pub mod names;
 mod pairs;
 pub mod program;
 pub mod rust;
@@ -231,9 +232,7 @@ fn derive_here(src: &str, options: Options) -> Result<(ModelSpec, Vec<GeneratedF
 /// Parses a model and resolves its declarations and equations, before any derivation.
 fn declare(src: &str, options: Options) -> Result<ModelSpec, Diag> {
     let ast = ast::parse_file(src)?;
-    let model = model::build(&ast, options.node_limit)?;
-    check_names(&model)?;
-    Ok(model)
+    model::build(&ast, options.node_limit)
 }
 
 fn pair(functions: &[GeneratedFunction], programs: Vec<Program>) -> Vec<rust::Lowered<'_>> {
@@ -253,25 +252,4 @@ pub fn generate_file(path: impl AsRef<Path>) -> Result<Generated, Error> {
         source,
     })?;
     generate_str(&src, &shown)
-}
-
-/// Spec function names must not collide with each other's companions or the emitter's items.
-fn check_names(model: &ModelSpec) -> Result<(), Diag> {
-    for f in &model.functions {
-        let taken = rust::RESERVED_ITEMS.contains(&f.name.as_str())
-            || model.functions.iter().any(|g| {
-                matches!(g.kind, FunctionKind::IoLinearization { .. })
-                    && f.name == format!("{}_transform", g.name)
-            });
-        if taken {
-            return Err(Diag::at(
-                f.span,
-                format!(
-                    "the name `{}` is taken by an item the generator emits",
-                    f.name
-                ),
-            ));
-        }
-    }
-    Ok(())
 }

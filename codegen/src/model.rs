@@ -5,6 +5,7 @@ use crate::ast::{Decl, ModelAst, Role, SymbolDecl, literal_value};
 use crate::error::Diag;
 use crate::error::Pos;
 use crate::expr::{Cmp, Func, Func2, Graph, NodeId, Var};
+use crate::names;
 use proc_macro2::Span;
 use rustc_hash::FxHashMap;
 use syn::spanned::Spanned;
@@ -229,7 +230,7 @@ pub(crate) fn build(ast: &ModelAst, node_limit: usize) -> Result<ModelSpec, Diag
                 if name.is_some() {
                     return Err(Diag::at(id.span(), "the model's `name` is given twice"));
                 }
-                name = Some(id.to_string());
+                name = Some((id.to_string(), Pos::from(id.span())));
             }
             Decl::Symbol(s) => {
                 b.declare(&s.name)?;
@@ -257,12 +258,20 @@ pub(crate) fn build(ast: &ModelAst, node_limit: usize) -> Result<ModelSpec, Diag
             Decl::Der { .. } | Decl::Output { .. } | Decl::Function { .. } => {}
         }
     }
-    let Some(name) = name else {
+    let Some((name, name_at)) = name else {
         return Err(Diag::at(
             ast.span,
             "the model has no `name = ...;` declaration",
         ));
     };
+    names::check_model_name(&name, name_at)?;
+    for decl in &ast.decls {
+        if let Decl::Symbol(s) = decl
+            && s.role == Role::Param
+        {
+            names::check_param(&s.name.to_string(), Pos::from(s.name.span()), &name)?;
+        }
+    }
     if states.is_empty() {
         return Err(Diag::at(ast.span, "the model declares no state"));
     }
@@ -364,6 +373,7 @@ pub(crate) fn build(ast: &ModelAst, node_limit: usize) -> Result<ModelSpec, Diag
             });
         }
     }
+    names::check_functions(&name, &functions)?;
     if b.graph.over_budget() {
         return Err(Diag::at(
             ast.span,
@@ -438,6 +448,7 @@ pub const SUPPORTED_FUNCTIONS: &str =
 impl Builder<'_> {
     fn declare(&mut self, name: &Ident) -> Result<(), Diag> {
         let text = name.to_string();
+        names::check_declared(&text, Pos::from(name.span()))?;
         if RESERVED.contains(&text.as_str()) {
             return Err(Diag::at(
                 name.span(),

@@ -848,9 +848,6 @@ fn symbol_consts(out: &mut Vec<syn::Item>, prefix: &str, what: &str, syms: &[Sym
     ));
 }
 
-/// Items the emitter defines itself; a spec function may not take these names.
-pub const RESERVED_ITEMS: [&str; 4] = ["Params", "FunctionInfo", "BlockInfo", "FUNCTIONS"];
-
 /// The items around the functions that need only the declarations: the head (metadata,
 /// `Params`) and the tail (`BlockInfo`, `FunctionInfo`).
 pub(crate) struct Frame {

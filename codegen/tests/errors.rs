@@ -226,6 +226,76 @@ fn reserved_and_emitter_names() {
     );
 }
 
+/// Every item of either output is reserved: the Rust items, the arguments of the function
+/// table's closures, the C functions and tables, Rust 2024's `gen`, C keywords and macros.
+#[test]
+fn every_emitted_identifier_is_reserved_with_its_position() {
+    for item in dynsurf_codegen::names::RUST_ITEMS {
+        if item == "x" || item == "u" {
+            continue;
+        }
+        check(
+            &with_line(16, &format!("    fn {item} = vector_field();")),
+            &format!("m.rs:16:8: the name `{item}` is taken by an item the generator emits"),
+        );
+    }
+    for item in dynsurf_codegen::names::C_ITEMS {
+        check(
+            &with_line(16, &format!("    fn {item} = vector_field();")),
+            &format!(
+                "m.rs:16:8: the name `{item}` is taken by an item the generator emits (`chain_{item}` in C)"
+            ),
+        );
+    }
+    check(
+        &with_line(16, "    fn gen = vector_field();"),
+        "m.rs:16:8: the function name `gen` is a keyword of Rust 2024",
+    );
+    check(
+        &with_line(
+            16,
+            "    fn f_g = io_linearization([y], [2]); fn f_g_transform = vector_field();",
+        ),
+        "m.rs:16:45: the name `f_g_transform` is taken by `f_g_transform`, the transform of `f_g` (line 16)",
+    );
+    check(
+        &with_line(
+            16,
+            "    fn f_g_transform = vector_field(); fn f_g = io_linearization([y], [2]);",
+        ),
+        "m.rs:16:43: `f_g_transform`, the transform of `f_g`, is taken by the function `f_g_transform` (line 16)",
+    );
+    check(
+        &with_line(
+            16,
+            "    fn f_g = io_linearization([y], [2]); fn F_G = vector_field();",
+        ),
+        "m.rs:16:45: the name `F_G` differs from the function `f_g` (line 16) only in case, which the C output's upper-case macros cannot tell apart",
+    );
+    for (param, why) in [
+        ("int", "is a C keyword or a macro of <math.h>"),
+        ("NAN", "is a C keyword or a macro of <math.h>"),
+        (
+            "CHAIN_NX",
+            "starts with `CHAIN_`, the prefix of the C output's macros",
+        ),
+        ("gen", "is a keyword of Rust 2024"),
+    ] {
+        check(
+            &with_line(10, &format!(r#"    param {param}: "1" = 2.0;"#)),
+            &format!("m.rs:10:11: the parameter name `{param}` {why}"),
+        );
+    }
+    check(
+        &with_line(10, r#"    param r#type: "1" = 2.0;"#),
+        "m.rs:10:11: the name `r#type` is a raw identifier, which the generated code cannot use",
+    );
+    check(
+        &with_line(2, "    name = __m;"),
+        "m.rs:2:12: the model name `__m` is reserved to the C implementation (`__` or `_` and a capital)",
+    );
+}
+
 #[test]
 fn unreadable_file() {
     let err = dynsurf_codegen::generate_file("/nonexistent/model.rs").expect_err("missing");
