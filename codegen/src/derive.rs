@@ -513,6 +513,9 @@ impl Ctx<'_> {
             let mut quad = ctx.g.constant(0.0);
             for (i, row) in hess.iter().enumerate() {
                 let hrow = dot(ctx.g, row, &zd);
+                if is_zero(ctx.g, hrow) {
+                    continue;
+                }
                 let t = ctx.g.mul(zd[i], hrow);
                 quad = ctx.g.add(quad, t);
             }
@@ -578,9 +581,15 @@ impl Ctx<'_> {
     }
 }
 
+/// `sum a_i b_i` of derivatives: a term with a factor that is the constant 0 (an entry of a
+/// gradient or Hessian that vanishes identically) is dropped, as the differentiator drops a
+/// zero tangent (see `diff`), even where the other factor is undefined.
 fn dot(g: &mut Graph, a: &[NodeId], b: &[NodeId]) -> NodeId {
     let mut acc = g.constant(0.0);
     for (&x, &y) in a.iter().zip(b) {
+        if is_zero(g, x) || is_zero(g, y) {
+            continue;
+        }
         let t = g.mul(x, y);
         acc = g.add(acc, t);
     }

@@ -10,6 +10,10 @@
 //! - `powf(a, b)' = powf(a, b) (b' ln(a) + b a' / a)`, or `b powf(a, b - 1) a'` when `b` is
 //!   constant; `atan2(a, b)' = (b a' - a b') / (a^2 + b^2)`.
 //!
+//! A term whose tangent is the constant 0 is dropped, even where the factor it multiplies is
+//! undefined: `d(y ln x)/dy = ln x`, not `ln x + y 0 / x`. A derivative holds where the
+//! differentiated expression is defined.
+//!
 //! Piecewise nodes take the derivative of the branch in force, so at a boundary the
 //! derivative is one-sided, from the side the condition selects: for `if beta < 1 {..} else {..}`
 //! at `beta = 1` the `else` branch is in force and the derivative is the right-hand one.
@@ -82,15 +86,15 @@ impl Differentiator {
             }
             Node::Mul(a, b) => {
                 let (da, db) = (self.diff(g, a), self.diff(g, b));
-                let l = g.mul(da, b);
-                let r = g.mul(a, db);
+                let l = scale(g, da, b);
+                let r = scale(g, db, a);
                 g.add(l, r)
             }
             Node::Div(a, b) => {
                 let (da, db) = (self.diff(g, a), self.diff(g, b));
-                let qdb = g.mul(id, db);
+                let qdb = scale(g, db, id);
                 let num = g.sub(da, qdb);
-                g.div(num, b)
+                over(g, num, b)
             }
             Node::Neg(a) => {
                 let da = self.diff(g, a);
@@ -101,7 +105,7 @@ impl Differentiator {
                 let p = g.powi(a, n - 1);
                 let k = g.constant(f64::from(n));
                 let kp = g.mul(k, p);
-                g.mul(kp, da)
+                scale(g, da, kp)
             }
             Node::Unary(f, a) => {
                 let da = self.diff(g, a);
@@ -112,10 +116,10 @@ impl Differentiator {
                     Func::Sqrt => {
                         let two = g.constant(2.0);
                         let den = g.mul(two, id);
-                        return g.div(da, den);
+                        return over(g, da, den);
                     }
                     Func::Exp => id,
-                    Func::Ln => return g.div(da, a),
+                    Func::Ln => return over(g, da, a),
                     Func::Sin => g.unary(Func::Cos, a),
                     Func::Cos => {
                         let s = g.unary(Func::Sin, a);
@@ -137,7 +141,7 @@ impl Differentiator {
                         return g.select(Cmp::Lt, a, zero, nda, da);
                     }
                 };
-                g.mul(outer, da)
+                scale(g, da, outer)
             }
             Node::Binary(f, a, b) => {
                 let (da, db) = (self.diff(g, a), self.diff(g, b));
@@ -148,23 +152,23 @@ impl Differentiator {
                             let p = g.binary(Func2::Powf, a, km1);
                             let kc = g.constant(k);
                             let kp = g.mul(kc, p);
-                            return g.mul(kp, da);
+                            return scale(g, da, kp);
                         }
                         let ln = g.unary(Func::Ln, a);
-                        let t1 = g.mul(db, ln);
-                        let ba = g.mul(b, da);
-                        let t2 = g.div(ba, a);
+                        let t1 = scale(g, db, ln);
+                        let ba = scale(g, da, b);
+                        let t2 = over(g, ba, a);
                         let s = g.add(t1, t2);
-                        g.mul(id, s)
+                        scale(g, s, id)
                     }
                     Func2::Atan2 => {
-                        let bda = g.mul(b, da);
-                        let adb = g.mul(a, db);
+                        let bda = scale(g, da, b);
+                        let adb = scale(g, db, a);
                         let num = g.sub(bda, adb);
                         let a2 = g.powi(a, 2);
                         let b2 = g.powi(b, 2);
                         let den = g.add(a2, b2);
-                        g.div(num, den)
+                        over(g, num, den)
                     }
                     Func2::Min => g.select(Cmp::Le, a, b, da, db),
                     Func2::Max => g.select(Cmp::Ge, a, b, da, db),
@@ -176,6 +180,23 @@ impl Differentiator {
             }
         }
     }
+}
+
+/// `t x` for a tangent `t`: 0 when the tangent is 0, even where `x` is undefined (as forward
+/// differentiation drops a term whose tangent is structurally zero).
+fn scale(g: &mut Graph, t: NodeId, x: NodeId) -> NodeId {
+    if g.as_const(t) == Some(0.0) {
+        return t;
+    }
+    g.mul(t, x)
+}
+
+/// `t / x` for a tangent `t`: 0 when the tangent is 0 (see [`scale`]).
+fn over(g: &mut Graph, t: NodeId, x: NodeId) -> NodeId {
+    if g.as_const(t) == Some(0.0) {
+        return t;
+    }
+    g.div(t, x)
 }
 
 /// `d root / d var`.

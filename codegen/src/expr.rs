@@ -6,22 +6,26 @@
 //! topological order: evaluating nodes by increasing id is always valid.
 //!
 //! # Simplifications
-//! The constructors apply only local rewrites that hold for every finite value of the
-//! operands (the model's domain). Where an operand is infinite or NaN the unsimplified form
-//! would give NaN anyway, so no defined result is changed:
-//! - constant folding, when the folded value is finite (otherwise the node is kept);
-//! - `x + 0 = x`, `x - 0 = x`, `0 - x = -x`, `x - x = 0`, `x + (-y) = x - y`, `x - (-y) = x + y`;
-//! - `x * 1 = x`, `x * 0 = 0`, `x * -1 = -x`, `c1 * (c2 * x) = (c1 c2) * x`, `(-x) * y = -(x y)`,
-//!   `x * x = x^2`, `x^m * x^n = x^(m+n)` for `m, n > 0`;
-//! - `x / 1 = x`, `0 / x = 0` and `x / x = 1` (for `x != 0`, where the quotient is defined),
-//!   `(-x) / y = -(x / y)`;
+//! The constructors apply only local rewrites whose condition is proven for every finite
+//! value of the variables, with the facts of [`crate::domain`] (whether a node is defined,
+//! its possible signs; overflow is not modelled):
+//! - constant folding, when the folded value is finite (otherwise the node is kept, so a
+//!   literal `0.0 / 0.0` stays NaN);
+//! - `x + 0 = x`, `x - 0 = x`, `0 - x = -x`, `x + (-y) = x - y`, `x - (-y) = x + y`, and
+//!   `x - x = 0` for a defined `x` (not `ln(b) - ln(b)`, NaN for b < 0);
+//! - `x * 1 = x`, `x * -1 = -x`, `x * 0 = 0` for a defined `x`, `c1 * (c2 * x) = (c1 c2) * x`,
+//!   `(-x) * y = -(x y)`, `x * x = x^2`, `x^m * x^n = x^(m+n)` for `m, n > 0`;
+//! - `x / 1 = x`, `(-x) / y = -(x / y)`, and `0 / x = 0`, `x / x = 1` for a defined `x` that
+//!   cannot be 0 (`exp(a)`, `1 + a^2`, a nonzero constant);
 //! - `-(-x) = x`, `-(x - y) = y - x`;
 //! - `x^0 = 1`, `x^1 = x`, `(x^m)^n = x^(m n)`, `(-x)^n = x^n` for even `n`;
+//! - collecting like terms, `k1 r + k2 r = (k1 + k2) r`, except to 0 for an undefined `r`;
 //! - `if c { a } else { a } = a`, and a constant condition picks its branch.
 //!
 //! Commutative operands (`+`, `*`, `min`, `max`) are ordered by id, so `a + b` and `b + a`
 //! are one node.
 
+use crate::domain::{self, Facts};
 use rustc_hash::FxHashMap;
 
 /// Index of a node in a [`Graph`].
@@ -164,6 +168,8 @@ pub struct Graph {
     inputs: Vec<u64>,
     /// `vars[i]`: the bits (see [`var_bit`]) of the variables node i depends on.
     vars: Vec<u64>,
+    /// `facts[i]`: whether node i is defined and its possible signs (see [`crate::domain`]).
+    facts: Vec<Facts>,
 
     index: FxHashMap<Node, NodeId>,
     limit: usize,
@@ -202,6 +208,7 @@ impl Graph {
             nodes: Vec::new(),
             inputs: Vec::new(),
             vars: Vec::new(),
+            facts: Vec::new(),
 
             index: FxHashMap::default(),
             limit,
@@ -265,10 +272,12 @@ impl Graph {
             Node::Var(v) => var_bit(v),
             _ => node.children().fold(0, |m, c| m | self.vars[c.index()]),
         };
+        let facts = domain::facts(&node, |c| self.facts[c]);
         let id = NodeId(self.nodes.len() as u32);
         self.nodes.push(node);
         self.inputs.push(mask);
         self.vars.push(vars);
+        self.facts.push(facts);
         self.index.insert(node, id);
         id
     }
@@ -283,6 +292,15 @@ impl Graph {
     pub(crate) fn find_mul(&self, a: NodeId, b: NodeId) -> Option<NodeId> {
         let (a, b) = Self::ordered(a, b);
         self.index.get(&Node::Mul(a, b)).copied()
+    }
+
+    /// Whether a node is defined and which signs it can take.
+    pub(crate) fn facts(&self, id: NodeId) -> Facts {
+        self.facts[id.index()]
+    }
+
+    fn defined(&self, id: NodeId) -> bool {
+        self.facts(id).defined
     }
 
     /// True when the node depends on any input.
@@ -305,10 +323,12 @@ impl Graph {
         if let Some(&id) = self.index.get(&node) {
             return id;
         }
+        let facts = domain::facts(&node, |c| self.facts[c]);
         let id = NodeId(self.nodes.len() as u32);
         self.nodes.push(node);
         self.inputs.push(0);
         self.vars.push(0);
+        self.facts.push(facts);
         self.index.insert(node, id);
         id
     }
@@ -333,7 +353,7 @@ impl Graph {
 
     /// `a - b`
     pub fn sub(&mut self, a: NodeId, b: NodeId) -> NodeId {
-        if a == b {
+        if a == b && self.defined(a) {
             return self.constant(0.0);
         }
         self.sum(a, -1.0, b)
@@ -490,6 +510,10 @@ impl Graph {
                 let Some(k) = self.fold(ki + kj) else {
                     continue;
                 };
+                // r - r = 0 only where r is defined (`ln(b) - ln(b)` is NaN for b < 0).
+                if self.is_const(k, 0.0) && !self.defined(ri) {
+                    continue;
+                }
                 let mut acc = self.mul(k, ri);
                 for (m, &(w, t)) in terms.iter().enumerate() {
                     if m != i && m != j {
@@ -516,7 +540,7 @@ impl Graph {
             {
                 return c;
             }
-            if x == 0.0 {
+            if x == 0.0 && self.defined(b) {
                 return a;
             }
             if x == 1.0 {
@@ -592,10 +616,10 @@ impl Graph {
         if self.is_const(b, -1.0) {
             return self.neg(a);
         }
-        if self.is_const(a, 0.0) {
+        if self.is_const(a, 0.0) && self.facts(b).nonzero() {
             return a;
         }
-        if a == b {
+        if a == b && self.facts(a).nonzero() {
             return self.constant(1.0);
         }
         if let Node::Neg(x) = self.node(a) {

@@ -59,6 +59,7 @@ mod balance;
 pub mod c;
 pub mod derive;
 pub mod diff;
+mod domain;
 pub mod error;
 pub mod eval;
 pub mod expr;

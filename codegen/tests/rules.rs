@@ -108,9 +108,15 @@ fn multiplicative_identities() {
     let nx = g.neg(x);
     assert_eq!(g.mul(x, m1), nx);
     assert_eq!(g.div(x, one), x);
-    let r = g.div(zero, x);
+    // 0 / d = 0 and d / d = 1 for a divisor proven nonzero and defined (exp x > 0, 1 + y^2 > 0).
+    let ex = g.unary(Func::Exp, x);
+    let r = g.div(zero, ex);
     assert_eq!(g.as_const(r), Some(0.0));
-    let r = g.div(x, x);
+    let r = g.div(ex, ex);
+    assert_eq!(g.as_const(r), Some(1.0));
+    let y2 = g.powi(y, 2);
+    let d = g.add(one, y2);
+    let r = g.div(d, d);
     assert_eq!(g.as_const(r), Some(1.0));
     // c1 (c2 x) = (c1 c2) x
     let (two, three) = (g.constant(2.0), g.constant(3.0));
@@ -129,6 +135,59 @@ fn multiplicative_identities() {
     let xq = g.div(x, y);
     let want = g.neg(xq);
     assert_eq!(q, want);
+}
+
+/// `x - x = 0`, `0 x = 0`, `0 / x = 0` and `x / x = 1` only where the condition is proven:
+/// `x` defined (and nonzero for a divisor). A literal NaN such as `0.0 / 0.0` stays.
+#[test]
+fn rewrites_that_would_hide_a_nan_wait_for_a_proof() {
+    let (mut g, x, y) = setup();
+    let zero = g.constant(0.0);
+    let at = |x: f64, y: f64| Point {
+        x: vec![x, y],
+        u: vec![],
+        p: vec![],
+    };
+    let ln = g.unary(Func::Ln, y);
+    let r = g.sub(ln, ln);
+    assert!(g.as_const(r).is_none());
+    assert!(evaluate(&g, &[r], &at(1.0, -1.0))[0].is_nan());
+    let r = g.mul(zero, ln);
+    assert!(g.as_const(r).is_none());
+    let s = g.add(ln, x);
+    let r = g.sub(s, ln);
+    assert!(evaluate(&g, &[r], &at(1.0, -1.0))[0].is_nan());
+    let r = g.div(x, x);
+    assert!(g.as_const(r).is_none());
+    let r = g.div(zero, y);
+    assert!(g.as_const(r).is_none());
+    let nan = g.div(zero, zero);
+    assert!(evaluate(&g, &[nan], &at(1.0, 1.0))[0].is_nan());
+    let inf = {
+        let one = g.constant(1.0);
+        g.div(one, zero)
+    };
+    let r = g.mul(zero, inf);
+    assert!(evaluate(&g, &[r], &at(1.0, 1.0))[0].is_nan());
+    // Proven: polynomials and functions defined everywhere.
+    let sx = g.unary(Func::Sin, x);
+    let p = g.mul(sx, y);
+    let r = g.sub(p, p);
+    assert_eq!(g.as_const(r), Some(0.0));
+    let r = g.mul(zero, p);
+    assert_eq!(g.as_const(r), Some(0.0));
+    let x2 = g.powi(x, 2);
+    let sq = g.unary(Func::Sqrt, x2);
+    let r = g.mul(zero, sq);
+    assert_eq!(g.as_const(r), Some(0.0));
+    let sy = g.unary(Func::Sqrt, y);
+    let r = g.mul(zero, sy);
+    assert!(g.as_const(r).is_none());
+    // A derivative drops a term whose tangent is zero: d(y ln x)/dy = ln x.
+    let lx = g.unary(Func::Ln, x);
+    let f = g.mul(y, lx);
+    let d = derivative(&mut g, f, Var::State(1));
+    assert_eq!(d, lx);
 }
 
 #[test]
