@@ -400,7 +400,12 @@ fn parse_decl(input: ParseStream, doc: String) -> syn::Result<Decl> {
         let range = if input.peek(Token![in]) {
             let tok = input.parse::<Token![in]>()?;
             let lo = parse_number(input)?;
-            input.parse::<Token![..]>()?;
+            // `lo..hi` and `lo..=hi` are the same envelope: both ends belong to it.
+            if input.peek(Token![..=]) {
+                input.parse::<Token![..=]>()?;
+            } else {
+                input.parse::<Token![..]>()?;
+            }
             let hi = parse_number(input)?;
             if lo >= hi || lo.is_nan() || hi.is_nan() {
                 return Err(syn::Error::new(

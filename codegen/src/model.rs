@@ -186,6 +186,8 @@ const RESERVED: [&str; 2] = ["x", "u"];
 enum Binding {
     Var(Var),
     Let(NodeId),
+    /// An output, in the expressions of the functions to generate (`gradient(y, [x])`).
+    Output(NodeId),
 }
 
 enum DerSlot {
@@ -202,6 +204,8 @@ struct Builder<'a> {
     /// uses before a `let`.
     declared: FxHashMap<String, Span>,
     states: Vec<(String, Span)>,
+    /// The `let` being lowered, to tell a definition that refers to itself.
+    current_let: Option<String>,
     ders: Vec<DerSlot>,
     der_exprs: Vec<&'a Expr>,
 }
@@ -217,6 +221,7 @@ pub(crate) fn build(ast: &ModelAst, node_limit: usize) -> Result<ModelSpec, Diag
         scope: FxHashMap::default(),
         declared: FxHashMap::default(),
         states: Vec::new(),
+        current_let: None,
         ders: Vec::new(),
         der_exprs: Vec::new(),
     };
@@ -315,7 +320,9 @@ pub(crate) fn build(ast: &ModelAst, node_limit: usize) -> Result<ModelSpec, Diag
     let mut output_spans: Vec<Span> = Vec::new();
     for decl in &ast.decls {
         if let Decl::Let { name, expr } = decl {
+            b.current_let = Some(name.to_string());
             let node = b.lower(expr, 0)?;
+            b.current_let = None;
             b.scope
                 .insert(name.to_string(), (Binding::Let(node), name.span()));
         }
@@ -351,6 +358,13 @@ pub(crate) fn build(ast: &ModelAst, node_limit: usize) -> Result<ModelSpec, Diag
             });
             output_spans.push(name.span());
         }
+    }
+    // The functions' expressions may name outputs; a state or intermediate of the same name
+    // (`output V = V;`) keeps its meaning.
+    for (o, span) in outputs.iter().zip(&output_spans) {
+        b.scope
+            .entry(o.name.clone())
+            .or_insert((Binding::Output(o.node), *span));
     }
     let mut functions: Vec<FunctionSpec> = Vec::new();
     for decl in &ast.decls {
@@ -495,11 +509,20 @@ impl Builder<'_> {
         let text = id.to_string();
         match self.scope.get(&text) {
             Some((Binding::Var(v), _)) => Ok(self.graph.var(*v)),
-            Some((Binding::Let(n), _)) => Ok(*n),
+            Some((Binding::Let(n) | Binding::Output(n), _)) => Ok(*n),
             None => match self.declared.get(&text) {
+                Some(_) if self.current_let.as_deref() == Some(text.as_str()) => Err(Diag::at(
+                    id.span(),
+                    format!(
+                        "`{text}` is used in its own definition: a `let` cannot refer to itself"
+                    ),
+                )),
                 Some(at) => Err(Diag::at(
                     id.span(),
-                    format!("`{text}` is used before its `let` at line {}", line_of(*at)),
+                    format!(
+                        "`{text}` is used before its `let` at line {} (intermediates are defined in order)",
+                        line_of(*at)
+                    ),
                 )),
                 None => Err(Diag::at(id.span(), format!("unknown identifier `{text}`"))),
             },
@@ -533,6 +556,14 @@ impl Builder<'_> {
                 _ => return Err(Diag::at(start(e), "only unary minus is supported")),
             },
             Expr::Binary(bin) => {
+                if let (BinOp::Mul(_), Expr::Unary(u)) = (&bin.op, &*bin.right)
+                    && matches!(u.op, UnOp::Deref(_))
+                {
+                    return Err(Diag::at(
+                        bin.op.span(),
+                        "`**` is not an operator: write `a.powi(2)` for an integer power, `a.powf(b)` otherwise",
+                    ));
+                }
                 let a = self.lower(&bin.left, d)?;
                 let b = self.lower(&bin.right, d)?;
                 match bin.op {
@@ -779,6 +810,16 @@ impl Builder<'_> {
                     wrt: self.var_list(args[1], states.len(), inputs.len())?,
                 }
             }
+            "gradient" | "hessian" | "lie_derivative"
+                if is_ident(args.first().copied().unwrap_or(call), "vector_field") =>
+            {
+                return Err(Diag::at(
+                    start(args[0]),
+                    format!(
+                        "`{text}` takes one expression, like `der(V)`, not `vector_field` (whose derivatives are `jacobian(vector_field, [x, u])`)"
+                    ),
+                ));
+            }
             "gradient" | "hessian" => {
                 want(2)?;
                 let of = self.lower(args[0], 0)?;
@@ -913,6 +954,14 @@ impl Builder<'_> {
             }
             match self.scope.get(&id.to_string()) {
                 Some((Binding::Var(v), _)) => vars.push(*v),
+                Some((Binding::Output(_), _)) => {
+                    return Err(Diag::at(
+                        id.span(),
+                        format!(
+                            "`{id}` is an output; differentiate with respect to states, inputs or parameters"
+                        ),
+                    ));
+                }
                 Some((Binding::Let(_), _)) => {
                     return Err(Diag::at(
                         id.span(),

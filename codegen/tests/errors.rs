@@ -436,3 +436,75 @@ fn like_terms_whose_coefficients_overflow_stay_apart() {
     assert!(g.code.contains("pub fn f_g("));
     assert!(g.code.contains("1.7976931348623157e308"), "{}", g.code);
 }
+
+#[test]
+fn a_let_that_refers_to_itself_or_to_a_later_let() {
+    check(
+        &format!(
+            "{}\n    let q = q + a;\n}}",
+            BASE.trim_end().trim_end_matches('}')
+        ),
+        "m.rs:18:13: `q` is used in its own definition: a `let` cannot refer to itself",
+    );
+    check(
+        &format!(
+            "{}\n    let q = r + a;\n    let r = q * 2.0;\n}}",
+            BASE.trim_end().trim_end_matches('}')
+        ),
+        "m.rs:18:13: `r` is used before its `let` at line 19 (intermediates are defined in order)",
+    );
+}
+
+#[test]
+fn outputs_may_be_named_in_the_functions_expressions() {
+    let src = with_line(
+        16,
+        "    fn g = gradient(y * y, [a, b]); fn l = lie_derivative(y, 2); fn j = jacobian([y], [a]);",
+    );
+    let g = generate_str(&src, "m.rs").expect("valid");
+    assert!(
+        g.code
+            .contains("pub fn g(x: &[f64; NX], p: &Params) -> [f64; 2]")
+    );
+    check(
+        &with_line(16, "    fn g = gradient(a, [y]);"),
+        "m.rs:16:25: `y` is an output; differentiate with respect to states, inputs or parameters",
+    );
+}
+
+#[test]
+fn derivations_of_one_expression_do_not_take_vector_field() {
+    for f in ["hessian", "gradient"] {
+        check(
+            &with_line(16, &format!("    fn h = {f}(vector_field, [a, b]);")),
+            &format!(
+                "m.rs:16:{}: `{f}` takes one expression, like `der(V)`, not `vector_field` (whose derivatives are `jacobian(vector_field, [x, u])`)",
+                13 + f.len()
+            ),
+        );
+    }
+}
+
+#[test]
+fn a_double_star_suggests_powi() {
+    check(
+        &with_line(11, "    der a = b**2;"),
+        "m.rs:11:14: `**` is not an operator: write `a.powi(2)` for an integer power, `a.powf(b)` otherwise",
+    );
+}
+
+#[test]
+fn inclusive_ranges_are_envelopes_like_half_open_ones() {
+    let a = generate_str(
+        &with_line(4, r#"    state a: "1" = 0.0 in -0.5..=2.0;"#),
+        "m.rs",
+    )
+    .expect("valid");
+    let b = generate_str(
+        &with_line(4, r#"    state a: "1" = 0.0 in -0.5..2.0;"#),
+        "m.rs",
+    )
+    .expect("valid");
+    assert_eq!(a.model.states[0].range, Some((-0.5, 2.0)));
+    assert_eq!(a.code, b.code);
+}
