@@ -17,7 +17,7 @@
 
 use crate::error::Diag;
 use proc_macro2::Span;
-use syn::parse::{ParseStream, Parser};
+use syn::parse::{Parse, ParseStream, Parser};
 use syn::spanned::Spanned;
 use syn::{Attribute, Expr, Ident, LitStr, Token};
 
@@ -57,6 +57,22 @@ pub enum Decl {
     Symbol(SymbolDecl),
     Let {
         name: Ident,
+        expr: Expr,
+    },
+    /// `const g0 = 9.80665;`: a constant expression.
+    Const {
+        name: Ident,
+        expr: Expr,
+    },
+    /// `param qbar_ref: "Pa" = 0.5 * rho0 * V0 * V0;`: a parameter defined from others.
+    Derived {
+        name: Ident,
+        expr: Expr,
+    },
+    /// `fn sq(t) = t * t;`: a helper function, expanded where it is called.
+    Helper {
+        name: Ident,
+        params: Vec<Ident>,
         expr: Expr,
     },
     Der {
@@ -396,6 +412,16 @@ fn parse_decl(input: ParseStream, doc: String) -> syn::Result<Decl> {
         input.parse::<Token![:]>()?;
         let unit: LitStr = input.parse()?;
         input.parse::<Token![=]>()?;
+        // A parameter whose value is not a number is derived from others.
+        if role == Role::Param && !is_plain_number(input) {
+            let _ = unit;
+            let decl = Decl::Derived {
+                name,
+                expr: input.parse()?,
+            };
+            input.parse::<Token![;]>()?;
+            return Ok(decl);
+        }
         let nominal = parse_number(input)?;
         let range = if input.peek(Token![in]) {
             let tok = input.parse::<Token![in]>()?;
@@ -433,6 +459,14 @@ fn parse_decl(input: ParseStream, doc: String) -> syn::Result<Decl> {
             name,
             expr: input.parse()?,
         }
+    } else if look.peek(Token![const]) {
+        input.parse::<Token![const]>()?;
+        let name = input.parse()?;
+        input.parse::<Token![=]>()?;
+        Decl::Const {
+            name,
+            expr: input.parse()?,
+        }
     } else if look.peek(kw::der) {
         input.parse::<kw::der>()?;
         let name = input.parse()?;
@@ -456,6 +490,19 @@ fn parse_decl(input: ParseStream, doc: String) -> syn::Result<Decl> {
     } else if look.peek(Token![fn]) {
         input.parse::<Token![fn]>()?;
         let name = input.parse()?;
+        if input.peek(syn::token::Paren) {
+            let content;
+            syn::parenthesized!(content in input);
+            let params = content.parse_terminated(Ident::parse, Token![,])?;
+            input.parse::<Token![=]>()?;
+            let decl = Decl::Helper {
+                name,
+                params: params.into_iter().collect(),
+                expr: input.parse()?,
+            };
+            input.parse::<Token![;]>()?;
+            return Ok(decl);
+        }
         input.parse::<Token![=]>()?;
         Decl::Function {
             name,
@@ -467,6 +514,18 @@ fn parse_decl(input: ParseStream, doc: String) -> syn::Result<Decl> {
     };
     input.parse::<Token![;]>()?;
     Ok(decl)
+}
+
+/// Whether the input is a number, signed or not, followed by `in` or `;`: the value of a
+/// parameter that is not derived.
+fn is_plain_number(input: ParseStream) -> bool {
+    let fork = input.fork();
+    if fork.peek(Token![-]) {
+        let _ = fork.parse::<Token![-]>();
+    }
+    fork.parse::<syn::Lit>()
+        .is_ok_and(|l| matches!(l, syn::Lit::Int(_) | syn::Lit::Float(_)))
+        && (fork.peek(Token![in]) || fork.peek(Token![;]))
 }
 
 fn parse_number(input: ParseStream) -> syn::Result<f64> {

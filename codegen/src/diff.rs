@@ -6,7 +6,9 @@
 //!   (reusing the quotient node), `(-a)' = -a'`, `(a^n)' = n a^(n-1) a'`;
 //! - `sqrt(a)' = a' / (2 sqrt(a))`, `exp(a)' = exp(a) a'`, `ln(a)' = a' / a`,
 //!   `sin(a)' = cos(a) a'`, `cos(a)' = -sin(a) a'`, `tan(a)' = (1 + tan(a)^2) a'`,
-//!   `tanh(a)' = (1 - tanh(a)^2) a'`;
+//!   `tanh(a)' = (1 - tanh(a)^2) a'`, `asin(a)' = a' / sqrt(1 - a^2)`, `acos(a)' = -a' /
+//!   sqrt(1 - a^2)`, `atan(a)' = a' / (1 + a^2)`, `sinh(a)' = cosh(a) a'`, `cosh(a)' =
+//!   sinh(a) a'`, `cbrt(a)' = a' / (3 cbrt(a)^2)`, `hypot(a, b)' = (a a' + b b') / hypot(a, b)`;
 //! - `powf(a, b)' = powf(a, b) (b' ln(a) + b a' / a)`, or `b powf(a, b - 1) a'` when `b` is
 //!   constant; `atan2(a, b)' = (b a' - a b') / (a^2 + b^2)`.
 //!
@@ -140,6 +142,30 @@ impl Differentiator {
                         let nda = g.neg(da);
                         return g.select(Cmp::Lt, a, zero, nda, da);
                     }
+                    Func::Asin | Func::Acos => {
+                        // +-1 / sqrt(1 - a^2)
+                        let one = g.constant(1.0);
+                        let a2 = g.powi(a, 2);
+                        let d = g.sub(one, a2);
+                        let root = g.unary(Func::Sqrt, d);
+                        let q = over(g, da, root);
+                        return if f == Func::Asin { q } else { g.neg(q) };
+                    }
+                    Func::Atan => {
+                        let one = g.constant(1.0);
+                        let a2 = g.powi(a, 2);
+                        let d = g.add(one, a2);
+                        return over(g, da, d);
+                    }
+                    Func::Sinh => g.unary(Func::Cosh, a),
+                    Func::Cosh => g.unary(Func::Sinh, a),
+                    Func::Cbrt => {
+                        // 1 / (3 cbrt(a)^2)
+                        let three = g.constant(3.0);
+                        let sq = g.powi(id, 2);
+                        let d = g.mul(three, sq);
+                        return over(g, da, d);
+                    }
                 };
                 scale(g, da, outer)
             }
@@ -169,6 +195,13 @@ impl Differentiator {
                         let b2 = g.powi(b, 2);
                         let den = g.add(a2, b2);
                         over(g, num, den)
+                    }
+                    Func2::Hypot => {
+                        // (a a' + b b') / hypot(a, b)
+                        let ada = scale(g, da, a);
+                        let bdb = scale(g, db, b);
+                        let num = g.add(ada, bdb);
+                        over(g, num, id)
                     }
                     Func2::Min => g.select(Cmp::Le, a, b, da, db),
                     Func2::Max => g.select(Cmp::Ge, a, b, da, db),

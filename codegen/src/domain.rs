@@ -111,12 +111,25 @@ pub(crate) fn facts(node: &Node, child: impl Fn(usize) -> Facts) -> Facts {
                 Func::Sin | Func::Cos | Func::Tan => (ANY, all),
                 Func::Tanh => (a, all),
                 Func::Abs => ((a & ZERO) | if a & (NEG | POS) != 0 { POS } else { 0 }, all),
+                // Defined on [-1, 1] only, which the signs cannot show.
+                Func::Asin => (a, false),
+                Func::Acos => (ZERO | POS, false),
+                Func::Atan | Func::Sinh | Func::Cbrt => (a, all),
+                Func::Cosh => (POS, all),
             }
         }
         Node::Binary(f, ..) => match f {
             Func2::Powf => (POS, all && kids[0].sign == POS),
             Func2::Atan2 => (ANY, all),
             Func2::Min | Func2::Max => (kids[0].sign | kids[1].sign, all),
+            Func2::Hypot => {
+                let nonzero = (kids[0].sign | kids[1].sign) & (NEG | POS) != 0;
+                let zero = kids[0].sign & kids[1].sign & ZERO != 0;
+                (
+                    if nonzero { POS } else { 0 } | if zero { ZERO } else { 0 },
+                    all,
+                )
+            }
         },
         Node::Select(..) => (kids[2].sign | kids[3].sign, all),
     };

@@ -69,6 +69,18 @@ pub enum Func {
     Tanh,
     /// Absolute value.
     Abs,
+    /// Arcsine.
+    Asin,
+    /// Arccosine.
+    Acos,
+    /// Arctangent.
+    Atan,
+    /// Hyperbolic sine.
+    Sinh,
+    /// Hyperbolic cosine.
+    Cosh,
+    /// Cube root.
+    Cbrt,
 }
 
 /// Functions of two arguments.
@@ -82,6 +94,8 @@ pub enum Func2 {
     Min,
     /// `a.max(b)`.
     Max,
+    /// `a.hypot(b)`: `sqrt(a^2 + b^2)` without overflow.
+    Hypot,
 }
 
 /// Comparison in a piecewise expression.
@@ -697,7 +711,7 @@ impl Graph {
         }
         match f {
             Func2::Min | Func2::Max if a == b => a,
-            Func2::Min | Func2::Max => {
+            Func2::Min | Func2::Max | Func2::Hypot => {
                 let (a, b) = Self::ordered(a, b);
                 self.intern(Node::Binary(f, a, b))
             }
@@ -826,6 +840,12 @@ pub fn eval_unary(f: Func, x: f64) -> f64 {
         Func::Tan => x.tan(),
         Func::Tanh => x.tanh(),
         Func::Abs => x.abs(),
+        Func::Asin => x.asin(),
+        Func::Acos => x.acos(),
+        Func::Atan => x.atan(),
+        Func::Sinh => x.sinh(),
+        Func::Cosh => x.cosh(),
+        Func::Cbrt => x.cbrt(),
     }
 }
 
@@ -836,5 +856,6 @@ pub fn eval_binary(f: Func2, x: f64, y: f64) -> f64 {
         Func2::Atan2 => x.atan2(y),
         Func2::Min => x.min(y),
         Func2::Max => x.max(y),
+        Func2::Hypot => x.hypot(y),
     }
 }

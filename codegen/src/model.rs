@@ -206,6 +206,12 @@ struct Builder<'a> {
     states: Vec<(String, Span)>,
     /// The `let` being lowered, to tell a definition that refers to itself.
     current_let: Option<String>,
+    /// Helper functions by name: parameters and body.
+    helpers: FxHashMap<String, (&'a [Ident], &'a Expr)>,
+    /// The constants and derived parameters, which helper functions may use.
+    globals: Vec<String>,
+    /// The helpers being expanded, innermost last.
+    expanding: Vec<String>,
     ders: Vec<DerSlot>,
     der_exprs: Vec<&'a Expr>,
 }
@@ -222,6 +228,9 @@ pub(crate) fn build(ast: &ModelAst, node_limit: usize) -> Result<ModelSpec, Diag
         declared: FxHashMap::default(),
         states: Vec::new(),
         current_let: None,
+        helpers: FxHashMap::default(),
+        globals: Vec::new(),
+        expanding: Vec::new(),
         ders: Vec::new(),
         der_exprs: Vec::new(),
     };
@@ -259,7 +268,28 @@ pub(crate) fn build(ast: &ModelAst, node_limit: usize) -> Result<ModelSpec, Diag
                     b.states.push((s.name.to_string(), s.name.span()));
                 }
             }
-            Decl::Let { name, .. } => b.declare(name)?,
+            Decl::Let { name, .. } | Decl::Const { name, .. } | Decl::Derived { name, .. } => {
+                b.declare(name)?
+            }
+            Decl::Helper { name, params, expr } => {
+                if function_by_name(&name.to_string()).is_some() || name == "der" {
+                    return Err(Diag::at(
+                        name.span(),
+                        format!("`{name}` is a built-in function; a helper needs another name"),
+                    ));
+                }
+                b.declare(name)?;
+                for (k, p) in params.iter().enumerate() {
+                    if params[..k].contains(p) {
+                        return Err(Diag::at(
+                            p.span(),
+                            format!("the helper `{name}` has two parameters named `{p}`"),
+                        ));
+                    }
+                }
+                b.helpers
+                    .insert(name.to_string(), (params.as_slice(), expr));
+            }
             Decl::Der { .. } | Decl::Output { .. } | Decl::Function { .. } => {}
         }
     }
@@ -312,6 +342,46 @@ pub(crate) fn build(ast: &ModelAst, node_limit: usize) -> Result<ModelSpec, Diag
                 *span,
                 format!("state `{state}` has no equation (add `der {state} = ...;`)"),
             ));
+        }
+    }
+
+    // Constants and derived parameters, in order: before the lets, which may use them.
+    for decl in &ast.decls {
+        match decl {
+            Decl::Const { name, expr } => {
+                let node = b.lower(expr, 0)?;
+                if b.graph.as_const(node).is_none() {
+                    return Err(Diag::at(
+                        name.span(),
+                        format!(
+                            "the value of `const {name}` is not a finite constant: a constant is made of numbers, other constants, `pi` and `e`"
+                        ),
+                    ));
+                }
+                b.bind_global(name, node);
+            }
+            Decl::Derived { name, expr } => {
+                let node = b.lower(expr, 0)?;
+                let depends = (0..states.len())
+                    .map(Var::State)
+                    .chain((0..inputs.len()).map(Var::Input))
+                    .find(|&v| b.graph.depends_on(node, v));
+                if let Some(v) = depends {
+                    let on = match v {
+                        Var::State(i) => &states[i].name,
+                        Var::Input(i) => &inputs[i].name,
+                        Var::Param(i) => &params[i].name,
+                    };
+                    return Err(Diag::at(
+                        name.span(),
+                        format!(
+                            "the derived parameter `{name}` depends on `{on}`: a parameter is defined from parameters and constants"
+                        ),
+                    ));
+                }
+                b.bind_global(name, node);
+            }
+            _ => {}
         }
     }
 
@@ -439,6 +509,13 @@ fn function_by_name(name: &str) -> Option<(usize, FuncKind)> {
         "tan" => (1, Unary(Func::Tan)),
         "tanh" => (1, Unary(Func::Tanh)),
         "abs" => (1, Unary(Func::Abs)),
+        "asin" => (1, Unary(Func::Asin)),
+        "acos" => (1, Unary(Func::Acos)),
+        "atan" => (1, Unary(Func::Atan)),
+        "sinh" => (1, Unary(Func::Sinh)),
+        "cosh" => (1, Unary(Func::Cosh)),
+        "cbrt" => (1, Unary(Func::Cbrt)),
+        "hypot" => (2, Binary(Func2::Hypot)),
         "powi" => (2, Powi),
         "powf" => (2, Binary(Func2::Powf)),
         "atan2" => (2, Binary(Func2::Atan2)),
@@ -456,8 +533,7 @@ enum FuncKind {
 }
 
 /// The names of the supported functions, for error messages.
-pub const SUPPORTED_FUNCTIONS: &str =
-    "sqrt, exp, ln, sin, cos, tan, tanh, abs, powi, powf, atan2, min, max";
+pub const SUPPORTED_FUNCTIONS: &str = "sqrt, cbrt, exp, ln, sin, cos, tan, asin, acos, atan, sinh, cosh, tanh, abs, powi, powf, atan2, hypot, min, max";
 
 impl Builder<'_> {
     fn declare(&mut self, name: &Ident) -> Result<(), Diag> {
@@ -477,6 +553,65 @@ impl Builder<'_> {
         }
         self.declared.insert(text, name.span());
         Ok(())
+    }
+
+    fn bind_global(&mut self, name: &Ident, node: NodeId) {
+        self.scope
+            .insert(name.to_string(), (Binding::Let(node), name.span()));
+        self.globals.push(name.to_string());
+    }
+
+    /// A call of a helper function: its body with the arguments for its parameters, in a
+    /// scope of the arguments, the parameters and constants of the model, `pi` and `e`.
+    fn expand(
+        &mut self,
+        name: &Ident,
+        (params, body): (&[Ident], &Expr),
+        args: &[&Expr],
+        call: &Expr,
+        depth: usize,
+    ) -> Result<NodeId, Diag> {
+        let text = name.to_string();
+        if args.len() != params.len() {
+            return Err(Diag::at(
+                start(call),
+                format!(
+                    "the helper `{text}` takes {} argument{} (counting the receiver of a method call), got {}",
+                    params.len(),
+                    if params.len() == 1 { "" } else { "s" },
+                    args.len()
+                ),
+            ));
+        }
+        if self.expanding.contains(&text) {
+            return Err(Diag::at(
+                name.span(),
+                format!("the helper `{text}` calls itself, which cannot be expanded"),
+            ));
+        }
+        let mut values = Vec::with_capacity(args.len());
+        for a in args {
+            values.push(self.lower(a, depth)?);
+        }
+        let mut scope: FxHashMap<String, (Binding, Span)> = self
+            .scope
+            .iter()
+            .filter(|(k, (b, _))| {
+                matches!(b, Binding::Var(Var::Param(_))) || self.globals.contains(k)
+            })
+            .map(|(k, v)| (k.clone(), *v))
+            .collect();
+        for (p, v) in params.iter().zip(values) {
+            scope.insert(p.to_string(), (Binding::Let(v), p.span()));
+        }
+        let saved = std::mem::replace(&mut self.scope, scope);
+        let saved_let = self.current_let.take();
+        self.expanding.push(text);
+        let node = self.lower(body, depth);
+        self.expanding.pop();
+        self.scope = saved;
+        self.current_let = saved_let;
+        node
     }
 
     fn der(&mut self, i: usize, span: Span) -> Result<NodeId, Diag> {
@@ -510,6 +645,21 @@ impl Builder<'_> {
         match self.scope.get(&text) {
             Some((Binding::Var(v), _)) => Ok(self.graph.var(*v)),
             Some((Binding::Let(n) | Binding::Output(n), _)) => Ok(*n),
+            None if self.expanding.last().is_some() && self.declared.contains_key(&text) => {
+                Err(Diag::at(
+                    id.span(),
+                    format!(
+                        "the helper `{}` uses `{text}`: a helper sees its arguments and the model's parameters and constants only",
+                        self.expanding.last().map_or("", |s| s.as_str())
+                    ),
+                ))
+            }
+            None if text == "pi" && !self.declared.contains_key(&text) => {
+                Ok(self.graph.constant(std::f64::consts::PI))
+            }
+            None if text == "e" && !self.declared.contains_key(&text) => {
+                Ok(self.graph.constant(std::f64::consts::E))
+            }
             None => match self.declared.get(&text) {
                 Some(_) if self.current_let.as_deref() == Some(text.as_str()) => Err(Diag::at(
                     id.span(),
@@ -619,6 +769,14 @@ impl Builder<'_> {
     }
 
     fn der_call(&mut self, c: &syn::ExprCall) -> Result<NodeId, Diag> {
+        if let Some(helper) = self.expanding.last() {
+            return Err(Diag::at(
+                start(&c.func),
+                format!(
+                    "the helper `{helper}` uses `der`: a helper sees its arguments and the model's parameters and constants only"
+                ),
+            ));
+        }
         if c.args.len() != 1 {
             return Err(Diag::at(
                 start(&c.func),
@@ -650,6 +808,9 @@ impl Builder<'_> {
         depth: usize,
     ) -> Result<NodeId, Diag> {
         let text = name.to_string();
+        if let Some(&helper) = self.helpers.get(&text) {
+            return self.expand(name, helper, args, call, depth + 1);
+        }
         let Some((arity, kind)) = function_by_name(&text) else {
             return Err(Diag::at(
                 name.span(),
@@ -669,6 +830,12 @@ impl Builder<'_> {
         let a = self.lower(args[0], depth)?;
         Ok(match kind {
             FuncKind::Unary(f) => self.graph.unary(f, a),
+            // `powf(a, n)` for an integral literal `n` is `powi(a, n)`: the same value
+            // (powf of a negative base is defined for an integral exponent), and shared
+            // multiplications instead of a library call.
+            FuncKind::Binary(Func2::Powf) if let Some(n) = integral_literal(args[1]) => {
+                self.graph.powi(a, n)
+            }
             FuncKind::Binary(f) => {
                 let b = self.lower(args[1], depth)?;
                 self.graph.binary(f, a, b)
@@ -1075,6 +1242,31 @@ fn integer_literal(e: &Expr) -> Option<i32> {
         Expr::Unary(u) if matches!(u.op, UnOp::Neg(_)) => integer_literal(&u.expr)?.checked_neg(),
         _ => None,
     }
+}
+
+/// An integer literal, or a float literal with an integral value, that fits an `i32`
+/// (`2`, `-3`, `2.0`).
+fn integral_literal(e: &Expr) -> Option<i32> {
+    if let Some(n) = integer_literal(e) {
+        return Some(n);
+    }
+    let (negative, lit) = match strip_parens(e) {
+        Expr::Lit(syn::ExprLit {
+            lit: syn::Lit::Float(f),
+            ..
+        }) => (false, f),
+        Expr::Unary(u) if matches!(u.op, UnOp::Neg(_)) => match strip_parens(&u.expr) {
+            Expr::Lit(syn::ExprLit {
+                lit: syn::Lit::Float(f),
+                ..
+            }) => (true, f),
+            _ => return None,
+        },
+        _ => return None,
+    };
+    let v = lit.base10_parse::<f64>().ok()?;
+    let v = if negative { -v } else { v };
+    (v.fract() == 0.0 && v.abs() <= f64::from(i32::MAX)).then_some(v as i32)
 }
 
 fn construct_name(e: &Expr) -> &'static str {

@@ -291,7 +291,7 @@ impl Lowering<'_> {
     fn is_library_call(&self, id: NodeId) -> bool {
         match self.g.node(id) {
             Node::Unary(f, _) => !matches!(f, Func::Sqrt | Func::Abs),
-            Node::Binary(f, ..) => matches!(f, Func2::Powf | Func2::Atan2),
+            Node::Binary(f, ..) => matches!(f, Func2::Powf | Func2::Atan2 | Func2::Hypot),
             _ => false,
         }
     }

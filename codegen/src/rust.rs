@@ -130,6 +130,12 @@ pub(crate) fn func_name(f: Func) -> &'static str {
         Func::Tan => "tan",
         Func::Tanh => "tanh",
         Func::Abs => "abs",
+        Func::Asin => "asin",
+        Func::Acos => "acos",
+        Func::Atan => "atan",
+        Func::Sinh => "sinh",
+        Func::Cosh => "cosh",
+        Func::Cbrt => "cbrt",
     }
 }
 
@@ -140,11 +146,12 @@ pub(crate) fn func2_name(f: Func2) -> &'static str {
         Func2::Atan2 => "atan2",
         Func2::Min => "min",
         Func2::Max => "max",
+        Func2::Hypot => "hypot",
     }
 }
 
 /// The functions of `mod math`: (name, arity, the `libm` function).
-const MATH: [(&str, usize, &str); 13] = [
+const MATH: [(&str, usize, &str); 20] = [
     ("sqrt", 1, "sqrt"),
     ("exp", 1, "exp"),
     ("ln", 1, "log"),
@@ -158,6 +165,13 @@ const MATH: [(&str, usize, &str); 13] = [
     ("atan2", 2, "atan2"),
     ("min", 2, "fmin"),
     ("max", 2, "fmax"),
+    ("asin", 1, "asin"),
+    ("acos", 1, "acos"),
+    ("atan", 1, "atan"),
+    ("sinh", 1, "sinh"),
+    ("cosh", 1, "cosh"),
+    ("cbrt", 1, "cbrt"),
+    ("hypot", 2, "hypot"),
 ];
 
 /// The C math library's name for the function of `mod math` called `name` (`log` for
@@ -167,13 +181,13 @@ pub(crate) fn libm_name(name: &str) -> &'static str {
 }
 
 /// The position of a function in [`MATH`].
-fn math_index(name: &str) -> u16 {
+fn math_index(name: &str) -> u32 {
     MATH.iter().position(|m| m.0 == name).map_or(0, |i| 1 << i)
 }
 
 /// The functions of `mod math` a program calls, as a bit set over [`MATH`].
-fn math_mask(program: &Program) -> u16 {
-    fn walk(e: &Ex, used: &mut u16) {
+fn math_mask(program: &Program) -> u32 {
+    fn walk(e: &Ex, used: &mut u32) {
         match e {
             Ex::Const(_) | Ex::Var(_) | Ex::Tmp(_) => {}
             Ex::Add(a, b) | Ex::Sub(a, b) | Ex::Mul(a, b) | Ex::Div(a, b) => {
@@ -211,7 +225,7 @@ fn math_mask(program: &Program) -> u16 {
 /// through `f64` methods (`std`) or, when the crate that includes the code has the feature
 /// `libm`, through the `libm` crate (`no_std`). Always inlined, so the indirection costs
 /// nothing.
-fn math_module(used: u16) -> syn::Item {
+fn math_module(used: u32) -> syn::Item {
     let mut items = Vec::new();
     for (_, &(name, arity, libm)) in MATH
         .iter()
@@ -879,7 +893,7 @@ pub(crate) fn lower(graph: &crate::Graph, f: &GeneratedFunction) -> Program {
 struct Summary {
     ops: OpCount,
     /// The functions of `mod math` it calls, a bit set over [`MATH`].
-    math: u16,
+    math: u32,
 }
 
 /// The work shared by the emitting threads: each takes the next function to lower, build

@@ -85,8 +85,8 @@ fn name_declared_twice() {
 #[test]
 fn unsupported_function() {
     check(
-        &with_line(12, "    der b = -k * a.sinh() + w;"),
-        "m.rs:12:20: unsupported function `sinh` (supported: sqrt, exp, ln, sin, cos, tan, tanh, abs, powi, powf, atan2, min, max)",
+        &with_line(12, "    der b = -k * a.erf() + w;"),
+        "m.rs:12:20: unsupported function `erf` (supported: sqrt, cbrt, exp, ln, sin, cos, tan, asin, acos, atan, sinh, cosh, tanh, abs, powi, powf, atan2, hypot, min, max)",
     );
 }
 
@@ -507,4 +507,60 @@ fn inclusive_ranges_are_envelopes_like_half_open_ones() {
     .expect("valid");
     assert_eq!(a.model.states[0].range, Some((-0.5, 2.0)));
     assert_eq!(a.code, b.code);
+}
+
+#[test]
+fn constants_derived_parameters_and_helpers() {
+    check(
+        &with_line(9, "    const g0 = 2.0 * k;"),
+        "m.rs:9:11: the value of `const g0` is not a finite constant: a constant is made of numbers, other constants, `pi` and `e`",
+    );
+    check(
+        &with_line(10, r#"    param k: "1" = 2.0 * a;"#),
+        "m.rs:10:11: the derived parameter `k` depends on `a`: a parameter is defined from parameters and constants",
+    );
+    check(
+        &with_line(9, "    fn sin(t) = t;"),
+        "m.rs:9:8: `sin` is a built-in function; a helper needs another name",
+    );
+    check(
+        &with_line(9, "    fn h(t, t) = t;"),
+        "m.rs:9:13: the helper `h` has two parameters named `t`",
+    );
+    check(
+        &format!(
+            "{}\n    fn sq(t) = t * t;\n}}",
+            with_line(11, "    der a = sq(b, a);")
+                .trim_end()
+                .trim_end_matches('}')
+        ),
+        "m.rs:11:13: the helper `sq` takes 1 argument (counting the receiver of a method call), got 2",
+    );
+    check(
+        &format!(
+            "{}\n    fn h(t) = t * h(t);\n}}",
+            with_line(11, "    der a = h(b);")
+                .trim_end()
+                .trim_end_matches('}')
+        ),
+        "m.rs:18:19: the helper `h` calls itself, which cannot be expanded",
+    );
+    check(
+        &format!(
+            "{}\n    fn h(t) = t * a;\n}}",
+            with_line(11, "    der a = h(b);")
+                .trim_end()
+                .trim_end_matches('}')
+        ),
+        "m.rs:18:19: the helper `h` uses `a`: a helper sees its arguments and the model's parameters and constants only",
+    );
+    check(
+        &format!(
+            "{}\n    fn h(t) = der(a);\n}}",
+            with_line(11, "    der a = h(b);")
+                .trim_end()
+                .trim_end_matches('}')
+        ),
+        "m.rs:18:15: the helper `h` uses `der`: a helper sees its arguments and the model's parameters and constants only",
+    );
 }

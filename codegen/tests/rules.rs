@@ -299,6 +299,12 @@ fn functions_of_one_argument() {
         Func::Tan,
         Func::Tanh,
         Func::Abs,
+        Func::Asin,
+        Func::Acos,
+        Func::Atan,
+        Func::Sinh,
+        Func::Cosh,
+        Func::Cbrt,
     ] {
         check_rule(
             |g, x, y| {
@@ -310,11 +316,19 @@ fn functions_of_one_argument() {
         );
     }
     check_rule(|g, x, _| g.unary(Func::Abs, x), -0.7, 0.0);
+    check_rule(|g, x, _| g.unary(Func::Cbrt, x), -0.7, 0.0);
+    check_rule(|g, x, y| g.binary(Func2::Hypot, x, y), -0.7, -1.3);
 }
 
 #[test]
 fn functions_of_two_arguments() {
-    for f in [Func2::Powf, Func2::Atan2, Func2::Min, Func2::Max] {
+    for f in [
+        Func2::Powf,
+        Func2::Atan2,
+        Func2::Min,
+        Func2::Max,
+        Func2::Hypot,
+    ] {
         check_rule(|g, x, y| g.binary(f, x, y), 0.7, 1.3);
         check_rule(|g, x, y| g.binary(f, y, x), 0.7, 1.3);
     }

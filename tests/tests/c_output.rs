@@ -227,7 +227,8 @@ model! {
     let s4 = if b >= 0.5 { b } else { 0.25 };
     der a = a.sqrt() + a.exp() + a.ln() + b.sin() * b.cos() + b.tan() + b.tanh() + b.abs()
         + a.powf(c) + b.atan2(a) + a.min(b) + a.max(b) + s1 + s2 + s3 + s4 + a.powi(-3) + w / k
-        + w * w * a;
+        + w * w * a + (0.5 * b).asin() + b.acos() + b.atan() + b.sinh() + b.cosh() + a.cbrt()
+        + a.hypot(b);
     der b = -(-a * b) - 1.5e-7 * a.powi(5) / (1.0 + b * b) + w * c;
     fn field = vector_field();
     fn jac = jacobian(vector_field, [x, u]);

@@ -1,5 +1,5 @@
-//! Every model of the test corpus (`tests/models/*.rs`, and the built-in models of
-//! `generated/models/`) generates, and the emitted code compiles: the Rust with `rustc` as a
+//! Every model of the test corpus (`tests/models/*.rs`, the built-in models of
+//! `generated/models/` and the examples of `docs/model-language.md`) generates, and the emitted code compiles: the Rust with `rustc` as a
 //! library (edition 2024, warnings denied), also inside a `no_std` crate with its math
 //! through `libm`, and the C with the strict C99 flags, in double and single precision.
 
@@ -24,6 +24,19 @@ fn corpus() -> Vec<PathBuf> {
         );
     }
     files.sort();
+    // The examples of the language's page, each as a file of its own.
+    let page = Path::new(ROOT).join("docs/model-language.md");
+    let text = match std::fs::read_to_string(&page) {
+        Ok(t) => t,
+        Err(e) => panic!("cannot read {}: {e}", page.display()),
+    };
+    let dir = fresh_dir(env!("CARGO_TARGET_TMPDIR"), "corpus-docs");
+    for (k, block) in text.split("```rust\n").skip(1).enumerate() {
+        let Some(end) = block.find("```") else {
+            panic!("an unterminated example in {}", page.display());
+        };
+        files.push(write(&dir, &format!("example_{k}.rs"), &block[..end]));
+    }
     files
 }
 
@@ -78,7 +91,7 @@ fn cc() -> String {
 #[test]
 fn every_model_of_the_corpus_generates_code_that_compiles() {
     let models = corpus();
-    assert!(models.len() >= 7, "the corpus: {models:?}");
+    assert!(models.len() >= 9, "the corpus: {models:?}");
     let dir = fresh_dir(env!("CARGO_TARGET_TMPDIR"), "corpus");
     let stub = write(&dir, "libm.rs", LIBM_STUB);
     let libm = dir.join("liblibm.rlib");

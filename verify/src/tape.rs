@@ -128,6 +128,12 @@ impl Tape {
                         Func::Tan => a.tan(),
                         Func::Tanh => a.tanh(),
                         Func::Abs => a.abs(),
+                        Func::Asin => a.asin(),
+                        Func::Acos => a.acos(),
+                        Func::Atan => a.atan(),
+                        Func::Sinh => a.sinh(),
+                        Func::Cosh => a.cosh(),
+                        Func::Cbrt => a.cbrt(),
                     }
                 }
                 Op::Binary(f, a, b) => {
@@ -135,6 +141,7 @@ impl Tape {
                     match f {
                         Func2::Powf => a.powd(b),
                         Func2::Atan2 => a.atan2(b),
+                        Func2::Hypot => (a * a + b * b).sqrt(),
                         Func2::Min => {
                             if a.re() <= b.re() {
                                 a
@@ -241,6 +248,15 @@ impl Tape {
                             (r, 1.0 - r * r)
                         }
                         Func::Abs => (x.abs(), 1.0),
+                        Func::Asin => (x.asin(), 1.0 / (1.0 - x * x).sqrt()),
+                        Func::Acos => (x.acos(), 1.0 / (1.0 - x * x).sqrt()),
+                        Func::Atan => (x.atan(), 1.0 / (1.0 + x * x)),
+                        Func::Sinh => (x.sinh(), x.cosh()),
+                        Func::Cosh => (x.cosh(), x.sinh()),
+                        Func::Cbrt => {
+                            let r = x.cbrt();
+                            (r, 1.0 / (3.0 * r * r))
+                        }
                     };
                     let own = if f == Func::Abs {
                         0.0
@@ -263,6 +279,11 @@ impl Tape {
                             let n = x * x + y * y;
                             let dx = (y / n).abs();
                             let dy = (x / n).abs();
+                            (r, dx * e[a] + dy * e[b] + LIBM_ROUNDOFFS * u * r.abs())
+                        }
+                        Func2::Hypot => {
+                            let r = x.hypot(y);
+                            let (dx, dy) = ((x / r).abs(), (y / r).abs());
                             (r, dx * e[a] + dy * e[b] + LIBM_ROUNDOFFS * u * r.abs())
                         }
                         Func2::Min => {

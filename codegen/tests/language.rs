@@ -1,0 +1,127 @@
+//! Constants, `pi` and `e`, derived parameters, the functions asin ... hypot, `powf` with an
+//! integral exponent, and helper functions: what each lowers to.
+
+use dynsurf_codegen::eval::evaluate;
+use dynsurf_codegen::{Generated, Node, Var, generate_str};
+
+fn generate(src: &str) -> Generated {
+    match generate_str(src, "m.rs") {
+        Ok(g) => g,
+        Err(e) => panic!("{e}"),
+    }
+}
+
+/// `model! { name = m; state a = 0.5; state b = 0.25; <decls> der a = <da>; der b = <db>;
+/// fn field = vector_field(); }` with two parameters `k = 2` and `m = 3`.
+fn model(decls: &str, da: &str, db: &str) -> String {
+    format!(
+        r#"model! {{
+    name = m;
+    /// a
+    state a: "1" = 0.5;
+    /// b
+    state b: "1" = 0.25;
+    /// k
+    param k: "1" = 2.0;
+    /// m
+    param m: "1" = 3.0;
+    {decls}
+    der a = {da};
+    der b = {db};
+    /// F
+    fn field = vector_field();
+}}"#
+    )
+}
+
+/// The vector field at `(a, b)` with parameters `p`.
+fn field(g: &Generated, a: f64, b: f64, p: &[f64]) -> Vec<f64> {
+    let mut at = g.model.nominal_point();
+    at.x = vec![a, b];
+    at.p = p.to_vec();
+    evaluate(&g.model.graph, &g.model.field, &at)
+}
+
+#[test]
+fn constants_pi_and_e_fold_to_numbers() {
+    let g = generate(&model(
+        "const g0 = 9.80665; const two_g0 = 2.0 * g0; const tau = 2.0 * pi;",
+        "two_g0 + tau * a",
+        "e * b",
+    ));
+    assert_eq!(g.model.params.len(), 2, "constants are not parameters");
+    let v = field(&g, 0.5, 0.25, &[2.0, 3.0]);
+    assert_eq!(
+        v,
+        vec![
+            2.0 * 9.80665 + 2.0 * std::f64::consts::PI * 0.5,
+            std::f64::consts::E * 0.25
+        ]
+    );
+    // A declared `e` is the model's own.
+    let g = generate(&model("/// e\n    param e: \"1\" = 5.0;", "e * a", "pi"));
+    let v = field(&g, 0.5, 0.25, &[2.0, 3.0, 5.0]);
+    assert_eq!(v, vec![2.5, std::f64::consts::PI]);
+}
+
+#[test]
+fn derived_parameters_follow_the_parameters_they_are_defined_from() {
+    let g = generate(&model(
+        "/// k m\n    param km: \"1\" = 0.5 * k * m; const c = 4.0;\n    /// k m c\n    param kmc: \"1\" = km * c;",
+        "km * a",
+        "kmc",
+    ));
+    // Not fields of Params: folded into the expressions that use them.
+    let names: Vec<&str> = g.model.params.iter().map(|p| p.name.as_str()).collect();
+    assert_eq!(names, ["k", "m"]);
+    assert!(!g.code.contains("pub km"));
+    assert_eq!(field(&g, 0.5, 0.25, &[2.0, 3.0]), vec![1.5, 12.0]);
+    assert_eq!(field(&g, 0.5, 0.25, &[4.0, 1.0]), vec![1.0, 8.0]);
+}
+
+#[test]
+fn the_functions_of_the_math_library() {
+    let g = generate(&model(
+        "",
+        "a.asin() + acos(a) + a.atan() + a.sinh() + a.cosh() + a.cbrt() + a.hypot(b)",
+        "b",
+    ));
+    let (a, b) = (0.5f64, 0.25f64);
+    let want = a.asin() + a.acos() + a.atan() + a.sinh() + a.cosh() + a.cbrt() + a.hypot(b);
+    assert_eq!(field(&g, a, b, &[2.0, 3.0])[0], want);
+}
+
+#[test]
+fn powf_with_an_integral_exponent_is_powi() {
+    for (text, n) in [("a.powf(3.0)", 3), ("a.powf(2)", 2), ("powf(a, -2.0)", -2)] {
+        let g = generate(&model("", text, "b"));
+        let graph = &g.model.graph;
+        match graph.node(g.model.field[0]) {
+            Node::Powi(x, m) => {
+                assert_eq!(m, n, "{text}");
+                assert_eq!(graph.node(x), Node::Var(Var::State(0)), "{text}");
+            }
+            other => panic!("{text} lowered to {other:?}"),
+        }
+    }
+    let g = generate(&model("", "a.powf(2.5)", "b"));
+    assert!(matches!(
+        g.model.graph.node(g.model.field[0]),
+        Node::Binary(..)
+    ));
+}
+
+#[test]
+fn helpers_expand_to_the_expression_written_out() {
+    let g = generate(&model(
+        "fn sq(t) = t * t; fn drag(v, c) = 0.5 * k * c * sq(v);",
+        "drag(a, m) + b.sq()",
+        "sq(a + b)",
+    ));
+    let h = generate(&model(
+        "",
+        "0.5 * k * m * (a * a) + b * b",
+        "(a + b) * (a + b)",
+    ));
+    assert_eq!(g.code, h.code);
+}
