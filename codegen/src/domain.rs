@@ -80,8 +80,15 @@ fn negate(s: u8) -> u8 {
 
 /// The facts of `node`, given those of its children.
 pub(crate) fn facts(node: &Node, child: impl Fn(usize) -> Facts) -> Facts {
-    let kids: Vec<Facts> = node.children().map(|c| child(c.index())).collect();
-    let all = kids.iter().all(|k| k.defined);
+    let mut kids = [Facts {
+        sign: ANY,
+        defined: true,
+    }; 4];
+    let mut all = true;
+    for (k, c) in node.children().enumerate() {
+        kids[k] = child(c.index());
+        all &= kids[k].defined;
+    }
     let (sign, defined) = match *node {
         Node::Const(bits) => (sign_of(f64::from_bits(bits)), true),
         Node::Var(_) => (ANY, true),

@@ -978,7 +978,7 @@ impl Builder<'_> {
                 }
             }
             "gradient" | "hessian" | "lie_derivative"
-                if is_ident(args.first().copied().unwrap_or(call), "vector_field") =>
+                if args.first().is_some_and(|a| is_ident(a, "vector_field")) =>
             {
                 return Err(Diag::at(
                     start(args[0]),

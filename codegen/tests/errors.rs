@@ -28,6 +28,11 @@ fn with_line(line: usize, text: &str) -> String {
     lines.join("\n")
 }
 
+/// `src` with one more line, `decl`, before its closing brace (at line 18 of [`BASE`]).
+fn appended(src: &str, decl: &str) -> String {
+    format!("{}\n    {decl}\n}}", src.trim_end().trim_end_matches('}'))
+}
+
 #[track_caller]
 fn check(src: &str, expect: &str) {
     match generate_str(src, "m.rs") {
@@ -440,17 +445,11 @@ fn like_terms_whose_coefficients_overflow_stay_apart() {
 #[test]
 fn a_let_that_refers_to_itself_or_to_a_later_let() {
     check(
-        &format!(
-            "{}\n    let q = q + a;\n}}",
-            BASE.trim_end().trim_end_matches('}')
-        ),
+        &appended(BASE, "let q = q + a;"),
         "m.rs:18:13: `q` is used in its own definition: a `let` cannot refer to itself",
     );
     check(
-        &format!(
-            "{}\n    let q = r + a;\n    let r = q * 2.0;\n}}",
-            BASE.trim_end().trim_end_matches('}')
-        ),
+        &appended(BASE, "let q = r + a;\n    let r = q * 2.0;"),
         "m.rs:18:13: `r` is used before its `let` at line 19 (intermediates are defined in order)",
     );
 }
@@ -528,39 +527,19 @@ fn constants_derived_parameters_and_helpers() {
         "m.rs:9:13: the helper `h` has two parameters named `t`",
     );
     check(
-        &format!(
-            "{}\n    fn sq(t) = t * t;\n}}",
-            with_line(11, "    der a = sq(b, a);")
-                .trim_end()
-                .trim_end_matches('}')
-        ),
+        &appended(&with_line(11, "    der a = sq(b, a);"), "fn sq(t) = t * t;"),
         "m.rs:11:13: the helper `sq` takes 1 argument (counting the receiver of a method call), got 2",
     );
     check(
-        &format!(
-            "{}\n    fn h(t) = t * h(t);\n}}",
-            with_line(11, "    der a = h(b);")
-                .trim_end()
-                .trim_end_matches('}')
-        ),
+        &appended(&with_line(11, "    der a = h(b);"), "fn h(t) = t * h(t);"),
         "m.rs:18:19: the helper `h` calls itself, which cannot be expanded",
     );
     check(
-        &format!(
-            "{}\n    fn h(t) = t * a;\n}}",
-            with_line(11, "    der a = h(b);")
-                .trim_end()
-                .trim_end_matches('}')
-        ),
+        &appended(&with_line(11, "    der a = h(b);"), "fn h(t) = t * a;"),
         "m.rs:18:19: the helper `h` uses `a`: a helper sees its arguments and the model's parameters and constants only",
     );
     check(
-        &format!(
-            "{}\n    fn h(t) = der(a);\n}}",
-            with_line(11, "    der a = h(b);")
-                .trim_end()
-                .trim_end_matches('}')
-        ),
+        &appended(&with_line(11, "    der a = h(b);"), "fn h(t) = der(a);"),
         "m.rs:18:15: the helper `h` uses `der`: a helper sees its arguments and the model's parameters and constants only",
     );
 }
