@@ -28,6 +28,7 @@ mod kw {
     syn::custom_keyword!(param);
     syn::custom_keyword!(der);
     syn::custom_keyword!(output);
+    syn::custom_keyword!(table);
 }
 
 /// What a declared symbol is.
@@ -66,6 +67,11 @@ pub enum Decl {
     },
     /// `param qbar_ref: "Pa" = 0.5 * rho0 * V0 * V0;`: a parameter defined from others.
     Derived {
+        name: Ident,
+        expr: Expr,
+    },
+    /// `table cl = spline([..], [..], natural, clamp);`: a table, called like a function.
+    Table {
         name: Ident,
         expr: Expr,
     },
@@ -456,6 +462,14 @@ fn parse_decl(input: ParseStream, doc: String) -> syn::Result<Decl> {
         let name = input.parse()?;
         input.parse::<Token![=]>()?;
         Decl::Let {
+            name,
+            expr: input.parse()?,
+        }
+    } else if look.peek(kw::table) {
+        input.parse::<kw::table>()?;
+        let name = input.parse()?;
+        input.parse::<Token![=]>()?;
+        Decl::Table {
             name,
             expr: input.parse()?,
         }

@@ -69,6 +69,8 @@ pub mod names;
 mod pairs;
 pub mod program;
 pub mod rust;
+pub mod spline;
+mod table;
 mod threads;
 
 pub use c::{CFloat, COptions, GeneratedC};

@@ -6,6 +6,8 @@ use crate::error::Diag;
 use crate::error::Pos;
 use crate::expr::{Cmp, Func, Func2, Graph, NodeId, Var};
 use crate::names;
+use crate::spline;
+use crate::table::{self, Table};
 use proc_macro2::Span;
 use rustc_hash::FxHashMap;
 use syn::spanned::Spanned;
@@ -212,6 +214,8 @@ struct Builder<'a> {
     globals: Vec<String>,
     /// The helpers being expanded, innermost last.
     expanding: Vec<String>,
+    /// The tables, by name, once read.
+    tables: FxHashMap<String, Table>,
     ders: Vec<DerSlot>,
     der_exprs: Vec<&'a Expr>,
 }
@@ -231,6 +235,7 @@ pub(crate) fn build(ast: &ModelAst, node_limit: usize) -> Result<ModelSpec, Diag
         helpers: FxHashMap::default(),
         globals: Vec::new(),
         expanding: Vec::new(),
+        tables: FxHashMap::default(),
         ders: Vec::new(),
         der_exprs: Vec::new(),
     };
@@ -268,9 +273,10 @@ pub(crate) fn build(ast: &ModelAst, node_limit: usize) -> Result<ModelSpec, Diag
                     b.states.push((s.name.to_string(), s.name.span()));
                 }
             }
-            Decl::Let { name, .. } | Decl::Const { name, .. } | Decl::Derived { name, .. } => {
-                b.declare(name)?
-            }
+            Decl::Let { name, .. }
+            | Decl::Const { name, .. }
+            | Decl::Derived { name, .. }
+            | Decl::Table { name, .. } => b.declare(name)?,
             Decl::Helper { name, params, expr } => {
                 if function_by_name(&name.to_string()).is_some() || name == "der" {
                     return Err(Diag::at(
@@ -359,6 +365,18 @@ pub(crate) fn build(ast: &ModelAst, node_limit: usize) -> Result<ModelSpec, Diag
                     ));
                 }
                 b.bind_global(name, node);
+            }
+            Decl::Table { name, expr } => {
+                let table = table::read(&name.to_string(), expr, start, |e| {
+                    let node = b.lower(e, 0)?;
+                    b.graph.as_const(node).ok_or_else(|| {
+                        Diag::at(
+                            start(e),
+                            format!("the entries of table `{name}` are constant expressions"),
+                        )
+                    })
+                })?;
+                b.tables.insert(name.to_string(), table);
             }
             Decl::Derived { name, expr } => {
                 let node = b.lower(expr, 0)?;
@@ -614,6 +632,44 @@ impl Builder<'_> {
         node
     }
 
+    /// A call of a table: its spline at the arguments.
+    fn look_up(
+        &mut self,
+        name: &str,
+        args: &[&Expr],
+        call: &Expr,
+        depth: usize,
+    ) -> Result<NodeId, Diag> {
+        let arity = self.tables.get(name).map_or(0, Table::arity);
+        if args.len() != arity {
+            return Err(Diag::at(
+                start(call),
+                format!(
+                    "the table `{name}` takes {arity} argument{} (counting the receiver of a method call), got {}",
+                    if arity == 1 { "" } else { "s" },
+                    args.len()
+                ),
+            ));
+        }
+        let mut at = Vec::with_capacity(arity);
+        for a in args {
+            at.push(self.lower(a, depth)?);
+        }
+        let Some(t) = self.tables.get(name) else {
+            return Err(Diag::at(start(call), format!("unknown table `{name}`")));
+        };
+        Ok(match &t.ys {
+            None => spline::build(&mut self.graph, at[0], &t.xs, &t.pieces, t.outside),
+            Some(ys) => spline::build_2d(
+                &mut self.graph,
+                (at[0], at[1]),
+                (&t.xs, ys),
+                &t.columns,
+                t.outside,
+            ),
+        })
+    }
+
     fn der(&mut self, i: usize, span: Span) -> Result<NodeId, Diag> {
         match std::mem::replace(&mut self.ders[i], DerSlot::InProgress) {
             DerSlot::Done(n) => {
@@ -810,6 +866,9 @@ impl Builder<'_> {
         let text = name.to_string();
         if let Some(&helper) = self.helpers.get(&text) {
             return self.expand(name, helper, args, call, depth + 1);
+        }
+        if self.tables.contains_key(&text) {
+            return self.look_up(&text, args, call, depth);
         }
         let Some((arity, kind)) = function_by_name(&text) else {
             return Err(Diag::at(

@@ -543,3 +543,43 @@ fn constants_derived_parameters_and_helpers() {
         "m.rs:18:15: the helper `h` uses `der`: a helper sees its arguments and the model's parameters and constants only",
     );
 }
+
+#[test]
+fn tables() {
+    let table = |decl: &str| with_line(9, &format!("    table t = {decl};"));
+    check(
+        &table("spline([0.0, 1.0, 1.0], [0.0, 1.0, 2.0], natural, clamp)"),
+        "m.rs:9:22: table `t`: the knots must increase strictly, and 1.0 follows 1.0",
+    );
+    check(
+        &table("spline([0.0, 1.0], [0.0, 1.0, 2.0], natural, clamp)"),
+        "m.rs:9:34: table `t` has 2 knots and 3 values",
+    );
+    check(
+        &table("spline([0.0, 1.0, 2.0], [0.0, 1.0, 2.0], not_a_knot, clamp)"),
+        "m.rs:9:22: table `t`: a not-a-knot spline needs 4 knots or more, got 3",
+    );
+    check(
+        &table("spline([0.0, 1.0], [0.0, k], natural, clamp)"),
+        "m.rs:9:40: the entries of table `t` are constant expressions",
+    );
+    check(
+        &table("spline([0.0, 1.0], [0.0, 1.0], cubic, clamp)"),
+        "m.rs:9:46: expected `natural` or `not_a_knot`",
+    );
+    check(
+        &table("spline([0.0, 1.0], [0.0, 1.0], natural)"),
+        "m.rs:9:15: `spline` takes 4 arguments, got 3: a table is `spline([knots], [values], natural or not_a_knot, clamp or extrapolate)` or `spline2([x knots], [y knots], [[values at x_0], ...], natural or not_a_knot, clamp or extrapolate)`",
+    );
+    check(
+        &table("spline2([0.0, 1.0], [0.0, 1.0], [[0.0, 1.0], [2.0]], natural, clamp)"),
+        "m.rs:9:60: table `t`: a row has 1 value for 2 y knots",
+    );
+    check(
+        &appended(
+            &with_line(11, "    der a = t(b, a);"),
+            "table t = spline([0.0, 1.0], [0.0, 1.0], natural, clamp);",
+        ),
+        "m.rs:11:13: the table `t` takes 1 argument (counting the receiver of a method call), got 2",
+    );
+}

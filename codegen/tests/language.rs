@@ -125,3 +125,95 @@ fn helpers_expand_to_the_expression_written_out() {
     ));
     assert_eq!(g.code, h.code);
 }
+
+/// A natural spline through (0, 0), (1, 1), (2, 0) has m_1 = -3: on [0, 1] it is
+/// `1.5 t - 0.5 t^3`, on [1, 2] `1 - 1.5 t^2 + 0.5 t^3` (t from the segment's start).
+#[test]
+fn a_1d_table_is_its_spline_with_exact_derivatives_and_declared_ends() {
+    for (outside, below, above) in [("clamp", 0.0, 0.0), ("extrapolate", -1.0, -1.0)] {
+        let g = generate(&format!(
+            r#"model! {{
+    name = m;
+    /// a
+    state a: "1" = 0.5;
+    table t = spline([0.0, 1.0, 2.0], [0.0, 1.0, 0.0], natural, {outside});
+    der a = t(a);
+    /// F
+    fn field = vector_field();
+    /// dF/da
+    fn jac = jacobian(vector_field, [a]);
+}}"#
+        ));
+        let f = |a: f64| field(&g, a, 0.0, &[])[0];
+        let df = |a: f64| {
+            let mut at = g.model.nominal_point();
+            at.x = vec![a];
+            evaluate(&g.model.graph, &g.functions[1].blocks[0].nodes, &at)[0]
+        };
+        assert_eq!(f(0.0), 0.0);
+        assert_eq!(f(1.0), 1.0);
+        assert_eq!(f(2.0), 0.0);
+        assert_eq!(f(0.5), 0.75 - 0.0625);
+        assert_eq!(df(0.5), 1.5 - 1.5 * 0.25);
+        assert_eq!(f(1.5), 1.0 - 1.5 * 0.25 + 0.5 * 0.125);
+        // Outside: the end values held, or the end cubics continued (1.5 t - 0.5 t^3 at
+        // t = -1, and 1 - 1.5 t^2 + 0.5 t^3 at t = 2).
+        assert_eq!((f(-1.0), f(3.0)), (below, above), "{outside}");
+        if outside == "clamp" {
+            assert_eq!((df(-1.0), df(3.0)), (0.0, 0.0));
+        }
+    }
+}
+
+/// The tensor-product spline interpolates every entry, and a not-a-knot one reproduces
+/// data cubic in each variable, here `z = x y^2 + x^3`, with its partial derivatives.
+#[test]
+fn a_2d_table_is_the_tensor_product_spline() {
+    let xs = [0.0, 0.5, 1.0, 2.0];
+    let ys = [-1.0, 0.0, 1.5, 2.0, 3.0];
+    let z = |x: f64, y: f64| x * y * y + x * x * x;
+    let rows: Vec<String> = xs
+        .iter()
+        .map(|&x| {
+            let r: Vec<String> = ys.iter().map(|&y| format!("{:?}", z(x, y))).collect();
+            format!("[{}]", r.join(", "))
+        })
+        .collect();
+    let g = generate(&format!(
+        r#"model! {{
+    name = m;
+    /// a
+    state a: "1" = 0.5;
+    /// b
+    state b: "1" = 0.5;
+    table z = spline2([0.0, 0.5, 1.0, 2.0], [-1.0, 0.0, 1.5, 2.0, 3.0], [{}], not_a_knot, clamp);
+    der a = z(a, b);
+    der b = 0.0;
+    /// dz
+    fn grad = gradient(der(a), [a, b]);
+}}"#,
+        rows.join(", ")
+    ));
+    for &x in &xs {
+        for &y in &ys {
+            assert!(
+                (field(&g, x, y, &[])[0] - z(x, y)).abs() < 1e-13,
+                "at ({x}, {y})"
+            );
+        }
+    }
+    for (x, y) in [(0.3, 0.7), (1.2, -0.4), (1.9, 2.6)] {
+        assert!(
+            (field(&g, x, y, &[])[0] - z(x, y)).abs() < 1e-12,
+            "at ({x}, {y})"
+        );
+        let mut at = g.model.nominal_point();
+        at.x = vec![x, y];
+        let grad = evaluate(&g.model.graph, &g.functions[0].blocks[0].nodes, &at);
+        assert!(
+            (grad[0] - (y * y + 3.0 * x * x)).abs() < 1e-12,
+            "dz/dx at ({x}, {y})"
+        );
+        assert!((grad[1] - 2.0 * x * y).abs() < 1e-12, "dz/dy at ({x}, {y})");
+    }
+}

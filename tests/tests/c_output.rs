@@ -206,7 +206,8 @@ fn generating_twice_gives_the_same_bytes() {
     }
 }
 
-/// A model calling every function, comparison and operator of the model language.
+/// A model calling every function, comparison, operator and kind of table of the model
+/// language.
 const EVERY: &str = r#"
 model! {
     //! Every function of the model language.
@@ -225,11 +226,14 @@ model! {
     let s2 = if a <= b { 1.0 } else { 2.0 };
     let s3 = if a > 1.0 { a * a } else { a };
     let s4 = if b >= 0.5 { b } else { 0.25 };
+    table t1 = spline([0.0, 0.5, 1.0, 2.0], [1.0, 0.5, 0.8, 0.2], not_a_knot, extrapolate);
+    table t2 = spline2([-1.0, 0.0, 1.0], [0.0, 1.0, 2.5], [[0.1, 0.2, 0.3], [0.0, -0.5, 0.4],
+        [1.0, 0.7, 0.2]], natural, clamp);
     der a = a.sqrt() + a.exp() + a.ln() + b.sin() * b.cos() + b.tan() + b.tanh() + b.abs()
         + a.powf(c) + b.atan2(a) + a.min(b) + a.max(b) + s1 + s2 + s3 + s4 + a.powi(-3) + w / k
         + w * w * a + (0.5 * b).asin() + b.acos() + b.atan() + b.sinh() + b.cosh() + a.cbrt()
         + a.hypot(b);
-    der b = -(-a * b) - 1.5e-7 * a.powi(5) / (1.0 + b * b) + w * c;
+    der b = -(-a * b) - 1.5e-7 * a.powi(5) / (1.0 + b * b) + w * c + t1(a) * t2(b, a);
     fn field = vector_field();
     fn jac = jacobian(vector_field, [x, u]);
 }
