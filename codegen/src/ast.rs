@@ -47,15 +47,17 @@ pub struct SymbolDecl {
     pub role: Role,
     pub name: Ident,
     pub unit: LitStr,
-    pub nominal: f64,
-    pub range: Option<(f64, f64, Span)>,
+    /// A constant expression (a number, usually).
+    pub nominal: Expr,
+    /// `in lo..hi` or `lo..=hi`, constant expressions, and where `in` is.
+    pub range: Option<(Expr, Expr, Span)>,
     pub doc: String,
 }
 
 /// One declaration of the model body.
 pub enum Decl {
     Name(Ident),
-    Symbol(SymbolDecl),
+    Symbol(Box<SymbolDecl>),
     Let {
         name: Ident,
         expr: Expr,
@@ -428,35 +430,33 @@ fn parse_decl(input: ParseStream, doc: String) -> syn::Result<Decl> {
             input.parse::<Token![;]>()?;
             return Ok(decl);
         }
-        let nominal = parse_number(input)?;
+        let nominal: Expr = input.parse()?;
         let range = if input.peek(Token![in]) {
             let tok = input.parse::<Token![in]>()?;
-            let lo = parse_number(input)?;
             // `lo..hi` and `lo..=hi` are the same envelope: both ends belong to it.
-            if input.peek(Token![..=]) {
-                input.parse::<Token![..=]>()?;
-            } else {
-                input.parse::<Token![..]>()?;
-            }
-            let hi = parse_number(input)?;
-            if lo >= hi || lo.is_nan() || hi.is_nan() {
+            let Expr::Range(syn::ExprRange {
+                start: Some(lo),
+                end: Some(hi),
+                ..
+            }) = input.parse::<Expr>()?
+            else {
                 return Err(syn::Error::new(
                     tok.span,
-                    format!("the range of `{name}` must have lo < hi, got {lo}..{hi}"),
+                    format!("expected the envelope of `{name}` after `in`: `lo..hi` or `lo..=hi`"),
                 ));
-            }
-            Some((lo, hi, tok.span))
+            };
+            Some((*lo, *hi, tok.span))
         } else {
             None
         };
-        Decl::Symbol(SymbolDecl {
+        Decl::Symbol(Box::new(SymbolDecl {
             role,
             name,
             unit,
             nominal,
             range,
             doc,
-        })
+        }))
     } else if look.peek(Token![let]) {
         input.parse::<Token![let]>()?;
         let name = input.parse()?;
@@ -540,16 +540,6 @@ fn is_plain_number(input: ParseStream) -> bool {
     fork.parse::<syn::Lit>()
         .is_ok_and(|l| matches!(l, syn::Lit::Int(_) | syn::Lit::Float(_)))
         && (fork.peek(Token![in]) || fork.peek(Token![;]))
-}
-
-fn parse_number(input: ParseStream) -> syn::Result<f64> {
-    let negative = input.peek(Token![-]);
-    if negative {
-        input.parse::<Token![-]>()?;
-    }
-    let lit: syn::Lit = input.parse()?;
-    let v = literal_value(&lit)?;
-    Ok(if negative { -v } else { v })
 }
 
 /// The value of an integer or float literal.

@@ -263,7 +263,14 @@ pub(crate) fn build(ast: &ModelAst, node_limit: usize) -> Result<ModelSpec, Diag
                     Role::Input => Var::Input(list.len()),
                     Role::Param => Var::Param(list.len()),
                 };
-                list.push(symbol(s)?);
+                // The values are constant expressions, read once the constants are known.
+                list.push(Symbol {
+                    name: s.name.to_string(),
+                    unit: s.unit.value(),
+                    doc: s.doc.clone(),
+                    nominal: 0.0,
+                    range: None,
+                });
                 // Leaves are interned in declaration order, so that the order of commutative
                 // operands in the emitted code follows the model file, not first use.
                 b.graph.var(var);
@@ -403,6 +410,20 @@ pub(crate) fn build(ast: &ModelAst, node_limit: usize) -> Result<ModelSpec, Diag
         }
     }
 
+    // The nominal values and envelopes of the symbols, now that the constants are known.
+    let mut counts = [0usize; 3];
+    for decl in &ast.decls {
+        if let Decl::Symbol(s) = decl {
+            let (list, k) = match s.role {
+                Role::State => (&mut states, 0),
+                Role::Input => (&mut inputs, 1),
+                Role::Param => (&mut params, 2),
+            };
+            b.values(s, &mut list[counts[k]])?;
+            counts[k] += 1;
+        }
+    }
+
     // Pass 3: lets in order, then equations, outputs and functions.
     let mut outputs = Vec::new();
     let mut output_spans: Vec<Span> = Vec::new();
@@ -495,27 +516,6 @@ pub(crate) fn build(ast: &ModelAst, node_limit: usize) -> Result<ModelSpec, Diag
     })
 }
 
-fn symbol(s: &SymbolDecl) -> Result<Symbol, Diag> {
-    if let Some((lo, hi, span)) = s.range
-        && !(lo <= s.nominal && s.nominal <= hi)
-    {
-        return Err(Diag::at(
-            span,
-            format!(
-                "the nominal value {} of `{}` lies outside its range {lo}..{hi}",
-                s.nominal, s.name
-            ),
-        ));
-    }
-    Ok(Symbol {
-        name: s.name.to_string(),
-        unit: s.unit.value(),
-        doc: s.doc.clone(),
-        nominal: s.nominal,
-        range: s.range.map(|(lo, hi, _)| (lo, hi)),
-    })
-}
-
 fn function_by_name(name: &str) -> Option<(usize, FuncKind)> {
     use FuncKind::*;
     Some(match name {
@@ -570,6 +570,60 @@ impl Builder<'_> {
             ));
         }
         self.declared.insert(text, name.span());
+        Ok(())
+    }
+
+    /// The value of a constant expression: a number as written (without a node, so that
+    /// the graph holds what the equations need only), or the folded value of an expression
+    /// of numbers, constants, `pi` and `e`.
+    fn constant_value(&mut self, e: &Expr, what: &str) -> Result<f64, Diag> {
+        let literal = match strip_parens(e) {
+            Expr::Lit(l) => Some((1.0, &l.lit)),
+            Expr::Unary(u) if matches!(u.op, UnOp::Neg(_)) => match strip_parens(&u.expr) {
+                Expr::Lit(l) => Some((-1.0, &l.lit)),
+                _ => None,
+            },
+            _ => None,
+        };
+        if let Some((sign, lit)) = literal {
+            return Ok(sign * literal_value(lit).map_err(Diag::from_syn)?);
+        }
+        let node = self.lower(e, 0)?;
+        self.graph.as_const(node).ok_or_else(|| {
+            Diag::at(
+                start(e),
+                format!("{what} is not a constant: write numbers, constants, `pi` and `e`"),
+            )
+        })
+    }
+
+    /// The nominal value and envelope of a symbol, checked.
+    fn values(&mut self, s: &SymbolDecl, sym: &mut Symbol) -> Result<(), Diag> {
+        let name = &sym.name;
+        sym.nominal = self.constant_value(&s.nominal, &format!("the nominal value of `{name}`"))?;
+        if let Some((lo, hi, span)) = &s.range {
+            let what = format!("the envelope of `{name}`");
+            let (lo, hi) = (
+                self.constant_value(lo, &what)?,
+                self.constant_value(hi, &what)?,
+            );
+            if lo >= hi {
+                return Err(Diag::at(
+                    *span,
+                    format!("the range of `{name}` must have lo < hi, got {lo}..{hi}"),
+                ));
+            }
+            if !(lo <= sym.nominal && sym.nominal <= hi) {
+                return Err(Diag::at(
+                    *span,
+                    format!(
+                        "the nominal value {} of `{name}` lies outside its range {lo}..{hi}",
+                        sym.nominal
+                    ),
+                ));
+            }
+            sym.range = Some((lo, hi));
+        }
         Ok(())
     }
 

@@ -583,3 +583,32 @@ fn tables() {
         "m.rs:11:13: the table `t` takes 1 argument (counting the receiver of a method call), got 2",
     );
 }
+
+#[test]
+fn nominal_values_and_envelopes_are_constant_expressions() {
+    let g = generate_str(
+        &appended(
+            &with_line(4, r#"    state a: "1" = a0 in -2.0 * a0..=pi * a0;"#),
+            "const a0 = 0.25;",
+        ),
+        "m.rs",
+    )
+    .expect("valid");
+    assert_eq!(g.model.states[0].nominal, 0.25);
+    assert_eq!(
+        g.model.states[0].range,
+        Some((-0.5, std::f64::consts::PI * 0.25))
+    );
+    check(
+        &with_line(4, r#"    state a: "1" = 2.0 * k;"#),
+        "m.rs:4:20: the nominal value of `a` is not a constant: write numbers, constants, `pi` and `e`",
+    );
+    check(
+        &with_line(4, r#"    state a: "1" = 0.0 in 1.0..-1.0;"#),
+        "m.rs:4:24: the range of `a` must have lo < hi, got 1..-1",
+    );
+    check(
+        &with_line(4, r#"    state a: "1" = 0.0 in 1.0;"#),
+        "m.rs:4:24: expected the envelope of `a` after `in`: `lo..hi` or `lo..=hi`",
+    );
+}
