@@ -62,6 +62,11 @@ pub enum Decl {
         name: Ident,
         expr: Expr,
     },
+    /// `let [a, b] = solve(M, b);`: intermediates from a small linear system.
+    LetMany {
+        names: Vec<Ident>,
+        expr: Expr,
+    },
     /// `const g0 = 9.80665;`: a constant expression.
     Const {
         name: Ident,
@@ -459,6 +464,18 @@ fn parse_decl(input: ParseStream, doc: String) -> syn::Result<Decl> {
         }))
     } else if look.peek(Token![let]) {
         input.parse::<Token![let]>()?;
+        if input.peek(syn::token::Bracket) {
+            let content;
+            syn::bracketed!(content in input);
+            let names = content.parse_terminated(Ident::parse, Token![,])?;
+            input.parse::<Token![=]>()?;
+            let decl = Decl::LetMany {
+                names: names.into_iter().collect(),
+                expr: input.parse()?,
+            };
+            input.parse::<Token![;]>()?;
+            return Ok(decl);
+        }
         let name = input.parse()?;
         input.parse::<Token![=]>()?;
         Decl::Let {

@@ -69,6 +69,7 @@ pub mod names;
 mod pairs;
 pub mod program;
 pub mod rust;
+mod solve;
 pub mod spline;
 mod table;
 mod threads;

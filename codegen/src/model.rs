@@ -6,6 +6,7 @@ use crate::error::Diag;
 use crate::error::Pos;
 use crate::expr::{Cmp, Func, Func2, Graph, NodeId, Var};
 use crate::names;
+use crate::solve;
 use crate::spline;
 use crate::table::{self, Table};
 use proc_macro2::Span;
@@ -284,6 +285,11 @@ pub(crate) fn build(ast: &ModelAst, node_limit: usize) -> Result<ModelSpec, Diag
             | Decl::Const { name, .. }
             | Decl::Derived { name, .. }
             | Decl::Table { name, .. } => b.declare(name)?,
+            Decl::LetMany { names, .. } => {
+                for name in names {
+                    b.declare(name)?;
+                }
+            }
             Decl::Helper { name, params, expr } => {
                 if function_by_name(&name.to_string()).is_some() || name == "der" {
                     return Err(Diag::at(
@@ -425,15 +431,27 @@ pub(crate) fn build(ast: &ModelAst, node_limit: usize) -> Result<ModelSpec, Diag
     }
 
     // Pass 3: lets in order, then equations, outputs and functions.
+    let mut determinants: Vec<(NodeId, Span)> = Vec::new();
     let mut outputs = Vec::new();
     let mut output_spans: Vec<Span> = Vec::new();
     for decl in &ast.decls {
-        if let Decl::Let { name, expr } = decl {
-            b.current_let = Some(name.to_string());
-            let node = b.lower(expr, 0)?;
-            b.current_let = None;
-            b.scope
-                .insert(name.to_string(), (Binding::Let(node), name.span()));
+        match decl {
+            Decl::Let { name, expr } => {
+                b.current_let = Some(name.to_string());
+                let node = b.lower(expr, 0)?;
+                b.current_let = None;
+                b.scope
+                    .insert(name.to_string(), (Binding::Let(node), name.span()));
+            }
+            Decl::LetMany { names, expr } => {
+                let (det, values, at) = b.solve(names, expr)?;
+                for (name, node) in names.iter().zip(values) {
+                    b.scope
+                        .insert(name.to_string(), (Binding::Let(node), name.span()));
+                }
+                determinants.push((det, at));
+            }
+            _ => {}
         }
     }
     let mut field = Vec::with_capacity(states.len());
@@ -497,6 +515,17 @@ pub(crate) fn build(ast: &ModelAst, node_limit: usize) -> Result<ModelSpec, Diag
         }
     }
     names::check_functions(&name, &functions)?;
+    for (det, at) in determinants {
+        if let Some(problem) = solve::determinant_problem(&b.graph, det, &states, &inputs, &params)
+        {
+            return Err(Diag::at(
+                at,
+                format!(
+                    "the determinant of this system must keep its sign in the envelope: {problem}"
+                ),
+            ));
+        }
+    }
     if b.graph.over_budget() {
         return Err(Diag::at(
             ast.span,
@@ -684,6 +713,66 @@ impl Builder<'_> {
         self.scope = saved;
         self.current_let = saved_let;
         node
+    }
+
+    /// `let [a, b] = solve([[m11, m12], [m21, m22]], [b1, b2]);`: the determinant, the
+    /// solution and where `solve` is.
+    fn solve(&mut self, names: &[Ident], expr: &Expr) -> Result<(NodeId, Vec<NodeId>, Span), Diag> {
+        const FORM: &str = "a list of intermediates is `let [a, b] = solve([[m11, m12], [m21, m22]], [b1, b2]);` (2 or 3 unknowns)";
+        let Expr::Call(call) = strip_parens(expr) else {
+            return Err(Diag::at(start(expr), FORM));
+        };
+        if !is_ident(&call.func, "solve") || call.args.len() != 2 {
+            return Err(Diag::at(start(expr), FORM));
+        }
+        let at = start(&call.func);
+        let n = names.len();
+        let rows = match strip_parens(&call.args[0]) {
+            Expr::Array(a) if a.elems.len() == n && (n == 2 || n == 3) => a,
+            other => {
+                return Err(Diag::at(
+                    start(other),
+                    format!(
+                        "`solve` for {n} unknowns takes a {n} x {n} matrix (2 or 3 unknowns): {FORM}"
+                    ),
+                ));
+            }
+        };
+        let mut m = Vec::with_capacity(n);
+        for row in &rows.elems {
+            let Expr::Array(r) = strip_parens(row) else {
+                return Err(Diag::at(
+                    start(row),
+                    format!("expected a row of {n} entries"),
+                ));
+            };
+            if r.elems.len() != n {
+                return Err(Diag::at(
+                    start(row),
+                    format!("expected a row of {n} entries"),
+                ));
+            }
+            let mut nodes = Vec::with_capacity(n);
+            for e in &r.elems {
+                nodes.push(self.lower(e, 0)?);
+            }
+            m.push(nodes);
+        }
+        let b = match strip_parens(&call.args[1]) {
+            Expr::Array(a) if a.elems.len() == n => a,
+            other => {
+                return Err(Diag::at(
+                    start(other),
+                    format!("the right-hand side of `solve` is a list of {n} entries"),
+                ));
+            }
+        };
+        let mut rhs = Vec::with_capacity(n);
+        for e in &b.elems {
+            rhs.push(self.lower(e, 0)?);
+        }
+        let (det, x) = solve::cramer(&mut self.graph, &m, &rhs);
+        Ok((det, x, at))
     }
 
     /// A call of a table: its spline at the arguments.

@@ -18,7 +18,7 @@ fn examples() -> Vec<&'static str> {
 #[test]
 fn the_model_language_examples_generate() {
     let examples = examples();
-    assert_eq!(examples.len(), 3);
+    assert_eq!(examples.len(), 4);
     let generate = |src| {
         dynsurf_codegen::generate_str(src, "model-language.md")
             .expect("the documented example is a valid model")

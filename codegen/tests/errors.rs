@@ -612,3 +612,29 @@ fn nominal_values_and_envelopes_are_constant_expressions() {
         "m.rs:4:24: expected the envelope of `a` after `in`: `lo..hi` or `lo..=hi`",
     );
 }
+
+#[test]
+fn linear_systems() {
+    check(
+        &with_line(
+            4,
+            r#"    state a: "1" = 0.0 in -1.0..1.0; let [p, q] = solve([[a, 1.0], [1.0, 1.0]], [1.0, b]);"#,
+        ),
+        "m.rs:4:51: the determinant of this system must keep its sign in the envelope: it is -1 at the nominal point and 0 at a = 1",
+    );
+    check(
+        &appended(BASE, "let [p, q] = solve([[a, 1.0]], [1.0, b]);"),
+        "m.rs:18:24: `solve` for 2 unknowns takes a 2 x 2 matrix (2 or 3 unknowns): a list of intermediates is `let [a, b] = solve([[m11, m12], [m21, m22]], [b1, b2]);` (2 or 3 unknowns)",
+    );
+    check(
+        &appended(BASE, "let [p, q] = solve([[a, 1.0], [1.0, 2.0]], [1.0]);"),
+        "m.rs:18:48: the right-hand side of `solve` is a list of 2 entries",
+    );
+    check(
+        &appended(
+            BASE,
+            "let [p, q] = inverse([[a, 1.0], [1.0, 2.0]], [1.0, b]);",
+        ),
+        "m.rs:18:18: a list of intermediates is `let [a, b] = solve([[m11, m12], [m21, m22]], [b1, b2]);` (2 or 3 unknowns)",
+    );
+}

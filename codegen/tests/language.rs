@@ -217,3 +217,45 @@ fn a_2d_table_is_the_tensor_product_spline() {
         assert!((grad[1] - 2.0 * x * y).abs() < 1e-12, "dz/dy at ({x}, {y})");
     }
 }
+
+/// A 2x2 and a 3x3 system solved in closed form, against the solution computed here.
+#[test]
+fn small_linear_systems_are_solved_in_closed_form() {
+    let g = generate(&model(
+        "let [p, q] = solve([[2.0 + a * a, a], [a, 1.0]], [k, b]);
+    let [r, s, t] = solve([[4.0, a, 0.0], [a, 3.0, b], [0.0, b, 2.0]], [1.0, m, a * b]);",
+        "p + 10.0 * q",
+        "r + 10.0 * s + 100.0 * t",
+    ));
+    let (a, b, k, m) = (0.5f64, 0.25f64, 2.0f64, 3.0f64);
+    // [[2 + a^2, a], [a, 1]] [p, q] = [k, b]: det 2.
+    let p = (k - a * b) / 2.0;
+    let q = ((2.0 + a * a) * b - a * k) / 2.0;
+    // The 3x3 by elimination.
+    let mut mat = [[4.0, a, 0.0, 1.0], [a, 3.0, b, m], [0.0, b, 2.0, a * b]];
+    for c in 0..3 {
+        for r in c + 1..3 {
+            let f = mat[r][c] / mat[c][c];
+            let pivot = mat[c];
+            for (v, p) in mat[r].iter_mut().zip(pivot).skip(c) {
+                *v -= f * p;
+            }
+        }
+    }
+    let t = mat[2][3] / mat[2][2];
+    let s = (mat[1][3] - mat[1][2] * t) / mat[1][1];
+    let r = (mat[0][3] - mat[0][1] * s - mat[0][2] * t) / mat[0][0];
+    let v = field(&g, a, b, &[k, m]);
+    assert!(
+        (v[0] - (p + 10.0 * q)).abs() < 1e-14,
+        "{} vs {}",
+        v[0],
+        p + 10.0 * q
+    );
+    let want = r + 10.0 * s + 100.0 * t;
+    assert!(
+        (v[1] - want).abs() < 1e-13 * want.abs(),
+        "{} vs {want}",
+        v[1]
+    );
+}

@@ -1,6 +1,7 @@
-//! `dynsurf verify` checks the derivatives of tables like any other: a model with a 1-D and
-//! a 2-D spline table passes every check (finite differences and dual numbers against the
-//! generator's derivatives), and a planted error in one derivative entry is flagged.
+//! `dynsurf verify` checks the derivatives of tables and of closed-form linear solves like
+//! any other: a model with a 1-D and a 2-D spline table, and the cart-pole of the language's
+//! page written with its mass matrix, pass every check (finite differences and dual numbers
+//! against the generator's derivatives), and a planted error in one entry is flagged.
 
 use dynsurf_codegen::eval::{Point, evaluate};
 use dynsurf_verify::{BlockShape, FunctionUnderTest, Model, Verification, VerifyOptions};
@@ -38,9 +39,10 @@ const SOURCE: &str = r#"model! {
     fn f_g = io_linearization([y], [2]);
 }"#;
 
-/// The model with each function evaluated by the generator's interpreter of its nodes.
-fn model() -> Model {
-    let g = match dynsurf_codegen::generate_str(SOURCE, "tabled.rs") {
+/// The model of `source` with each function evaluated by the generator's interpreter of
+/// its nodes.
+fn model_of(source: &str) -> Model {
+    let g = match dynsurf_codegen::generate_str(source, "model.rs") {
         Ok(g) => g,
         Err(e) => panic!("{e}"),
     };
@@ -74,10 +76,29 @@ fn model() -> Model {
             }
         })
         .collect();
-    match Model::new(SOURCE, "tabled.rs", functions) {
+    match Model::new(source, "model.rs", functions) {
         Ok(m) => m,
         Err(e) => panic!("{e}"),
     }
+}
+
+fn model() -> Model {
+    model_of(SOURCE)
+}
+
+/// The example of `solve` on the language's page.
+fn cart_pole() -> Model {
+    const PAGE: &str = include_str!("../../docs/model-language.md");
+    let Some(block) = PAGE
+        .split("```rust\n")
+        .find(|b| b.contains("name = cart_pole_mass;"))
+    else {
+        panic!("no cart-pole example on the page");
+    };
+    let Some(end) = block.find("```") else {
+        panic!("an unterminated example");
+    };
+    model_of(&block[..end])
 }
 
 fn report(model: Model) -> dynsurf_verify::Report {
@@ -99,8 +120,15 @@ fn failures(model: Model) -> Vec<(String, dynsurf_verify::CheckKind, String)> {
 }
 
 #[test]
-fn table_derivatives_pass_verification() {
-    let r = report(model());
+fn table_and_solve_derivatives_pass_verification() {
+    for m in [model(), cart_pole()] {
+        passes(m);
+    }
+}
+
+/// Every check passes, and every entry of every function is compared somewhere.
+fn passes(m: Model) {
+    let r = report(m);
     assert!(r.passed, "{:?}", r.failures());
     let kinds: Vec<_> = r.checks.iter().map(|c| c.check).collect();
     assert!(kinds.contains(&dynsurf_verify::CheckKind::FiniteDifference));
@@ -124,6 +152,23 @@ fn a_wrong_table_derivative_is_flagged() {
         assert_eq!(
             (function.as_str(), entry.as_str()),
             ("jac", "J[1][2]"),
+            "{f:?}"
+        );
+    }
+}
+
+#[test]
+fn a_wrong_solve_derivative_is_flagged() {
+    let mut m = cart_pole();
+    // J[omega'][theta], row 3 of 4 rows x 5 columns.
+    let planted = m.map_outputs("jac", |_, out| out[16] *= 1.01);
+    assert!(planted.is_ok());
+    let f = failures(m);
+    assert!(!f.is_empty());
+    for (function, _, entry) in &f {
+        assert_eq!(
+            (function.as_str(), entry.as_str()),
+            ("jac", "J[3][1]"),
             "{f:?}"
         );
     }
