@@ -117,7 +117,7 @@ impl Default for Options {
 pub fn parse_str(src: &str, path: &str) -> Result<ModelSpec, Error> {
     on_big_stack(|| {
         let ast = ast::parse_file(src)?;
-        model::build(&ast, Options::default().node_limit)
+        model::build(&ast, Options::default().node_limit, dir_of(path))
     })
     .map_err(|d| d.in_file(path))
 }
@@ -132,7 +132,7 @@ pub fn generate_str_with(src: &str, path: &str, options: Options) -> Result<Gene
     // All of it runs on the generator's threads (big stacks, see `threads`), where a panic
     // becomes an error; each function is lowered by the thread that prints it.
     let (model, functions, operations, code) = on_big_stack(|| {
-        let mut model = declare(src, options)?;
+        let mut model = declare(src, path, options)?;
         let declared = model.declarations();
         let frame = std::sync::OnceLock::new();
         let (functions, printed) = rayon::scope(|s| {
@@ -207,16 +207,17 @@ fn derive_and_lower(
 ) -> Result<(ModelSpec, Vec<GeneratedFunction>, Vec<Program>), Error> {
     // Scheduling recurses along the DAG too, which derivation deepens: it runs on the big
     // stack as well (a 4000-term sum overflowed the caller's stack).
-    on_big_stack(|| derive_and_lower_here(src, options)).map_err(|d: Diag| d.in_file(path))
+    on_big_stack(|| derive_and_lower_here(src, path, options)).map_err(|d: Diag| d.in_file(path))
 }
 
 /// [`derive_and_lower`] on a thread of the generator's pool.
 fn derive_and_lower_here(
     src: &str,
+    path: &str,
     options: Options,
 ) -> Result<(ModelSpec, Vec<GeneratedFunction>, Vec<Program>), Diag> {
     use rayon::prelude::*;
-    let (model, functions) = derive_here(src, options)?;
+    let (model, functions) = derive_here(src, path, options)?;
     // On the generator's threads, one function each, the results in order.
     let programs = functions
         .par_iter()
@@ -227,16 +228,25 @@ fn derive_and_lower_here(
 
 /// Parses, resolves and derives every function of a model, on the calling thread, which
 /// must have a big stack.
-fn derive_here(src: &str, options: Options) -> Result<(ModelSpec, Vec<GeneratedFunction>), Diag> {
-    let mut model = declare(src, options)?;
+fn derive_here(
+    src: &str,
+    path: &str,
+    options: Options,
+) -> Result<(ModelSpec, Vec<GeneratedFunction>), Diag> {
+    let mut model = declare(src, path, options)?;
     let functions = derive::derive_all(&mut model)?;
     Ok((model, functions))
 }
 
 /// Parses a model and resolves its declarations and equations, before any derivation.
-fn declare(src: &str, options: Options) -> Result<ModelSpec, Diag> {
+fn declare(src: &str, path: &str, options: Options) -> Result<ModelSpec, Diag> {
     let ast = ast::parse_file(src)?;
-    model::build(&ast, options.node_limit)
+    model::build(&ast, options.node_limit, dir_of(path))
+}
+
+/// The folder of the model file `path`, where its tables' CSV files are.
+fn dir_of(path: &str) -> &Path {
+    Path::new(path).parent().unwrap_or(Path::new(""))
 }
 
 fn pair(functions: &[GeneratedFunction], programs: Vec<Program>) -> Vec<rust::Lowered<'_>> {

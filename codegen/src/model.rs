@@ -226,7 +226,11 @@ fn line_of(span: Span) -> usize {
 }
 
 /// Resolves names and lowers every expression of a parsed model.
-pub(crate) fn build(ast: &ModelAst, node_limit: usize) -> Result<ModelSpec, Diag> {
+pub(crate) fn build(
+    ast: &ModelAst,
+    node_limit: usize,
+    dir: &std::path::Path,
+) -> Result<ModelSpec, Diag> {
     let mut b = Builder {
         graph: Graph::with_limit(node_limit),
         scope: FxHashMap::default(),
@@ -380,7 +384,7 @@ pub(crate) fn build(ast: &ModelAst, node_limit: usize) -> Result<ModelSpec, Diag
                 b.bind_global(name, node);
             }
             Decl::Table { name, expr } => {
-                let table = table::read(&name.to_string(), expr, start, |e| {
+                let table = table::read(&name.to_string(), expr, dir, start, |e| {
                     let node = b.lower(e, 0)?;
                     b.graph.as_const(node).ok_or_else(|| {
                         Diag::at(

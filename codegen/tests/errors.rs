@@ -545,6 +545,35 @@ fn constants_derived_parameters_and_helpers() {
 }
 
 #[test]
+fn tables_from_csv_files() {
+    let dir = std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join("errors_csv");
+    std::fs::create_dir_all(&dir).expect("a scratch folder");
+    std::fs::write(
+        dir.join("bad.csv"),
+        "x, y\n0.0, 1.0\n# a comment\n1.0, one\n",
+    )
+    .expect("written");
+    let path = dir.join("m.rs").display().to_string();
+    let at = |decl: &str| {
+        generate_str(&with_line(9, &format!("    table t = {decl};")), &path)
+            .map(|_| ())
+            .map_err(|e| e.to_string())
+    };
+    assert_eq!(
+        at(r#"spline(csv("bad.csv"), natural, clamp)"#),
+        Err(format!(
+            "{path}:9:22: table `t`: bad.csv line 4: `one` is not a finite number"
+        ))
+    );
+    let missing = at(r#"spline(csv("none.csv"), natural, clamp)"#).expect_err("no file");
+    let prefix = format!(
+        "{path}:9:22: table `t`: cannot read {}: ",
+        dir.join("none.csv").display()
+    );
+    assert!(missing.starts_with(&prefix), "{missing}");
+}
+
+#[test]
 fn tables() {
     let table = |decl: &str| with_line(9, &format!("    table t = {decl};"));
     check(
@@ -569,7 +598,7 @@ fn tables() {
     );
     check(
         &table("spline([0.0, 1.0], [0.0, 1.0], natural)"),
-        "m.rs:9:15: `spline` takes 4 arguments, got 3: a table is `spline([knots], [values], natural or not_a_knot, clamp or extrapolate)` or `spline2([x knots], [y knots], [[values at x_0], ...], natural or not_a_knot, clamp or extrapolate)`",
+        "m.rs:9:15: `spline` takes 4 arguments, got 3: a table is `spline([knots], [values], natural or not_a_knot, clamp or extrapolate)` or `spline2([x knots], [y knots], [[values at x_0], ...], natural or not_a_knot, clamp or extrapolate)`, the data inline or `csv(\"file.csv\")` beside the model",
     );
     check(
         &table("spline2([0.0, 1.0], [0.0, 1.0], [[0.0, 1.0], [2.0]], natural, clamp)"),

@@ -259,3 +259,39 @@ fn small_linear_systems_are_solved_in_closed_form() {
         v[1]
     );
 }
+
+/// A table's data from a CSV file beside the model gives the same code as the same data
+/// written inline, in 1-D (with a header line) and 2-D.
+#[test]
+fn tables_read_from_csv_files_beside_the_model() {
+    let dir = std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join("language_csv");
+    std::fs::create_dir_all(&dir).expect("a scratch folder");
+    std::fs::write(
+        dir.join("cl.csv"),
+        "alpha, cl\n-0.1, -0.3\n0.0, 0.0\n0.1, 0.35\n0.2, 0.6\n",
+    )
+    .expect("written");
+    std::fs::write(
+        dir.join("cm.csv"),
+        "# mach down, alpha across\nmach, -0.1, 0.0, 0.2\n1.0, 0.1, 0.0, -0.2\n2.0, 0.05, 0.0, -0.1\n",
+    )
+    .expect("written");
+    let from_files = model(
+        r#"table cl = spline(csv("cl.csv"), not_a_knot, clamp);
+    table cm = spline2(csv("cm.csv"), natural, extrapolate);"#,
+        "cl(a) + cm(b, a)",
+        "b",
+    );
+    let inline = model(
+        "table cl = spline([-0.1, 0.0, 0.1, 0.2], [-0.3, 0.0, 0.35, 0.6], not_a_knot, clamp);
+    table cm = spline2([1.0, 2.0], [-0.1, 0.0, 0.2], [[0.1, 0.0, -0.2], [0.05, 0.0, -0.1]], natural, extrapolate);",
+        "cl(a) + cm(b, a)",
+        "b",
+    );
+    let path = dir.join("m.rs").display().to_string();
+    let a = match generate_str(&from_files, &path) {
+        Ok(g) => g.code,
+        Err(e) => panic!("{e}"),
+    };
+    assert_eq!(a, generate(&inline).code);
+}
