@@ -8,7 +8,12 @@
 //!     state V: "ft/s" = 15060.0 in 7000.0..16000.0;   // nominal value, optional envelope
 //!     input delta_e: "rad" = 0.0 in -0.35..0.35;
 //!     param m: "slug" = 9375.0;
+//!     param qbar_ref: "psf" = 0.5 * rho0 * V0 * V0;    // derived from other parameters
+//!     const g0 = 32.174;                               // a constant expression
+//!     table cl = spline([0.0, 0.1], [0.0, 0.6], natural, clamp); // or spline2, csv("..")
+//!     fn sq(t) = t * t;                                // a helper, expanded at each call
 //!     let qbar = 0.5 * rho * V.powi(2);                // intermediates, in order
+//!     let [a, b] = solve([[m, 0.0], [0.0, m]], [T, L]); // a 2x2 or 3x3 system
 //!     der V = (T * alpha.cos() - D) / m;               // one equation per state
 //!     output h_dot: "ft/s" = V * gamma.sin();
 //!     fn f_g = io_linearization([V, h_dot], [3, 3]);   // the functions to generate
