@@ -445,7 +445,7 @@ fn a_full_disk_keeps_the_previous_output_whole() {
         return;
     };
     put(&dir, "short.toml", "duration = 0.5\n");
-    put(&dir, "long.toml", "name = \"short\"\nduration = 5\n");
+    put(&dir, "long.toml", "name = \"short\"\nduration = 30\n");
     let simulate = |scenario: &str| {
         dynsurf(
             &["simulate", "--scenario", scenario, "--out", "disk/sim"],

@@ -8,7 +8,12 @@
 //!     state V: "ft/s" = 15060.0 in 7000.0..16000.0;   // nominal value, optional envelope
 //!     input delta_e: "rad" = 0.0 in -0.35..0.35;
 //!     param m: "slug" = 9375.0;
+//!     param qbar_ref: "psf" = 0.5 * rho0 * V0 * V0;    // derived from other parameters
+//!     const g0 = 32.174;                               // a constant expression
+//!     table cl = spline([0.0, 0.1], [0.0, 0.6], natural, clamp); // or spline2, csv("..")
+//!     fn sq(t) = t * t;                                // a helper, expanded at each call
 //!     let qbar = 0.5 * rho * V.powi(2);                // intermediates, in order
+//!     let [a, b] = solve([[m, 0.0], [0.0, m]], [T, L]); // a 2x2 or 3x3 system
 //!     der V = (T * alpha.cos() - D) / m;               // one equation per state
 //!     output h_dot: "ft/s" = V * gamma.sin();
 //!     fn f_g = io_linearization([V, h_dot], [3, 3]);   // the functions to generate
@@ -17,7 +22,7 @@
 
 use crate::error::Diag;
 use proc_macro2::Span;
-use syn::parse::{ParseStream, Parser};
+use syn::parse::{Parse, ParseStream, Parser};
 use syn::spanned::Spanned;
 use syn::{Attribute, Expr, Ident, LitStr, Token};
 
@@ -28,6 +33,7 @@ mod kw {
     syn::custom_keyword!(param);
     syn::custom_keyword!(der);
     syn::custom_keyword!(output);
+    syn::custom_keyword!(table);
 }
 
 /// What a declared symbol is.
@@ -46,17 +52,45 @@ pub struct SymbolDecl {
     pub role: Role,
     pub name: Ident,
     pub unit: LitStr,
-    pub nominal: f64,
-    pub range: Option<(f64, f64, Span)>,
+    /// A constant expression (a number, usually).
+    pub nominal: Expr,
+    /// `in lo..hi` or `lo..=hi`, constant expressions, and where `in` is.
+    pub range: Option<(Expr, Expr, Span)>,
     pub doc: String,
 }
 
 /// One declaration of the model body.
 pub enum Decl {
     Name(Ident),
-    Symbol(SymbolDecl),
+    Symbol(Box<SymbolDecl>),
     Let {
         name: Ident,
+        expr: Expr,
+    },
+    /// `let [a, b] = solve(M, b);`: intermediates from a small linear system.
+    LetMany {
+        names: Vec<Ident>,
+        expr: Expr,
+    },
+    /// `const g0 = 9.80665;`: a constant expression.
+    Const {
+        name: Ident,
+        expr: Expr,
+    },
+    /// `param qbar_ref: "Pa" = 0.5 * rho0 * V0 * V0;`: a parameter defined from others.
+    Derived {
+        name: Ident,
+        expr: Expr,
+    },
+    /// `table cl = spline([..], [..], natural, clamp);`: a table, called like a function.
+    Table {
+        name: Ident,
+        expr: Expr,
+    },
+    /// `fn sq(t) = t * t;`: a helper function, expanded where it is called.
+    Helper {
+        name: Ident,
+        params: Vec<Ident>,
         expr: Expr,
     },
     Der {
@@ -396,35 +430,76 @@ fn parse_decl(input: ParseStream, doc: String) -> syn::Result<Decl> {
         input.parse::<Token![:]>()?;
         let unit: LitStr = input.parse()?;
         input.parse::<Token![=]>()?;
-        let nominal = parse_number(input)?;
+        // A parameter whose value is not a number is derived from others.
+        if role == Role::Param && !is_plain_number(input) {
+            let _ = unit;
+            let decl = Decl::Derived {
+                name,
+                expr: input.parse()?,
+            };
+            input.parse::<Token![;]>()?;
+            return Ok(decl);
+        }
+        let nominal: Expr = input.parse()?;
         let range = if input.peek(Token![in]) {
             let tok = input.parse::<Token![in]>()?;
-            let lo = parse_number(input)?;
-            input.parse::<Token![..]>()?;
-            let hi = parse_number(input)?;
-            if lo >= hi || lo.is_nan() || hi.is_nan() {
+            // `lo..hi` and `lo..=hi` are the same envelope: both ends belong to it.
+            let Expr::Range(syn::ExprRange {
+                start: Some(lo),
+                end: Some(hi),
+                ..
+            }) = input.parse::<Expr>()?
+            else {
                 return Err(syn::Error::new(
                     tok.span,
-                    format!("the range of `{name}` must have lo < hi, got {lo}..{hi}"),
+                    format!("expected the envelope of `{name}` after `in`: `lo..hi` or `lo..=hi`"),
                 ));
-            }
-            Some((lo, hi, tok.span))
+            };
+            Some((*lo, *hi, tok.span))
         } else {
             None
         };
-        Decl::Symbol(SymbolDecl {
+        Decl::Symbol(Box::new(SymbolDecl {
             role,
             name,
             unit,
             nominal,
             range,
             doc,
-        })
+        }))
     } else if look.peek(Token![let]) {
         input.parse::<Token![let]>()?;
+        if input.peek(syn::token::Bracket) {
+            let content;
+            syn::bracketed!(content in input);
+            let names = content.parse_terminated(Ident::parse, Token![,])?;
+            input.parse::<Token![=]>()?;
+            let decl = Decl::LetMany {
+                names: names.into_iter().collect(),
+                expr: input.parse()?,
+            };
+            input.parse::<Token![;]>()?;
+            return Ok(decl);
+        }
         let name = input.parse()?;
         input.parse::<Token![=]>()?;
         Decl::Let {
+            name,
+            expr: input.parse()?,
+        }
+    } else if look.peek(kw::table) {
+        input.parse::<kw::table>()?;
+        let name = input.parse()?;
+        input.parse::<Token![=]>()?;
+        Decl::Table {
+            name,
+            expr: input.parse()?,
+        }
+    } else if look.peek(Token![const]) {
+        input.parse::<Token![const]>()?;
+        let name = input.parse()?;
+        input.parse::<Token![=]>()?;
+        Decl::Const {
             name,
             expr: input.parse()?,
         }
@@ -451,6 +526,19 @@ fn parse_decl(input: ParseStream, doc: String) -> syn::Result<Decl> {
     } else if look.peek(Token![fn]) {
         input.parse::<Token![fn]>()?;
         let name = input.parse()?;
+        if input.peek(syn::token::Paren) {
+            let content;
+            syn::parenthesized!(content in input);
+            let params = content.parse_terminated(Ident::parse, Token![,])?;
+            input.parse::<Token![=]>()?;
+            let decl = Decl::Helper {
+                name,
+                params: params.into_iter().collect(),
+                expr: input.parse()?,
+            };
+            input.parse::<Token![;]>()?;
+            return Ok(decl);
+        }
         input.parse::<Token![=]>()?;
         Decl::Function {
             name,
@@ -464,14 +552,16 @@ fn parse_decl(input: ParseStream, doc: String) -> syn::Result<Decl> {
     Ok(decl)
 }
 
-fn parse_number(input: ParseStream) -> syn::Result<f64> {
-    let negative = input.peek(Token![-]);
-    if negative {
-        input.parse::<Token![-]>()?;
+/// Whether the input is a number, signed or not, followed by `in` or `;`: the value of a
+/// parameter that is not derived.
+fn is_plain_number(input: ParseStream) -> bool {
+    let fork = input.fork();
+    if fork.peek(Token![-]) {
+        let _ = fork.parse::<Token![-]>();
     }
-    let lit: syn::Lit = input.parse()?;
-    let v = literal_value(&lit)?;
-    Ok(if negative { -v } else { v })
+    fork.parse::<syn::Lit>()
+        .is_ok_and(|l| matches!(l, syn::Lit::Int(_) | syn::Lit::Float(_)))
+        && (fork.peek(Token![in]) || fork.peek(Token![;]))
 }
 
 /// The value of an integer or float literal.

@@ -59,14 +59,19 @@ mod balance;
 pub mod c;
 pub mod derive;
 pub mod diff;
+mod domain;
 pub mod error;
 pub mod eval;
 pub mod expr;
 mod infix;
 pub mod model;
+pub mod names;
 mod pairs;
 pub mod program;
 pub mod rust;
+mod solve;
+pub mod spline;
+mod table;
 mod threads;
 
 pub use c::{CFloat, COptions, GeneratedC};
@@ -113,7 +118,7 @@ impl Default for Options {
 pub fn parse_str(src: &str, path: &str) -> Result<ModelSpec, Error> {
     on_big_stack(|| {
         let ast = ast::parse_file(src)?;
-        model::build(&ast, Options::default().node_limit)
+        model::build(&ast, Options::default().node_limit, dir_of(path))
     })
     .map_err(|d| d.in_file(path))
 }
@@ -128,7 +133,7 @@ pub fn generate_str_with(src: &str, path: &str, options: Options) -> Result<Gene
     // All of it runs on the generator's threads (big stacks, see `threads`), where a panic
     // becomes an error; each function is lowered by the thread that prints it.
     let (model, functions, operations, code) = on_big_stack(|| {
-        let mut model = declare(src, options)?;
+        let mut model = declare(src, path, options)?;
         let declared = model.declarations();
         let frame = std::sync::OnceLock::new();
         let (functions, printed) = rayon::scope(|s| {
@@ -203,16 +208,17 @@ fn derive_and_lower(
 ) -> Result<(ModelSpec, Vec<GeneratedFunction>, Vec<Program>), Error> {
     // Scheduling recurses along the DAG too, which derivation deepens: it runs on the big
     // stack as well (a 4000-term sum overflowed the caller's stack).
-    on_big_stack(|| derive_and_lower_here(src, options)).map_err(|d: Diag| d.in_file(path))
+    on_big_stack(|| derive_and_lower_here(src, path, options)).map_err(|d: Diag| d.in_file(path))
 }
 
 /// [`derive_and_lower`] on a thread of the generator's pool.
 fn derive_and_lower_here(
     src: &str,
+    path: &str,
     options: Options,
 ) -> Result<(ModelSpec, Vec<GeneratedFunction>, Vec<Program>), Diag> {
     use rayon::prelude::*;
-    let (model, functions) = derive_here(src, options)?;
+    let (model, functions) = derive_here(src, path, options)?;
     // On the generator's threads, one function each, the results in order.
     let programs = functions
         .par_iter()
@@ -223,18 +229,25 @@ fn derive_and_lower_here(
 
 /// Parses, resolves and derives every function of a model, on the calling thread, which
 /// must have a big stack.
-fn derive_here(src: &str, options: Options) -> Result<(ModelSpec, Vec<GeneratedFunction>), Diag> {
-    let mut model = declare(src, options)?;
+fn derive_here(
+    src: &str,
+    path: &str,
+    options: Options,
+) -> Result<(ModelSpec, Vec<GeneratedFunction>), Diag> {
+    let mut model = declare(src, path, options)?;
     let functions = derive::derive_all(&mut model)?;
     Ok((model, functions))
 }
 
 /// Parses a model and resolves its declarations and equations, before any derivation.
-fn declare(src: &str, options: Options) -> Result<ModelSpec, Diag> {
+fn declare(src: &str, path: &str, options: Options) -> Result<ModelSpec, Diag> {
     let ast = ast::parse_file(src)?;
-    let model = model::build(&ast, options.node_limit)?;
-    check_names(&model)?;
-    Ok(model)
+    model::build(&ast, options.node_limit, dir_of(path))
+}
+
+/// The folder of the model file `path`, where its tables' CSV files are.
+fn dir_of(path: &str) -> &Path {
+    Path::new(path).parent().unwrap_or(Path::new(""))
 }
 
 fn pair(functions: &[GeneratedFunction], programs: Vec<Program>) -> Vec<rust::Lowered<'_>> {
@@ -259,25 +272,4 @@ pub fn generate_file_with(path: impl AsRef<Path>, options: Options) -> Result<Ge
         error,
     })?;
     generate_str_with(&src, &shown, options)
-}
-
-/// Spec function names must not collide with each other's companions or the emitter's items.
-fn check_names(model: &ModelSpec) -> Result<(), Diag> {
-    for f in &model.functions {
-        let taken = rust::RESERVED_ITEMS.contains(&f.name.as_str())
-            || model.functions.iter().any(|g| {
-                matches!(g.kind, FunctionKind::IoLinearization { .. })
-                    && f.name == format!("{}_transform", g.name)
-            });
-        if taken {
-            return Err(Diag::at(
-                f.span,
-                format!(
-                    "the name `{}` is taken by an item the generator emits",
-                    f.name
-                ),
-            ));
-        }
-    }
-    Ok(())
 }

@@ -5,6 +5,10 @@ use crate::ast::{Decl, ModelAst, Role, SymbolDecl, literal_value};
 use crate::error::Diag;
 use crate::error::Pos;
 use crate::expr::{Cmp, Func, Func2, Graph, Node, NodeId, Var};
+use crate::names;
+use crate::solve;
+use crate::spline;
+use crate::table::{self, Table};
 use proc_macro2::Span;
 use rustc_hash::FxHashMap;
 use syn::spanned::Spanned;
@@ -185,6 +189,8 @@ const RESERVED: [&str; 2] = ["x", "u"];
 enum Binding {
     Var(Var),
     Let(NodeId),
+    /// An output, in the expressions of the functions to generate (`gradient(y, [x])`).
+    Output(NodeId),
 }
 
 enum DerSlot {
@@ -201,6 +207,16 @@ struct Builder<'a> {
     /// uses before a `let`.
     declared: FxHashMap<String, Span>,
     states: Vec<(String, Span)>,
+    /// The `let` being lowered, to tell a definition that refers to itself.
+    current_let: Option<String>,
+    /// Helper functions by name: parameters and body.
+    helpers: FxHashMap<String, (&'a [Ident], &'a Expr)>,
+    /// The constants and derived parameters, which helper functions may use.
+    globals: Vec<String>,
+    /// The helpers being expanded, innermost last.
+    expanding: Vec<String>,
+    /// The tables, by name, once read.
+    tables: FxHashMap<String, Table>,
     ders: Vec<DerSlot>,
     der_exprs: Vec<&'a Expr>,
 }
@@ -210,12 +226,21 @@ fn line_of(span: Span) -> usize {
 }
 
 /// Resolves names and lowers every expression of a parsed model.
-pub(crate) fn build(ast: &ModelAst, node_limit: usize) -> Result<ModelSpec, Diag> {
+pub(crate) fn build(
+    ast: &ModelAst,
+    node_limit: usize,
+    dir: &std::path::Path,
+) -> Result<ModelSpec, Diag> {
     let mut b = Builder {
         graph: Graph::with_limit(node_limit),
         scope: FxHashMap::default(),
         declared: FxHashMap::default(),
         states: Vec::new(),
+        current_let: None,
+        helpers: FxHashMap::default(),
+        globals: Vec::new(),
+        expanding: Vec::new(),
+        tables: FxHashMap::default(),
         ders: Vec::new(),
         der_exprs: Vec::new(),
     };
@@ -229,7 +254,7 @@ pub(crate) fn build(ast: &ModelAst, node_limit: usize) -> Result<ModelSpec, Diag
                 if name.is_some() {
                     return Err(Diag::at(id.span(), "the model's `name` is given twice"));
                 }
-                name = Some(id.to_string());
+                name = Some((id.to_string(), Pos::from(id.span())));
             }
             Decl::Symbol(s) => {
                 b.declare(&s.name)?;
@@ -243,7 +268,14 @@ pub(crate) fn build(ast: &ModelAst, node_limit: usize) -> Result<ModelSpec, Diag
                     Role::Input => Var::Input(list.len()),
                     Role::Param => Var::Param(list.len()),
                 };
-                list.push(symbol(s)?);
+                // The values are constant expressions, read once the constants are known.
+                list.push(Symbol {
+                    name: s.name.to_string(),
+                    unit: s.unit.value(),
+                    doc: s.doc.clone(),
+                    nominal: 0.0,
+                    range: None,
+                });
                 // Leaves are interned in declaration order, so that the order of commutative
                 // operands in the emitted code follows the model file, not first use.
                 b.graph.var(var);
@@ -253,16 +285,51 @@ pub(crate) fn build(ast: &ModelAst, node_limit: usize) -> Result<ModelSpec, Diag
                     b.states.push((s.name.to_string(), s.name.span()));
                 }
             }
-            Decl::Let { name, .. } => b.declare(name)?,
+            Decl::Let { name, .. }
+            | Decl::Const { name, .. }
+            | Decl::Derived { name, .. }
+            | Decl::Table { name, .. } => b.declare(name)?,
+            Decl::LetMany { names, .. } => {
+                for name in names {
+                    b.declare(name)?;
+                }
+            }
+            Decl::Helper { name, params, expr } => {
+                if function_by_name(&name.to_string()).is_some() || name == "der" {
+                    return Err(Diag::at(
+                        name.span(),
+                        format!("`{name}` is a built-in function; a helper needs another name"),
+                    ));
+                }
+                b.declare(name)?;
+                for (k, p) in params.iter().enumerate() {
+                    if params[..k].contains(p) {
+                        return Err(Diag::at(
+                            p.span(),
+                            format!("the helper `{name}` has two parameters named `{p}`"),
+                        ));
+                    }
+                }
+                b.helpers
+                    .insert(name.to_string(), (params.as_slice(), expr));
+            }
             Decl::Der { .. } | Decl::Output { .. } | Decl::Function { .. } => {}
         }
     }
-    let Some(name) = name else {
+    let Some((name, name_at)) = name else {
         return Err(Diag::at(
             ast.span,
             "the model has no `name = ...;` declaration",
         ));
     };
+    names::check_model_name(&name, name_at)?;
+    for decl in &ast.decls {
+        if let Decl::Symbol(s) = decl
+            && s.role == Role::Param
+        {
+            names::check_param(&s.name.to_string(), Pos::from(s.name.span()), &name)?;
+        }
+    }
     if states.is_empty() {
         return Err(Diag::at(ast.span, "the model declares no state"));
     }
@@ -301,14 +368,94 @@ pub(crate) fn build(ast: &ModelAst, node_limit: usize) -> Result<ModelSpec, Diag
         }
     }
 
+    // Constants and derived parameters, in order: before the lets, which may use them.
+    for decl in &ast.decls {
+        match decl {
+            Decl::Const { name, expr } => {
+                let node = b.lower(expr, 0)?;
+                if b.graph.as_const(node).is_none() {
+                    return Err(Diag::at(
+                        name.span(),
+                        format!(
+                            "the value of `const {name}` is not a finite constant: a constant is made of numbers, other constants, `pi` and `e`"
+                        ),
+                    ));
+                }
+                b.bind_global(name, node);
+            }
+            Decl::Table { name, expr } => {
+                let table = table::read(&name.to_string(), expr, dir, start, |e| {
+                    let node = b.lower(e, 0)?;
+                    b.graph.as_const(node).ok_or_else(|| {
+                        Diag::at(
+                            start(e),
+                            format!("the entries of table `{name}` are constant expressions"),
+                        )
+                    })
+                })?;
+                b.tables.insert(name.to_string(), table);
+            }
+            Decl::Derived { name, expr } => {
+                let node = b.lower(expr, 0)?;
+                let depends = (0..states.len())
+                    .map(Var::State)
+                    .chain((0..inputs.len()).map(Var::Input))
+                    .find(|&v| b.graph.depends_on(node, v));
+                if let Some(v) = depends {
+                    let on = match v {
+                        Var::State(i) => &states[i].name,
+                        Var::Input(i) => &inputs[i].name,
+                        Var::Param(i) => &params[i].name,
+                    };
+                    return Err(Diag::at(
+                        name.span(),
+                        format!(
+                            "the derived parameter `{name}` depends on `{on}`: a parameter is defined from parameters and constants"
+                        ),
+                    ));
+                }
+                b.bind_global(name, node);
+            }
+            _ => {}
+        }
+    }
+
+    // The nominal values and envelopes of the symbols, now that the constants are known.
+    let mut counts = [0usize; 3];
+    for decl in &ast.decls {
+        if let Decl::Symbol(s) = decl {
+            let (list, k) = match s.role {
+                Role::State => (&mut states, 0),
+                Role::Input => (&mut inputs, 1),
+                Role::Param => (&mut params, 2),
+            };
+            b.values(s, &mut list[counts[k]])?;
+            counts[k] += 1;
+        }
+    }
+
     // Pass 3: lets in order, then equations, outputs and functions.
+    let mut determinants: Vec<(NodeId, Span)> = Vec::new();
     let mut outputs = Vec::new();
     let mut output_spans: Vec<Span> = Vec::new();
     for decl in &ast.decls {
-        if let Decl::Let { name, expr } = decl {
-            let node = b.lower(expr, 0)?;
-            b.scope
-                .insert(name.to_string(), (Binding::Let(node), name.span()));
+        match decl {
+            Decl::Let { name, expr } => {
+                b.current_let = Some(name.to_string());
+                let node = b.lower(expr, 0)?;
+                b.current_let = None;
+                b.scope
+                    .insert(name.to_string(), (Binding::Let(node), name.span()));
+            }
+            Decl::LetMany { names, expr } => {
+                let (det, values, at) = b.solve(names, expr)?;
+                for (name, node) in names.iter().zip(values) {
+                    b.scope
+                        .insert(name.to_string(), (Binding::Let(node), name.span()));
+                }
+                determinants.push((det, at));
+            }
+            _ => {}
         }
     }
     let mut field = Vec::with_capacity(states.len());
@@ -343,6 +490,13 @@ pub(crate) fn build(ast: &ModelAst, node_limit: usize) -> Result<ModelSpec, Diag
             output_spans.push(name.span());
         }
     }
+    // The functions' expressions may name outputs; a state or intermediate of the same name
+    // (`output V = V;`) keeps its meaning.
+    for (o, span) in outputs.iter().zip(&output_spans) {
+        b.scope
+            .entry(o.name.clone())
+            .or_insert((Binding::Output(o.node), *span));
+    }
     let mut functions: Vec<FunctionSpec> = Vec::new();
     for decl in &ast.decls {
         if let Decl::Function { name, call, doc } = decl {
@@ -364,6 +518,18 @@ pub(crate) fn build(ast: &ModelAst, node_limit: usize) -> Result<ModelSpec, Diag
             });
         }
     }
+    names::check_functions(&name, &functions)?;
+    for (det, at) in determinants {
+        if let Some(problem) = solve::determinant_problem(&b.graph, det, &states, &inputs, &params)
+        {
+            return Err(Diag::at(
+                at,
+                format!(
+                    "the determinant of this system must keep its sign in the envelope: {problem}"
+                ),
+            ));
+        }
+    }
     if b.graph.over_budget() {
         return Err(Diag::at(
             ast.span,
@@ -383,27 +549,6 @@ pub(crate) fn build(ast: &ModelAst, node_limit: usize) -> Result<ModelSpec, Diag
     })
 }
 
-fn symbol(s: &SymbolDecl) -> Result<Symbol, Diag> {
-    if let Some((lo, hi, span)) = s.range
-        && !(lo <= s.nominal && s.nominal <= hi)
-    {
-        return Err(Diag::at(
-            span,
-            format!(
-                "the nominal value {} of `{}` lies outside its range {lo}..{hi}",
-                s.nominal, s.name
-            ),
-        ));
-    }
-    Ok(Symbol {
-        name: s.name.to_string(),
-        unit: s.unit.value(),
-        doc: s.doc.clone(),
-        nominal: s.nominal,
-        range: s.range.map(|(lo, hi, _)| (lo, hi)),
-    })
-}
-
 fn function_by_name(name: &str) -> Option<(usize, FuncKind)> {
     use FuncKind::*;
     Some(match name {
@@ -415,6 +560,13 @@ fn function_by_name(name: &str) -> Option<(usize, FuncKind)> {
         "tan" => (1, Unary(Func::Tan)),
         "tanh" => (1, Unary(Func::Tanh)),
         "abs" => (1, Unary(Func::Abs)),
+        "asin" => (1, Unary(Func::Asin)),
+        "acos" => (1, Unary(Func::Acos)),
+        "atan" => (1, Unary(Func::Atan)),
+        "sinh" => (1, Unary(Func::Sinh)),
+        "cosh" => (1, Unary(Func::Cosh)),
+        "cbrt" => (1, Unary(Func::Cbrt)),
+        "hypot" => (2, Binary(Func2::Hypot)),
         "powi" => (2, Powi),
         "powf" => (2, Binary(Func2::Powf)),
         "atan2" => (2, Binary(Func2::Atan2)),
@@ -445,12 +597,12 @@ fn short(v: f64) -> String {
 pub const MAX_LIE_ORDER: i32 = 100;
 
 /// The names of the supported functions, for error messages.
-pub const SUPPORTED_FUNCTIONS: &str =
-    "sqrt, exp, ln, sin, cos, tan, tanh, abs, powi, powf, atan2, min, max";
+pub const SUPPORTED_FUNCTIONS: &str = "sqrt, cbrt, exp, ln, sin, cos, tan, asin, acos, atan, sinh, cosh, tanh, abs, powi, powf, atan2, hypot, min, max";
 
 impl Builder<'_> {
     fn declare(&mut self, name: &Ident) -> Result<(), Diag> {
         let text = name.to_string();
+        names::check_declared(&text, Pos::from(name.span()))?;
         if RESERVED.contains(&text.as_str()) {
             return Err(Diag::at(
                 name.span(),
@@ -465,6 +617,217 @@ impl Builder<'_> {
         }
         self.declared.insert(text, name.span());
         Ok(())
+    }
+
+    /// The value of a constant expression: a number as written (without a node, so that
+    /// the graph holds what the equations need only), or the folded value of an expression
+    /// of numbers, constants, `pi` and `e`.
+    fn constant_value(&mut self, e: &Expr, what: &str) -> Result<f64, Diag> {
+        let literal = match strip_parens(e) {
+            Expr::Lit(l) => Some((1.0, &l.lit)),
+            Expr::Unary(u) if matches!(u.op, UnOp::Neg(_)) => match strip_parens(&u.expr) {
+                Expr::Lit(l) => Some((-1.0, &l.lit)),
+                _ => None,
+            },
+            _ => None,
+        };
+        if let Some((sign, lit)) = literal {
+            return Ok(sign * literal_value(lit).map_err(Diag::from_syn)?);
+        }
+        let node = self.lower(e, 0)?;
+        self.graph.as_const(node).ok_or_else(|| {
+            Diag::at(
+                start(e),
+                format!("{what} is not a constant: write numbers, constants, `pi` and `e`"),
+            )
+        })
+    }
+
+    /// The nominal value and envelope of a symbol, checked.
+    fn values(&mut self, s: &SymbolDecl, sym: &mut Symbol) -> Result<(), Diag> {
+        let name = &sym.name;
+        sym.nominal = self.constant_value(&s.nominal, &format!("the nominal value of `{name}`"))?;
+        if let Some((lo, hi, span)) = &s.range {
+            let what = format!("the envelope of `{name}`");
+            let (lo, hi) = (
+                self.constant_value(lo, &what)?,
+                self.constant_value(hi, &what)?,
+            );
+            if lo >= hi {
+                return Err(Diag::at(
+                    *span,
+                    format!("the range of `{name}` must have lo < hi, got {lo}..{hi}"),
+                ));
+            }
+            if !(lo <= sym.nominal && sym.nominal <= hi) {
+                return Err(Diag::at(
+                    *span,
+                    format!(
+                        "the nominal value {} of `{name}` lies outside its range {lo}..{hi}",
+                        sym.nominal
+                    ),
+                ));
+            }
+            sym.range = Some((lo, hi));
+        }
+        Ok(())
+    }
+
+    fn bind_global(&mut self, name: &Ident, node: NodeId) {
+        self.scope
+            .insert(name.to_string(), (Binding::Let(node), name.span()));
+        self.globals.push(name.to_string());
+    }
+
+    /// A call of a helper function: its body with the arguments for its parameters, in a
+    /// scope of the arguments, the parameters and constants of the model, `pi` and `e`.
+    fn expand(
+        &mut self,
+        name: &Ident,
+        (params, body): (&[Ident], &Expr),
+        args: &[&Expr],
+        call: &Expr,
+        depth: usize,
+    ) -> Result<NodeId, Diag> {
+        let text = name.to_string();
+        if args.len() != params.len() {
+            return Err(Diag::at(
+                start(call),
+                format!(
+                    "the helper `{text}` takes {} argument{} (counting the receiver of a method call), got {}",
+                    params.len(),
+                    if params.len() == 1 { "" } else { "s" },
+                    args.len()
+                ),
+            ));
+        }
+        if self.expanding.contains(&text) {
+            return Err(Diag::at(
+                name.span(),
+                format!("the helper `{text}` calls itself, which cannot be expanded"),
+            ));
+        }
+        let mut values = Vec::with_capacity(args.len());
+        for a in args {
+            values.push(self.lower(a, depth)?);
+        }
+        let mut scope: FxHashMap<String, (Binding, Span)> = self
+            .scope
+            .iter()
+            .filter(|(k, (b, _))| {
+                matches!(b, Binding::Var(Var::Param(_))) || self.globals.contains(k)
+            })
+            .map(|(k, v)| (k.clone(), *v))
+            .collect();
+        for (p, v) in params.iter().zip(values) {
+            scope.insert(p.to_string(), (Binding::Let(v), p.span()));
+        }
+        let saved = std::mem::replace(&mut self.scope, scope);
+        let saved_let = self.current_let.take();
+        self.expanding.push(text);
+        let node = self.lower(body, depth);
+        self.expanding.pop();
+        self.scope = saved;
+        self.current_let = saved_let;
+        node
+    }
+
+    /// `let [a, b] = solve([[m11, m12], [m21, m22]], [b1, b2]);`: the determinant, the
+    /// solution and where `solve` is.
+    fn solve(&mut self, names: &[Ident], expr: &Expr) -> Result<(NodeId, Vec<NodeId>, Span), Diag> {
+        const FORM: &str = "a list of intermediates is `let [a, b] = solve([[m11, m12], [m21, m22]], [b1, b2]);` (2 or 3 unknowns)";
+        let Expr::Call(call) = strip_parens(expr) else {
+            return Err(Diag::at(start(expr), FORM));
+        };
+        if !is_ident(&call.func, "solve") || call.args.len() != 2 {
+            return Err(Diag::at(start(expr), FORM));
+        }
+        let at = start(&call.func);
+        let n = names.len();
+        let rows = match strip_parens(&call.args[0]) {
+            Expr::Array(a) if a.elems.len() == n && (n == 2 || n == 3) => a,
+            other => {
+                return Err(Diag::at(
+                    start(other),
+                    format!(
+                        "`solve` for {n} unknowns takes a {n} x {n} matrix (2 or 3 unknowns): {FORM}"
+                    ),
+                ));
+            }
+        };
+        let mut m = Vec::with_capacity(n);
+        for row in &rows.elems {
+            let Expr::Array(r) = strip_parens(row) else {
+                return Err(Diag::at(
+                    start(row),
+                    format!("expected a row of {n} entries"),
+                ));
+            };
+            if r.elems.len() != n {
+                return Err(Diag::at(
+                    start(row),
+                    format!("expected a row of {n} entries"),
+                ));
+            }
+            let mut nodes = Vec::with_capacity(n);
+            for e in &r.elems {
+                nodes.push(self.lower(e, 0)?);
+            }
+            m.push(nodes);
+        }
+        let b = match strip_parens(&call.args[1]) {
+            Expr::Array(a) if a.elems.len() == n => a,
+            other => {
+                return Err(Diag::at(
+                    start(other),
+                    format!("the right-hand side of `solve` is a list of {n} entries"),
+                ));
+            }
+        };
+        let mut rhs = Vec::with_capacity(n);
+        for e in &b.elems {
+            rhs.push(self.lower(e, 0)?);
+        }
+        let (det, x) = solve::cramer(&mut self.graph, &m, &rhs);
+        Ok((det, x, at))
+    }
+
+    /// A call of a table: its spline at the arguments.
+    fn look_up(
+        &mut self,
+        name: &str,
+        args: &[&Expr],
+        call: &Expr,
+        depth: usize,
+    ) -> Result<NodeId, Diag> {
+        let arity = self.tables.get(name).map_or(0, Table::arity);
+        if args.len() != arity {
+            return Err(Diag::at(
+                start(call),
+                format!(
+                    "the table `{name}` takes {arity} argument{} (counting the receiver of a method call), got {}",
+                    if arity == 1 { "" } else { "s" },
+                    args.len()
+                ),
+            ));
+        }
+        let mut at = Vec::with_capacity(arity);
+        for a in args {
+            at.push(self.lower(a, depth)?);
+        }
+        let Some(t) = self.tables.get(name) else {
+            return Err(Diag::at(start(call), format!("unknown table `{name}`")));
+        };
+        Ok(match &t.ys {
+            None => spline::build(&mut self.graph, at[0], &t.xs, &t.pieces, t.outside),
+            Some(ys) => spline::build_2d(
+                &mut self.graph,
+                (at[0], at[1]),
+                (&t.xs, ys),
+                &t.columns,
+                t.outside,
+            ),
+        })
     }
 
     fn der(&mut self, i: usize, span: Span) -> Result<NodeId, Diag> {
@@ -497,11 +860,35 @@ impl Builder<'_> {
         let text = id.to_string();
         match self.scope.get(&text) {
             Some((Binding::Var(v), _)) => Ok(self.graph.var(*v)),
-            Some((Binding::Let(n), _)) => Ok(*n),
+            Some((Binding::Let(n) | Binding::Output(n), _)) => Ok(*n),
+            None if self.expanding.last().is_some() && self.declared.contains_key(&text) => {
+                Err(Diag::at(
+                    id.span(),
+                    format!(
+                        "the helper `{}` uses `{text}`: a helper sees its arguments and the model's parameters and constants only",
+                        self.expanding.last().map_or("", |s| s.as_str())
+                    ),
+                ))
+            }
+            None if text == "pi" && !self.declared.contains_key(&text) => {
+                Ok(self.graph.constant(std::f64::consts::PI))
+            }
+            None if text == "e" && !self.declared.contains_key(&text) => {
+                Ok(self.graph.constant(std::f64::consts::E))
+            }
             None => match self.declared.get(&text) {
+                Some(_) if self.current_let.as_deref() == Some(text.as_str()) => Err(Diag::at(
+                    id.span(),
+                    format!(
+                        "`{text}` is used in its own definition: a `let` cannot refer to itself"
+                    ),
+                )),
                 Some(at) => Err(Diag::at(
                     id.span(),
-                    format!("`{text}` is used before its `let` at line {}", line_of(*at)),
+                    format!(
+                        "`{text}` is used before its `let` at line {} (intermediates are defined in order)",
+                        line_of(*at)
+                    ),
                 )),
                 None => Err(Diag::at(id.span(), format!("unknown identifier `{text}`"))),
             },
@@ -535,6 +922,14 @@ impl Builder<'_> {
                 _ => return Err(Diag::at(start(e), "only unary minus is supported")),
             },
             Expr::Binary(bin) => {
+                if let (BinOp::Mul(_), Expr::Unary(u)) = (&bin.op, &*bin.right)
+                    && matches!(u.op, UnOp::Deref(_))
+                {
+                    return Err(Diag::at(
+                        bin.op.span(),
+                        "`**` is not an operator: write `a.powi(2)` for an integer power, `a.powf(b)` otherwise",
+                    ));
+                }
                 let a = self.lower(&bin.left, d)?;
                 let b = self.lower(&bin.right, d)?;
                 let node = match bin.op {
@@ -601,6 +996,14 @@ impl Builder<'_> {
     }
 
     fn der_call(&mut self, c: &syn::ExprCall) -> Result<NodeId, Diag> {
+        if let Some(helper) = self.expanding.last() {
+            return Err(Diag::at(
+                start(&c.func),
+                format!(
+                    "the helper `{helper}` uses `der`: a helper sees its arguments and the model's parameters and constants only"
+                ),
+            ));
+        }
         if c.args.len() != 1 {
             return Err(Diag::at(
                 start(&c.func),
@@ -632,6 +1035,12 @@ impl Builder<'_> {
         depth: usize,
     ) -> Result<NodeId, Diag> {
         let text = name.to_string();
+        if let Some(&helper) = self.helpers.get(&text) {
+            return self.expand(name, helper, args, call, depth + 1);
+        }
+        if self.tables.contains_key(&text) {
+            return self.look_up(&text, args, call, depth);
+        }
         let Some((arity, kind)) = function_by_name(&text) else {
             return Err(Diag::at(
                 name.span(),
@@ -651,6 +1060,12 @@ impl Builder<'_> {
         let a = self.lower(args[0], depth)?;
         let node = match kind {
             FuncKind::Unary(f) => self.graph.unary(f, a),
+            // `powf(a, n)` for an integral literal `n` is `powi(a, n)`: the same value
+            // (powf of a negative base is defined for an integral exponent), and shared
+            // multiplications instead of a library call.
+            FuncKind::Binary(Func2::Powf) if let Some(n) = integral_literal(args[1]) => {
+                self.graph.powi(a, n)
+            }
             FuncKind::Binary(f) => {
                 let b = self.lower(args[1], depth)?;
                 self.graph.binary(f, a, b)
@@ -837,6 +1252,16 @@ impl Builder<'_> {
                     wrt: self.var_list(args[1], states.len(), inputs.len())?,
                 }
             }
+            "gradient" | "hessian" | "lie_derivative"
+                if args.first().is_some_and(|a| is_ident(a, "vector_field")) =>
+            {
+                return Err(Diag::at(
+                    start(args[0]),
+                    format!(
+                        "`{text}` takes one expression, like `der(V)`, not `vector_field` (whose derivatives are `jacobian(vector_field, [x, u])`)"
+                    ),
+                ));
+            }
             "gradient" | "hessian" => {
                 want(2)?;
                 let of = self.lower(args[0], 0)?;
@@ -920,8 +1345,8 @@ impl Builder<'_> {
                 }
                 let mut degs = Vec::new();
                 for e in &degrees.elems {
-                    let k = integer_literal(e).filter(|&k| k >= 1).ok_or_else(|| {
-                        Diag::at(start(e), "a relative degree is an integer >= 1")
+                    let k = integer_literal(e).filter(|&k| k >= 0).ok_or_else(|| {
+                        Diag::at(start(e), "a relative degree is an integer >= 0")
                     })?;
                     degs.push((k as usize, Pos::from(start(e))));
                 }
@@ -980,6 +1405,14 @@ impl Builder<'_> {
             }
             match self.scope.get(&id.to_string()) {
                 Some((Binding::Var(v), _)) => vars.push(*v),
+                Some((Binding::Output(_), _)) => {
+                    return Err(Diag::at(
+                        id.span(),
+                        format!(
+                            "`{id}` is an output; differentiate with respect to states, inputs or parameters"
+                        ),
+                    ));
+                }
                 Some((Binding::Let(_), _)) => {
                     return Err(Diag::at(
                         id.span(),
@@ -1093,6 +1526,31 @@ fn integer_literal(e: &Expr) -> Option<i32> {
         Expr::Unary(u) if matches!(u.op, UnOp::Neg(_)) => integer_literal(&u.expr)?.checked_neg(),
         _ => None,
     }
+}
+
+/// An integer literal, or a float literal with an integral value, that fits an `i32`
+/// (`2`, `-3`, `2.0`).
+fn integral_literal(e: &Expr) -> Option<i32> {
+    if let Some(n) = integer_literal(e) {
+        return Some(n);
+    }
+    let (negative, lit) = match strip_parens(e) {
+        Expr::Lit(syn::ExprLit {
+            lit: syn::Lit::Float(f),
+            ..
+        }) => (false, f),
+        Expr::Unary(u) if matches!(u.op, UnOp::Neg(_)) => match strip_parens(&u.expr) {
+            Expr::Lit(syn::ExprLit {
+                lit: syn::Lit::Float(f),
+                ..
+            }) => (true, f),
+            _ => return None,
+        },
+        _ => return None,
+    };
+    let v = lit.base10_parse::<f64>().ok()?;
+    let v = if negative { -v } else { v };
+    (v.fract() == 0.0 && v.abs() <= f64::from(i32::MAX)).then_some(v as i32)
 }
 
 fn construct_name(e: &Expr) -> &'static str {

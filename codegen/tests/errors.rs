@@ -28,6 +28,11 @@ fn with_line(line: usize, text: &str) -> String {
     lines.join("\n")
 }
 
+/// `src` with one more line, `decl`, before its closing brace (at line 18 of [`BASE`]).
+fn appended(src: &str, decl: &str) -> String {
+    format!("{}\n    {decl}\n}}", src.trim_end().trim_end_matches('}'))
+}
+
 #[track_caller]
 fn check(src: &str, expect: &str) {
     match generate_str(src, "m.rs") {
@@ -85,8 +90,8 @@ fn name_declared_twice() {
 #[test]
 fn unsupported_function() {
     check(
-        &with_line(12, "    der b = -k * a.sinh() + w;"),
-        "m.rs:12:20: unsupported function `sinh` (supported: sqrt, exp, ln, sin, cos, tan, tanh, abs, powi, powf, atan2, min, max)",
+        &with_line(12, "    der b = -k * a.erf() + w;"),
+        "m.rs:12:20: unsupported function `erf` (supported: sqrt, cbrt, exp, ln, sin, cos, tan, asin, acos, atan, sinh, cosh, tanh, abs, powi, powf, atan2, hypot, min, max)",
     );
 }
 
@@ -134,7 +139,23 @@ fn relative_degree_differs_from_spec() {
 fn input_that_is_not_affine() {
     check(
         &with_line(12, "    der b = -k * a.sin() + w * w;"),
-        "m.rs:16:32: the equation of `b` is not affine in the inputs, so y^(r) = f + G u does not hold",
+        "m.rs:16:32: the equation of `b` is not affine in the inputs and the derivatives of `y` reach it, so y^(r) = f + G u does not hold",
+    );
+}
+
+#[test]
+fn output_with_an_input_term_has_relative_degree_zero() {
+    check(
+        &with_line(14, r#"    output y: "1" = a + w;"#),
+        "m.rs:16:37: output `y` has relative degree 0, not 2 as the spec asks",
+    );
+    check(
+        &with_line(14, r#"    output y: "1" = a + w * w;"#),
+        "m.rs:16:32: output `y` is not affine in the inputs, so y = f + G u does not hold",
+    );
+    check(
+        &with_line(16, "    fn f_g = io_linearization([y], [-1]);"),
+        "m.rs:16:37: a relative degree is an integer >= 0",
     );
 }
 
@@ -330,6 +351,76 @@ fn reserved_and_emitter_names() {
     );
 }
 
+/// Every item of either output is reserved: the Rust items, the arguments of the function
+/// table's closures, the C functions and tables, Rust 2024's `gen`, C keywords and macros.
+#[test]
+fn every_emitted_identifier_is_reserved_with_its_position() {
+    for item in dynsurf_codegen::names::RUST_ITEMS {
+        if item == "x" || item == "u" {
+            continue;
+        }
+        check(
+            &with_line(16, &format!("    fn {item} = vector_field();")),
+            &format!("m.rs:16:8: the name `{item}` is taken by an item the generator emits"),
+        );
+    }
+    for item in dynsurf_codegen::names::C_ITEMS {
+        check(
+            &with_line(16, &format!("    fn {item} = vector_field();")),
+            &format!(
+                "m.rs:16:8: the name `{item}` is taken by an item the generator emits (`chain_{item}` in C)"
+            ),
+        );
+    }
+    check(
+        &with_line(16, "    fn gen = vector_field();"),
+        "m.rs:16:8: the function name `gen` is a keyword of Rust 2024",
+    );
+    check(
+        &with_line(
+            16,
+            "    fn f_g = io_linearization([y], [2]); fn f_g_transform = vector_field();",
+        ),
+        "m.rs:16:45: the name `f_g_transform` is taken by `f_g_transform`, the transform of `f_g` (line 16)",
+    );
+    check(
+        &with_line(
+            16,
+            "    fn f_g_transform = vector_field(); fn f_g = io_linearization([y], [2]);",
+        ),
+        "m.rs:16:43: `f_g_transform`, the transform of `f_g`, is taken by the function `f_g_transform` (line 16)",
+    );
+    check(
+        &with_line(
+            16,
+            "    fn f_g = io_linearization([y], [2]); fn F_G = vector_field();",
+        ),
+        "m.rs:16:45: the name `F_G` differs from the function `f_g` (line 16) only in case, which the C output's upper-case macros cannot tell apart",
+    );
+    for (param, why) in [
+        ("int", "is a C keyword or a macro of <math.h>"),
+        ("NAN", "is a C keyword or a macro of <math.h>"),
+        (
+            "CHAIN_NX",
+            "starts with `CHAIN_`, the prefix of the C output's macros",
+        ),
+        ("gen", "is a keyword of Rust 2024"),
+    ] {
+        check(
+            &with_line(10, &format!(r#"    param {param}: "1" = 2.0;"#)),
+            &format!("m.rs:10:11: the parameter name `{param}` {why}"),
+        );
+    }
+    check(
+        &with_line(10, r#"    param r#type: "1" = 2.0;"#),
+        "m.rs:10:11: the name `r#type` is a raw identifier, which the generated code cannot use",
+    );
+    check(
+        &with_line(2, "    name = __m;"),
+        "m.rs:2:12: the model name `__m` is reserved to the C implementation (`__` or `_` and a capital)",
+    );
+}
+
 #[test]
 fn unreadable_file() {
     let err = dynsurf_codegen::generate_file("/nonexistent/model.rs").expect_err("missing");
@@ -469,4 +560,230 @@ fn like_terms_whose_coefficients_overflow_stay_apart() {
     let g = generate_str(&src, "m.rs").expect("valid");
     assert!(g.code.contains("pub fn f_g("));
     assert!(g.code.contains("1.7976931348623157e308"), "{}", g.code);
+}
+
+#[test]
+fn a_let_that_refers_to_itself_or_to_a_later_let() {
+    check(
+        &appended(BASE, "let q = q + a;"),
+        "m.rs:18:13: `q` is used in its own definition: a `let` cannot refer to itself",
+    );
+    check(
+        &appended(BASE, "let q = r + a;\n    let r = q * 2.0;"),
+        "m.rs:18:13: `r` is used before its `let` at line 19 (intermediates are defined in order)",
+    );
+}
+
+#[test]
+fn outputs_may_be_named_in_the_functions_expressions() {
+    let src = with_line(
+        16,
+        "    fn g = gradient(y * y, [a, b]); fn l = lie_derivative(y, 2); fn j = jacobian([y], [a]);",
+    );
+    let g = generate_str(&src, "m.rs").expect("valid");
+    assert!(
+        g.code
+            .contains("pub fn g(x: &[f64; NX], p: &Params) -> [f64; 2]")
+    );
+    check(
+        &with_line(16, "    fn g = gradient(a, [y]);"),
+        "m.rs:16:25: `y` is an output; differentiate with respect to states, inputs or parameters",
+    );
+}
+
+#[test]
+fn derivations_of_one_expression_do_not_take_vector_field() {
+    for f in ["hessian", "gradient"] {
+        check(
+            &with_line(16, &format!("    fn h = {f}(vector_field, [a, b]);")),
+            &format!(
+                "m.rs:16:{}: `{f}` takes one expression, like `der(V)`, not `vector_field` (whose derivatives are `jacobian(vector_field, [x, u])`)",
+                13 + f.len()
+            ),
+        );
+    }
+}
+
+#[test]
+fn a_double_star_suggests_powi() {
+    check(
+        &with_line(11, "    der a = b**2;"),
+        "m.rs:11:14: `**` is not an operator: write `a.powi(2)` for an integer power, `a.powf(b)` otherwise",
+    );
+}
+
+#[test]
+fn inclusive_ranges_are_envelopes_like_half_open_ones() {
+    let a = generate_str(
+        &with_line(4, r#"    state a: "1" = 0.0 in -0.5..=2.0;"#),
+        "m.rs",
+    )
+    .expect("valid");
+    let b = generate_str(
+        &with_line(4, r#"    state a: "1" = 0.0 in -0.5..2.0;"#),
+        "m.rs",
+    )
+    .expect("valid");
+    assert_eq!(a.model.states[0].range, Some((-0.5, 2.0)));
+    assert_eq!(a.code, b.code);
+}
+
+#[test]
+fn constants_derived_parameters_and_helpers() {
+    check(
+        &with_line(9, "    const g0 = 2.0 * k;"),
+        "m.rs:9:11: the value of `const g0` is not a finite constant: a constant is made of numbers, other constants, `pi` and `e`",
+    );
+    check(
+        &with_line(10, r#"    param k: "1" = 2.0 * a;"#),
+        "m.rs:10:11: the derived parameter `k` depends on `a`: a parameter is defined from parameters and constants",
+    );
+    check(
+        &with_line(9, "    fn sin(t) = t;"),
+        "m.rs:9:8: `sin` is a built-in function; a helper needs another name",
+    );
+    check(
+        &with_line(9, "    fn h(t, t) = t;"),
+        "m.rs:9:13: the helper `h` has two parameters named `t`",
+    );
+    check(
+        &appended(&with_line(11, "    der a = sq(b, a);"), "fn sq(t) = t * t;"),
+        "m.rs:11:13: the helper `sq` takes 1 argument (counting the receiver of a method call), got 2",
+    );
+    check(
+        &appended(&with_line(11, "    der a = h(b);"), "fn h(t) = t * h(t);"),
+        "m.rs:18:19: the helper `h` calls itself, which cannot be expanded",
+    );
+    check(
+        &appended(&with_line(11, "    der a = h(b);"), "fn h(t) = t * a;"),
+        "m.rs:18:19: the helper `h` uses `a`: a helper sees its arguments and the model's parameters and constants only",
+    );
+    check(
+        &appended(&with_line(11, "    der a = h(b);"), "fn h(t) = der(a);"),
+        "m.rs:18:15: the helper `h` uses `der`: a helper sees its arguments and the model's parameters and constants only",
+    );
+}
+
+#[test]
+fn tables_from_csv_files() {
+    let dir = std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join("errors_csv");
+    std::fs::create_dir_all(&dir).expect("a scratch folder");
+    std::fs::write(
+        dir.join("bad.csv"),
+        "x, y\n0.0, 1.0\n# a comment\n1.0, one\n",
+    )
+    .expect("written");
+    let path = dir.join("m.rs").display().to_string();
+    let at = |decl: &str| {
+        generate_str(&with_line(9, &format!("    table t = {decl};")), &path)
+            .map(|_| ())
+            .map_err(|e| e.to_string())
+    };
+    assert_eq!(
+        at(r#"spline(csv("bad.csv"), natural, clamp)"#),
+        Err(format!(
+            "{path}:9:22: table `t`: bad.csv line 4: `one` is not a finite number"
+        ))
+    );
+    let missing = at(r#"spline(csv("none.csv"), natural, clamp)"#).expect_err("no file");
+    let prefix = format!(
+        "{path}:9:22: table `t`: cannot read {}: ",
+        dir.join("none.csv").display()
+    );
+    assert!(missing.starts_with(&prefix), "{missing}");
+}
+
+#[test]
+fn tables() {
+    let table = |decl: &str| with_line(9, &format!("    table t = {decl};"));
+    check(
+        &table("spline([0.0, 1.0, 1.0], [0.0, 1.0, 2.0], natural, clamp)"),
+        "m.rs:9:22: table `t`: the knots must increase strictly, and 1.0 follows 1.0",
+    );
+    check(
+        &table("spline([0.0, 1.0], [0.0, 1.0, 2.0], natural, clamp)"),
+        "m.rs:9:34: table `t` has 2 knots and 3 values",
+    );
+    check(
+        &table("spline([0.0, 1.0, 2.0], [0.0, 1.0, 2.0], not_a_knot, clamp)"),
+        "m.rs:9:22: table `t`: a not-a-knot spline needs 4 knots or more, got 3",
+    );
+    check(
+        &table("spline([0.0, 1.0], [0.0, k], natural, clamp)"),
+        "m.rs:9:40: the entries of table `t` are constant expressions",
+    );
+    check(
+        &table("spline([0.0, 1.0], [0.0, 1.0], cubic, clamp)"),
+        "m.rs:9:46: expected `natural` or `not_a_knot`",
+    );
+    check(
+        &table("spline([0.0, 1.0], [0.0, 1.0], natural)"),
+        "m.rs:9:15: `spline` takes 4 arguments, got 3: a table is `spline([knots], [values], natural or not_a_knot, clamp or extrapolate)` or `spline2([x knots], [y knots], [[values at x_0], ...], natural or not_a_knot, clamp or extrapolate)`, the data inline or `csv(\"file.csv\")` beside the model",
+    );
+    check(
+        &table("spline2([0.0, 1.0], [0.0, 1.0], [[0.0, 1.0], [2.0]], natural, clamp)"),
+        "m.rs:9:60: table `t`: a row has 1 value for 2 y knots",
+    );
+    check(
+        &appended(
+            &with_line(11, "    der a = t(b, a);"),
+            "table t = spline([0.0, 1.0], [0.0, 1.0], natural, clamp);",
+        ),
+        "m.rs:11:13: the table `t` takes 1 argument (counting the receiver of a method call), got 2",
+    );
+}
+
+#[test]
+fn nominal_values_and_envelopes_are_constant_expressions() {
+    let g = generate_str(
+        &appended(
+            &with_line(4, r#"    state a: "1" = a0 in -2.0 * a0..=pi * a0;"#),
+            "const a0 = 0.25;",
+        ),
+        "m.rs",
+    )
+    .expect("valid");
+    assert_eq!(g.model.states[0].nominal, 0.25);
+    assert_eq!(
+        g.model.states[0].range,
+        Some((-0.5, std::f64::consts::PI * 0.25))
+    );
+    check(
+        &with_line(4, r#"    state a: "1" = 2.0 * k;"#),
+        "m.rs:4:20: the nominal value of `a` is not a constant: write numbers, constants, `pi` and `e`",
+    );
+    check(
+        &with_line(4, r#"    state a: "1" = 0.0 in 1.0..-1.0;"#),
+        "m.rs:4:24: the range of `a` must have lo < hi, got 1..-1",
+    );
+    check(
+        &with_line(4, r#"    state a: "1" = 0.0 in 1.0;"#),
+        "m.rs:4:24: expected the envelope of `a` after `in`: `lo..hi` or `lo..=hi`",
+    );
+}
+
+#[test]
+fn linear_systems() {
+    check(
+        &with_line(
+            4,
+            r#"    state a: "1" = 0.0 in -1.0..1.0; let [p, q] = solve([[a, 1.0], [1.0, 1.0]], [1.0, b]);"#,
+        ),
+        "m.rs:4:51: the determinant of this system must keep its sign in the envelope: it is -1 at the nominal point and 0 at a = 1",
+    );
+    check(
+        &appended(BASE, "let [p, q] = solve([[a, 1.0]], [1.0, b]);"),
+        "m.rs:18:24: `solve` for 2 unknowns takes a 2 x 2 matrix (2 or 3 unknowns): a list of intermediates is `let [a, b] = solve([[m11, m12], [m21, m22]], [b1, b2]);` (2 or 3 unknowns)",
+    );
+    check(
+        &appended(BASE, "let [p, q] = solve([[a, 1.0], [1.0, 2.0]], [1.0]);"),
+        "m.rs:18:48: the right-hand side of `solve` is a list of 2 entries",
+    );
+    check(
+        &appended(
+            BASE,
+            "let [p, q] = inverse([[a, 1.0], [1.0, 2.0]], [1.0, b]);",
+        ),
+        "m.rs:18:18: a list of intermediates is `let [a, b] = solve([[m11, m12], [m21, m22]], [b1, b2]);` (2 or 3 unknowns)",
+    );
 }
