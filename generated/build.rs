@@ -66,10 +66,12 @@ fn registry_entry(generated: &dynsurf_codegen::Generated) -> String {
             .iter()
             .map(|b| {
                 let shape: Vec<String> = b.shape.iter().map(usize::to_string).collect();
+                let axes: Vec<String> = b.axes.iter().map(|names| format!("&{names:?}")).collect();
                 format!(
-                    "crate::registry::Block {{ name: {:?}, shape: &[{}] }}",
+                    "crate::registry::Block {{ name: {:?}, shape: &[{}], axes: &[{}] }}",
                     b.name,
-                    shape.join(", ")
+                    shape.join(", "),
+                    axes.join(", ")
                 )
             })
             .collect();

@@ -72,3 +72,30 @@ fn every_command_that_writes_takes_o_for_its_output() {
         assert!(text.contains("-o, --out <"), "{command}: {text}");
     }
 }
+
+#[test]
+fn eval_names_the_rows_and_columns_of_every_block() {
+    let (code, text) = dynsurf(&["eval", "--model", "two_link_arm"]);
+    assert_eq!(code, Some(0), "{text}");
+    // G of the arm: rows the outputs, columns the inputs.
+    let g = text.split("  G =\n").nth(1).expect("a G block");
+    let lines: Vec<&str> = g.lines().take(3).collect();
+    assert!(
+        lines[0].trim_start().starts_with("tau1") && lines[0].ends_with("tau2"),
+        "{g}"
+    );
+    assert!(lines[1].trim_start().starts_with("q1 ["), "{g}");
+    assert!(lines[2].trim_start().starts_with("q2 ["), "{g}");
+    let (_, json) = dynsurf(&["eval", "--model", "two_link_arm", "--json"]);
+    let v: serde_json::Value = serde_json::from_str(&json).expect("json");
+    let f_g = &v["functions"]
+        .as_array()
+        .expect("functions")
+        .iter()
+        .find(|f| f["name"] == "f_g")
+        .expect("f_g")["blocks"][1];
+    assert_eq!(
+        f_g["axes"],
+        serde_json::json!([["q1", "q2"], ["tau1", "tau2"]])
+    );
+}

@@ -25,6 +25,9 @@ pub struct Block {
     pub nodes: Vec<NodeId>,
     /// What the entries are, for the doc comment.
     pub layout: String,
+    /// The name of each index along each dimension (`axes[0]` the rows, `axes[1]` the
+    /// columns), for tools that label values (`dynsurf eval`); empty for a scalar.
+    pub axes: Vec<Vec<String>>,
 }
 
 /// One function to emit.
@@ -118,6 +121,12 @@ impl Ctx<'_> {
 
     fn nu(&self) -> usize {
         self.spec.inputs.len()
+    }
+
+    fn name_list(&self, vars: &[Var]) -> Vec<String> {
+        vars.iter()
+            .map(|&v| self.spec.var_name(v).to_string())
+            .collect()
     }
 
     fn names(&self, vars: &[Var]) -> String {
@@ -285,6 +294,7 @@ impl Ctx<'_> {
                         shape: vec![nx],
                         nodes,
                         layout: format!("`[{}]`", names.join(", ")),
+                        axes: vec![names.clone()],
                     }],
                 });
             }
@@ -299,6 +309,7 @@ impl Ctx<'_> {
                         name: "J".into(),
                         shape: vec![of.len(), wrt.len()],
                         nodes,
+                        axes: vec![of_names.clone(), self.name_list(wrt)],
                         layout: format!(
                             "`J[i][j] = d row_i / d col_j`, rows `[{}]`, columns `[{}]`",
                             of_names.join(", "),
@@ -317,6 +328,7 @@ impl Ctx<'_> {
                         name: "grad".into(),
                         shape: vec![wrt.len()],
                         nodes,
+                        axes: vec![self.name_list(wrt)],
                         layout: format!("`d({of_text}) / d[{}]`", self.names(wrt)),
                     }],
                 });
@@ -332,6 +344,7 @@ impl Ctx<'_> {
                         name: "H".into(),
                         shape: vec![wrt.len(), wrt.len()],
                         nodes,
+                        axes: vec![self.name_list(wrt), self.name_list(wrt)],
                         layout: format!(
                             "`H[i][j] = d2({of_text}) / d v_i d v_j` (symmetric), v = `[{}]`",
                             self.names(wrt)
@@ -353,6 +366,7 @@ impl Ctx<'_> {
                         name: "lie".into(),
                         shape: vec![],
                         nodes: vec![node],
+                        axes: Vec::new(),
                         layout: format!("`L_F^{order} ({of_text})` along `F(x, u)`"),
                     }],
                 });
@@ -402,6 +416,7 @@ impl Ctx<'_> {
                             name: "f".into(),
                             shape: vec![ny],
                             nodes: fs,
+                            axes: vec![onames.clone()],
                             layout: format!(
                                 "`f[i] = y_i^(r_i)` at `u = 0`, rows `[{}]`",
                                 onames.join(", ")
@@ -411,6 +426,7 @@ impl Ctx<'_> {
                             name: "G".into(),
                             shape: vec![ny, nu],
                             nodes: gm,
+                            axes: vec![onames.clone(), inames.clone()],
                             layout: format!(
                                 "`G[i][j] = d y_i^(r_i) / d u_j`, rows `[{}]`, columns `[{}]`",
                                 onames.join(", "),
@@ -437,6 +453,10 @@ impl Ctx<'_> {
                             name: "xi".into(),
                             shape: vec![r, ny],
                             nodes,
+                            axes: vec![
+                                (0..r).map(|k| format!("y{}", "'".repeat(k))).collect(),
+                                onames.clone(),
+                            ],
                             layout: format!(
                                 "`xi[k][i] = y_i^(k)` (k-th time derivative), outputs `[{}]`",
                                 onames.join(", ")
@@ -457,6 +477,7 @@ impl Ctx<'_> {
                     self.spec.states[*velocity].name.clone(),
                     self.spec.states[*flight_path].name.clone(),
                 );
+                let appendix_rows = vec![format!("{vn}'''"), format!("({vn} sin {gn})'''")];
                 doc.push(format!(
                     "Rows: `{vn}'''` and `({vn} sin {gn})'''`, from `{vn}''' = W1 . x5'' + x5'^T Omega2 x5'` and the product rule for `{vn} sin {gn}`, x5 = `[{}]`.",
                     self.names(over)
@@ -470,12 +491,14 @@ impl Ctx<'_> {
                             name: "f".into(),
                             shape: vec![2],
                             nodes: f_nodes,
+                            axes: vec![appendix_rows.clone()],
                             layout: "`f` at `u = 0`".into(),
                         },
                         Block {
                             name: "G".into(),
                             shape: vec![2, nu],
                             nodes: g_nodes,
+                            axes: vec![appendix_rows, inames.clone()],
                             layout: format!(
                                 "`G[i][j] = d row_i / d u_j`, columns `[{}]`",
                                 inames.join(", ")

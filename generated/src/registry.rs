@@ -9,6 +9,9 @@ pub struct Block {
     pub name: &'static str,
     /// `[]` scalar, `[n]` vector, `[rows, cols]` matrix (row-major).
     pub shape: &'static [usize],
+    /// The name of each index along each dimension: `axes[0]` the rows (`V'`, `h_dot`, ...),
+    /// `axes[1]` the columns; empty for a scalar.
+    pub axes: &'static [&'static [&'static str]],
 }
 
 /// `eval(x, u, p, out)` of a [`RegisteredFunction`].

@@ -65,8 +65,8 @@ pub fn parse_assignments(
 struct Function {
     name: String,
     doc: String,
-    /// Name and shape of each block.
-    blocks: Vec<(String, Vec<usize>)>,
+    /// Name, shape and index names (per dimension) of each block.
+    blocks: Vec<(String, Vec<usize>, Vec<Vec<String>>)>,
     eval: dynsurf_verify::EvalFn,
 }
 
@@ -105,7 +105,14 @@ impl View {
                     let blocks = f
                         .blocks
                         .iter()
-                        .map(|b| (b.name.to_string(), b.shape.to_vec()))
+                        .map(|b| {
+                            let axes = b
+                                .axes
+                                .iter()
+                                .map(|a| a.iter().map(|n| n.to_string()).collect())
+                                .collect();
+                            (b.name.to_string(), b.shape.to_vec(), axes)
+                        })
                         .collect();
                     Function {
                         name: f.name.to_string(),
@@ -143,10 +150,17 @@ impl View {
                         .find(|d| d.name == f.name)
                         .and_then(|d| d.doc.first().cloned())
                         .unwrap_or_default();
+                    let derived = model.derived.iter().find(|d| d.name == f.name);
                     let blocks = f
                         .blocks
                         .iter()
-                        .map(|b| (b.name.clone(), b.shape.clone()))
+                        .map(|b| {
+                            let axes = derived
+                                .and_then(|d| d.blocks.iter().find(|db| db.name == b.name))
+                                .map(|db| db.axes.clone())
+                                .unwrap_or_default();
+                            (b.name.clone(), b.shape.clone(), axes)
+                        })
                         .collect();
                     Function {
                         name: f.name.clone(),
@@ -219,7 +233,7 @@ pub fn run(args: Args) -> Result<Status> {
                     .map(|(b, v)| {
                         let values: Vec<_> =
                             v.iter().map(|v| v.is_finite().then_some(*v)).collect();
-                        json!({ "name": b.0, "shape": b.1, "values": values })
+                        json!({ "name": b.0, "shape": b.1, "axes": b.2, "values": values })
                     })
                     .collect();
                 json!({ "name": f.name, "doc": f.doc, "blocks": blocks })
@@ -264,7 +278,7 @@ pub fn run(args: Args) -> Result<Status> {
         for (f, blocks) in &results {
             writeln!(text, "\n{}: {}", f.name, f.doc)?;
             for (b, v) in blocks {
-                write_block(&mut text, &b.0, &b.1, v)?;
+                write_block(&mut text, b, v)?;
             }
         }
         print_stdout(&text)?;
@@ -279,7 +293,13 @@ pub fn run(args: Args) -> Result<Status> {
     Ok(Status::Success)
 }
 
-fn write_block(text: &mut String, name: &str, shape: &[usize], v: &[f64]) -> std::fmt::Result {
+/// A block as text: a matrix with its column names above and its row names beside, a
+/// vector one named entry a line, a scalar on its own.
+fn write_block(
+    text: &mut String,
+    (name, shape, axes): &(String, Vec<usize>, Vec<Vec<String>>),
+    v: &[f64],
+) -> std::fmt::Result {
     let cell = |v: f64| {
         if v.is_finite() {
             format!("{v:>22.15e}")
@@ -287,17 +307,33 @@ fn write_block(text: &mut String, name: &str, shape: &[usize], v: &[f64]) -> std
             format!("{:>22}", "undefined")
         }
     };
-    match shape {
-        [_, cols] => {
-            writeln!(text, "  {name} =")?;
-            for row in v.chunks(*cols) {
+    let label = |dim: usize, k: usize| {
+        axes.get(dim)
+            .and_then(|a| a.get(k))
+            .cloned()
+            .unwrap_or_else(|| format!("[{k}]"))
+    };
+    let width = |dim: usize, n: usize| (0..n).map(|k| label(dim, k).len()).max().unwrap_or(0);
+    match shape.as_slice() {
+        [rows, cols] => {
+            let w = width(0, *rows);
+            let header: Vec<String> = (0..*cols).map(|j| format!("{:>22}", label(1, j))).collect();
+            writeln!(text, "  {name} =\n    {:w$}  {}", "", header.join(" "))?;
+            for (i, row) in v.chunks(*cols).enumerate() {
                 let cells: Vec<String> = row.iter().map(|&x| cell(x)).collect();
-                writeln!(text, "    [{}]", cells.join(" "))?;
+                writeln!(text, "    {:w$} [{}]", label(0, i), cells.join(" "))?;
+            }
+        }
+        [n] => {
+            let w = width(0, *n);
+            writeln!(text, "  {name} =")?;
+            for (k, x) in v.iter().enumerate() {
+                writeln!(text, "    {:w$} {}", label(0, k), cell(*x))?;
             }
         }
         _ => {
             let cells: Vec<String> = v.iter().map(|&x| cell(x)).collect();
-            writeln!(text, "  {name} = [{}]", cells.join(" "))?;
+            writeln!(text, "  {name} = {}", cells.join(" "))?;
         }
     }
     Ok(())
