@@ -99,3 +99,47 @@ fn eval_names_the_rows_and_columns_of_every_block() {
         serde_json::json!([["q1", "q2"], ["tau1", "tau2"]])
     );
 }
+
+/// Every column the CSV files have is documented, with its unit, in docs/results.md.
+#[test]
+fn every_csv_column_is_documented() {
+    let docs = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/../docs/results.md"))
+        .expect("docs/results.md");
+    let dir = std::env::temp_dir().join(format!("dynsurf-columns-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).expect("folder");
+    std::fs::write(dir.join("s.toml"), "duration = 0.05\n").expect("write");
+    let run = |args: &[&str]| {
+        let out = Command::new(env!("CARGO_BIN_EXE_dynsurf"))
+            .args(args)
+            .current_dir(&dir)
+            .output()
+            .expect("dynsurf runs");
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+    };
+    run(&["simulate", "--scenario", "s.toml", "-o", "sim"]);
+    run(&[
+        "campaign",
+        "--scenario",
+        "s.toml",
+        "--runs",
+        "2",
+        "-o",
+        "camp",
+    ]);
+    for file in ["sim/timeseries.csv", "camp/runs.csv"] {
+        let text = std::fs::read_to_string(dir.join(file)).expect("csv");
+        let header = text.lines().next().expect("a header");
+        for column in header.split(',') {
+            assert!(
+                docs.contains(&format!("`{column}`")),
+                "{file}: column `{column}` is not in docs/results.md"
+            );
+        }
+    }
+    std::fs::remove_dir_all(&dir).ok();
+}
