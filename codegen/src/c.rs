@@ -193,7 +193,7 @@ impl Printer<'_> {
             out,
             " *\n * {} operations ({}).\n */",
             l.program.ops.total(),
-            ops_detail(&l.program.ops)
+            l.program.ops
         );
         for b in &f.blocks {
             let _ = writeln!(
@@ -292,13 +292,6 @@ fn visit_vars(e: &Ex, f: &mut impl FnMut(Var)) {
     }
 }
 
-fn ops_detail(ops: &OpCount) -> String {
-    format!(
-        "{} add/sub, {} mul, {} div, {} neg, {} calls, {} comparisons",
-        ops.add, ops.mul, ops.div, ops.neg, ops.call, ops.cmp
-    )
-}
-
 /// The `const` tables of one kind of symbol: names, units, doc lines.
 fn symbol_tables(
     model: &str,
@@ -365,7 +358,7 @@ pub fn emit(
             " *   {:<24} {:>5}  ({})",
             l.function.name,
             l.program.ops.total(),
-            ops_detail(&l.program.ops)
+            l.program.ops
         );
     }
     banner.push_str(" */\n\n");

@@ -124,6 +124,18 @@ impl OpCount {
     }
 }
 
+/// `19 add/sub, 43 mul, 7 div, 1 neg, 3 calls, 1 comparisons`: the counts by kind, as the
+/// emitted files' headers print them (the total is [`OpCount::total`]).
+impl std::fmt::Display for OpCount {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(
+            f,
+            "{} add/sub, {} mul, {} div, {} neg, {} calls, {} comparisons",
+            self.add, self.mul, self.div, self.neg, self.call, self.cmp
+        )
+    }
+}
+
 /// A function body: statements, then one expression per output entry.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Program {

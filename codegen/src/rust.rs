@@ -500,7 +500,7 @@ impl Printer<'_> {
         attrs.push(doc(&format!(
             " {} operations ({}).",
             l.program.ops.total(),
-            ops_detail(&l.program.ops)
+            l.program.ops
         )));
         attrs.push(attr_list(
             "allow",
@@ -799,13 +799,6 @@ fn splice_runs(text: &str, runs: &[String]) -> Result<String, crate::Error> {
             runs.len()
         )))
     }
-}
-
-fn ops_detail(ops: &OpCount) -> String {
-    format!(
-        "{} add/sub, {} mul, {} div, {} neg, {} calls, {} comparisons",
-        ops.add, ops.mul, ops.div, ops.neg, ops.call, ops.cmp
-    )
 }
 
 /// `&str`.
@@ -1427,7 +1420,7 @@ fn assemble(
             "//   {:<24} {:>5}  ({})\n",
             name,
             ops.total(),
-            ops_detail(ops)
+            ops
         ));
     }
     out.push('\n');

@@ -34,9 +34,10 @@ pub enum VerifyError {
     /// The parameter spread must lie in [0, 1).
     #[error("the parameter spread must be at least 0 and below 1 (got {0})")]
     ParamSpread(f64),
-    /// The model file does not parse or derive.
+    /// The model file does not parse or derive: the generator's own error, with its file,
+    /// line and column.
     #[error("the model does not parse: {0}")]
-    Model(String),
+    Model(dynsurf_codegen::Error),
     /// The generated functions do not match the model's spec.
     #[error("the generated functions do not match the model `{model}`: {message}")]
     Mismatch {
@@ -60,9 +61,8 @@ impl VerifyError {
             | VerifyError::NoPoints(_)
             | VerifyError::TooManyPoints(_)
             | VerifyError::ParamSpread(_) => true,
-            VerifyError::Model(_) | VerifyError::Mismatch { .. } | VerifyError::Serialize(_) => {
-                false
-            }
+            VerifyError::Model(e) => e.is_bad_input(),
+            VerifyError::Mismatch { .. } | VerifyError::Serialize(_) => false,
         }
     }
 }

@@ -117,11 +117,10 @@ impl Model {
         path: &str,
         functions: Vec<FunctionUnderTest>,
     ) -> Result<Model, VerifyError> {
-        let spec = dynsurf_codegen::parse_str(source, path)
-            .map_err(|e| VerifyError::Model(e.to_string()))?;
+        let spec = dynsurf_codegen::parse_str(source, path).map_err(VerifyError::Model)?;
         let mut derived_spec = spec.clone();
         let derived = dynsurf_codegen::derive::derive_all(&mut derived_spec)
-            .map_err(|d| VerifyError::Model(format!("{path}:{d}")))?;
+            .map_err(|d| VerifyError::Model(d.in_file(path)))?;
         let mismatch = |message: String| VerifyError::Mismatch {
             model: spec.name.clone(),
             message,
