@@ -24,6 +24,15 @@ pub struct BlockShape {
     pub shape: Vec<usize>,
 }
 
+impl From<&dynsurf_codegen::derive::Block> for BlockShape {
+    fn from(b: &dynsurf_codegen::derive::Block) -> Self {
+        BlockShape {
+            name: b.name.clone(),
+            shape: b.shape.clone(),
+        }
+    }
+}
+
 impl BlockShape {
     fn len(&self) -> usize {
         self.shape.iter().product()
@@ -133,14 +142,7 @@ impl Model {
                     f.name
                 )));
             };
-            let shapes: Vec<BlockShape> = d
-                .blocks
-                .iter()
-                .map(|b| BlockShape {
-                    name: b.name.clone(),
-                    shape: b.shape.clone(),
-                })
-                .collect();
+            let shapes: Vec<BlockShape> = d.blocks.iter().map(BlockShape::from).collect();
             if shapes != f.blocks {
                 return Err(mismatch(format!(
                     "`{}` has other blocks than its spec",

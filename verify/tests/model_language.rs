@@ -55,14 +55,7 @@ fn model_of(source: &str) -> Model {
             let graph = graph.clone();
             FunctionUnderTest {
                 name: f.name.clone(),
-                blocks: f
-                    .blocks
-                    .iter()
-                    .map(|b| BlockShape {
-                        name: b.name.clone(),
-                        shape: b.shape.clone(),
-                    })
-                    .collect(),
+                blocks: f.blocks.iter().map(BlockShape::from).collect(),
                 eval: Arc::new(move |x: &[f64], u: &[f64], p: &[f64], out: &mut [f64]| {
                     let at = Point {
                         x: x.to_vec(),

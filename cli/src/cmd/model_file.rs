@@ -167,14 +167,7 @@ pub fn compiled_model(path: &Path) -> Result<Model> {
             let k = k as u32;
             FunctionUnderTest {
                 name: f.name.clone(),
-                blocks: f
-                    .blocks
-                    .iter()
-                    .map(|b| BlockShape {
-                        name: b.name.clone(),
-                        shape: b.shape.clone(),
-                    })
-                    .collect(),
+                blocks: f.blocks.iter().map(BlockShape::from).collect(),
                 eval: Arc::new(
                     move |x: &[f64], u: &[f64], p: &[f64], out: &mut [f64]| match harness.lock() {
                         Ok(mut h) => h.call(k, [x, u, p], len, out),
