@@ -9,7 +9,9 @@
 //! - [`campaign_files`]: a campaign as `runs.csv`, `summary.json`, histograms and worst
 //!   cases;
 //! - [`shard_files`]: a shard's `shard.json` and `records.cbor`, and the merge of shards;
-//! - [`plots`]: the SVG plots (plotters).
+//! - [`plots`]: the SVG plots (plotters);
+//! - [`model_file`]: a user's model file, evaluated through its emitted C compiled with the
+//!   system C compiler.
 //!
 //! ```
 //! use dynsurf::output::OutputDir;
@@ -23,6 +25,7 @@
 //! ```
 
 pub mod campaign_files;
+pub mod model_file;
 pub mod output;
 pub mod plots;
 pub mod results;

@@ -180,8 +180,8 @@ fn refs(v: &[String]) -> Vec<&str> {
 
 /// Evaluates and prints every function; fails when a value is not finite.
 pub fn run(args: Args) -> Result<Status> {
-    let model = if super::model_file::is_path(&args.model) {
-        View::compiled(super::model_file::compiled_model(std::path::Path::new(
+    let model = if dynsurf::model_file::is_path(&args.model) {
+        View::compiled(dynsurf::model_file::compiled_model(std::path::Path::new(
             &args.model,
         ))?)
     } else {

@@ -10,7 +10,6 @@ pub mod campaign;
 pub mod eval;
 pub mod gains;
 pub mod generate;
-pub mod model_file;
 pub mod report;
 pub mod simulate;
 pub mod trim;

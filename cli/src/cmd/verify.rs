@@ -36,8 +36,8 @@ pub struct Args {
 
 /// Runs the verification, writes the report, and answers negative when any check fails.
 pub fn run(args: Args) -> Result<Status> {
-    let model = if super::model_file::is_path(&args.model) {
-        super::model_file::compiled_model(std::path::Path::new(&args.model))?
+    let model = if dynsurf::model_file::is_path(&args.model) {
+        dynsurf::model_file::compiled_model(std::path::Path::new(&args.model))?
     } else {
         Model::builtin(&args.model)?
     };
