@@ -22,6 +22,13 @@ def verify(model: str, points: int = 1000, seed: int = 1) -> Dict[str, Any]:
     `points` random points of its envelope; the report as `dynsurf verify` writes it in
     JSON (report["passed"] is the verdict)."""
 
+def simulate(scenario: str, controller: str = "dsc") -> Dict[str, Any]:
+    """A closed-loop run of the winged cone on a scenario (a built-in name or a TOML file):
+    {column: array} of its time series (docs/results.md) and "summary"."""
+
+def trim(V: float, h: float, gamma: float = 0.0) -> Dict[str, Any]:
+    """The trim of the winged cone: {"x", "u", "residual", "iterations"}."""
+
 class Model:
     """A model: names, units, envelope, nominal values, and its generated functions."""
 

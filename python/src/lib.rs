@@ -375,6 +375,61 @@ fn verify(py: Python<'_>, model: &str, points: usize, seed: u64) -> PyResult<Py<
     Ok(loads.call1((json,))?.unbind())
 }
 
+/// The controller of a name: `dsc`, `dsc-plain` or `feedback-linearization`.
+fn controller(name: &str) -> PyResult<dynsurf_runtime::ControllerKind> {
+    name.parse().map_err(error)
+}
+
+/// A closed-loop run of the winged cone on `scenario` (a built-in name such as `xu2004` or
+/// `paper-dist-unc`, or a scenario TOML file) with `controller`: `{column: array}` of its
+/// time series (the columns of `timeseries.csv`, docs/results.md) and `"summary"`, the run's
+/// summary as `summary.json` holds it.
+#[pyfunction]
+#[pyo3(signature = (scenario, controller = "dsc"))]
+fn simulate<'py>(
+    py: Python<'py>,
+    scenario: &str,
+    controller: &str,
+) -> PyResult<Bound<'py, PyDict>> {
+    let kind = self::controller(controller)?;
+    let scenario = dynsurf_runtime::Scenario::load(scenario).map_err(error)?;
+    let run = py
+        .detach(|| dynsurf_runtime::run_scenario::<dynsurf_runtime::WingedCone, 7>(&scenario, kind))
+        .map_err(error)?;
+    let d = PyDict::new(py);
+    for name in &run.columns {
+        let values = run.column(name).unwrap_or_default();
+        let n = values.len();
+        d.set_item(name, array(py, values, &[n], None)?)?;
+    }
+    let summary = serde_json::to_string(&run.summary).map_err(error)?;
+    let loads = py.import("json")?.getattr("loads")?;
+    d.set_item("summary", loads.call1((summary,))?)?;
+    Ok(d)
+}
+
+/// The trim of the winged cone at airspeed `V` (ft/s), altitude `h` (ft) and flight-path
+/// angle `gamma` (rad): `{"x": state, "u": input, "residual": ..., "iterations": ...}`; an
+/// error names what a trim outside the envelope or the actuator limits violates.
+#[pyfunction]
+#[pyo3(signature = (V, h, gamma = 0.0))]
+#[allow(non_snake_case)]
+fn trim<'py>(py: Python<'py>, V: f64, h: f64, gamma: f64) -> PyResult<Bound<'py, PyDict>> {
+    use dynsurf_runtime::{ControlModel, WingedCone};
+    let params = dynsurf_generated::winged_cone::Params::default();
+    let t =
+        dynsurf_runtime::trim::<WingedCone, 7>(&[("V", V), ("h", h), ("gamma", gamma)], &params)
+            .map_err(error)?;
+    let envelope = std::array::from_fn(|i| [WingedCone::X_MIN[i], WingedCone::X_MAX[i]]);
+    dynsurf_runtime::check_limits::<WingedCone, 7>(&t, &envelope).map_err(error)?;
+    let d = PyDict::new(py);
+    d.set_item("x", array(py, t.x.to_vec(), &[7], None)?)?;
+    d.set_item("u", array(py, t.u.to_vec(), &[2], None)?)?;
+    d.set_item("residual", t.residual)?;
+    d.set_item("iterations", t.iterations)?;
+    Ok(d)
+}
+
 /// The module `dynsurf`.
 #[pymodule]
 #[pyo3(name = "dynsurf")]
@@ -382,6 +437,8 @@ fn dynsurf_py(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(generate, m)?)?;
     m.add_function(wrap_pyfunction!(generate_header, m)?)?;
     m.add_function(wrap_pyfunction!(verify, m)?)?;
+    m.add_function(wrap_pyfunction!(simulate, m)?)?;
+    m.add_function(wrap_pyfunction!(trim, m)?)?;
     m.add_class::<Model>()?;
     m.add("DynsurfError", m.py().get_type::<DynsurfError>())?;
     Ok(())

@@ -104,3 +104,33 @@ def test_the_example_runs(tmp_path):
     )
     assert out.returncode == 0, out.stderr
     assert "arm verified: True" in out.stdout
+
+
+def test_trim_and_its_limits():
+    t = dynsurf.trim(15060.0, 110000.0)
+    assert abs(t["x"][3] - 0.0312267) < 1e-6  # alpha
+    assert t["residual"] < 1e-9
+    with pytest.raises(dynsurf.DynsurfError, match="V = 3000 ft/s is outside the envelope"):
+        dynsurf.trim(3000.0, 110000.0)
+
+
+def test_simulate_gives_the_columns_and_the_summary(tmp_path):
+    scenario = tmp_path / "short.toml"
+    scenario.write_text("duration = 0.5\n")
+    run = dynsurf.simulate(str(scenario), controller="dsc-plain")
+    assert run["summary"]["complete"] is True
+    assert run["summary"]["controller"] == "dsc-plain"
+    assert run["t"][0] == 0.0 and abs(run["t"][-1] - 0.5) < 1e-12
+    assert run["V"].shape == run["t"].shape
+    # The same run as the command's time series.
+    if BIN.exists():
+        out = tmp_path / "sim"
+        subprocess.run(
+            [str(BIN), "simulate", "--scenario", str(scenario), "--controller", "dsc-plain", "-o", str(out)],
+            check=True,
+            capture_output=True,
+        )
+        csv = np.genfromtxt(out / "timeseries.csv", delimiter=",", names=True)
+        np.testing.assert_array_equal(csv["V"], run["V"])
+    with pytest.raises(dynsurf.DynsurfError, match="unknown controller `pid`"):
+        dynsurf.simulate("xu2004", controller="pid")
