@@ -357,7 +357,15 @@ fn count_axes<'a, 'b>(
     chart
         .configure_mesh()
         .y_desc("runs")
-        .y_label_formatter(&|v| format!("{v:.0}"))
+        // Counts are whole: a tick between two whole numbers gets no label (it once read
+        // 0, 1, 1, 2, 2, ...).
+        .y_label_formatter(&|v| {
+            if (v - v.round()).abs() < 1e-9 {
+                format!("{}", v.round())
+            } else {
+                String::new()
+            }
+        })
         .light_line_style(WHITE)
         .draw()
         .map_err(|e| err(e.to_string()))?;
