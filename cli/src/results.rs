@@ -68,14 +68,17 @@ fn stability_conditions(study: &Study) -> serde_json::Value {
 pub struct WrittenFiles {
     /// The time series of the chosen controller.
     pub csv: PathBuf,
+    /// The time series of each of the three controllers, `timeseries-<controller>.csv`.
+    pub controllers: Vec<PathBuf>,
     /// The summary.
     pub summary: PathBuf,
     /// The plots.
     pub plots: Vec<PathBuf>,
 }
 
-/// Writes `timeseries.csv`, `summary.json`, `responses.svg` (with and without disturbance)
-/// and `comparison.svg` (the three controllers) into `dir`, creating it.
+/// Writes `timeseries.csv` (the chosen controller), `timeseries-<controller>.csv` (each of
+/// the three), `summary.json`, `responses.svg` (with and without disturbance) and
+/// `comparison.svg` (the three controllers) into `dir`, creating it.
 pub fn write_study(dir: &Path, study: &Study) -> Result<WrittenFiles, FileError> {
     let io = |path: &Path| {
         let path = path.display().to_string();
@@ -84,6 +87,12 @@ pub fn write_study(dir: &Path, study: &Study) -> Result<WrittenFiles, FileError>
     std::fs::create_dir_all(dir).map_err(io(dir))?;
     let csv = dir.join("timeseries.csv");
     std::fs::write(&csv, csv_text(&study.main)).map_err(io(&csv))?;
+    let mut controllers = Vec::new();
+    for run in &study.comparison {
+        let file = dir.join(format!("timeseries-{}.csv", run.summary.controller));
+        std::fs::write(&file, csv_text(run)).map_err(io(&file))?;
+        controllers.push(file);
+    }
     let summary = dir.join("summary.json");
     let json = serde_json::to_string_pretty(&summary_json(study)).unwrap_or_default();
     std::fs::write(&summary, json + "\n").map_err(io(&summary))?;
@@ -128,6 +137,7 @@ pub fn write_study(dir: &Path, study: &Study) -> Result<WrittenFiles, FileError>
     )?;
     Ok(WrittenFiles {
         csv,
+        controllers,
         summary,
         plots: vec![responses, comparison],
     })

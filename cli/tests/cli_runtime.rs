@@ -64,6 +64,14 @@ fn simulate_writes_results_for_a_scenario_file() {
     ] {
         assert!(out_dir.join(f).is_file(), "{f} missing");
     }
+    // Each controller's time series beside it; the chosen one's is timeseries.csv.
+    for c in ["dsc", "dsc-plain", "feedback-linearization"] {
+        assert!(out_dir.join(format!("timeseries-{c}.csv")).is_file(), "{c}");
+    }
+    assert_eq!(
+        std::fs::read(out_dir.join("timeseries.csv")).expect("csv"),
+        std::fs::read(out_dir.join("timeseries-dsc-plain.csv")).expect("csv")
+    );
     let _ = std::fs::remove_dir_all(&dir);
 }
 
