@@ -62,6 +62,29 @@ pub trait Controller<const NX: usize> {
     /// The control at the current instant; then advances the controller's own states by `dt`
     /// (its period) with the inputs held.
     fn control(&mut self, m: &Measurement<NX>, r: &ReferenceSample, dt: f64) -> ControlLaw;
+
+    /// The continuous-time form of the controller, for linear analysis: the input it demands
+    /// now and the time derivative of its internal state ([`internal_state`](Self::internal_state)
+    /// order), without advancing anything.
+    fn rates(&mut self, m: &Measurement<NX>, r: &ReferenceSample) -> ([f64; NU], Vec<f64>);
+
+    /// The controller's internal state (filters, weight estimates), flattened; empty for a
+    /// static law.
+    fn internal_state(&self) -> Vec<f64> {
+        Vec::new()
+    }
+
+    /// Replaces the internal state (as [`internal_state`](Self::internal_state) returns it).
+    fn set_internal_state(&mut self, _state: &[f64]) {}
+
+    /// A name per entry of the internal state, with the model's output names.
+    fn internal_state_names(&self, _outputs: &[&str; NY]) -> Vec<String> {
+        Vec::new()
+    }
+
+    /// Tells the controller the actuator limits the simulator clips its demand to, so that
+    /// it can stop adapting while an input saturates (anti-windup).
+    fn set_input_limits(&mut self, _lo: [f64; NU], _hi: [f64; NU]) {}
 }
 
 /// Default threshold of [`solve_input`]: `G` counts as near-singular when

@@ -14,7 +14,7 @@ use crate::control::{
     ControlLaw, Controller, DEFAULT_SINGULAR_THRESHOLD, Measurement, solve_input,
 };
 use crate::filter::FirstOrderFilter;
-use crate::model::{NETWORK_INPUTS, NY};
+use crate::model::{NETWORK_INPUTS, NU, NY};
 use crate::rbf::{InputNormalisation, NetworkConfig, RbfNetwork};
 use crate::reference::ReferenceSample;
 use serde::{Deserialize, Serialize};
@@ -62,6 +62,7 @@ impl Default for DscConfig {
             width,
             gamma,
             eta: 0.02,
+            max_weight_norm: crate::rbf::DEFAULT_MAX_WEIGHT_NORM,
         };
         Self {
             k: [3.0; 3],
@@ -109,6 +110,9 @@ pub struct Dsc {
     singular_threshold: f64,
     z2: FirstOrderFilter,
     z3: FirstOrderFilter,
+    /// Actuator limits `[lo, hi]` per input, if the simulator told them
+    /// ([`Controller::set_input_limits`]): adaptation stops while the demand lies outside.
+    limits: Option<[[f64; NU]; 2]>,
 }
 
 /// The robust term `v = w eps / (|w| + 1)`.
@@ -119,6 +123,19 @@ fn robust_term(w: &[f64; NY], eps: f64) -> [f64; NY] {
 
 fn sub(a: &[f64; NY], b: &[f64; NY]) -> [f64; NY] {
     [a[0] - b[0], a[1] - b[1]]
+}
+
+/// One evaluation of the law at the current states, before anything advances.
+struct Evaluation {
+    u: [f64; NU],
+    singular: bool,
+    errors: [[f64; NY]; 3],
+    /// The filter inputs `x2d, x3d`.
+    demands: [[f64; NY]; 2],
+    /// The filter states `z2, z3`.
+    filters: [[f64; NY]; 2],
+    /// The filter rates `z2', z3'`.
+    filter_rates: [[f64; NY]; 2],
 }
 
 impl Dsc {
@@ -134,6 +151,7 @@ impl Dsc {
             singular_threshold: config.singular_threshold,
             z2: FirstOrderFilter::new(config.tau[0]),
             z3: FirstOrderFilter::new(config.tau[1]),
+            limits: None,
         }
     }
 
@@ -150,18 +168,13 @@ impl Dsc {
     pub fn networks(&self) -> Option<&[RbfNetwork; 3]> {
         self.networks.as_ref()
     }
-}
 
-impl<const NX: usize> Controller<NX> for Dsc {
-    fn name(&self) -> &'static str {
-        if self.networks.is_some() {
-            "dsc"
-        } else {
-            "dsc-plain"
-        }
-    }
-
-    fn control(&mut self, m: &Measurement<NX>, r: &ReferenceSample, dt: f64) -> ControlLaw {
+    /// The law at the current states (starting the filters at their first input).
+    fn evaluate<const NX: usize>(
+        &mut self,
+        m: &Measurement<NX>,
+        r: &ReferenceSample,
+    ) -> Evaluation {
         let [x1, x2, x3] = m.xs;
         let [k1, k2, k3] = self.k;
         let input: [f64; NETWORK_INPUTS] = self.normalisation.apply(&m.network_input);
@@ -190,23 +203,119 @@ impl<const NX: usize> Controller<NX> for Dsc {
             m.f[i] - z3_rate[i] + k3 * w3[i] + w2[i] + net_out[2][i] + v3[i]
         });
         let (u, singular) = solve_input(&m.g, &rhs, self.singular_threshold);
-
-        let errors = [w1, w2, w3];
-        let mut weight_norms = [0.0; 3];
-        if let Some(nets) = &mut self.networks {
-            for ((n, w), norm) in nets.iter_mut().zip(&errors).zip(&mut weight_norms) {
-                *norm = n.adapt(w, dt);
-            }
-        }
-        self.z2.advance(&x2d, dt);
-        self.z3.advance(&x3d, dt);
-        ControlLaw {
+        Evaluation {
             u,
             singular,
-            errors,
+            errors: [w1, w2, w3],
+            demands: [x2d, x3d],
             filters: [z2, z3],
+            filter_rates: [z2_rate, z3_rate],
+        }
+    }
+
+    /// True when the demand lies outside the actuator limits the simulator clips it to.
+    fn saturates(&self, u: &[f64; NU]) -> bool {
+        self.limits.is_some_and(|[lo, hi]| {
+            u.iter()
+                .zip(lo.iter().zip(&hi))
+                .any(|(u, (lo, hi))| u < lo || u > hi)
+        })
+    }
+}
+
+impl<const NX: usize> Controller<NX> for Dsc {
+    fn name(&self) -> &'static str {
+        if self.networks.is_some() {
+            "dsc"
+        } else {
+            "dsc-plain"
+        }
+    }
+
+    fn control(&mut self, m: &Measurement<NX>, r: &ReferenceSample, dt: f64) -> ControlLaw {
+        let e = self.evaluate(m, r);
+        // Anti-windup: while an input saturates, the plant does not follow the law's demand,
+        // the surface errors grow from the clipping and not from model error, so the
+        // networks hold their weights (adaptation and leakage both frozen).
+        let frozen = self.saturates(&e.u);
+        let mut weight_norms = [0.0; 3];
+        if let Some(nets) = &mut self.networks {
+            for ((n, w), norm) in nets.iter_mut().zip(&e.errors).zip(&mut weight_norms) {
+                *norm = if frozen {
+                    n.weight_norm()
+                } else {
+                    n.adapt(w, dt)
+                };
+            }
+        }
+        self.z2.advance(&e.demands[0], dt);
+        self.z3.advance(&e.demands[1], dt);
+        ControlLaw {
+            u: e.u,
+            singular: e.singular,
+            errors: e.errors,
+            filters: e.filters,
             weight_norms,
         }
+    }
+
+    fn rates(&mut self, m: &Measurement<NX>, r: &ReferenceSample) -> ([f64; NU], Vec<f64>) {
+        let e = self.evaluate(m, r);
+        let mut rates: Vec<f64> = e.filter_rates.iter().flatten().copied().collect();
+        if let Some(nets) = &self.networks {
+            for (n, w) in nets.iter().zip(&e.errors) {
+                rates.extend(n.weight_rate(w));
+            }
+        }
+        (e.u, rates)
+    }
+
+    /// `z2, z3`, then the weights of each network, node by node (`[W_j1, W_j2]`).
+    fn internal_state(&self) -> Vec<f64> {
+        let mut s: Vec<f64> = [&self.z2, &self.z3]
+            .iter()
+            .flat_map(|f| f.state().unwrap_or([0.0; NY]))
+            .collect();
+        if let Some(nets) = &self.networks {
+            for n in nets {
+                s.extend(n.weights().iter().flatten());
+            }
+        }
+        s
+    }
+
+    fn set_internal_state(&mut self, state: &[f64]) {
+        let get = |i: usize| state.get(i).copied().unwrap_or(0.0);
+        self.z2.set_state([get(0), get(1)]);
+        self.z3.set_state([get(2), get(3)]);
+        let mut at = 4;
+        if let Some(nets) = &mut self.networks {
+            for n in nets.iter_mut() {
+                let len = NY * n.nodes();
+                let end = (at + len).min(state.len());
+                n.set_weights(&state[at.min(end)..end]);
+                at += len;
+            }
+        }
+    }
+
+    fn internal_state_names(&self, outputs: &[&str; NY]) -> Vec<String> {
+        let mut names: Vec<String> = ["z2", "z3"]
+            .iter()
+            .flat_map(|z| outputs.iter().map(move |o| format!("{z}_{o}")))
+            .collect();
+        if let Some(nets) = &self.networks {
+            for (i, n) in nets.iter().enumerate() {
+                for j in 0..n.nodes() {
+                    names.extend(outputs.iter().map(|o| format!("W{}_{}_{o}", i + 1, j + 1)));
+                }
+            }
+        }
+        names
+    }
+
+    fn set_input_limits(&mut self, lo: [f64; NU], hi: [f64; NU]) {
+        self.limits = Some([lo, hi]);
     }
 }
 

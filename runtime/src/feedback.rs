@@ -10,7 +10,7 @@
 use crate::control::{
     ControlLaw, Controller, DEFAULT_SINGULAR_THRESHOLD, Measurement, solve_input,
 };
-use crate::model::NY;
+use crate::model::{NU, NY};
 use crate::reference::ReferenceSample;
 use serde::{Deserialize, Serialize};
 
@@ -72,5 +72,9 @@ impl<const NX: usize> Controller<NX> for FeedbackLinearization {
             filters: [[f64::NAN; NY]; 2],
             weight_norms: [0.0; 3],
         }
+    }
+
+    fn rates(&mut self, m: &Measurement<NX>, r: &ReferenceSample) -> ([f64; NU], Vec<f64>) {
+        (self.control(m, r, 0.0).u, Vec::new())
     }
 }

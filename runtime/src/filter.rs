@@ -45,6 +45,16 @@ impl FirstOrderFilter {
     pub fn state(&self) -> Option<[f64; NY]> {
         self.z
     }
+
+    /// Sets (and so starts) the filter state.
+    pub fn set_state(&mut self, z: [f64; NY]) {
+        self.z = Some(z);
+    }
+
+    /// The time constant `tau` (s).
+    pub fn tau(&self) -> f64 {
+        self.tau
+    }
 }
 
 #[cfg(test)]

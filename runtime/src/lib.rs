@@ -53,6 +53,7 @@ mod reference;
 mod results;
 mod scenario;
 mod simulate;
+mod stability;
 mod study;
 mod toy;
 mod trim;
@@ -76,6 +77,10 @@ pub use scenario::{
     BUILTIN_SCENARIOS, BUILTIN_UNCERTAINTY, ReferenceSpec, Scenario, ScenarioError,
 };
 pub use simulate::{ChannelSummary, RunResult, RunSetup, Summary, Timing, run};
+pub use stability::{
+    ClosedLoop, CornerAnalysis, LinearAnalysis, Mode, NetworkGain, Participation, StabilityError,
+    analyse, analyse_corners, corners, eigenvalues, modes, network_gains,
+};
 pub use study::{ControllerKind, SimulationError, Study, run_scenario, run_study, setup};
 pub use toy::{ToyChain, ToyParams};
 pub use trim::{TrimError, TrimPoint, trim};

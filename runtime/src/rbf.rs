@@ -64,6 +64,23 @@ pub struct NetworkConfig {
     pub gamma: f64,
     /// Leakage `eta` of the adaptive law.
     pub eta: f64,
+    /// Bound on the Frobenius norm of the weight estimates: after each adaptation step the
+    /// weights are projected back onto the ball `|W|_F <= max_weight_norm` (scaled down
+    /// radially, which is the Euclidean projection onto the ball). `inf` switches it off.
+    #[serde(default = "default_max_weight_norm")]
+    pub max_weight_norm: f64,
+}
+
+/// Default of [`NetworkConfig::max_weight_norm`] (the network output's unit, per unit basis).
+///
+/// With the leakage the adaptive law settles at `W = phi w^T / eta`; a node near 1 and an
+/// error `|w| <= 1` (in the unit of the surface, ft/s or ft/s^2 ...) at the default `eta`
+/// therefore stays well inside 100, while a winding-up network (weights 1e4 - 1e5 in the
+/// issue's saturated climb) is stopped at it.
+pub const DEFAULT_MAX_WEIGHT_NORM: f64 = 100.0;
+
+fn default_max_weight_norm() -> f64 {
+    DEFAULT_MAX_WEIGHT_NORM
 }
 
 fn default_spread() -> [f64; NETWORK_INPUTS] {
@@ -98,6 +115,7 @@ pub struct RbfNetwork {
     inv_width_sq: f64,
     gamma: f64,
     eta: f64,
+    max_norm: f64,
     /// Weight estimates, one row `[W_j1, W_j2]` per node.
     weights: Vec<[f64; NY]>,
     /// Basis values at the last evaluation.
@@ -114,6 +132,7 @@ impl RbfNetwork {
             inv_width_sq: 1.0 / (config.width * config.width),
             gamma: config.gamma,
             eta: config.eta,
+            max_norm: config.max_weight_norm,
             weights: vec![[0.0; NY]; l],
             phi: vec![0.0; l],
         }
@@ -142,7 +161,8 @@ impl RbfNetwork {
     }
 
     /// One Euler step of `W' = gamma (phi w^T - eta W)` with the basis of the last
-    /// [`output`](Self::output) call; returns the Frobenius norm of the updated weights.
+    /// [`output`](Self::output) call, then the projection onto `|W|_F <= max_weight_norm`;
+    /// returns the Frobenius norm of the updated weights.
     pub fn adapt(&mut self, error: &[f64; NY], dt: f64) -> f64 {
         let g = self.gamma * dt;
         let mut norm_sq = 0.0;
@@ -152,7 +172,51 @@ impl RbfNetwork {
                 norm_sq += *wk * *wk;
             }
         }
-        norm_sq.sqrt()
+        let norm = norm_sq.sqrt();
+        if norm > self.max_norm {
+            let shrink = self.max_norm / norm;
+            for wk in self.weights.iter_mut().flatten() {
+                *wk *= shrink;
+            }
+            return self.max_norm;
+        }
+        norm
+    }
+
+    /// The rate `W' = gamma (phi w^T - eta W)` of the continuous-time law (without the
+    /// projection, which is inactive inside the bound), with the basis of the last
+    /// [`output`](Self::output) call, row-major like [`weights`](Self::weights).
+    pub fn weight_rate(&self, error: &[f64; NY]) -> impl Iterator<Item = f64> + '_ {
+        let (g, eta, error) = (self.gamma, self.eta, *error);
+        self.weights
+            .iter()
+            .zip(&self.phi)
+            .flat_map(move |(w, phi)| (0..NY).map(move |k| g * (phi * error[k] - eta * w[k])))
+    }
+
+    /// Replaces the weights by `flat` (row-major, `2 l` values).
+    pub fn set_weights(&mut self, flat: &[f64]) {
+        for (w, v) in self.weights.iter_mut().zip(flat.chunks(NY)) {
+            w.copy_from_slice(v);
+        }
+    }
+
+    /// The basis values at the last [`output`](Self::output) call.
+    pub fn basis(&self) -> &[f64] {
+        &self.phi
+    }
+
+    /// The network's integrator gain `K = gamma sum_j phi_j^2` at the last
+    /// [`output`](Self::output) call (1/s): near an operating point where the basis hardly
+    /// moves, the output `W^T phi` obeys `(W^T phi)' = K w - gamma eta W^T phi`, a leaky
+    /// integrator of the surface error `w` with gain `K`.
+    pub fn integrator_gain(&self) -> f64 {
+        self.gamma * self.phi.iter().map(|p| p * p).sum::<f64>()
+    }
+
+    /// The projection bound on the Frobenius norm.
+    pub fn max_weight_norm(&self) -> f64 {
+        self.max_norm
     }
 
     /// Frobenius norm of the weight estimates.
@@ -183,6 +247,7 @@ mod tests {
             width: 2.0,
             gamma: 10.0,
             eta: 0.1,
+            max_weight_norm: DEFAULT_MAX_WEIGHT_NORM,
         }
     }
 
@@ -222,6 +287,48 @@ mod tests {
         assert!((net.weights()[0][0] - 3.0).abs() < 1e-6);
         assert!((net.weights()[0][1] + 2.0).abs() < 1e-6);
         assert!((net.weight_norm() - 13f64.sqrt()).abs() < 1e-6);
+    }
+
+    #[test]
+    fn projection_keeps_the_weights_in_the_ball() {
+        // A large constant error drives W towards phi w / eta = 1000 in norm; the projection
+        // stops it at the bound and the weights keep their direction.
+        let mut net = RbfNetwork::new(&NetworkConfig {
+            max_weight_norm: 5.0,
+            ..config(1)
+        });
+        let x = [0.0; NETWORK_INPUTS];
+        let mut norm = 0.0;
+        for _ in 0..20_000 {
+            net.output(&x);
+            norm = net.adapt(&[60.0, -80.0], 1e-3);
+            assert!(net.weight_norm() <= 5.0 * (1.0 + 1e-12));
+        }
+        assert!((norm - 5.0).abs() < 1e-12);
+        let w = net.weights()[0];
+        assert!(
+            (w[0] - 3.0).abs() < 1e-9 && (w[1] + 4.0).abs() < 1e-9,
+            "{w:?}"
+        );
+    }
+
+    #[test]
+    fn weight_rate_is_the_adaptive_law() {
+        let mut net = RbfNetwork::new(&config(3));
+        net.set_weights(&[1.0, 2.0, 3.0, 4.0, 5.0, 6.0]);
+        let x = [0.1, 0.2, 0.0, 0.0, 0.0, 0.0];
+        net.output(&x);
+        let rate: Vec<f64> = net.weight_rate(&[0.5, -1.0]).collect();
+        for (j, phi) in net.basis().iter().enumerate() {
+            for k in 0..2 {
+                let e = [0.5, -1.0][k];
+                let w = (2 * j + k + 1) as f64;
+                assert!((rate[2 * j + k] - 10.0 * (phi * e - 0.1 * w)).abs() < 1e-12);
+            }
+        }
+        let k = net.integrator_gain();
+        let sum: f64 = net.basis().iter().map(|p| p * p).sum();
+        assert!((k - 10.0 * sum).abs() < 1e-12);
     }
 
     #[test]

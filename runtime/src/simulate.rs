@@ -184,6 +184,7 @@ pub fn run<M: ControlModel<NX>, const NX: usize>(
     let last_step: [f64; NY] =
         std::array::from_fn(|i| setup.reference.channels[i].last_step_time());
     let final_tenth_start = 0.9 * timing.duration;
+    controller.set_input_limits(M::U_MIN, M::U_MAX);
 
     let mut x = setup.x0;
     let mut u = setup.u0;

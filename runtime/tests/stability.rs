@@ -1,0 +1,198 @@
+//! The closed-loop linear analysis against hand-derived characteristic polynomials (toy chain)
+//! and against the simulated loop (winged cone).
+
+use dynsurf_runtime::ControlModel;
+use dynsurf_runtime::{
+    ClosedLoop, ControllerKind, DscConfig, Scenario, ToyChain, WingedCone, eigenvalues, setup,
+};
+use nalgebra::{Complex, DMatrix};
+
+/// A toy scenario at the origin with the given DSC gains.
+fn toy_scenario(k: [f64; 3], tau: f64) -> Scenario {
+    Scenario {
+        name: "toy".into(),
+        trim: [("a1".to_string(), 0.0), ("b1".to_string(), 0.0)].into(),
+        dsc: DscConfig {
+            k,
+            tau: [tau; 2],
+            ..DscConfig::default()
+        },
+        ..Scenario::default()
+    }
+}
+
+/// Polynomial product, coefficients lowest degree first.
+fn mul(a: &[f64], b: &[f64]) -> Vec<f64> {
+    let mut out = vec![0.0; a.len() + b.len() - 1];
+    for (i, x) in a.iter().enumerate() {
+        for (j, y) in b.iter().enumerate() {
+            out[i + j] += x * y;
+        }
+    }
+    out
+}
+
+fn add(a: &[f64], b: &[f64]) -> Vec<f64> {
+    (0..a.len().max(b.len()))
+        .map(|i| a.get(i).unwrap_or(&0.0) + b.get(i).unwrap_or(&0.0))
+        .collect()
+}
+
+/// The monic characteristic polynomial of `jac` from its eigenvalues, lowest degree first.
+fn char_poly(jac: &DMatrix<f64>) -> Vec<f64> {
+    let mut p = vec![Complex::new(1.0, 0.0)];
+    for l in eigenvalues(jac).expect("eigenvalues").iter() {
+        let mut next = vec![Complex::new(0.0, 0.0); p.len() + 1];
+        for (i, c) in p.iter().enumerate() {
+            next[i + 1] += c;
+            next[i] -= c * l;
+        }
+        p = next;
+    }
+    assert!(p.iter().all(|c| c.im.abs() < 1e-9 * (1.0 + c.re.abs())));
+    p.iter().map(|c| c.re).collect()
+}
+
+fn toy_jacobian(s: &Scenario, kind: ControllerKind) -> DMatrix<f64> {
+    let (run_setup, trim) = setup::<ToyChain, 6>(s).expect("setup");
+    let mut c = kind.build::<6>(s);
+    let mut lp = ClosedLoop::new(&run_setup, c.as_mut());
+    let mut start = trim.x.to_vec();
+    start.resize(lp.dim(), 0.0);
+    let (eq, jac, _) = lp.equilibrium(&start).expect("equilibrium");
+    assert!(eq.iter().all(|v| v.abs() < 1e-12), "{eq:?}");
+    jac
+}
+
+fn assert_same_poly(got: &[f64], want: &[f64]) {
+    assert_eq!(got.len(), want.len());
+    for (i, (g, w)) in got.iter().zip(want).enumerate() {
+        assert!(
+            (g - w).abs() <= 1e-7 * w.abs().max(1.0),
+            "coefficient {i}: {g} vs {w}\n{got:?}\n{want:?}"
+        );
+    }
+}
+
+#[test]
+fn plain_dsc_on_the_toy_chain_has_the_hand_derived_polynomial() {
+    // Exact model, constant reference, per channel in the errors w1, w2, w3 and the filter
+    // errors y_i = z_i - x_id, with D = tau s + 1 (Laplace):
+    //   y2 = k1 tau s / D w1,   (s + k1 / D) w1 = w2,   (s + k3) w3 = -w2,
+    //   (s + k2 / D) w2 = -(1 - tau k1 s^2 / D) / D w1 + w3,
+    // whose determinant times D^2 is
+    //   P(s) = (s D + k1) ((s D + k2) (s + k3) + D) + (D - tau k1 s^2) (s + k3),
+    // degree 5 (three errors and two filters); the two channels give P^2.
+    for (k, tau) in [([3.0, 3.0, 3.0], 0.05), ([1.5, 2.5, 4.0], 0.2)] {
+        let s = toy_scenario(k, tau);
+        let jac = toy_jacobian(&s, ControllerKind::DscPlain);
+        assert_eq!(jac.nrows(), 10);
+        let [k1, k2, k3] = k;
+        let d = [1.0, tau];
+        let sd = [0.0, 1.0, tau];
+        let s_k3 = [k3, 1.0];
+        let first = mul(&add(&sd, &[k1]), &add(&mul(&add(&sd, &[k2]), &s_k3), &d));
+        let second = mul(&add(&d, &[0.0, 0.0, -tau * k1]), &s_k3);
+        let p = add(&first, &second);
+        let lead = p[5];
+        let monic: Vec<f64> = p.iter().map(|c| c / lead).collect();
+        assert_same_poly(&char_poly(&jac), &mul(&monic, &monic));
+    }
+}
+
+#[test]
+fn feedback_linearization_on_the_toy_chain_puts_every_pole_at_minus_lambda() {
+    // e''' + 3 l e'' + 3 l^2 e' + l^3 e = 0 per channel: (s + l)^6 over both.
+    let mut s = toy_scenario([3.0; 3], 0.05);
+    s.feedback.lambda = 2.0;
+    let jac = toy_jacobian(&s, ControllerKind::FeedbackLinearization);
+    assert_eq!(jac.nrows(), 6);
+    let mut want = vec![1.0];
+    for _ in 0..6 {
+        want = mul(&want, &[2.0, 1.0]);
+    }
+    assert_same_poly(&char_poly(&jac), &want);
+}
+
+/// The eigenvalues of `a` in clusters (single linkage within `1e-3 |lambda|`), each with the
+/// mean of as many eigenvalues of `b`, the nearest to it. A cluster is a (nearly) defective
+/// eigenvalue, such as feedback linearization's triple pole: its members move by the cube
+/// root of a perturbation, their mean (a trace over the invariant subspace) only linearly.
+fn matched(a: &DMatrix<f64>, b: &DMatrix<f64>) -> Vec<(Complex<f64>, Complex<f64>)> {
+    let mut ea = eigenvalues(a).expect("eigenvalues");
+    let mut eb = eigenvalues(b).expect("eigenvalues");
+    ea.sort_by(|x, y| x.re.total_cmp(&y.re).then(x.im.total_cmp(&y.im)));
+    let mut clusters: Vec<Vec<Complex<f64>>> = Vec::new();
+    for l in ea {
+        match clusters
+            .iter_mut()
+            .find(|c| c.iter().any(|m| (m - l).norm() <= 1e-3 * l.norm()))
+        {
+            Some(c) => c.push(l),
+            None => clusters.push(vec![l]),
+        }
+    }
+    clusters
+        .into_iter()
+        .map(|c| {
+            let mean_a = c.iter().sum::<Complex<f64>>() / c.len() as f64;
+            let mut mean_b = Complex::new(0.0, 0.0);
+            for _ in 0..c.len() {
+                let k = (0..eb.len())
+                    .min_by(|&i, &j| (eb[i] - mean_a).norm().total_cmp(&(eb[j] - mean_a).norm()))
+                    .expect("same size");
+                mean_b += eb.swap_remove(k);
+            }
+            (mean_a, mean_b / c.len() as f64)
+        })
+        .collect()
+}
+
+#[test]
+fn winged_cone_analysis_matches_a_finite_difference_linearisation_of_the_loop() {
+    // The analysis takes the plant part from the generated Jacobian and composes it with the
+    // differenced controller (A + B dkappa/dx); here the whole closed-loop field, plant
+    // included, is differenced centrally as one function.
+    let s = Scenario::builtin("xu2004").expect("built-in");
+    let (run_setup, trim) = setup::<WingedCone, 7>(&s).expect("setup");
+    for kind in ControllerKind::ALL {
+        let mut c = kind.build::<7>(&s);
+        let mut lp = ClosedLoop::new(&run_setup, c.as_mut());
+        let mut start = trim.x.to_vec();
+        start.resize(lp.dim(), 0.0);
+        let (eq, jac, _) = lp.equilibrium(&start).expect("equilibrium");
+        let n = lp.dim();
+        let mut fd = DMatrix::zeros(n, n);
+        for j in 0..n {
+            // The analysis's own step rule (a tenth of the envelope's width for a state at zero):
+            // the robust terms' |w| has a kink at w = 0, where central differences are only
+            // first-order accurate, so a different step would measure that, not the assembly.
+            let scale = if j < 7 {
+                0.1 * (WingedCone::X_MAX[j] - WingedCone::X_MIN[j])
+            } else {
+                1.0
+            };
+            let h = 1e-6 * eq[j].abs().max(scale);
+            let mut p = eq.clone();
+            p[j] += h;
+            let fp = lp.field(&p);
+            p[j] -= 2.0 * h;
+            let fm = lp.field(&p);
+            for i in 0..n {
+                fd[(i, j)] = (fp[i] - fm[i]) / (2.0 * h);
+            }
+        }
+        let scale = eigenvalues(&jac)
+            .expect("eigenvalues")
+            .iter()
+            .map(|l| l.norm())
+            .fold(0.0, f64::max);
+        for (a, b) in matched(&jac, &fd) {
+            assert!(
+                (a - b).norm() <= 1e-6 * a.norm().max(1e-3 * scale),
+                "{}: {a} vs {b}",
+                kind.name()
+            );
+        }
+    }
+}
