@@ -21,18 +21,36 @@ use serde::{Deserialize, Serialize};
 
 /// Gains and networks of the DSC.
 ///
-/// The defaults are the paper's (k_i = 3, Gamma = 10, 10, 8, widths 4, 3, 2, the paper's centre
-/// vectors and input) plus the values the paper leaves out:
-/// - `tau2 = tau3 = 0.05` s, as in DESIGN.md section 8;
-/// - `eta_i = 0.02`, so `alpha0 = min eta_i gamma_i / 2 = 0.08`;
-/// - `eps_iH = 0.1`;
-/// - three nodes per network (DESIGN.md section 8: with these widths every Gaussian is near 1
-///   and a network acts like an integrator of `w_i` with gain `nodes x gamma_i`; one to three
-///   nodes track well, seven diverge).
+/// The defaults keep the paper's structure (k_i = 3, widths 4, 3, 2, the paper's input and
+/// centre vector for networks 1 and 2, three nodes each) and choose what the paper leaves out,
+/// or gets wrong, from the closed-loop linear analysis ([`crate::analyse`], `dynsurf
+/// stability`):
+/// - **Network 3's centre** is `[0.21, 0.3, 0.21, 0.3, 0.1, 0.1]`, not the paper's
+///   `[2.1, 3, 2.1, 3, 0.1, 0.1]`: that vector sits on a scale 10x larger than the paper's own
+///   input `X = [V/1e4, H/1e5, ...]` (m/s, m), so its Gaussians were 0.05, 0.007 and 0.0007 at
+///   the xu2004 trim and the network did nothing. On the paper's scale it lies at the
+///   operating point like the other two.
+/// - **The nodes are near 1**: with the paper's widths every Gaussian is 0.65 - 0.99 over the
+///   envelope, so each network is, near an operating point, a leaky integrator of its surface
+///   error with gain `K_i = Gamma_i sum_j phi_j^2` (1/s), not a function approximator. The
+///   adaptation gains are chosen for `K_i`, not for the stability certificate.
+/// - **`Gamma_i = 3`, `tau2 = tau3 = 0.02` s** (the paper: 10, 10, 8 and no tau; before this,
+///   `tau = 0.05`). With `Gamma = 10` the integrators (K = 22 1/s, K tau = 1.1) and the two
+///   20 rad/s filters made a mode at -0.0017 +- 6.62i at nominal (damping 0.0003) that any loss
+///   of pitch authority destabilised (40 of the 64 corners of the default spread unstable).
+///   With these values at the xu2004 trim K = 6.6, 6.5, 6.3 1/s, K tau = 0.13; the
+///   least-damped mode is -2.27 +- 3.22i (damping 0.58) at nominal, and every corner of the
+///   stress spread (`runtime/scenarios/stress.toml`: +-30 % lift, drag, moment, +-20 %
+///   thrust, mass, inertia) is stable, the worst with damping 0.44. Gamma = 4 leaves 12
+///   stress corners unstable; tau = 0.03 at Gamma = 3 leaves the worst at damping 0.001.
+/// - `eta_i = 0.02`, so `alpha0 = min eta_i gamma_i / 2 = 0.03` and the weights leak with
+///   time constant `1 / (gamma eta) = 17` s; `eps_iH = 0.1`; weight projection at
+///   [`crate::rbf::DEFAULT_MAX_WEIGHT_NORM`].
 ///
 /// These satisfy DESIGN.md section 4: `k1 = 3 >= 2 + alpha0`, `k2 = 3 >= 2.25 + alpha0`,
-/// `k3 = 3 >= 0.25 + alpha0`, `1/tau = 20 >= 1.25 + alpha0` (checked by
-/// [`DscConfig::stability_margins`]).
+/// `k3 = 3 >= 0.25 + alpha0`, `1/tau = 50 >= 1.25 + alpha0` (checked by
+/// [`DscConfig::stability_margins`]); the certificate does not see `K_i` and would admit the
+/// unstable `Gamma = 10` as readily.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct DscConfig {
@@ -53,7 +71,8 @@ pub struct DscConfig {
 impl Default for DscConfig {
     fn default() -> Self {
         let c12 = [0.2, 0.3, 0.2, 0.3, 0.1, 0.1];
-        let c3 = [2.1, 3.0, 2.1, 3.0, 0.1, 0.1];
+        // The paper's [2.1, 3, 2.1, 3, 0.1, 0.1] on the paper's own input scale (see above).
+        let c3 = [0.21, 0.3, 0.21, 0.3, 0.1, 0.1];
         let net = |centre, width, gamma| NetworkConfig {
             nodes: 3,
             centre,
@@ -66,9 +85,9 @@ impl Default for DscConfig {
         };
         Self {
             k: [3.0; 3],
-            tau: [0.05; 2],
+            tau: [0.02; 2],
             eps: [0.1; 3],
-            networks: [net(c12, 4.0, 10.0), net(c12, 3.0, 10.0), net(c3, 2.0, 8.0)],
+            networks: [net(c12, 4.0, 3.0), net(c12, 3.0, 3.0), net(c3, 2.0, 3.0)],
             normalisation: InputNormalisation::default(),
             singular_threshold: DEFAULT_SINGULAR_THRESHOLD,
         }

@@ -380,7 +380,7 @@ mod tests {
         assert_eq!(s.uncertainty.lift, 0.8);
         assert_eq!(s.uncertainty.drag, 1.0);
         assert_eq!(s.dsc.k, [4.0; 3]);
-        assert_eq!(s.dsc.tau, [0.05; 2]);
+        assert_eq!(s.dsc.tau, [0.02; 2]);
     }
 
     #[test]

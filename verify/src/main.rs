@@ -31,6 +31,8 @@ enum Command {
     Simulate(cmd::simulate::Args),
     /// Run a Monte Carlo campaign over the plant's parameters and summarise it.
     Campaign(cmd::campaign::Args),
+    /// Closed-loop eigenvalues, damping and network gains at trim, or over a spread's corners.
+    Stability(cmd::stability::Args),
 }
 
 /// Exit code of a command that failed: bad input, or a result that does not hold.
@@ -47,6 +49,7 @@ fn main() -> ExitCode {
         Command::Trim(args) => cmd::trim::run(args),
         Command::Simulate(args) => cmd::simulate::run(args),
         Command::Campaign(args) => cmd::campaign::run(args),
+        Command::Stability(args) => cmd::stability::run(args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

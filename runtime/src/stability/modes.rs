@@ -75,9 +75,13 @@ pub fn eigenvalues(a: &DMatrix<f64>) -> Option<Vec<Complex<f64>>> {
 }
 
 fn balanced_eigenvalues(a: &DMatrix<f64>) -> Option<Vec<Complex<f64>>> {
-    // nalgebra's unbounded `complex_eigenvalues` can loop forever; this bounds it.
-    let schur = nalgebra::linalg::Schur::try_new(a.clone(), 1e-13, 10_000)?;
-    Some(schur.complex_eigenvalues().iter().copied().collect())
+    // nalgebra's unbounded `complex_eigenvalues` can loop forever; this bounds it, and
+    // retries with a looser deflation test (relative to the neighbouring diagonal entries)
+    // where the strict one stalls.
+    [1e-14, 1e-12, 1e-10].iter().find_map(|&eps| {
+        let schur = nalgebra::linalg::Schur::try_new(a.clone(), eps, 20_000)?;
+        Some(schur.complex_eigenvalues().iter().copied().collect())
+    })
 }
 
 /// `D^-1 a D` with `D` diagonal (powers of 2) such that row and column norms are alike.

@@ -6,5 +6,6 @@ pub mod gains;
 pub mod generate;
 pub mod report;
 pub mod simulate;
+pub mod stability;
 pub mod trim;
 pub mod verify;

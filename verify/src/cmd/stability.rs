@@ -1,0 +1,150 @@
+//! `dynsurf stability [--scenario S] [--controller C] [--spread FILE] [--json]`: the closed
+//! loop of the winged cone linearised at its equilibrium (see `dynsurf_runtime::analyse`):
+//! eigenvalues with frequency and damping, the dominant and least-damped modes with the
+//! states they move, and the networks' integrator gains; with a spread, every corner of its
+//! box and the worst corner.
+
+use anyhow::Result;
+use dynsurf_runtime::{
+    ControllerKind, CornerAnalysis, LinearAnalysis, Mode, Scenario, Spread, WingedCone, analyse,
+    analyse_corners,
+};
+use std::path::PathBuf;
+
+/// Arguments of `dynsurf stability`.
+#[derive(clap::Args)]
+pub struct Args {
+    /// A built-in scenario or a TOML file (its trim and gains; its steps are left out).
+    #[arg(long, default_value = "xu2004")]
+    pub scenario: String,
+    /// One controller (default: all three).
+    #[arg(long)]
+    pub controller: Option<ControllerKind>,
+    /// A spread file: analyse every corner of its box (each factor at both ends).
+    #[arg(long, value_name = "FILE")]
+    pub spread: Option<PathBuf>,
+    /// Print JSON instead of text.
+    #[arg(long)]
+    pub json: bool,
+}
+
+fn mode_text(m: &Mode) -> String {
+    let states: Vec<String> = m
+        .states
+        .iter()
+        .map(|p| format!("{} {:.0} %", p.state, 100.0 * p.factor))
+        .collect();
+    format!(
+        "{:+.4} {} {:.4}i 1/s ({:.3} rad/s, damping {:.4}): {}",
+        m.re,
+        if m.im > 0.0 { "+-" } else { "+" },
+        m.im,
+        m.frequency,
+        m.damping,
+        states.join(", ")
+    )
+}
+
+fn print_analysis(a: &LinearAnalysis) {
+    println!(
+        "  {}: {} (spectral abscissa {:+.4} 1/s){}",
+        a.controller,
+        if a.stable() { "stable" } else { "UNSTABLE" },
+        a.spectral_abscissa,
+        if a.input_saturated {
+            "; the equilibrium's demand lies outside the actuator limits"
+        } else {
+            ""
+        }
+    );
+    if let Some(m) = a.dominant() {
+        println!("    dominant:     {}", mode_text(m));
+    }
+    if let Some(m) = &a.least_damped {
+        println!("    least damped: {}", mode_text(m));
+    }
+    for n in &a.networks {
+        println!(
+            "    network {}: K = Gamma sum phi^2 = {:.3} 1/s, K tau = {:.3} ({} nodes, basis {})",
+            n.network,
+            n.gain,
+            n.gain_tau,
+            n.nodes,
+            n.basis
+                .iter()
+                .map(|p| format!("{p:.3}"))
+                .collect::<Vec<_>>()
+                .join(" ")
+        );
+    }
+}
+
+fn print_corners(c: &CornerAnalysis) {
+    println!(
+        "  {}: {} corners, {} unstable or without equilibrium",
+        c.controller,
+        c.corners.len(),
+        c.unstable()
+    );
+    if let Some(w) = c.worst {
+        match &c.corners[w] {
+            Ok(a) => {
+                let u = &a.uncertainty;
+                println!(
+                    "    worst corner {w}: lift {:.3} drag {:.3} thrust {:.3} moment {:.3} mass {:.3} inertia {:.3}",
+                    u.lift, u.drag, u.thrust, u.moment, u.mass, u.inertia
+                );
+                print_analysis(a);
+            }
+            Err(e) => println!("    worst corner {w}: {e}"),
+        }
+    }
+}
+
+/// Runs `dynsurf stability`.
+pub fn run(args: Args) -> Result<()> {
+    let scenario = Scenario::load(&args.scenario)?;
+    let kinds: Vec<ControllerKind> = match args.controller {
+        Some(k) => vec![k],
+        None => ControllerKind::ALL.to_vec(),
+    };
+    match &args.spread {
+        None => {
+            let analyses = kinds
+                .iter()
+                .map(|k| analyse::<WingedCone, 7>(&scenario, *k, &scenario.uncertainty))
+                .collect::<Result<Vec<_>, _>>()?;
+            if args.json {
+                println!("{}", serde_json::to_string_pretty(&analyses)?);
+            } else {
+                println!(
+                    "closed loop of {} linearised at its equilibrium (reference held at the trim)",
+                    scenario.name
+                );
+                for a in &analyses {
+                    print_analysis(a);
+                }
+            }
+        }
+        Some(path) => {
+            let spread = Spread::load(path, &scenario)?;
+            let all: Vec<CornerAnalysis> = kinds
+                .iter()
+                .map(|k| analyse_corners::<WingedCone, 7>(&scenario, *k, &spread))
+                .collect();
+            if args.json {
+                println!("{}", serde_json::to_string_pretty(&all)?);
+            } else {
+                println!(
+                    "closed loop of {} at every corner of {}",
+                    scenario.name,
+                    path.display()
+                );
+                for c in &all {
+                    print_corners(c);
+                }
+            }
+        }
+    }
+    Ok(())
+}
