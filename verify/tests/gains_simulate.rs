@@ -52,6 +52,9 @@ fn dynsurf(args: &[&str]) -> (i32, String, String) {
 fn max_w1(scenario: &std::path::Path) -> f64 {
     let mut s = Scenario::load(scenario.to_str().expect("utf-8")).expect("scenario");
     s.dsc.tau = [0.04, 0.04];
+    for (n, g) in s.dsc.networks.iter_mut().zip([10.0, 10.0, 8.0]) {
+        n.gamma = g;
+    }
     let run = run_scenario::<WingedCone, 7>(&s, ControllerKind::Dsc).expect("run");
     let a = run.column("w1_V").expect("w1_V");
     let b = run.column("w1_h_dot").expect("w1_h_dot");
