@@ -66,6 +66,10 @@ pub struct DscConfig {
     pub normalisation: InputNormalisation,
     /// See [`solve_input`].
     pub singular_threshold: f64,
+    /// Anti-windup: the networks stop adapting (weights held) at every control step whose
+    /// demand lies outside the actuator limits, where the surface errors come from the
+    /// clipping rather than from model error.
+    pub anti_windup: bool,
 }
 
 impl Default for DscConfig {
@@ -90,6 +94,7 @@ impl Default for DscConfig {
             networks: [net(c12, 4.0, 3.0), net(c12, 3.0, 3.0), net(c3, 2.0, 3.0)],
             normalisation: InputNormalisation::default(),
             singular_threshold: DEFAULT_SINGULAR_THRESHOLD,
+            anti_windup: true,
         }
     }
 }
@@ -132,6 +137,7 @@ pub struct Dsc {
     /// Actuator limits `[lo, hi]` per input, if the simulator told them
     /// ([`Controller::set_input_limits`]): adaptation stops while the demand lies outside.
     limits: Option<[[f64; NU]; 2]>,
+    anti_windup: bool,
 }
 
 /// The robust term `v = w eps / (|w| + 1)`.
@@ -171,6 +177,7 @@ impl Dsc {
             z2: FirstOrderFilter::new(config.tau[0]),
             z3: FirstOrderFilter::new(config.tau[1]),
             limits: None,
+            anti_windup: config.anti_windup,
         }
     }
 
@@ -256,7 +263,7 @@ impl<const NX: usize> Controller<NX> for Dsc {
         // Anti-windup: while an input saturates, the plant does not follow the law's demand,
         // the surface errors grow from the clipping and not from model error, so the
         // networks hold their weights (adaptation and leakage both frozen).
-        let frozen = self.saturates(&e.u);
+        let frozen = self.anti_windup && self.saturates(&e.u);
         let mut weight_norms = [0.0; 3];
         if let Some(nets) = &mut self.networks {
             for ((n, w), norm) in nets.iter_mut().zip(&e.errors).zip(&mut weight_norms) {

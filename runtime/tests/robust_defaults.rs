@@ -3,7 +3,7 @@
 //! measured with `dynsurf campaign` (see `DscConfig`).
 
 use dynsurf_runtime::{
-    CampaignOptions, ControllerKind, Scenario, Spread, WingedCone, run_campaign,
+    CampaignOptions, ControllerKind, Scenario, Spread, WingedCone, run_campaign, run_scenario,
 };
 use std::sync::atomic::AtomicBool;
 
@@ -39,4 +39,51 @@ fn fifty_stress_runs_of_the_defaults_all_succeed() {
         .collect();
     assert_eq!(campaign.records.len(), 50);
     assert!(failed.is_empty(), "{failed:#?}");
+}
+
+/// xu2004 with a +400 ft/s step through a fast velocity prefilter (1 rad/s): the throttle
+/// command saturates for about 19 s. The sampling box's throttle bounds are widened, since
+/// the second-order throttle may overshoot its clipped command (a physical motion, not a
+/// divergence).
+fn saturating_scenario() -> Scenario {
+    let text = "name = \"saturating-climb\"\nduration = 60.0\n\
+        [reference]\nprefilter = [{ order = 3, bandwidth = 1.0 }, { order = 4, bandwidth = 0.3 }]\n\
+        steps = [[{ time = 0.0, amplitude = 400.0 }], [{ time = 0.0, amplitude = 0.0 }]]\n\
+        [envelope]\nbeta = [0.0, 1.2]\nbeta_dot = [-3.0, 3.0]\n";
+    Scenario::from_toml(text, "saturating.toml").expect("scenario")
+}
+
+#[test]
+fn a_saturating_climb_keeps_the_weights_bounded_and_recovers() {
+    let s = saturating_scenario();
+    let run = run_scenario::<WingedCone, 7>(&s, ControllerKind::Dsc).expect("run");
+    let sum = &run.summary;
+    assert!(sum.complete, "{:?}", sum.stop_reason);
+    assert!(sum.saturated_steps[0] > 5000, "{:?}", sum.saturated_steps);
+    let bound = s.dsc.networks[0].max_weight_norm;
+    assert!(
+        sum.max_weight_norms.iter().all(|w| *w < bound),
+        "{:?}",
+        sum.max_weight_norms
+    );
+    // Recovery: V settles to 1 ft/s of the command within the run.
+    assert!(
+        sum.channels[0].settling_time.is_some_and(|t| t < 40.0),
+        "{:?}",
+        sum.channels[0]
+    );
+
+    // Without anti-windup and projection the same manoeuvre winds the networks up past that
+    // bound: what the test above guards against.
+    let mut wound = s.clone();
+    wound.dsc.anti_windup = false;
+    for n in &mut wound.dsc.networks {
+        n.max_weight_norm = f64::INFINITY;
+    }
+    let run = run_scenario::<WingedCone, 7>(&wound, ControllerKind::Dsc).expect("run");
+    assert!(
+        run.summary.max_weight_norms.iter().any(|w| *w > bound),
+        "{:?}",
+        run.summary.max_weight_norms
+    );
 }
