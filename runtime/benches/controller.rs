@@ -6,8 +6,8 @@
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use dynsurf_runtime::{
-    ControlModel, Controller, ControllerKind, Dsc, DscConfig, Measurement, Scenario, WingedCone,
-    run, setup,
+    ControlModel, Controller, ControllerKind, Dsc, DscConfig, Measurement, Scenario, Spread,
+    WingedCone, analyse_corners, run, setup,
 };
 use std::hint::black_box;
 
@@ -51,5 +51,21 @@ fn xu2004_run(c: &mut Criterion) {
     group.finish();
 }
 
-criterion_group!(benches, controller_step, xu2004_run);
+/// The linear analysis at the 64 corners of the default spread for the DSC (29 closed-loop
+/// states); the target is a median of at most 100 ms.
+fn stability_corners(c: &mut Criterion) {
+    let scenario = Scenario::builtin("xu2004").expect("built-in");
+    let spread = Spread::defaults_for(&scenario);
+    let mut group = c.benchmark_group("stability");
+    group.sample_size(10);
+    group.bench_function("dsc_64_corners_default_spread", |b| {
+        b.iter(|| {
+            let a = analyse_corners::<WingedCone, 7>(&scenario, ControllerKind::Dsc, &spread);
+            black_box(a.unstable())
+        })
+    });
+    group.finish();
+}
+
+criterion_group!(benches, controller_step, xu2004_run, stability_corners);
 criterion_main!(benches);

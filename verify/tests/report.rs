@@ -27,14 +27,21 @@ fn report_writes_every_section_and_links_only_files_it_wrote() {
     let dir = scratch("full");
     let out = dir.join("report");
     let run = dynsurf()
-        .args(["report", "--points", "20", "--out"])
+        .args([
+            "report",
+            "--points",
+            "20",
+            "--robustness-runs",
+            "4",
+            "--out",
+        ])
         .arg(&out)
         .output()
         .expect("dynsurf runs");
     let stderr = String::from_utf8_lossy(&run.stderr);
     assert!(run.status.success(), "report failed: {stderr}");
     assert!(
-        stderr.contains("[1/6]") && stderr.contains("[6/6]"),
+        stderr.contains("[1/7]") && stderr.contains("[7/7]"),
         "progress: {stderr}"
     );
     assert!(
@@ -50,6 +57,7 @@ fn report_writes_every_section_and_links_only_files_it_wrote() {
         "Scenario `paper`",
         "Scenario `xu2004-dist-unc`",
         "Controller comparison",
+        "## Robustness",
         "How to read this report",
     ] {
         assert!(index.contains(section), "index lacks {section}");
@@ -72,7 +80,14 @@ fn report_writes_every_section_and_links_only_files_it_wrote() {
     std::fs::write(&mine, "kept").expect("write");
     std::fs::write(out.join("index.md"), "stale").expect("write");
     let again = dynsurf()
-        .args(["report", "--points", "20", "--out"])
+        .args([
+            "report",
+            "--points",
+            "20",
+            "--robustness-runs",
+            "4",
+            "--out",
+        ])
         .arg(&out)
         .output()
         .expect("dynsurf runs");

@@ -298,7 +298,8 @@ pub struct LinearAnalysis {
     /// True when that demand lies outside the actuator limits (the linearisation then
     /// describes a loop the simulator cannot realise).
     pub input_saturated: bool,
-    /// Every eigenvalue, by decreasing real part (one of each complex pair, `im >= 0`).
+    /// Every eigenvalue, by decreasing real part (one of each complex pair, `im >= 0`); the
+    /// participating states are listed for the dominant and least-damped modes.
     pub modes: Vec<Mode>,
     /// The largest real part (1/s); the loop is stable when it is negative.
     pub spectral_abscissa: f64,
@@ -349,7 +350,7 @@ pub fn analyse<M: ControlModel<NX>, const NX: usize>(
                 residual,
             })?;
     let states = lp.state_names();
-    let modes = modes(&jac, &states).ok_or_else(|| StabilityError::Eigenvalues {
+    let modes = modes(&jac, &states, false).ok_or_else(|| StabilityError::Eigenvalues {
         controller: kind.name().to_string(),
     })?;
     let spectral_abscissa = modes.first().map_or(f64::NEG_INFINITY, |m| m.re);

@@ -42,13 +42,18 @@ const LISTED_FACTOR: f64 = 0.05;
 /// column norms, as LAPACK's `gebal`): the closed loop mixes ft and rad and its entries span
 /// 27 orders of magnitude, on which the unbalanced QR iteration does not converge. Returns
 /// `None` if the QR iteration still fails.
-pub fn modes(jac: &DMatrix<f64>, names: &[String]) -> Option<Vec<Mode>> {
+///
+/// The participating states are listed for every mode when `all_states` is set, otherwise for
+/// the dominant (largest real part) and least-damped oscillatory modes only: each costs two
+/// complex solves, four fifths of an analysis's time when done for all 29 modes of the DSC.
+pub fn modes(jac: &DMatrix<f64>, names: &[String], all_states: bool) -> Option<Vec<Mode>> {
     let balanced = balance(jac);
     let eig = balanced_eigenvalues(&balanced)?;
     let jac = &balanced;
     let mut list: Vec<Complex<f64>> = eig.iter().filter(|l| l.im >= 0.0).copied().collect();
     list.sort_by(|a, b| b.re.total_cmp(&a.re).then(a.im.total_cmp(&b.im)));
-    list.into_iter()
+    let mut out = list
+        .into_iter()
         .map(|l| {
             let frequency = l.norm();
             let damping = if frequency > 0.0 {
@@ -61,11 +66,22 @@ pub fn modes(jac: &DMatrix<f64>, names: &[String]) -> Option<Vec<Mode>> {
                 im: l.im,
                 frequency,
                 damping,
-                states: participation(jac, l, names),
+                states: Vec::new(),
             }
         })
-        .collect::<Vec<_>>()
-        .into()
+        .collect::<Vec<_>>();
+    let least_damped = out
+        .iter()
+        .enumerate()
+        .filter(|(_, m)| m.im > 0.0)
+        .min_by(|a, b| a.1.damping.total_cmp(&b.1.damping))
+        .map(|(i, _)| i);
+    for (i, m) in out.iter_mut().enumerate() {
+        if all_states || i == 0 || Some(i) == least_damped {
+            m.states = participation(jac, Complex::new(m.re, m.im), names);
+        }
+    }
+    Some(out)
 }
 
 /// The eigenvalues of `a` (balanced first, see [`modes`]); `None` if the QR iteration does
@@ -78,8 +94,8 @@ fn balanced_eigenvalues(a: &DMatrix<f64>) -> Option<Vec<Complex<f64>>> {
     // nalgebra's unbounded `complex_eigenvalues` can loop forever; this bounds it, and
     // retries with a looser deflation test (relative to the neighbouring diagonal entries)
     // where the strict one stalls.
-    [1e-14, 1e-12, 1e-10].iter().find_map(|&eps| {
-        let schur = nalgebra::linalg::Schur::try_new(a.clone(), eps, 20_000)?;
+    [1e-13, 1e-11, 1e-9].iter().find_map(|&eps| {
+        let schur = nalgebra::linalg::Schur::try_new(a.clone(), eps, 2_000)?;
         Some(schur.complex_eigenvalues().iter().copied().collect())
     })
 }
@@ -186,7 +202,7 @@ mod tests {
             &[0.0, 1.0, 0.0, -w * w, -2.0 * z * w, 0.0, 0.0, 0.0, -3.0],
         );
         let names: Vec<String> = ["x", "x_dot", "y"].iter().map(|s| s.to_string()).collect();
-        let m = modes(&jac, &names).expect("converges");
+        let m = modes(&jac, &names, true).expect("converges");
         assert_eq!(m.len(), 2);
         assert!((m[0].re + z * w).abs() < 1e-12 && (m[0].frequency - w).abs() < 1e-12);
         assert!((m[0].damping - z).abs() < 1e-12);

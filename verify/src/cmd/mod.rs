@@ -5,6 +5,7 @@ pub mod eval;
 pub mod gains;
 pub mod generate;
 pub mod report;
+pub mod robustness;
 pub mod simulate;
 pub mod stability;
 pub mod trim;

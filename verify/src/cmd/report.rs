@@ -24,6 +24,9 @@ pub struct Args {
     /// Random points of the envelope for the derivative verification.
     #[arg(long, default_value_t = 1000)]
     pub points: usize,
+    /// Runs per controller of the robustness campaigns.
+    #[arg(long, default_value_t = super::robustness::RUNS)]
+    pub robustness_runs: usize,
 }
 
 /// The scenarios of the report: each runs all three controllers, and the DSC again with the
@@ -31,7 +34,7 @@ pub struct Args {
 const SCENARIOS: [&str; 3] = ["xu2004", "paper", "xu2004-dist-unc"];
 
 /// Steps, for the progress lines.
-const STEPS: usize = 3 + SCENARIOS.len();
+const STEPS: usize = 4 + SCENARIOS.len();
 
 /// One line of the index: what was produced and whether it holds.
 struct Entry {
@@ -147,11 +150,19 @@ fn build(dir: &Path, args: &Args) -> Result<usize> {
         entries.push(entry);
         studies.push(study);
     }
+    progress(
+        4 + SCENARIOS.len(),
+        "robustness: campaigns and linear analysis of the three controllers",
+    );
+    let robust = super::robustness::robustness(dir, args.robustness_runs)?;
     let failures = entries
         .iter()
         .filter(|e| e.verdict.starts_with("FAIL"))
         .count();
-    write_atomic(&dir.join("index.md"), index(&entries, &studies).as_bytes())?;
+    let mut text = index(&entries, &studies);
+    text.push_str(&super::robustness::markdown(dir, &robust));
+    text.push_str(GUIDE);
+    write_atomic(&dir.join("index.md"), text.as_bytes())?;
     Ok(failures)
 }
 
@@ -390,7 +401,6 @@ fn index(entries: &[Entry], studies: &[Study]) -> String {
             );
         }
     }
-    md.push_str(GUIDE);
     md
 }
 
@@ -411,6 +421,7 @@ const GUIDE: &str = "
 - **Scenarios**: each folder holds the JSON summary (RMS and largest tracking errors,
   settling times, saturation and singularity counts), the CSV time series of the DSC run, and
   SVG plots: the responses with and without the disturbance, and the three controllers side
-  by side. `xu2004-dist-unc` adds -20 % lift, +20 % drag and the pitch-torque disturbance: it
-  is where the networks and robust terms of the DSC earn their keep against the plain DSC.
+  by side. `xu2004-dist-unc` adds -20 % lift, +20 % drag and the pitch-torque disturbance.
+- **Robustness** compares the controllers over many perturbed plants; its sentences are
+  written from its own figures, so which controller it favours follows the numbers.
 ";
