@@ -196,3 +196,56 @@ fn winged_cone_analysis_matches_a_finite_difference_linearisation_of_the_loop() 
         }
     }
 }
+
+#[test]
+fn the_linearisation_predicts_which_campaign_runs_diverge() {
+    // The paper's gains (Gamma = 10, 10, 8, tau = 0.05 s, network 3 on the 10x scale): many
+    // draws of the default spread diverge. Each draw's closed loop, linearised at its
+    // equilibrium: every run that diverges must be unstable, and every run predicted stable
+    // must complete. The converse does not hold exactly, for two measured reasons: a mode
+    // growing at a few hundredths per second needs longer than the 30 s run to reach the
+    // envelope, and the simulator's 1 ms input hold damps the 6.6 rad/s mode by about
+    // 0.055 1/s more than the continuous-time analysis (-0.057 against -0.0017 at nominal).
+    // Measured (seed 11, 40 runs): 15 diverged & unstable, 0 diverged & stable, 12 complete
+    // & unstable (abscissa 0.005 - 0.084 1/s), 13 complete & stable.
+    use dynsurf_runtime::{CampaignOptions, Spread, analyse, run_campaign};
+    let mut s = Scenario::builtin("xu2004").expect("built-in");
+    s.duration = 30.0;
+    s.dsc.tau = [0.05; 2];
+    for (n, g) in s.dsc.networks.iter_mut().zip([10.0, 10.0, 8.0]) {
+        n.gamma = g;
+    }
+    s.dsc.networks[2].centre = [2.1, 3.0, 2.1, 3.0, 0.1, 0.1];
+    let spread = Spread::defaults_for(&s);
+    let options = CampaignOptions {
+        runs: 40,
+        seed: 11,
+        controller: ControllerKind::Dsc,
+        worst: 0,
+    };
+    let stop = std::sync::atomic::AtomicBool::new(false);
+    let campaign =
+        run_campaign::<WingedCone, 7>(&s, &spread, &options, &stop, &|_| {}).expect("campaign");
+    // [diverged & unstable, diverged & stable, complete & unstable, complete & stable]
+    let mut confusion = [0usize; 4];
+    let mut disagree = Vec::new();
+    for r in &campaign.records {
+        let a =
+            analyse::<WingedCone, 7>(&s, ControllerKind::Dsc, &r.uncertainty).expect("analysis");
+        let k = 2 * usize::from(!r.diverged()) + usize::from(a.stable());
+        confusion[k] += 1;
+        if k == 1 || k == 2 {
+            disagree.push((r.index, a.spectral_abscissa, r.summary.stop_reason.clone()));
+        }
+    }
+    eprintln!("confusion [div&unst, div&stab, comp&unst, comp&stab] = {confusion:?}; {disagree:?}");
+    assert!(confusion[0] > 0 && confusion[3] > 0, "{confusion:?}");
+    assert_eq!(
+        confusion[1], 0,
+        "diverged runs predicted stable: {disagree:?}"
+    );
+    assert!(
+        disagree.iter().all(|(_, abscissa, _)| *abscissa < 0.1),
+        "complete runs predicted to grow faster than 0.1 1/s: {disagree:?}"
+    );
+}
