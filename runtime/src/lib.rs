@@ -78,8 +78,9 @@ pub use scenario::{
 };
 pub use simulate::{ChannelSummary, RunResult, RunSetup, Summary, Timing, run};
 pub use stability::{
-    ClosedLoop, CornerAnalysis, LinearAnalysis, Mode, NetworkGain, Participation, StabilityError,
-    analyse, analyse_corners, corners, eigenvalues, modes, network_gains,
+    ClosedLoop, CornerAnalysis, GainMargin, LinearAnalysis, Mode, NetworkGain, Participation,
+    StabilityError, analyse, analyse_corners, analyse_with, corners, eigenvalues, gain_margins,
+    modes, network_gains,
 };
 pub use study::{ControllerKind, SimulationError, Study, run_scenario, run_study, setup};
 pub use toy::{ToyChain, ToyParams};

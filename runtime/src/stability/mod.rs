@@ -32,8 +32,10 @@
 //! (leaky networks, or no integral action at all for the plain DSC and feedback
 //! linearization).
 
+mod margins;
 mod modes;
 
+pub use margins::{GainMargin, gain_margins};
 pub use modes::{Mode, Participation, eigenvalues, modes};
 
 use crate::campaign::{Spread, compose};
@@ -166,11 +168,30 @@ impl<'a, M: ControlModel<NX>, const NX: usize> ClosedLoop<'a, M, NX> {
 
     /// The closed-loop Jacobian at `state` (see the module docs) and the demand there.
     pub fn jacobian(&mut self, state: &[f64]) -> (DMatrix<f64>, [f64; NU]) {
+        let (jac, _, _, u0) = self.jacobian_parts(state);
+        (jac, u0)
+    }
+
+    /// The Jacobian with its input loop: `B` (the plant's input Jacobian, padded with zero
+    /// rows for the controller states, `dim x NU`) and `K = dkappa/d[x, c]` (`NU x dim`), so
+    /// that a gain `g` on input `i` between controller and plant gives
+    /// `J + (g - 1) B[:, i] K[i, :]`; and the demand.
+    pub fn jacobian_parts(
+        &mut self,
+        state: &[f64],
+    ) -> (DMatrix<f64>, DMatrix<f64>, DMatrix<f64>, [f64; NU]) {
         let n = self.dim();
         let u0 = self.demand(state);
         let x: [f64; NX] = std::array::from_fn(|i| state[i]);
         let (a, b) = M::jacobian(&x, &u0, &self.setup.plant.params);
         let mut jac = DMatrix::zeros(n, n);
+        let mut b_full = DMatrix::zeros(n, NU);
+        for i in 0..NX {
+            for k in 0..NU {
+                b_full[(i, k)] = b[i][k];
+            }
+        }
+        let mut dk = DMatrix::zeros(NU, n);
         let mut probe = state.to_vec();
         for j in 0..n {
             let h = self.step(state, j);
@@ -182,6 +203,9 @@ impl<'a, M: ControlModel<NX>, const NX: usize> ClosedLoop<'a, M, NX> {
             let (um, cm) = self.demand_and_rates(&xm);
             probe[j] = state[j];
             let du: [f64; NU] = std::array::from_fn(|k| (up[k] - um[k]) / (2.0 * h));
+            for k in 0..NU {
+                dk[(k, j)] = du[k];
+            }
             for i in 0..NX {
                 let direct = if j < NX { a[i][j] } else { 0.0 };
                 jac[(i, j)] = direct + (0..NU).map(|k| b[i][k] * du[k]).sum::<f64>();
@@ -191,7 +215,7 @@ impl<'a, M: ControlModel<NX>, const NX: usize> ClosedLoop<'a, M, NX> {
             }
         }
         self.controller.set_internal_state(&state[NX..]);
-        (jac, u0)
+        (jac, b_full, dk, u0)
     }
 
     /// The closed-loop equilibrium nearest `start`, by Newton's method on [`field`](Self::field);
@@ -307,6 +331,8 @@ pub struct LinearAnalysis {
     pub least_damped: Option<Mode>,
     /// The networks' integrator gains (DSC only).
     pub networks: Vec<NetworkGain>,
+    /// Per-input gain margins, when asked for ([`analyse_with`]).
+    pub gain_margins: Vec<GainMargin>,
 }
 
 impl LinearAnalysis {
@@ -328,6 +354,17 @@ pub fn analyse<M: ControlModel<NX>, const NX: usize>(
     kind: ControllerKind,
     uncertainty: &Uncertainty,
 ) -> Result<LinearAnalysis, StabilityError> {
+    analyse_with::<M, NX>(scenario, kind, uncertainty, false)
+}
+
+/// [`analyse`], with the per-input gain margins when `margins` is set (they cost about a
+/// hundred eigenvalue computations per input).
+pub fn analyse_with<M: ControlModel<NX>, const NX: usize>(
+    scenario: &Scenario,
+    kind: ControllerKind,
+    uncertainty: &Uncertainty,
+    margins: bool,
+) -> Result<LinearAnalysis, StabilityError> {
     let mut s = scenario.clone();
     s.uncertainty = *uncertainty;
     let (run_setup, nominal_trim) = setup::<M, NX>(&s)?;
@@ -341,7 +378,7 @@ pub fn analyse<M: ControlModel<NX>, const NX: usize>(
         .unwrap_or(nominal_trim.x);
     let mut start = x_start.to_vec();
     start.resize(lp.dim(), 0.0);
-    let (eq, jac, input) =
+    let (eq, _, input) =
         lp.equilibrium(&start)
             .map_err(|(iterations, residual)| StabilityError::NoEquilibrium {
                 controller: kind.name().to_string(),
@@ -349,6 +386,12 @@ pub fn analyse<M: ControlModel<NX>, const NX: usize>(
                 iterations,
                 residual,
             })?;
+    let (jac, b, dk, _) = lp.jacobian_parts(&eq);
+    let gain_margins = if margins {
+        gain_margins(&jac, &b, &dk, &M::INPUT_NAMES)
+    } else {
+        Vec::new()
+    };
     let states = lp.state_names();
     let modes = modes(&jac, &states, false).ok_or_else(|| StabilityError::Eigenvalues {
         controller: kind.name().to_string(),
@@ -377,6 +420,7 @@ pub fn analyse<M: ControlModel<NX>, const NX: usize>(
         spectral_abscissa,
         least_damped,
         networks,
+        gain_margins,
     })
 }
 

@@ -1,13 +1,14 @@
 //! `dynsurf stability [--scenario S] [--controller C] [--spread FILE] [--json]`: the closed
 //! loop of the winged cone linearised at its equilibrium (see `dynsurf_runtime::analyse`):
 //! eigenvalues with frequency and damping, the dominant and least-damped modes with the
-//! states they move, and the networks' integrator gains; with a spread, every corner of its
-//! box and the worst corner.
+//! states they move, the per-input gain margins of the linearisation, and the networks'
+//! integrator gains; with a spread, every corner of its box and the worst corner (with its
+//! margins). Delay margins are not computed.
 
 use anyhow::Result;
 use dynsurf_runtime::{
-    ControllerKind, CornerAnalysis, LinearAnalysis, Mode, Scenario, Spread, WingedCone, analyse,
-    analyse_corners,
+    ControllerKind, CornerAnalysis, LinearAnalysis, Mode, Scenario, Spread, WingedCone,
+    analyse_corners, analyse_with,
 };
 use std::path::PathBuf;
 
@@ -63,6 +64,19 @@ fn print_analysis(a: &LinearAnalysis) {
     if let Some(m) = &a.least_damped {
         println!("    least damped: {}", mode_text(m));
     }
+    for g in &a.gain_margins {
+        let fmt = |v: Option<f64>, db: Option<f64>, none: &str| match (v, db) {
+            (Some(v), Some(db)) => format!("{v:.3} ({db:+.1} dB)"),
+            _ => none.to_string(),
+        };
+        let [lo_db, hi_db] = g.db();
+        println!(
+            "    gain margin on {}: down to {}, up to {}",
+            g.input,
+            fmt(g.lower, lo_db, "below 0.01"),
+            fmt(g.upper, hi_db, "above 100")
+        );
+    }
     for n in &a.networks {
         println!(
             "    network {}: K = Gamma sum phi^2 = {:.3} 1/s, K tau = {:.3} ({} nodes, basis {})",
@@ -79,7 +93,7 @@ fn print_analysis(a: &LinearAnalysis) {
     }
 }
 
-fn print_corners(c: &CornerAnalysis) {
+fn print_corners(scenario: &Scenario, c: &CornerAnalysis) {
     println!(
         "  {}: {} corners, {} unstable or without equilibrium",
         c.controller,
@@ -94,7 +108,12 @@ fn print_corners(c: &CornerAnalysis) {
                     "    worst corner {w}: lift {:.3} drag {:.3} thrust {:.3} moment {:.3} mass {:.3} inertia {:.3}",
                     u.lift, u.drag, u.thrust, u.moment, u.mass, u.inertia
                 );
-                print_analysis(a);
+                // The worst corner again, with its gain margins.
+                let kind = c.controller.parse::<ControllerKind>().ok();
+                match kind.map(|k| analyse_with::<WingedCone, 7>(scenario, k, u, true)) {
+                    Some(Ok(with_margins)) => print_analysis(&with_margins),
+                    _ => print_analysis(a),
+                }
             }
             Err(e) => println!("    worst corner {w}: {e}"),
         }
@@ -112,7 +131,7 @@ pub fn run(args: Args) -> Result<()> {
         None => {
             let analyses = kinds
                 .iter()
-                .map(|k| analyse::<WingedCone, 7>(&scenario, *k, &scenario.uncertainty))
+                .map(|k| analyse_with::<WingedCone, 7>(&scenario, *k, &scenario.uncertainty, true))
                 .collect::<Result<Vec<_>, _>>()?;
             if args.json {
                 println!("{}", serde_json::to_string_pretty(&analyses)?);
@@ -141,7 +160,7 @@ pub fn run(args: Args) -> Result<()> {
                     path.display()
                 );
                 for c in &all {
-                    print_corners(c);
+                    print_corners(&scenario, c);
                 }
             }
         }
