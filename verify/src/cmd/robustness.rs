@@ -5,7 +5,7 @@
 use anyhow::Result;
 use dynsurf_runtime::{
     CampaignOptions, CampaignStatistics, ControllerKind, CornerAnalysis, LinearAnalysis, Scenario,
-    Spread, WingedCone, analyse, analyse_corners, run_campaign, write_campaign,
+    Spread, WingedCone, analyse_corners, analyse_with, run_campaign, write_campaign,
 };
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
@@ -54,7 +54,7 @@ pub fn robustness(dir: &Path, runs: usize) -> Result<Vec<ControllerRobustness>> 
         };
         let campaign = run_campaign::<WingedCone, 7>(&scenario, &spread, &options, &stop, &|_| {})?;
         let files = write_campaign(&dir.join("robustness").join(kind.name()), &campaign, None)?;
-        let nominal = analyse::<WingedCone, 7>(&scenario, kind, &scenario.uncertainty)?;
+        let nominal = analyse_with::<WingedCone, 7>(&scenario, kind, &scenario.uncertainty, true)?;
         let corners = analyse_corners::<WingedCone, 7>(&scenario, kind, &spread);
         out.push(ControllerRobustness {
             kind,
@@ -73,6 +73,23 @@ fn least_damped(a: &LinearAnalysis) -> String {
     a.least_damped.as_ref().map_or("-".into(), |m| {
         format!("{:.3} +- {:.3}i (damping {:.3})", m.re, m.im, m.damping)
     })
+}
+
+/// `input lo-hi` per input, the gain factors between which the linearised loop is stable.
+fn margins(a: &LinearAnalysis) -> String {
+    let side = |g: Option<f64>, none: &str| g.map_or(none.to_string(), |g| format!("{g:.2}"));
+    a.gain_margins
+        .iter()
+        .map(|g| {
+            format!(
+                "{} {}-{}",
+                g.input,
+                side(g.lower, "<0.01"),
+                side(g.upper, ">100")
+            )
+        })
+        .collect::<Vec<_>>()
+        .join(", ")
 }
 
 fn rms(stats: &CampaignStatistics, channel: usize) -> (f64, f64) {
@@ -102,9 +119,9 @@ pub fn markdown(dir: &Path, rows: &[ControllerRobustness]) -> String {
          (V in ft/s, h in ft).\n"
     );
     md.push_str(
-        "| controller | success | V rms p50 | V rms p95 | h rms p50 | h rms p95 | nominal least-damped mode | unstable corners | worst corner: abscissa, least-damped mode | files |\n",
+        "| controller | success | V rms p50 | V rms p95 | h rms p50 | h rms p95 | nominal least-damped mode | nominal gain margins | unstable corners | worst corner: abscissa, least-damped mode | files |\n",
     );
-    md.push_str("| --- | ---: | ---: | ---: | ---: | ---: | --- | ---: | --- | --- |\n");
+    md.push_str("| --- | ---: | ---: | ---: | ---: | ---: | --- | --- | ---: | --- | --- |\n");
     for r in rows {
         let (v50, v95) = rms(&r.stats, 0);
         let (h50, h95) = rms(&r.stats, 1);
@@ -118,17 +135,21 @@ pub fn markdown(dir: &Path, rows: &[ControllerRobustness]) -> String {
             .unwrap_or_else(|| "-".into());
         let _ = writeln!(
             md,
-            "| {} | {:.1} % | {v50:.4} | {v95:.4} | {h50:.3} | {h95:.3} | {} | {} of {} | {worst} | [histograms]({}), [summary]({}) |",
+            "| {} | {:.1} % | {v50:.4} | {v95:.4} | {h50:.3} | {h95:.3} | {} | {} | {} of {} | {worst} | [histograms]({}), [summary]({}) |",
             r.kind.name(),
             100.0 * r.stats.success_rate,
             least_damped(&r.nominal),
+            margins(&r.nominal),
             r.corners.unstable(),
             r.corners.corners.len(),
             rel(&r.histograms),
             rel(&r.summary),
         );
     }
-    md.push_str("\nGain and delay margins per input are not computed yet (issue 12, item 5).\n\n");
+    md.push_str(
+        "\nGain margins: the factors on one input between which the linearised loop stays \
+         stable (not yet confirmed by closed-loop runs); delay margins are not computed yet.\n\n",
+    );
     md.push_str(&verdict(rows));
     md
 }
@@ -186,6 +207,25 @@ pub fn verdict(rows: &[ControllerRobustness]) -> String {
                 String::new()
             }
         );
+    }
+    if let (Some(d), Some(p)) = (find(ControllerKind::Dsc), find(ControllerKind::DscPlain)) {
+        for (gd, gp) in d.nominal.gain_margins.iter().zip(&p.nominal.gain_margins) {
+            let lo = |g: &dynsurf_runtime::GainMargin| g.lower.unwrap_or(0.0);
+            let text = |g: &dynsurf_runtime::GainMargin| {
+                g.lower
+                    .map_or("below 0.01".to_string(), |v| format!("{v:.2}"))
+            };
+            if lo(gd) > lo(gp) {
+                let _ = writeln!(
+                    s,
+                    "At nominal the DSC's loop tolerates less loss of {} effectiveness (stable \
+                     down to a factor {}) than the plain DSC's ({}).",
+                    gd.input,
+                    text(gd),
+                    text(gp)
+                );
+            }
+        }
     }
     s
 }
