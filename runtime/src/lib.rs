@@ -69,7 +69,7 @@ pub use dsc::{Dsc, DscConfig};
 pub use feedback::{FeedbackConfig, FeedbackLinearization};
 pub use filter::FirstOrderFilter;
 pub use model::{ControlModel, NETWORK_INPUTS, NU, NY, Uncertainty};
-pub use plant::{PAPER_TORQUE_AMPLITUDE_LBF_FT, PitchTorque, Plant};
+pub use plant::{InputGain, PAPER_TORQUE_AMPLITUDE_LBF_FT, PitchTorque, Plant};
 pub use rbf::{InputNormalisation, NetworkConfig, RbfNetwork};
 pub use reference::{CommandSignal, Prefilter, Reference, ReferenceSample, Step};
 pub use results::{WrittenFiles, csv_text, summary_json, write_study};

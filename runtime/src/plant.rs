@@ -49,17 +49,45 @@ pub struct Plant<M: ControlModel<NX>, const NX: usize> {
     pub params: M::Params,
     /// The external pitch torque.
     pub torque: PitchTorque,
+    /// A gain on each input's deviation from a pivot (the trim input): the plant receives
+    /// `pivot + gain (u - pivot)`. `None` is the identity. It models a loss (or excess) of
+    /// actuator effectiveness around the operating point, the perturbation a gain margin
+    /// measures.
+    pub input_gain: Option<InputGain>,
+}
+
+/// See [`Plant::input_gain`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct InputGain {
+    /// The input about which the gain acts.
+    pub pivot: [f64; NU],
+    /// The gain per input.
+    pub gain: [f64; NU],
 }
 
 impl<M: ControlModel<NX>, const NX: usize> Plant<M, NX> {
     /// A plant with parameters `params` and disturbance `torque`.
     pub fn new(params: M::Params, torque: PitchTorque) -> Self {
-        Self { params, torque }
+        Self {
+            params,
+            torque,
+            input_gain: None,
+        }
+    }
+
+    /// The same plant with the input gain `gain` about `pivot` (identity gains give `None`).
+    pub fn with_input_gain(mut self, pivot: [f64; NU], gain: [f64; NU]) -> Self {
+        self.input_gain = (gain != [1.0; NU]).then_some(InputGain { pivot, gain });
+        self
     }
 
     /// The state derivative at `(t, x, u)`, disturbance included.
     pub fn rate(&self, t: f64, x: &[f64; NX], u: &[f64; NU]) -> [f64; NX] {
-        let mut dx = M::dynamics(x, u, &self.params);
+        let applied = match &self.input_gain {
+            Some(g) => std::array::from_fn(|i| g.pivot[i] + g.gain[i] * (u[i] - g.pivot[i])),
+            None => *u,
+        };
+        let mut dx = M::dynamics(x, &applied, &self.params);
         if self.torque.enabled {
             M::add_pitch_torque(&self.params, self.torque.at(t), &mut dx);
         }

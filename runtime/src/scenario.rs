@@ -160,6 +160,9 @@ pub struct Scenario {
     pub disturbance: PitchTorque,
     /// Plant scale factors.
     pub uncertainty: Uncertainty,
+    /// A gain on each input's deviation from the trim input, applied by the plant (1 is
+    /// nominal): a loss of actuator effectiveness, as a gain margin measures it.
+    pub input_gain: [f64; NY],
     /// Envelope overrides, per state name.
     pub envelope: BTreeMap<String, [f64; 2]>,
     /// DSC gains and networks.
@@ -184,6 +187,7 @@ impl Default for Scenario {
             reference: ReferenceSpec::default(),
             disturbance: PitchTorque::default(),
             uncertainty: Uncertainty::default(),
+            input_gain: [1.0; NY],
             envelope: BTreeMap::new(),
             dsc: DscConfig::default(),
             feedback: FeedbackConfig::default(),

@@ -123,7 +123,8 @@ pub fn setup<M: ControlModel<NX>, const NX: usize>(
     let plant = Plant::new(
         M::perturbed(&nominal, &scenario.uncertainty),
         scenario.disturbance,
-    );
+    )
+    .with_input_gain(trim.u, scenario.input_gain);
     let setup = RunSetup {
         scenario: scenario.name.clone(),
         x0: trim.x,

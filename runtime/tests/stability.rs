@@ -249,3 +249,36 @@ fn the_linearisation_predicts_which_campaign_runs_diverge() {
         "complete runs predicted to grow faster than 0.1 1/s: {disagree:?}"
     );
 }
+
+#[test]
+fn the_elevator_gain_margin_is_confirmed_by_closed_loop_runs() {
+    // xu2004 at nominal: the linearised DSC loop stays stable while the elevator keeps more
+    // than about 0.55 of its effectiveness. A run with 0.6 tracks; one with 0.45 diverges.
+    // (Measured between them: 0.56 completes and settles; 0.53, predicted to grow at
+    // 0.06 1/s, completes 60 s with larger errors; 0.5, growing at 0.18 1/s, leaves the
+    // envelope at t = 22.5 s.)
+    use dynsurf_runtime::{analyse_with, run_scenario};
+    let mut s = Scenario::builtin("xu2004").expect("built-in");
+    s.duration = 60.0;
+    let nominal =
+        analyse_with::<WingedCone, 7>(&s, ControllerKind::Dsc, &s.uncertainty, true).expect("a");
+    let elevator = nominal
+        .gain_margins
+        .iter()
+        .find(|g| g.input == "delta_e")
+        .expect("elevator margin");
+    let lower = elevator.lower.expect("a lower margin");
+    assert!((0.45..0.6).contains(&lower), "{lower}");
+    for (gain, stable) in [(0.6, true), (0.45, false)] {
+        s.input_gain = [1.0, gain];
+        let a = analyse_with::<WingedCone, 7>(&s, ControllerKind::Dsc, &s.uncertainty, false)
+            .expect("analysis");
+        assert_eq!(a.stable(), stable, "gain {gain}: {}", a.spectral_abscissa);
+        let run = run_scenario::<WingedCone, 7>(&s, ControllerKind::Dsc).expect("run");
+        assert_eq!(
+            run.summary.complete, stable,
+            "gain {gain}: {:?}",
+            run.summary.stop_reason
+        );
+    }
+}

@@ -458,7 +458,8 @@ where
                 plant: Plant::new(
                     M::perturbed(&base.nominal, &uncertainty),
                     scenario.disturbance,
-                ),
+                )
+                .with_input_gain(base.u0, scenario.input_gain),
                 reference: base.reference.clone(),
                 // The summary does not depend on the recording interval: keep only the first
                 // and last rows.

@@ -146,11 +146,24 @@ impl<'a, M: ControlModel<NX>, const NX: usize> ClosedLoop<'a, M, NX> {
         self.demand_and_rates(&x).0
     }
 
+    /// The input the plant receives for the demand `u` (see [`crate::Plant::input_gain`]) and the
+    /// gain per input.
+    fn applied(&self, u: &[f64; NU]) -> ([f64; NU], [f64; NU]) {
+        match &self.setup.plant.input_gain {
+            Some(g) => (
+                std::array::from_fn(|i| g.pivot[i] + g.gain[i] * (u[i] - g.pivot[i])),
+                g.gain,
+            ),
+            None => (*u, [1.0; NU]),
+        }
+    }
+
     /// The closed-loop rate `[x', c']` at `state` (no disturbance).
     pub fn field(&mut self, state: &[f64]) -> Vec<f64> {
         let x = self.split(state);
         let (u, rc) = self.demand_and_rates(&x);
-        let mut out = M::dynamics(&x, &u, &self.setup.plant.params).to_vec();
+        let (applied, _) = self.applied(&u);
+        let mut out = M::dynamics(&x, &applied, &self.setup.plant.params).to_vec();
         out.extend(rc);
         out
     }
@@ -183,7 +196,10 @@ impl<'a, M: ControlModel<NX>, const NX: usize> ClosedLoop<'a, M, NX> {
         let n = self.dim();
         let u0 = self.demand(state);
         let x: [f64; NX] = std::array::from_fn(|i| state[i]);
-        let (a, b) = M::jacobian(&x, &u0, &self.setup.plant.params);
+        let (applied, gain) = self.applied(&u0);
+        let (a, b) = M::jacobian(&x, &applied, &self.setup.plant.params);
+        let b: [[f64; NU]; NX] =
+            std::array::from_fn(|i| std::array::from_fn(|k| b[i][k] * gain[k]));
         let mut jac = DMatrix::zeros(n, n);
         let mut b_full = DMatrix::zeros(n, NU);
         for i in 0..NX {
