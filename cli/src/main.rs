@@ -38,6 +38,8 @@ enum Command {
     Simulate(cmd::simulate::Args),
     /// Run a Monte Carlo campaign over the plant's parameters and summarise it.
     Campaign(cmd::campaign::Args),
+    /// Closed-loop eigenvalues, damping and network gains at trim, or over a spread's corners.
+    Stability(cmd::stability::Args),
     /// Print a shell completion script (bash, zsh, fish, elvish, powershell).
     Completions {
         /// The shell.
@@ -126,6 +128,7 @@ fn main() -> ExitCode {
         Command::Trim(args) => cmd::trim::run(args),
         Command::Simulate(args) => cmd::simulate::run(args),
         Command::Campaign(args) => cmd::campaign::run(args),
+        Command::Stability(args) => cmd::stability::run(args).map(|()| cmd::Status::Success),
         Command::Completions { shell } => completions(shell),
         Command::Man => manual(),
     };

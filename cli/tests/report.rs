@@ -27,14 +27,21 @@ fn report_writes_every_section_and_links_only_files_it_wrote() {
     let dir = scratch("full");
     let out = dir.join("report");
     let run = dynsurf()
-        .args(["report", "--points", "20", "--out"])
+        .args([
+            "report",
+            "--points",
+            "20",
+            "--robustness-runs",
+            "4",
+            "--out",
+        ])
         .arg(&out)
         .output()
         .expect("dynsurf runs");
     let stderr = String::from_utf8_lossy(&run.stderr);
     assert!(run.status.success(), "report failed: {stderr}");
     assert!(
-        stderr.contains("[1/6]") && stderr.contains("[6/6]"),
+        stderr.contains("[1/7]") && stderr.contains("[7/7]"),
         "progress: {stderr}"
     );
     assert!(
@@ -50,6 +57,7 @@ fn report_writes_every_section_and_links_only_files_it_wrote() {
         "Scenario `paper`",
         "Scenario `xu2004-dist-unc`",
         "Controller comparison",
+        "## Robustness",
         "How to read this report",
     ] {
         assert!(index.contains(section), "index lacks {section}");
@@ -79,7 +87,7 @@ fn report_writes_every_section_and_links_only_files_it_wrote() {
         index.contains(&format!("| dynsurf | {}", env!("CARGO_PKG_VERSION"))),
         "{index}"
     );
-    assert!(index.contains("report --points 20 --out"), "{index}");
+    assert!(index.contains("report --points 20 "), "{index}");
     let targets = links(&index);
     assert!(targets.len() >= 15, "{targets:?}");
     for t in targets {
@@ -105,7 +113,14 @@ fn report_writes_every_section_and_links_only_files_it_wrote() {
     std::fs::create_dir_all(&legacy).expect("folder");
     std::fs::write(legacy.join("index.md"), "old staging").expect("write");
     let again = dynsurf()
-        .args(["report", "--points", "20", "--out"])
+        .args([
+            "report",
+            "--points",
+            "20",
+            "--robustness-runs",
+            "4",
+            "--out",
+        ])
         .arg(&out)
         .output()
         .expect("dynsurf runs");

@@ -53,6 +53,7 @@ mod rbf;
 mod reference;
 mod scenario;
 mod simulate;
+mod stability;
 mod study;
 mod toy;
 mod trim;
@@ -69,13 +70,18 @@ pub use dsc::{Dsc, DscConfig};
 pub use feedback::{FeedbackConfig, FeedbackLinearization};
 pub use filter::FirstOrderFilter;
 pub use model::{ControlModel, NETWORK_INPUTS, NU, NY, Uncertainty};
-pub use plant::{PAPER_TORQUE_AMPLITUDE_LBF_FT, PitchTorque, Plant};
+pub use plant::{InputGain, PAPER_TORQUE_AMPLITUDE_LBF_FT, PitchTorque, Plant};
 pub use rbf::{InputNormalisation, NetworkConfig, RbfNetwork};
 pub use reference::{CommandSignal, Prefilter, Reference, ReferenceSample, Step};
 pub use scenario::{
     BUILTIN_SCENARIOS, BUILTIN_UNCERTAINTY, ReferenceSpec, Scenario, ScenarioError,
 };
 pub use simulate::{ChannelSummary, RunResult, RunSetup, Summary, Timing, run};
+pub use stability::{
+    ClosedLoop, CornerAnalysis, GainMargin, LinearAnalysis, Mode, NetworkGain, Participation,
+    StabilityError, analyse, analyse_corners, analyse_with, corners, eigenvalues, gain_margins,
+    modes, network_gains,
+};
 pub use study::{ControllerKind, SimulationError, Study, run_scenario, run_study, setup};
 pub use toy::{ToyChain, ToyParams};
 pub use trim::{Limit, TrimError, TrimPoint, check_limits, trim};

@@ -169,6 +169,9 @@ pub struct Scenario {
     pub disturbance: PitchTorque,
     /// Plant scale factors.
     pub uncertainty: Uncertainty,
+    /// A gain on each input's deviation from the trim input, applied by the plant (1 is
+    /// nominal): a loss of actuator effectiveness, as a gain margin measures it.
+    pub input_gain: [f64; NY],
     /// Envelope overrides, per state name.
     pub envelope: BTreeMap<String, [f64; 2]>,
     /// DSC gains and networks.
@@ -193,6 +196,7 @@ impl Default for Scenario {
             reference: ReferenceSpec::default(),
             disturbance: PitchTorque::default(),
             uncertainty: Uncertainty::default(),
+            input_gain: [1.0; NY],
             envelope: BTreeMap::new(),
             dsc: DscConfig::default(),
             feedback: FeedbackConfig::default(),
@@ -372,7 +376,7 @@ mod tests {
         assert_eq!(s.uncertainty.lift, 0.8);
         assert_eq!(s.uncertainty.drag, 1.0);
         assert_eq!(s.dsc.k, [4.0; 3]);
-        assert_eq!(s.dsc.tau, [0.05; 2]);
+        assert_eq!(s.dsc.tau, [0.02; 2]);
     }
 
     #[test]
