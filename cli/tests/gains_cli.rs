@@ -46,3 +46,22 @@ fn exit_codes_tell_feasible_infeasible_and_bad_input_apart() {
     let v: serde_json::Value = serde_json::from_str(&text).expect("json");
     assert_eq!(v["status"], "feasible");
 }
+
+#[test]
+fn every_text_answer_names_what_the_certificates_do_not_cover() {
+    let paper = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../docs/gains/paper-settings.toml"
+    );
+    for args in [vec!["--alpha0-min", "0.5"], vec!["--check", paper]] {
+        let (_, text) = dynsurf(&args);
+        assert!(
+            text.contains("not covered by the certificates: they take the compound disturbance as bounded and independent of the control"),
+            "{args:?}: {text}"
+        );
+        assert!(
+            text.contains("`dynsurf stability` linearises the actual loop"),
+            "{text}"
+        );
+    }
+}

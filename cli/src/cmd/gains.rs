@@ -26,6 +26,15 @@ use dynsurf_verify::gains::{
 };
 use std::path::PathBuf;
 
+/// What the certificates assume and do not check, printed beside every text answer: a gain
+/// set they admit can still destabilise the loop (the old defaults, Gamma = 10, 10, 8, were
+/// admitted with alpha0 = 0.08 and diverged in about half of a default campaign).
+const UNCOVERED: &str = "not covered by the certificates: they take the compound disturbance as \
+bounded and independent of the control (in the winged cone's loop it holds (G_plant - G_model) u), \
+the filter errors y2, y3 as bounded whatever the gains, and no actuator as saturating; \
+`dynsurf stability` linearises the actual loop (with --spread, over its corners): check \
+admitted gains there too.";
+
 /// Exit code: feasible / admissible.
 const FEASIBLE: i32 = 0;
 /// Exit code: infeasible / not admissible.
@@ -139,6 +148,7 @@ fn body(args: &Args) -> Result<i32, GainError> {
         if let Some(c) = &closed_loop {
             print_closed_loop(c);
         }
+        outln!("{UNCOVERED}");
     }
     Ok(match outcome {
         GainOutcome::Feasible(_) if closed_loop.as_ref().is_none_or(|c| c.confirmed) => FEASIBLE,
@@ -609,6 +619,7 @@ fn check_mode(text: &str, args: &Args) -> Result<i32, GainError> {
         if let Some(c) = &closed_loop {
             print_closed_loop(c);
         }
+        outln!("{UNCOVERED}");
     }
     Ok(
         if !admissible.is_empty() && closed_loop.as_ref().is_none_or(|c| c.confirmed) {
@@ -692,6 +703,7 @@ fn region_mode(file: &CheckFile, certs: &[Certificate], json: bool) -> Result<i3
                 outln!("  {at}: {}", parts.join(", "));
             }
         }
+        outln!("{UNCOVERED}");
     }
     let ok = regions
         .iter()
