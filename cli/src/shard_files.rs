@@ -68,13 +68,6 @@ pub enum MergeError {
     NoShards,
 }
 
-impl MergeError {
-    /// True when the shards given are at fault (all but a failure to write).
-    pub fn is_bad_input(&self) -> bool {
-        true
-    }
-}
-
 /// The contents of `shard.json`.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct ShardHeader {

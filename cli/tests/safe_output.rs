@@ -172,6 +172,23 @@ fn leftovers_of_an_interrupted_run_are_cleaned_by_the_next() {
     std::fs::remove_dir_all(&dir).ok();
 }
 
+/// `dynsurf report --out out` in `dir`, returned once its first section is under way (its
+/// staging folder exists then), with its standard error still open (a closed one would end it
+/// before the test's signal does).
+fn report_under_way(dir: &Path) -> (std::process::Child, impl Iterator) {
+    use std::io::BufRead;
+    let mut child = Command::new(env!("CARGO_BIN_EXE_dynsurf"))
+        .args(["report", "--points", "5", "--out", "out"])
+        .current_dir(dir)
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .expect("spawn");
+    let mut lines = std::io::BufReader::new(child.stderr.take().expect("stderr")).lines();
+    let first = lines.next().expect("a progress line").expect("utf-8");
+    assert!(first.starts_with("[1/"), "{first}");
+    (child, lines)
+}
+
 #[test]
 fn a_killed_report_leaves_the_previous_one_and_the_next_run_cleans_up() {
     let dir = scratch("killed");
@@ -180,17 +197,8 @@ fn a_killed_report_leaves_the_previous_one_and_the_next_run_cleans_up() {
     put(&out, "index.md", "previous");
     put(&out, ".dynsurf-manifest", "index.md\n");
     let before = snapshot(&dir);
-    let mut child = Command::new(env!("CARGO_BIN_EXE_dynsurf"))
-        .args(["report", "--points", "5", "--out", "out"])
-        .current_dir(&dir)
-        .stderr(std::process::Stdio::piped())
-        .spawn()
-        .expect("spawn");
-    // Wait for the first section to be under way, then kill without warning.
-    use std::io::BufRead;
-    let mut lines = std::io::BufReader::new(child.stderr.take().expect("stderr")).lines();
-    let first = lines.next().expect("a progress line").expect("utf-8");
-    assert!(first.starts_with("[1/"), "{first}");
+    // Kill without warning once the first section is under way.
+    let (mut child, _stderr) = report_under_way(&dir);
     child.kill().expect("kill");
     child.wait().expect("wait");
     let after: BTreeMap<_, _> = snapshot(&dir)
@@ -214,21 +222,12 @@ fn a_killed_report_leaves_the_previous_one_and_the_next_run_cleans_up() {
 
 #[test]
 fn sigterm_or_ctrl_c_removes_the_staging_folder_and_keeps_the_previous_report() {
-    use std::io::BufRead;
     for signal in ["-TERM", "-INT"] {
         let dir = scratch(&format!("signal{signal}"));
         put(&dir, "out/index.md", "previous");
         put(&dir, "out/.dynsurf-manifest", "index.md\n");
         let before = snapshot(&dir);
-        let mut child = Command::new(env!("CARGO_BIN_EXE_dynsurf"))
-            .args(["report", "--points", "5", "--out", "out"])
-            .current_dir(&dir)
-            .stderr(std::process::Stdio::piped())
-            .spawn()
-            .expect("spawn");
-        let mut lines = std::io::BufReader::new(child.stderr.take().expect("stderr")).lines();
-        let first = lines.next().expect("a progress line").expect("utf-8");
-        assert!(first.starts_with("[1/"), "{first}");
+        let (mut child, _stderr) = report_under_way(&dir);
         let kill = Command::new("kill")
             .args([signal, &child.id().to_string()])
             .status()

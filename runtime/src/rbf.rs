@@ -66,7 +66,8 @@ pub struct NetworkConfig {
     pub eta: f64,
     /// Bound on the Frobenius norm of the weight estimates: after each adaptation step the
     /// weights are projected back onto the ball `|W|_F <= max_weight_norm` (scaled down
-    /// radially, which is the Euclidean projection onto the ball). `inf` switches it off.
+    /// radially, which is the Euclidean projection onto the ball). A scenario file takes a finite
+    /// value only; a very large one (1e12) switches the projection off in effect.
     #[serde(default = "default_max_weight_norm")]
     pub max_weight_norm: f64,
 }

@@ -85,7 +85,7 @@ pub enum SimulationError {
 
 impl SimulationError {
     /// True when the scenario is at fault (see [`TrimError::is_bad_input`] for its trim),
-    /// false for a failure of the solver or of writing the results.
+    /// false for a failure of the trim's solver.
     pub fn is_bad_input(&self) -> bool {
         match self {
             SimulationError::Scenario(_)

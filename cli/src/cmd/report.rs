@@ -80,14 +80,10 @@ pub fn run(args: Args) -> Result<Status> {
 /// Removes the hidden `.NAME.partial-PID` and `.NAME.old-PID` folders that versions before
 /// the output manifest left beside `out` when interrupted, once their process is gone.
 fn remove_legacy_staging(out: &Path) {
-    let (Some(name), Some(parent)) = (out.file_name(), out.parent()) else {
+    let Some(name) = out.file_name() else {
         return;
     };
-    let parent = if parent.as_os_str().is_empty() {
-        Path::new(".")
-    } else {
-        parent
-    };
+    let parent = dynsurf::output::parent_of(out);
     let name = name.to_string_lossy();
     let Ok(entries) = std::fs::read_dir(parent) else {
         return;

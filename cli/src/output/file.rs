@@ -117,7 +117,7 @@ pub(super) fn kind_of(m: &std::fs::Metadata) -> &'static str {
 }
 
 /// The folder of `path` (`.` for a bare name).
-pub(super) fn parent_of(path: &Path) -> &Path {
+pub fn parent_of(path: &Path) -> &Path {
     match path.parent() {
         Some(d) if !d.as_os_str().is_empty() => d,
         _ => Path::new("."),

@@ -115,11 +115,6 @@ impl OutputDir {
         &self.staging
     }
 
-    /// The folder as the user named it.
-    pub fn path(&self) -> &Path {
-        &self.shown
-    }
-
     /// Moves the staged files into place (see the module's conventions). On an error
     /// before the first rename nothing has changed.
     pub fn commit(mut self) -> Result<(), OutputError> {

@@ -29,7 +29,8 @@ mod file;
 pub mod folder;
 
 pub use file::{
-    GENERATED_MARK, check_file_target, check_not_input, check_ours, print_stdout, write_atomic,
+    GENERATED_MARK, check_file_target, check_not_input, check_ours, parent_of, print_stdout,
+    write_atomic,
 };
 pub use folder::{MANIFEST, OutputDir, remove_staging};
 
