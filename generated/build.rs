@@ -84,8 +84,10 @@ fn registry_entry(generated: &dynsurf_codegen::Generated) -> String {
              blocks: &[{}],\n            \
              len: FUNCTIONS[{k}].len,\n            \
              operations: FUNCTIONS[{k}].operations,\n            \
-             eval: |x, u, p, out| eval_slices({k}, x, u, p, out),\n        }},\n",
-            blocks.join(", ")
+             eval: |x, u, p, out| eval_slices({k}, x, u, p, out),\n            \
+             sparse: {},\n        }},\n",
+            blocks.join(", "),
+            sparse_entry(f),
         );
     }
     format!(
@@ -120,6 +122,45 @@ fn registry_entry(generated: &dynsurf_codegen::Generated) -> String {
          functions: &[\n{functions}        ],\n    \
          }};\n",
         doc = generated.model.doc,
+    )
+}
+
+/// The registry's `sparse` field of a function: `None`, or its pattern constants and its
+/// sparse companion on slices.
+fn sparse_entry(f: &dynsurf_codegen::GeneratedFunction) -> String {
+    let Some(s) = &f.sparsity else {
+        return "None".into();
+    };
+    let up = f.name.to_uppercase();
+    let sparse = dynsurf_codegen::sparse::sparse_name(&f.name);
+    let call = if f.uses_input {
+        format!("{sparse}(&x, &u, &p)")
+    } else {
+        format!("{sparse}(&x, &p)")
+    };
+    format!(
+        "Some(crate::registry::SparseForm {{\n                \
+         name: {sparse:?},\n                \
+         rows: {rows},\n                \
+         cols: {cols},\n                \
+         upper_triangle: {upper},\n                \
+         colptr: &{up}_COLPTR,\n                \
+         rowind: &{up}_ROWIND,\n                \
+         row: &{up}_ROWS,\n                \
+         col: &{up}_COLS,\n                \
+         eval: |x, u, p, out| {{\n                    \
+         let x: [f64; NX] = crate::registry::padded(x);\n                    \
+         let u: [f64; NU] = crate::registry::padded(u);\n                    \
+         let p = Params::from_values(&crate::registry::padded(p));\n                    \
+         let _ = &u;\n                    \
+         for (o, v) in out.iter_mut().zip({call}.iter()) {{\n                        \
+         *o = *v;\n                    \
+         }}\n                \
+         }},\n            \
+         }})",
+        rows = s.rows,
+        cols = s.cols,
+        upper = s.triangle == dynsurf_codegen::sparse::Triangle::Upper,
     )
 }
 

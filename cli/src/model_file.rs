@@ -166,6 +166,7 @@ pub fn compiled_model(path: &Path) -> Result<Model> {
             let harness = Arc::clone(&harness);
             let k = k as u32;
             FunctionUnderTest {
+                sparse: None,
                 name: f.name.clone(),
                 blocks: f.blocks.iter().map(BlockShape::from).collect(),
                 eval: Arc::new(

@@ -25,6 +25,7 @@ use crate::infix::{self, Conditional, Spelling};
 use crate::math;
 use crate::model::{ModelSpec, Symbol};
 use crate::program::{Ex, OpCount, Stmt};
+use crate::sparse::{Sparsity, Triangle, companion, sparse_name, sparse_only};
 use crate::{Error, GeneratedFunction};
 use std::fmt::Write as _;
 
@@ -255,6 +256,136 @@ impl Printer<'_> {
         }
         out.push_str("}\n\n");
         Ok(())
+    }
+}
+
+impl Printer<'_> {
+    /// A Jacobian or Hessian with its pattern and its sparse companion: in the header the
+    /// pattern's declarations and the companion's after the dense function's; in the source
+    /// the dense function (entry by entry, or past [`crate::sparse::SPARSE_ONLY_ENTRIES`]
+    /// entries a scatter of the companion's values into the zeroed array), the pattern's
+    /// tables and the companion.
+    fn sparse_pair(
+        &self,
+        l: &Compiled,
+        s: &Sparsity,
+        h: &mut String,
+        c: &mut String,
+    ) -> Result<(), Error> {
+        let f = l.function;
+        let model = &self.spec.name;
+        let name = format!("{model}_{}", f.name);
+        let upper = name.to_uppercase();
+        let block = &f.blocks[0].name;
+        let sparse = format!("{model}_{}", sparse_name(&f.name));
+        let nnz = s.nnz();
+        let which = match s.triangle {
+            Triangle::Full => "",
+            Triangle::Upper => {
+                ",\n * its upper triangle (row <= col; the lower triangle is its mirror)"
+            }
+        };
+        let _ = writeln!(
+            h,
+            "/*\n * The pattern of {name}: {nnz} structural nonzeros of {block} ({} x {}, {} entries){which},\n \
+             * in the order {sparse} writes their values.\n \
+             * Compressed column (CasADi's convention): the nonzeros of column j are the values\n \
+             * {name}_colptr[j] to {name}_colptr[j + 1] - 1, in the rows {name}_rowind lists there,\n \
+             * increasing. Coordinates: value k is {block}[{name}_rows[k] * {} + {name}_cols[k]].\n */",
+            s.rows,
+            s.cols,
+            s.rows * s.cols,
+            s.cols
+        );
+        let _ = writeln!(h, "#define {upper}_NNZ {nnz}");
+        let tables = [
+            ("colptr", format!("{}", s.cols + 1), &s.colptr),
+            ("rowind", format!("{upper}_NNZ"), &s.rowind),
+            ("rows", format!("{upper}_NNZ"), &s.row),
+            ("cols", format!("{upper}_NNZ"), &s.col),
+        ];
+        for (what, len, values) in &tables {
+            if !values.is_empty() {
+                let _ = writeln!(h, "extern const int {name}_{what}[{len}];");
+            }
+        }
+        h.push('\n');
+        let (function, program) = companion(f, s, &l.program);
+        let sparse_l = Compiled {
+            function: &function,
+            program,
+        };
+        self.declaration(&sparse_l, h);
+        if sparse_only(s) && nnz > 0 {
+            self.scatter_wrapper(l, s, c);
+        } else {
+            self.definition(l, c)?;
+        }
+        for (what, len, values) in &tables {
+            if values.is_empty() {
+                // ISO C has no arrays of size zero: an all-zero matrix has no table but
+                // its column pointers.
+                continue;
+            }
+            let _ = write!(c, "const int {name}_{what}[{len}] = {{");
+            for (k, v) in values.iter().enumerate() {
+                let sep = if k == 0 {
+                    "\n    "
+                } else if k % 16 == 0 {
+                    ",\n    "
+                } else {
+                    ", "
+                };
+                let _ = write!(c, "{sep}{v}");
+            }
+            c.push_str("\n};\n");
+        }
+        c.push('\n');
+        self.definition(&sparse_l, c)
+    }
+
+    /// The dense function as the scatter of its sparse companion's values into the zeroed
+    /// array (mirrored, for a Hessian).
+    fn scatter_wrapper(&self, l: &Compiled, s: &Sparsity, c: &mut String) {
+        let f = l.function;
+        let ty = self.float.ty();
+        let model = &self.spec.name;
+        let name = format!("{model}_{}", f.name);
+        let upper = name.to_uppercase();
+        let block = &f.blocks[0].name;
+        let mut args = vec!["x"];
+        if f.uses_input {
+            args.push("u");
+        }
+        args.push("p");
+        args.push("nz");
+        let _ = writeln!(c, "{}\n{{", self.signature(f));
+        let _ = writeln!(c, "    {ty} nz[{upper}_NNZ];\n    int k;");
+        let _ = writeln!(
+            c,
+            "    for (k = 0; k < {}; ++k) {{\n        {block}[k] = 0;\n    }}",
+            s.rows * s.cols
+        );
+        let _ = writeln!(
+            c,
+            "    {model}_{}({});",
+            sparse_name(&f.name),
+            args.join(", ")
+        );
+        let _ = writeln!(c, "    for (k = 0; k < {upper}_NNZ; ++k) {{");
+        let _ = writeln!(
+            c,
+            "        {block}[{name}_rows[k] * {} + {name}_cols[k]] = nz[k];",
+            s.cols
+        );
+        if s.triangle == Triangle::Upper {
+            let _ = writeln!(
+                c,
+                "        {block}[{name}_cols[k] * {} + {name}_rows[k]] = nz[k];",
+                s.cols
+            );
+        }
+        c.push_str("    }\n}\n\n");
     }
 }
 
@@ -526,7 +657,10 @@ pub fn emit(
 
     for l in functions {
         p.declaration(l, &mut h);
-        p.definition(l, &mut c)?;
+        match &l.function.sparsity {
+            None => p.definition(l, &mut c)?,
+            Some(s) => p.sparse_pair(l, s, &mut h, &mut c)?,
+        }
     }
     h.push_str("#ifdef __cplusplus\n}\n#endif\n\n");
     let _ = writeln!(h, "#endif /* {upper}_H */");

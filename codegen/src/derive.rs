@@ -12,6 +12,7 @@ use crate::diff::{derivative, gradient, hessian, jacobian, lie_derivative};
 use crate::error::{Diag, Pos};
 use crate::expr::{Graph, NodeId, Var};
 use crate::model::{FunctionKind, FunctionSpec, ModelSpec};
+use crate::sparse::{Sparsity, Triangle};
 use rustc_hash::FxHashMap;
 
 /// A block of outputs of a generated function: a scalar, a vector or a matrix (row-major).
@@ -41,6 +42,9 @@ pub struct GeneratedFunction {
     pub uses_input: bool,
     /// The returned blocks (a tuple when more than one).
     pub blocks: Vec<Block>,
+    /// For a Jacobian or a Hessian, the structural nonzeros of its one block: the emitters
+    /// print `<name>_sparse` and the pattern beside the dense function (see [`crate::sparse`]).
+    pub sparsity: Option<Sparsity>,
 }
 
 /// The derivative chain of one output in an input-output linearization.
@@ -304,6 +308,7 @@ impl Ctx<'_> {
                     name: f.name.clone(),
                     doc,
                     uses_input: self.uses_input(&nodes),
+                    sparsity: None,
                     blocks: vec![Block {
                         name: "dx".into(),
                         shape: vec![nx],
@@ -329,6 +334,7 @@ impl Ctx<'_> {
                     name: f.name.clone(),
                     doc,
                     uses_input: self.uses_input(&nodes),
+                    sparsity: None,
                     blocks: vec![Block {
                         name: "y".into(),
                         shape: vec![names.len()],
@@ -345,6 +351,9 @@ impl Ctx<'_> {
                     name: f.name.clone(),
                     doc,
                     uses_input: self.uses_input(&nodes),
+                    sparsity: Some(Sparsity::of(of.len(), wrt.len(), Triangle::Full, |i, j| {
+                        !is_zero(self.g, nodes[i * wrt.len() + j])
+                    })),
                     blocks: vec![Block {
                         name: "J".into(),
                         shape: vec![of.len(), wrt.len()],
@@ -364,6 +373,7 @@ impl Ctx<'_> {
                     name: f.name.clone(),
                     doc,
                     uses_input: self.uses_input(&nodes),
+                    sparsity: None,
                     blocks: vec![Block {
                         name: "grad".into(),
                         shape: vec![wrt.len()],
@@ -380,6 +390,12 @@ impl Ctx<'_> {
                     name: f.name.clone(),
                     doc,
                     uses_input: self.uses_input(&nodes),
+                    sparsity: Some(Sparsity::of(
+                        wrt.len(),
+                        wrt.len(),
+                        Triangle::Upper,
+                        |i, j| !is_zero(self.g, nodes[i * wrt.len() + j]),
+                    )),
                     blocks: vec![Block {
                         name: "H".into(),
                         shape: vec![wrt.len(), wrt.len()],
@@ -402,6 +418,7 @@ impl Ctx<'_> {
                     name: f.name.clone(),
                     doc,
                     uses_input: self.uses_input(&[node]),
+                    sparsity: None,
                     blocks: vec![Block {
                         name: "lie".into(),
                         shape: vec![],
@@ -451,6 +468,7 @@ impl Ctx<'_> {
                     name: f.name.clone(),
                     doc: doc_fg,
                     uses_input: false,
+                    sparsity: None,
                     blocks: vec![
                         Block {
                             name: "f".into(),
@@ -489,6 +507,7 @@ impl Ctx<'_> {
                             f.name
                         )],
                         uses_input: false,
+                        sparsity: None,
                         blocks: vec![Block {
                             name: "xi".into(),
                             shape: vec![r, ny],
@@ -526,6 +545,7 @@ impl Ctx<'_> {
                     name: f.name.clone(),
                     doc,
                     uses_input: false,
+                    sparsity: None,
                     blocks: vec![
                         Block {
                             name: "f".into(),

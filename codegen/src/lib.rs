@@ -76,6 +76,7 @@ pub mod program;
 pub mod rust;
 mod signs;
 mod solve;
+pub mod sparse;
 pub mod spline;
 mod table;
 mod threads;

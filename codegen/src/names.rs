@@ -220,22 +220,32 @@ pub(crate) fn check_param(name: &str, at: Pos, model: &str) -> Result<(), Diag> 
     Ok(())
 }
 
-/// The names of the functions to generate, their companions (`<name>_transform`) included:
-/// none is an item either emitter defines, and no two are equal ignoring case (the C
-/// output's macros are upper case).
+/// The names of the functions to generate, their companions (`<name>_transform`,
+/// `<name>_sparse`) included: none is an item either emitter defines, and no two are equal
+/// ignoring case (the C output's macros are upper case).
 pub(crate) fn check_functions(model: &str, functions: &[FunctionSpec]) -> Result<(), Diag> {
-    // (name, the function it belongs to, whether it is that function's transform)
-    let mut emitted: Vec<(String, &FunctionSpec, bool)> = Vec::new();
+    // (name, the function it belongs to, what companion of it this is)
+    let mut emitted: Vec<(String, &FunctionSpec, Option<&str>)> = Vec::new();
     for f in functions {
-        emitted.push((f.name.clone(), f, false));
-        if matches!(f.kind, FunctionKind::IoLinearization { .. }) {
-            emitted.push((format!("{}_transform", f.name), f, true));
+        emitted.push((f.name.clone(), f, None));
+        match f.kind {
+            FunctionKind::IoLinearization { .. } => {
+                emitted.push((format!("{}_transform", f.name), f, Some("the transform")));
+            }
+            FunctionKind::Jacobian { .. } | FunctionKind::Hessian { .. } => {
+                emitted.push((
+                    crate::sparse::sparse_name(&f.name),
+                    f,
+                    Some("the sparse form"),
+                ));
+            }
+            _ => {}
         }
     }
     for (k, (name, f, companion)) in emitted.iter().enumerate() {
         check_spelling(name, f.span, "function name")?;
-        let what = if *companion {
-            format!("`{name}`, the transform of `{}`,", f.name)
+        let what = if let Some(which) = companion {
+            format!("`{name}`, {which} of `{}`,", f.name)
         } else {
             format!("the name `{name}`")
         };
@@ -250,8 +260,8 @@ pub(crate) fn check_functions(model: &str, functions: &[FunctionSpec]) -> Result
                 .iter()
                 .find(|(other, ..)| other.eq_ignore_ascii_case(name))
                 .map(|(other, g, other_companion)| {
-                    let by = if *other_companion {
-                        format!("`{other}`, the transform of `{}` (line {})", g.name, g.span.line)
+                    let by = if let Some(which) = other_companion {
+                        format!("`{other}`, {which} of `{}` (line {})", g.name, g.span.line)
                     } else {
                         format!("the function `{other}` (line {})", g.span.line)
                     };

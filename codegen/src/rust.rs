@@ -50,6 +50,7 @@ use syntax::{
 mod frame;
 mod jobs;
 mod layout;
+mod sparse;
 mod syntax;
 
 pub(crate) use frame::{Frame, format_frame};
@@ -356,13 +357,38 @@ impl Printer<'_> {
         self.function_with(l, |_, _, _| false)
     }
 
-    /// The formatted text of a function; `line` writes a statement as a line of text (see
-    /// [`Printer::line`]) or says it did not.
+    /// The formatted text of a function, and for a Jacobian or Hessian its pattern and its
+    /// sparse companion after it (see `rust/sparse.rs`); `line` writes a statement as a line
+    /// of text (see [`Printer::line`]) or says it did not.
     fn function_with(
         &self,
         l: &Compiled,
         line: fn(&Printer, &Stmt, &mut String) -> bool,
     ) -> Result<String, crate::Error> {
+        let Some(s) = &l.function.sparsity else {
+            return self.body_with(l, line);
+        };
+        let dense = if crate::sparse::sparse_only(s) {
+            self.scatter_wrapper(l, s)
+        } else {
+            self.body_with(l, line)?
+        };
+        let (function, program) = crate::sparse::companion(l.function, s, &l.program);
+        let sparse = self.body_with(
+            &Compiled {
+                function: &function,
+                program,
+            },
+            line,
+        )?;
+        Ok(format!(
+            "{dense}\n{}\n{sparse}",
+            self.pattern_items(l.function, s)
+        ))
+    }
+
+    /// The attributes of a function: its doc, one line a block, the operation count.
+    fn function_attrs(&self, l: &Compiled) -> Vec<syn::Attribute> {
         let f = l.function;
         let mut attrs: Vec<syn::Attribute> = f.doc.iter().map(|d| doc(&format!(" {d}"))).collect();
         attrs.push(doc(" "));
@@ -375,11 +401,11 @@ impl Printer<'_> {
             l.program.ops.total(),
             l.program.ops
         )));
-        attrs.push(attr_list(
-            "allow",
-            quote!(non_snake_case, unused_variables, clippy::all),
-        ));
-        attrs.push(syntax::attr_path("inline"));
+        attrs
+    }
+
+    /// The signature of a function.
+    fn function_sig(&self, f: &GeneratedFunction) -> syn::Signature {
         let mut types: Vec<syn::Type> = f
             .blocks
             .iter()
@@ -390,7 +416,23 @@ impl Printer<'_> {
         } else {
             syntax::tuple_ty(types)
         };
-        let sig = syntax::signature(&f.name, self.inputs(f.uses_input), Some(ret));
+        syntax::signature(&f.name, self.inputs(f.uses_input), Some(ret))
+    }
+
+    /// The formatted text of one function printed entry by entry.
+    fn body_with(
+        &self,
+        l: &Compiled,
+        line: fn(&Printer, &Stmt, &mut String) -> bool,
+    ) -> Result<String, crate::Error> {
+        let f = l.function;
+        let mut attrs = self.function_attrs(l);
+        attrs.push(attr_list(
+            "allow",
+            quote!(non_snake_case, unused_variables, clippy::all),
+        ));
+        attrs.push(syntax::attr_path("inline"));
+        let sig = self.function_sig(f);
         let mut entries = l.program.outputs.iter().map(|e| self.code(e).expr);
         let mut values = Vec::with_capacity(f.blocks.len());
         for b in &f.blocks {

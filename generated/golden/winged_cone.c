@@ -205,6 +205,116 @@ void winged_cone_dynamics_jacobian(const double *x, const double *u, const winge
     J[62] = 0.0;
 }
 
+const int winged_cone_dynamics_jacobian_colptr[10] = {
+    0, 5, 9, 13, 17, 19, 23, 25, 26, 27
+};
+const int winged_cone_dynamics_jacobian_rowind[WINGED_CONE_DYNAMICS_JACOBIAN_NNZ] = {
+    0, 1, 2, 3, 4, 0, 1, 2, 3, 0, 1, 3, 4, 0, 1, 3,
+    4, 3, 4, 0, 1, 3, 6, 5, 6, 6, 4
+};
+const int winged_cone_dynamics_jacobian_rows[WINGED_CONE_DYNAMICS_JACOBIAN_NNZ] = {
+    0, 1, 2, 3, 4, 0, 1, 2, 3, 0, 1, 3, 4, 0, 1, 3,
+    4, 3, 4, 0, 1, 3, 6, 5, 6, 6, 4
+};
+const int winged_cone_dynamics_jacobian_cols[WINGED_CONE_DYNAMICS_JACOBIAN_NNZ] = {
+    0, 0, 0, 0, 0, 1, 1, 1, 1, 2, 2, 2, 2, 3, 3, 3,
+    3, 4, 4, 5, 5, 5, 5, 6, 6, 7, 8
+};
+
+void winged_cone_dynamics_jacobian_sparse(const double *x, const double *u, const winged_cone_params *p, double *J_nz)
+{
+    const double t0 = -1.0 / p->hs;
+    const double t1 = exp(x[2] * t0);
+    const double t2 = sin(x[3]);
+    const double t3 = cos(x[3]);
+    const double t4 = sin(x[1]);
+    const double t5 = cos(x[1]);
+    const double t6 = p->rho0 * t1;
+    const double t7 = p->S * t6;
+    const double t8 = x[0] * t7;
+    const double t9 = x[3] * x[3];
+    const double t10 = 0.645 * t9 + (0.003772 + 0.0043378 * x[3]);
+    const double t11 = x[5] < 1.0 ? 0.02576 * x[5] : 0.0224 + 0.00336 * x[5];
+    const double t12 = p->k_T * t11;
+    const double t13 = t12 * t8;
+    const double t14 = x[2] + p->R_E;
+    const double t15 = t14 * t14;
+    const double t16 = x[0] * x[0];
+    const double t17 = t16 * t7;
+    const double t18 = t0 * t17;
+    const double t19 = t12 * t18;
+    const double t20 = p->k_T * t17;
+    const double t21 = t11 * t20;
+    const double t22 = t2 * t21;
+    const double t23 = x[5] < 1.0 ? 0.02576 : 0.00336;
+    const double t24 = t23 * t20;
+    const double t25 = x[0] * t15;
+    const double t26 = p->mu - t14 * t16;
+    const double t27 = 1.0 / t25;
+    const double t28 = t26 * t27;
+    const double t29 = t5 * t28;
+    const double t30 = x[0] * t14;
+    const double t31 = -2.0 * t30;
+    const double t32 = t27 * (t31 * t5 - t15 * t29);
+    const double t33 = x[0] * p->m;
+    const double t34 = p->k_L * t17;
+    const double t35 = 1.0 / t33;
+    const double t36 = 0.5 * t35;
+    const double t37 = x[3] * p->k_L;
+    const double t38 = 0.6203 * t34;
+    const double t39 = t35 * (0.6203 * t37 * t8 + t2 * t13 - p->m * t36 * (x[3] * t38 + t22));
+    const double t40 = t4 * t28;
+    const double t41 = t27 * (t31 * t29 - t16 * t5);
+    const double t42 = t35 * (0.31015 * t37 * t18 + 0.5 * t2 * t19);
+    const double t43 = t36 * (t38 + t3 * t21);
+    const double t44 = t2 * t36 * t24;
+    const double t45 = 2.0 * x[0];
+    const double t46 = 1.0 / t45;
+    const double t47 = p->cbar * t46;
+    const double t48 = 0.3015 * x[3] - 0.2289 - 6.796 * t9;
+    const double t49 = p->cbar * t17;
+    const double t50 = x[4] * t47;
+    const double t51 = t48 * t50;
+    const double t52 = p->k_M * (0.035 * t9 - p->c_e * (u[1] - x[3]) - (5.3261e-6 + 0.036617 * x[3]) - t51) - p->dC_M;
+    const double t53 = p->omega_n * p->omega_n;
+    const double t54 = 1.0 / p->m;
+    const double t55 = -1.0 / t15;
+    const double t56 = 0.5 * t54;
+    const double t57 = 0.5 / p->I_yy;
+    const double t58 = p->k_M * t49;
+    const double t59 = p->mu * t55;
+    const double t60 = t57 * t58;
+    const double t61 = p->k_D * t10;
+    const double t62 = p->cbar * t52;
+    J_nz[0] = t54 * (t3 * t13 - t61 * t8);
+    J_nz[1] = t39 - t32;
+    J_nz[2] = t4;
+    J_nz[3] = t32 - t39;
+    J_nz[4] = t57 * (t8 * (-2.0 * t62) - 2.0 * t46 * t51 * t58);
+    J_nz[5] = t5 * t59;
+    J_nz[6] = t40;
+    J_nz[7] = x[0] * t5;
+    J_nz[8] = -t40;
+    J_nz[9] = t59 * (t55 * (2.0 * t14 * t4)) + t56 * (t3 * t19 - t61 * t18);
+    J_nz[10] = t42 - t41;
+    J_nz[11] = t41 - t42;
+    J_nz[12] = -(t57 * t62 * t18);
+    J_nz[13] = -0.5 * t54 * (p->k_D * (0.0043378 + 1.29 * x[3]) * t17 + t22);
+    J_nz[14] = t43;
+    J_nz[15] = -t43;
+    J_nz[16] = (0.036617 - p->c_e - 0.07 * x[3] + (0.3015 - 13.592 * x[3]) * t50) * t60;
+    J_nz[17] = 1.0;
+    J_nz[18] = t48 * t47 * t60;
+    J_nz[19] = t56 * t3 * t24;
+    J_nz[20] = t44;
+    J_nz[21] = -t44;
+    J_nz[22] = -t53;
+    J_nz[23] = 1.0;
+    J_nz[24] = p->omega_n * (-2.0 * p->zeta);
+    J_nz[25] = t53;
+    J_nz[26] = p->c_e * t60;
+}
+
 void winged_cone_w1(const double *x, const winged_cone_params *p, double *grad)
 {
     const double t0 = -1.0 / p->hs;
@@ -315,6 +425,82 @@ void winged_cone_omega2(const double *x, const winged_cone_params *p, double *H)
     H[22] = t45;
     H[23] = t46;
     H[24] = t44 * ((t28 - t27) * t47) - t32 * (t34 * (2.0 + 4.0 * t30 * t36));
+}
+
+const int winged_cone_omega2_colptr[6] = {
+    0, 1, 2, 4, 6, 11
+};
+const int winged_cone_omega2_rowind[WINGED_CONE_OMEGA2_NNZ] = {
+    0, 1, 0, 2, 0, 2, 0, 1, 2, 3, 4
+};
+const int winged_cone_omega2_rows[WINGED_CONE_OMEGA2_NNZ] = {
+    0, 1, 0, 2, 0, 2, 0, 1, 2, 3, 4
+};
+const int winged_cone_omega2_cols[WINGED_CONE_OMEGA2_NNZ] = {
+    0, 1, 2, 2, 3, 3, 4, 4, 4, 4, 4
+};
+
+void winged_cone_omega2_sparse(const double *x, const winged_cone_params *p, double *H_nz)
+{
+    const double t0 = -1.0 / p->hs;
+    const double t1 = exp(x[2] * t0);
+    const double t2 = sin(x[3]);
+    const double t3 = cos(x[3]);
+    const double t4 = sin(x[1]);
+    const double t5 = cos(x[1]);
+    const double t6 = p->rho0 * t1;
+    const double t7 = p->S * t6;
+    const double t8 = x[3] * x[3];
+    const double t9 = 0.645 * t8 + (0.003772 + 0.0043378 * x[3]);
+    const double t10 = x[5] < 1.0 ? 0.02576 * x[5] : 0.0224 + 0.00336 * x[5];
+    const double t11 = 0.0043378 + 1.29 * x[3];
+    const double t12 = x[0] * t7;
+    const double t13 = p->k_T * t12;
+    const double t14 = 1.0 / p->m;
+    const double t15 = t10 * t2;
+    const double t16 = p->k_D * t11;
+    const double t17 = -(t14 * (t16 * t12 + t15 * t13));
+    const double t18 = x[5] < 1.0 ? 0.02576 : 0.00336;
+    const double t19 = t18 * t14;
+    const double t20 = t19 * t3;
+    const double t21 = t20 * t13;
+    const double t22 = t0 * t1;
+    const double t23 = p->rho0 * t22;
+    const double t24 = p->S * t23;
+    const double t25 = x[0] * t24;
+    const double t26 = t10 * t3;
+    const double t27 = p->k_D * t9;
+    const double t28 = p->k_T * t26;
+    const double t29 = t14 * ((t28 - t27) * t25);
+    const double t30 = x[2] + p->R_E;
+    const double t31 = t30 * t30;
+    const double t32 = -1.0 / t31;
+    const double t33 = p->mu * t32;
+    const double t34 = -(t4 * t33);
+    const double t35 = t30 * t32;
+    const double t36 = 2.0 * t35;
+    const double t37 = t36 * (t5 * t33);
+    const double t38 = x[0] * x[0];
+    const double t39 = t38 * t7;
+    const double t40 = p->k_T * t39;
+    const double t41 = t2 * (-0.5 * t19) * t40;
+    const double t42 = t38 * t24;
+    const double t43 = p->k_T * t42;
+    const double t44 = 0.5 * t14;
+    const double t45 = -(t44 * (t16 * t42 + t15 * t43));
+    const double t46 = 0.5 * t20 * t43;
+    const double t47 = t0 * t42;
+    H_nz[0] = t14 * ((t28 - t27) * t7);
+    H_nz[1] = t34;
+    H_nz[2] = t17;
+    H_nz[3] = -0.5 * t14 * (1.29 * p->k_D * t39 + t26 * t40);
+    H_nz[4] = t21;
+    H_nz[5] = t41;
+    H_nz[6] = t29;
+    H_nz[7] = t37;
+    H_nz[8] = t45;
+    H_nz[9] = t46;
+    H_nz[10] = t44 * ((t28 - t27) * t47) - t32 * (t34 * (2.0 + 4.0 * t30 * t36));
 }
 
 void winged_cone_pi1(const double *x, const winged_cone_params *p, double *grad)
@@ -449,6 +635,98 @@ void winged_cone_pi2(const double *x, const winged_cone_params *p, double *H)
     H[22] = t60;
     H[23] = t61;
     H[24] = t40 * (x[0] * t13 + t15 * t41) + t33 * ((t52 + t53) * t62);
+}
+
+const int winged_cone_pi2_colptr[6] = {
+    0, 1, 3, 5, 7, 12
+};
+const int winged_cone_pi2_rowind[WINGED_CONE_PI2_NNZ] = {
+    0, 0, 1, 0, 2, 0, 2, 0, 1, 2, 3, 4
+};
+const int winged_cone_pi2_rows[WINGED_CONE_PI2_NNZ] = {
+    0, 0, 1, 0, 2, 0, 2, 0, 1, 2, 3, 4
+};
+const int winged_cone_pi2_cols[WINGED_CONE_PI2_NNZ] = {
+    0, 1, 1, 2, 2, 3, 3, 4, 4, 4, 4, 4
+};
+
+void winged_cone_pi2_sparse(const double *x, const winged_cone_params *p, double *H_nz)
+{
+    const double t0 = -1.0 / p->hs;
+    const double t1 = exp(x[2] * t0);
+    const double t2 = sin(x[3]);
+    const double t3 = cos(x[3]);
+    const double t4 = sin(x[1]);
+    const double t5 = cos(x[1]);
+    const double t6 = x[2] + p->R_E;
+    const double t7 = t6 * t6;
+    const double t8 = x[0] * t7;
+    const double t9 = x[0] * x[0];
+    const double t10 = p->mu - t6 * t9;
+    const double t11 = -1.0 / t8;
+    const double t12 = t10 * t11;
+    const double t13 = -(t5 * t12);
+    const double t14 = x[0] * t6;
+    const double t15 = 2.0 * t14;
+    const double t16 = t11 * (t15 * t5 + t7 * t13);
+    const double t17 = x[0] * p->m;
+    const double t18 = p->rho0 * t1;
+    const double t19 = p->S * t18;
+    const double t20 = t9 * t19;
+    const double t21 = p->k_T * t20;
+    const double t22 = x[5] < 1.0 ? 0.02576 * x[5] : 0.0224 + 0.00336 * x[5];
+    const double t23 = t22 * t21;
+    const double t24 = t2 * t23;
+    const double t25 = p->k_L * t20;
+    const double t26 = x[0] * t19;
+    const double t27 = p->k_T * t26;
+    const double t28 = t22 * t27;
+    const double t29 = p->k_L * t26;
+    const double t30 = t4 * t12;
+    const double t31 = t11 * (t15 * t4 - t7 * t30);
+    const double t32 = 1.0 / t17;
+    const double t33 = 0.5 * t32;
+    const double t34 = p->m * t33;
+    const double t35 = 0.6203 * t29;
+    const double t36 = t32 * (t35 + t3 * t28 - t34 * (0.6203 * t25 + t3 * t23));
+    const double t37 = x[5] < 1.0 ? 0.02576 : 0.00336;
+    const double t38 = t37 * t21;
+    const double t39 = t32 * (t2 * (t37 * t27 - t34 * t38));
+    const double t40 = -2.0 * t11;
+    const double t41 = t40 * (-0.5 * t9 * t5 - t14 * t13);
+    const double t42 = t0 * t1;
+    const double t43 = p->rho0 * t42;
+    const double t44 = p->S * t43;
+    const double t45 = t9 * t44;
+    const double t46 = p->k_T * t45;
+    const double t47 = t22 * t46;
+    const double t48 = p->k_L * t45;
+    const double t49 = x[0] * t44;
+    const double t50 = x[3] * 0.6203;
+    const double t51 = t22 * t2;
+    const double t52 = p->k_L * t50;
+    const double t53 = p->k_T * t51;
+    const double t54 = 0.31015 * t48;
+    const double t55 = 0.5 * t47;
+    const double t56 = p->m * t32;
+    const double t57 = t32 * ((t52 + t53) * t49 - t56 * (x[3] * t54 + t2 * t55)) - t11 * (t7 * t41 + 2.0 * (x[0] * t5 + t6 * t13 + t14 * t16));
+    const double t58 = t11 * (t9 * t4 - t15 * t30);
+    const double t59 = t3 * t33 * t38;
+    const double t60 = t32 * (t54 + t3 * t55);
+    const double t61 = t33 * (t37 * t2) * t46;
+    const double t62 = t0 * t45;
+    H_nz[0] = t32 * ((t52 + t53) * t19 - 2.0 * t56 * (x[3] * t35 + t2 * t28 - t34 * (t50 * t25 + t24))) - 2.0 * t11 * (t6 * t5 + t7 * t16);
+    H_nz[1] = t31;
+    H_nz[2] = t13;
+    H_nz[3] = t36;
+    H_nz[4] = -0.5 * t32 * t24;
+    H_nz[5] = t39;
+    H_nz[6] = t59;
+    H_nz[7] = t57;
+    H_nz[8] = t58;
+    H_nz[9] = t60;
+    H_nz[10] = t61;
+    H_nz[11] = t40 * (x[0] * t13 + t15 * t41) + t33 * ((t52 + t53) * t62);
 }
 
 void winged_cone_f_g(const double *x, const winged_cone_params *p, double *f, double *G)

@@ -130,6 +130,31 @@ void winged_cone_dynamics(const double *x, const double *u, const winged_cone_pa
 void winged_cone_dynamics_jacobian(const double *x, const double *u, const winged_cone_params *p, double *J);
 
 /*
+ * The pattern of winged_cone_dynamics_jacobian: 27 structural nonzeros of J (7 x 9, 63 entries),
+ * in the order winged_cone_dynamics_jacobian_sparse writes their values.
+ * Compressed column (CasADi's convention): the nonzeros of column j are the values
+ * winged_cone_dynamics_jacobian_colptr[j] to winged_cone_dynamics_jacobian_colptr[j + 1] - 1, in the rows winged_cone_dynamics_jacobian_rowind lists there,
+ * increasing. Coordinates: value k is J[winged_cone_dynamics_jacobian_rows[k] * 9 + winged_cone_dynamics_jacobian_cols[k]].
+ */
+#define WINGED_CONE_DYNAMICS_JACOBIAN_NNZ 27
+extern const int winged_cone_dynamics_jacobian_colptr[10];
+extern const int winged_cone_dynamics_jacobian_rowind[WINGED_CONE_DYNAMICS_JACOBIAN_NNZ];
+extern const int winged_cone_dynamics_jacobian_rows[WINGED_CONE_DYNAMICS_JACOBIAN_NNZ];
+extern const int winged_cone_dynamics_jacobian_cols[WINGED_CONE_DYNAMICS_JACOBIAN_NNZ];
+
+/*
+ * winged_cone_dynamics_jacobian_sparse
+ * The structural nonzeros of `dynamics_jacobian`: 27 of its 63 entries, in compressed-column order, bit for bit the values `dynamics_jacobian` returns there.
+ *
+ * Writes:
+ * - J_nz[27]: `J_nz[k] = J[rows[k]][cols[k]]` of the pattern's coordinates, `J[i][j] = d row_i / d col_j`, rows `[V', gamma', h', alpha', q', beta', beta_dot']`, columns `[V, gamma, h, alpha, q, beta, beta_dot, beta_c, delta_e]`.
+ *
+ * 158 operations (34 add/sub, 107 mul, 7 div, 5 neg, 3 calls, 2 comparisons).
+ */
+#define WINGED_CONE_DYNAMICS_JACOBIAN_SPARSE_J_NZ_LEN 27
+void winged_cone_dynamics_jacobian_sparse(const double *x, const double *u, const winged_cone_params *p, double *J_nz);
+
+/*
  * winged_cone_w1
  * W1 = dV'/dx5 over x5 = [V, gamma, alpha, beta, h] (the paper's appendix, unscaled by M).
  *
@@ -154,6 +179,32 @@ void winged_cone_w1(const double *x, const winged_cone_params *p, double *grad);
 void winged_cone_omega2(const double *x, const winged_cone_params *p, double *H);
 
 /*
+ * The pattern of winged_cone_omega2: 11 structural nonzeros of H (5 x 5, 25 entries),
+ * its upper triangle (row <= col; the lower triangle is its mirror),
+ * in the order winged_cone_omega2_sparse writes their values.
+ * Compressed column (CasADi's convention): the nonzeros of column j are the values
+ * winged_cone_omega2_colptr[j] to winged_cone_omega2_colptr[j + 1] - 1, in the rows winged_cone_omega2_rowind lists there,
+ * increasing. Coordinates: value k is H[winged_cone_omega2_rows[k] * 5 + winged_cone_omega2_cols[k]].
+ */
+#define WINGED_CONE_OMEGA2_NNZ 11
+extern const int winged_cone_omega2_colptr[6];
+extern const int winged_cone_omega2_rowind[WINGED_CONE_OMEGA2_NNZ];
+extern const int winged_cone_omega2_rows[WINGED_CONE_OMEGA2_NNZ];
+extern const int winged_cone_omega2_cols[WINGED_CONE_OMEGA2_NNZ];
+
+/*
+ * winged_cone_omega2_sparse
+ * The structural nonzeros of the upper triangle (row <= col; the lower triangle is its mirror) of `omega2`: 11 of its 25 entries, in compressed-column order, bit for bit the values `omega2` returns there.
+ *
+ * Writes:
+ * - H_nz[11]: `H_nz[k] = H[rows[k]][cols[k]]` of the pattern's coordinates, `H[i][j] = d2(der (V)) / d v_i d v_j` (symmetric), v = `[V, gamma, alpha, beta, h]`.
+ *
+ * 86 operations (13 add/sub, 62 mul, 3 div, 3 neg, 3 calls, 2 comparisons).
+ */
+#define WINGED_CONE_OMEGA2_SPARSE_H_NZ_LEN 11
+void winged_cone_omega2_sparse(const double *x, const winged_cone_params *p, double *H_nz);
+
+/*
  * winged_cone_pi1
  * pi1 = dgamma'/dx5 over x5 = [V, gamma, alpha, beta, h].
  *
@@ -176,6 +227,32 @@ void winged_cone_pi1(const double *x, const winged_cone_params *p, double *grad)
  */
 #define WINGED_CONE_PI2_H_LEN 25
 void winged_cone_pi2(const double *x, const winged_cone_params *p, double *H);
+
+/*
+ * The pattern of winged_cone_pi2: 12 structural nonzeros of H (5 x 5, 25 entries),
+ * its upper triangle (row <= col; the lower triangle is its mirror),
+ * in the order winged_cone_pi2_sparse writes their values.
+ * Compressed column (CasADi's convention): the nonzeros of column j are the values
+ * winged_cone_pi2_colptr[j] to winged_cone_pi2_colptr[j + 1] - 1, in the rows winged_cone_pi2_rowind lists there,
+ * increasing. Coordinates: value k is H[winged_cone_pi2_rows[k] * 5 + winged_cone_pi2_cols[k]].
+ */
+#define WINGED_CONE_PI2_NNZ 12
+extern const int winged_cone_pi2_colptr[6];
+extern const int winged_cone_pi2_rowind[WINGED_CONE_PI2_NNZ];
+extern const int winged_cone_pi2_rows[WINGED_CONE_PI2_NNZ];
+extern const int winged_cone_pi2_cols[WINGED_CONE_PI2_NNZ];
+
+/*
+ * winged_cone_pi2_sparse
+ * The structural nonzeros of the upper triangle (row <= col; the lower triangle is its mirror) of `pi2`: 12 of its 25 entries, in compressed-column order, bit for bit the values `pi2` returns there.
+ *
+ * Writes:
+ * - H_nz[12]: `H_nz[k] = H[rows[k]][cols[k]]` of the pattern's coordinates, `H[i][j] = d2(der (gamma)) / d v_i d v_j` (symmetric), v = `[V, gamma, alpha, beta, h]`.
+ *
+ * 141 operations (29 add/sub, 103 mul, 3 div, 1 neg, 3 calls, 2 comparisons).
+ */
+#define WINGED_CONE_PI2_SPARSE_H_NZ_LEN 12
+void winged_cone_pi2_sparse(const double *x, const winged_cone_params *p, double *H_nz);
 
 /*
  * winged_cone_f_g

@@ -397,6 +397,125 @@ pub fn dynamics_jacobian(x: &[f64; NX], u: &[f64; NU], p: &Params) -> [[f64; 9];
     ]
 }
 
+/// Structural nonzeros of `dynamics_jacobian` (`J`, 7 x 9): 27 of 63 entries; `dynamics_jacobian_sparse` returns their values in the order of the pattern below.
+pub const DYNAMICS_JACOBIAN_NNZ: usize = 27;
+/// Compressed-column pattern of `J` (CasADi's convention): the nonzeros of column `j` are values `DYNAMICS_JACOBIAN_COLPTR[j]..DYNAMICS_JACOBIAN_COLPTR[j + 1]` of `dynamics_jacobian_sparse`, in the rows `DYNAMICS_JACOBIAN_ROWIND` lists there.
+pub const DYNAMICS_JACOBIAN_COLPTR: [usize; 10] = [0, 5, 9, 13, 17, 19, 23, 25, 26, 27];
+/// The row of each nonzero (compressed column), rows increasing within a column.
+pub const DYNAMICS_JACOBIAN_ROWIND: [usize; DYNAMICS_JACOBIAN_NNZ] = [
+    0, 1, 2, 3, 4, 0, 1, 2, 3, 0, 1, 3, 4, 0, 1, 3, 4, 3, 4, 0, 1, 3, 6, 5, 6, 6, 4,
+];
+/// The row of each value of `dynamics_jacobian_sparse` (coordinates, the same order: value `k` is `J[DYNAMICS_JACOBIAN_ROWS[k]][DYNAMICS_JACOBIAN_COLS[k]]`).
+pub const DYNAMICS_JACOBIAN_ROWS: [usize; DYNAMICS_JACOBIAN_NNZ] = [
+    0, 1, 2, 3, 4, 0, 1, 2, 3, 0, 1, 3, 4, 0, 1, 3, 4, 3, 4, 0, 1, 3, 6, 5, 6, 6, 4,
+];
+/// The column of each value of `dynamics_jacobian_sparse`.
+pub const DYNAMICS_JACOBIAN_COLS: [usize; DYNAMICS_JACOBIAN_NNZ] = [
+    0, 0, 0, 0, 0, 1, 1, 1, 1, 2, 2, 2, 2, 3, 3, 3, 3, 4, 4, 5, 5, 5, 5, 6, 6, 7, 8,
+];
+
+/// The structural nonzeros of `dynamics_jacobian`: 27 of its 63 entries, in compressed-column order, bit for bit the values `dynamics_jacobian` returns there.
+///
+/// - `J_nz`: `J_nz[k] = J[rows[k]][cols[k]]` of the pattern's coordinates, `J[i][j] = d row_i / d col_j`, rows `[V', gamma', h', alpha', q', beta', beta_dot']`, columns `[V, gamma, h, alpha, q, beta, beta_dot, beta_c, delta_e]`.
+///
+/// 158 operations (34 add/sub, 107 mul, 7 div, 5 neg, 3 calls, 2 comparisons).
+#[allow(non_snake_case, unused_variables, clippy::all)]
+#[inline]
+pub fn dynamics_jacobian_sparse(x: &[f64; NX], u: &[f64; NU], p: &Params) -> [f64; 27] {
+    let t0 = -1.0 / p.hs;
+    let t1 = math::exp(x[2] * t0);
+    let (t2, t3) = math::sin_cos(x[3]);
+    let (t4, t5) = math::sin_cos(x[1]);
+    let t6 = p.rho0 * t1;
+    let t7 = p.S * t6;
+    let t8 = x[0] * t7;
+    let t9 = x[3] * x[3];
+    let t10 = 0.645 * t9 + (0.003772 + 0.0043378 * x[3]);
+    let t11 = if x[5] < 1.0 { 0.02576 * x[5] } else { 0.0224 + 0.00336 * x[5] };
+    let t12 = p.k_T * t11;
+    let t13 = t12 * t8;
+    let t14 = x[2] + p.R_E;
+    let t15 = t14 * t14;
+    let t16 = x[0] * x[0];
+    let t17 = t16 * t7;
+    let t18 = t0 * t17;
+    let t19 = t12 * t18;
+    let t20 = p.k_T * t17;
+    let t21 = t11 * t20;
+    let t22 = t2 * t21;
+    let t23 = if x[5] < 1.0 { 0.02576 } else { 0.00336 };
+    let t24 = t23 * t20;
+    let t25 = x[0] * t15;
+    let t26 = p.mu - t14 * t16;
+    let t27 = 1.0 / t25;
+    let t28 = t26 * t27;
+    let t29 = t5 * t28;
+    let t30 = x[0] * t14;
+    let t31 = -2.0 * t30;
+    let t32 = t27 * (t31 * t5 - t15 * t29);
+    let t33 = x[0] * p.m;
+    let t34 = p.k_L * t17;
+    let t35 = 1.0 / t33;
+    let t36 = 0.5 * t35;
+    let t37 = x[3] * p.k_L;
+    let t38 = 0.6203 * t34;
+    let t39 = t35 * (0.6203 * t37 * t8 + t2 * t13 - p.m * t36 * (x[3] * t38 + t22));
+    let t40 = t4 * t28;
+    let t41 = t27 * (t31 * t29 - t16 * t5);
+    let t42 = t35 * (0.31015 * t37 * t18 + 0.5 * t2 * t19);
+    let t43 = t36 * (t38 + t3 * t21);
+    let t44 = t2 * t36 * t24;
+    let t45 = 2.0 * x[0];
+    let t46 = 1.0 / t45;
+    let t47 = p.cbar * t46;
+    let t48 = 0.3015 * x[3] - 0.2289 - 6.796 * t9;
+    let t49 = p.cbar * t17;
+    let t50 = x[4] * t47;
+    let t51 = t48 * t50;
+    let t52 = p.k_M
+        * (0.035 * t9 - p.c_e * (u[1] - x[3]) - (5.3261e-6 + 0.036617 * x[3]) - t51)
+        - p.dC_M;
+    let t53 = p.omega_n * p.omega_n;
+    let t54 = 1.0 / p.m;
+    let t55 = -1.0 / t15;
+    let t56 = 0.5 * t54;
+    let t57 = 0.5 / p.I_yy;
+    let t58 = p.k_M * t49;
+    let t59 = p.mu * t55;
+    let t60 = t57 * t58;
+    let t61 = p.k_D * t10;
+    let t62 = p.cbar * t52;
+    [
+        t54 * (t3 * t13 - t61 * t8),
+        t39 - t32,
+        t4,
+        t32 - t39,
+        t57 * (t8 * (-2.0 * t62) - 2.0 * t46 * t51 * t58),
+        t5 * t59,
+        t40,
+        x[0] * t5,
+        -t40,
+        t59 * (t55 * (2.0 * t14 * t4)) + t56 * (t3 * t19 - t61 * t18),
+        t42 - t41,
+        t41 - t42,
+        -(t57 * t62 * t18),
+        -0.5 * t54 * (p.k_D * (0.0043378 + 1.29 * x[3]) * t17 + t22),
+        t43,
+        -t43,
+        (0.036617 - p.c_e - 0.07 * x[3] + (0.3015 - 13.592 * x[3]) * t50) * t60,
+        1.0,
+        t48 * t47 * t60,
+        t56 * t3 * t24,
+        t44,
+        -t44,
+        -t53,
+        1.0,
+        p.omega_n * (-2.0 * p.zeta),
+        t53,
+        p.c_e * t60,
+    ]
+}
+
 /// W1 = dV'/dx5 over x5 = [V, gamma, alpha, beta, h] (the paper's appendix, unscaled by M).
 ///
 /// - `grad`: `d(der (V)) / d[V, gamma, alpha, beta, h]`.
@@ -504,6 +623,86 @@ pub fn omega2(x: &[f64; NX], p: &Params) -> [[f64; 5]; 5] {
             t46,
             t44 * ((t28 - t27) * t47) - t32 * (t34 * (2.0 + 4.0 * t30 * t36)),
         ],
+    ]
+}
+
+/// Structural nonzeros of `omega2` (`H`, 5 x 5) in its upper triangle (row <= col; the lower triangle is its mirror): 11 of 25 entries; `omega2_sparse` returns their values in the order of the pattern below.
+pub const OMEGA2_NNZ: usize = 11;
+/// Compressed-column pattern of `H` (CasADi's convention): the nonzeros of column `j` are values `OMEGA2_COLPTR[j]..OMEGA2_COLPTR[j + 1]` of `omega2_sparse`, in the rows `OMEGA2_ROWIND` lists there.
+pub const OMEGA2_COLPTR: [usize; 6] = [0, 1, 2, 4, 6, 11];
+/// The row of each nonzero (compressed column), rows increasing within a column.
+pub const OMEGA2_ROWIND: [usize; OMEGA2_NNZ] = [0, 1, 0, 2, 0, 2, 0, 1, 2, 3, 4];
+/// The row of each value of `omega2_sparse` (coordinates, the same order: value `k` is `H[OMEGA2_ROWS[k]][OMEGA2_COLS[k]]`).
+pub const OMEGA2_ROWS: [usize; OMEGA2_NNZ] = [0, 1, 0, 2, 0, 2, 0, 1, 2, 3, 4];
+/// The column of each value of `omega2_sparse`.
+pub const OMEGA2_COLS: [usize; OMEGA2_NNZ] = [0, 1, 2, 2, 3, 3, 4, 4, 4, 4, 4];
+
+/// The structural nonzeros of the upper triangle (row <= col; the lower triangle is its mirror) of `omega2`: 11 of its 25 entries, in compressed-column order, bit for bit the values `omega2` returns there.
+///
+/// - `H_nz`: `H_nz[k] = H[rows[k]][cols[k]]` of the pattern's coordinates, `H[i][j] = d2(der (V)) / d v_i d v_j` (symmetric), v = `[V, gamma, alpha, beta, h]`.
+///
+/// 86 operations (13 add/sub, 62 mul, 3 div, 3 neg, 3 calls, 2 comparisons).
+#[allow(non_snake_case, unused_variables, clippy::all)]
+#[inline]
+pub fn omega2_sparse(x: &[f64; NX], p: &Params) -> [f64; 11] {
+    let t0 = -1.0 / p.hs;
+    let t1 = math::exp(x[2] * t0);
+    let (t2, t3) = math::sin_cos(x[3]);
+    let (t4, t5) = math::sin_cos(x[1]);
+    let t6 = p.rho0 * t1;
+    let t7 = p.S * t6;
+    let t8 = x[3] * x[3];
+    let t9 = 0.645 * t8 + (0.003772 + 0.0043378 * x[3]);
+    let t10 = if x[5] < 1.0 { 0.02576 * x[5] } else { 0.0224 + 0.00336 * x[5] };
+    let t11 = 0.0043378 + 1.29 * x[3];
+    let t12 = x[0] * t7;
+    let t13 = p.k_T * t12;
+    let t14 = 1.0 / p.m;
+    let t15 = t10 * t2;
+    let t16 = p.k_D * t11;
+    let t17 = -(t14 * (t16 * t12 + t15 * t13));
+    let t18 = if x[5] < 1.0 { 0.02576 } else { 0.00336 };
+    let t19 = t18 * t14;
+    let t20 = t19 * t3;
+    let t21 = t20 * t13;
+    let t22 = t0 * t1;
+    let t23 = p.rho0 * t22;
+    let t24 = p.S * t23;
+    let t25 = x[0] * t24;
+    let t26 = t10 * t3;
+    let t27 = p.k_D * t9;
+    let t28 = p.k_T * t26;
+    let t29 = t14 * ((t28 - t27) * t25);
+    let t30 = x[2] + p.R_E;
+    let t31 = t30 * t30;
+    let t32 = -1.0 / t31;
+    let t33 = p.mu * t32;
+    let t34 = -(t4 * t33);
+    let t35 = t30 * t32;
+    let t36 = 2.0 * t35;
+    let t37 = t36 * (t5 * t33);
+    let t38 = x[0] * x[0];
+    let t39 = t38 * t7;
+    let t40 = p.k_T * t39;
+    let t41 = t2 * (-0.5 * t19) * t40;
+    let t42 = t38 * t24;
+    let t43 = p.k_T * t42;
+    let t44 = 0.5 * t14;
+    let t45 = -(t44 * (t16 * t42 + t15 * t43));
+    let t46 = 0.5 * t20 * t43;
+    let t47 = t0 * t42;
+    [
+        t14 * ((t28 - t27) * t7),
+        t34,
+        t17,
+        -0.5 * t14 * (1.29 * p.k_D * t39 + t26 * t40),
+        t21,
+        t41,
+        t29,
+        t37,
+        t45,
+        t46,
+        t44 * ((t28 - t27) * t47) - t32 * (t34 * (2.0 + 4.0 * t30 * t36)),
     ]
 }
 
@@ -641,6 +840,106 @@ pub fn pi2(x: &[f64; NX], p: &Params) -> [[f64; 5]; 5] {
         [t36, 0.0, -0.5 * t32 * t24, t59, t60],
         [t39, 0.0, t59, 0.0, t61],
         [t57, t58, t60, t61, t40 * (x[0] * t13 + t15 * t41) + t33 * ((t52 + t53) * t62)],
+    ]
+}
+
+/// Structural nonzeros of `pi2` (`H`, 5 x 5) in its upper triangle (row <= col; the lower triangle is its mirror): 12 of 25 entries; `pi2_sparse` returns their values in the order of the pattern below.
+pub const PI2_NNZ: usize = 12;
+/// Compressed-column pattern of `H` (CasADi's convention): the nonzeros of column `j` are values `PI2_COLPTR[j]..PI2_COLPTR[j + 1]` of `pi2_sparse`, in the rows `PI2_ROWIND` lists there.
+pub const PI2_COLPTR: [usize; 6] = [0, 1, 3, 5, 7, 12];
+/// The row of each nonzero (compressed column), rows increasing within a column.
+pub const PI2_ROWIND: [usize; PI2_NNZ] = [0, 0, 1, 0, 2, 0, 2, 0, 1, 2, 3, 4];
+/// The row of each value of `pi2_sparse` (coordinates, the same order: value `k` is `H[PI2_ROWS[k]][PI2_COLS[k]]`).
+pub const PI2_ROWS: [usize; PI2_NNZ] = [0, 0, 1, 0, 2, 0, 2, 0, 1, 2, 3, 4];
+/// The column of each value of `pi2_sparse`.
+pub const PI2_COLS: [usize; PI2_NNZ] = [0, 1, 1, 2, 2, 3, 3, 4, 4, 4, 4, 4];
+
+/// The structural nonzeros of the upper triangle (row <= col; the lower triangle is its mirror) of `pi2`: 12 of its 25 entries, in compressed-column order, bit for bit the values `pi2` returns there.
+///
+/// - `H_nz`: `H_nz[k] = H[rows[k]][cols[k]]` of the pattern's coordinates, `H[i][j] = d2(der (gamma)) / d v_i d v_j` (symmetric), v = `[V, gamma, alpha, beta, h]`.
+///
+/// 141 operations (29 add/sub, 103 mul, 3 div, 1 neg, 3 calls, 2 comparisons).
+#[allow(non_snake_case, unused_variables, clippy::all)]
+#[inline]
+pub fn pi2_sparse(x: &[f64; NX], p: &Params) -> [f64; 12] {
+    let t0 = -1.0 / p.hs;
+    let t1 = math::exp(x[2] * t0);
+    let (t2, t3) = math::sin_cos(x[3]);
+    let (t4, t5) = math::sin_cos(x[1]);
+    let t6 = x[2] + p.R_E;
+    let t7 = t6 * t6;
+    let t8 = x[0] * t7;
+    let t9 = x[0] * x[0];
+    let t10 = p.mu - t6 * t9;
+    let t11 = -1.0 / t8;
+    let t12 = t10 * t11;
+    let t13 = -(t5 * t12);
+    let t14 = x[0] * t6;
+    let t15 = 2.0 * t14;
+    let t16 = t11 * (t15 * t5 + t7 * t13);
+    let t17 = x[0] * p.m;
+    let t18 = p.rho0 * t1;
+    let t19 = p.S * t18;
+    let t20 = t9 * t19;
+    let t21 = p.k_T * t20;
+    let t22 = if x[5] < 1.0 { 0.02576 * x[5] } else { 0.0224 + 0.00336 * x[5] };
+    let t23 = t22 * t21;
+    let t24 = t2 * t23;
+    let t25 = p.k_L * t20;
+    let t26 = x[0] * t19;
+    let t27 = p.k_T * t26;
+    let t28 = t22 * t27;
+    let t29 = p.k_L * t26;
+    let t30 = t4 * t12;
+    let t31 = t11 * (t15 * t4 - t7 * t30);
+    let t32 = 1.0 / t17;
+    let t33 = 0.5 * t32;
+    let t34 = p.m * t33;
+    let t35 = 0.6203 * t29;
+    let t36 = t32 * (t35 + t3 * t28 - t34 * (0.6203 * t25 + t3 * t23));
+    let t37 = if x[5] < 1.0 { 0.02576 } else { 0.00336 };
+    let t38 = t37 * t21;
+    let t39 = t32 * (t2 * (t37 * t27 - t34 * t38));
+    let t40 = -2.0 * t11;
+    let t41 = t40 * (-0.5 * t9 * t5 - t14 * t13);
+    let t42 = t0 * t1;
+    let t43 = p.rho0 * t42;
+    let t44 = p.S * t43;
+    let t45 = t9 * t44;
+    let t46 = p.k_T * t45;
+    let t47 = t22 * t46;
+    let t48 = p.k_L * t45;
+    let t49 = x[0] * t44;
+    let t50 = x[3] * 0.6203;
+    let t51 = t22 * t2;
+    let t52 = p.k_L * t50;
+    let t53 = p.k_T * t51;
+    let t54 = 0.31015 * t48;
+    let t55 = 0.5 * t47;
+    let t56 = p.m * t32;
+    let t57 = t32 * ((t52 + t53) * t49 - t56 * (x[3] * t54 + t2 * t55))
+        - t11 * (t7 * t41 + 2.0 * (x[0] * t5 + t6 * t13 + t14 * t16));
+    let t58 = t11 * (t9 * t4 - t15 * t30);
+    let t59 = t3 * t33 * t38;
+    let t60 = t32 * (t54 + t3 * t55);
+    let t61 = t33 * (t37 * t2) * t46;
+    let t62 = t0 * t45;
+    [
+        t32
+            * ((t52 + t53) * t19
+                - 2.0 * t56 * (x[3] * t35 + t2 * t28 - t34 * (t50 * t25 + t24)))
+            - 2.0 * t11 * (t6 * t5 + t7 * t16),
+        t31,
+        t13,
+        t36,
+        -0.5 * t32 * t24,
+        t39,
+        t59,
+        t57,
+        t58,
+        t60,
+        t61,
+        t40 * (x[0] * t13 + t15 * t41) + t33 * ((t52 + t53) * t62),
     ]
 }
 

@@ -30,6 +30,6 @@ compile_error!("dynsurf-generated needs a source of math: enable its feature `st
 
 pub mod registry;
 
-pub use registry::{RegisteredFunction, RegisteredModel, model};
+pub use registry::{RegisteredFunction, RegisteredModel, SparseForm, model};
 
 include!(concat!(env!("OUT_DIR"), "/models.rs"));

@@ -36,6 +36,41 @@ pub struct RegisteredFunction {
     /// order (entries missing from a slice read as NaN, extra ones are ignored); writes the
     /// flattened values into `out` (as many as fit).
     pub eval: SliceEval,
+    /// For a Jacobian or a Hessian, its sparse form: the pattern and `<name>_sparse`.
+    pub sparse: Option<SparseForm>,
+}
+
+/// The sparse form of a Jacobian or Hessian: the pattern of its structural nonzeros, in
+/// compressed column and as coordinates over the same order, and the call that returns
+/// their values in that order (bit for bit the dense function's there).
+#[derive(Clone, Copy, Debug)]
+pub struct SparseForm {
+    /// The sparse function's name in the generated module (`<name>_sparse`).
+    pub name: &'static str,
+    /// Rows of the dense matrix.
+    pub rows: usize,
+    /// Columns of the dense matrix.
+    pub cols: usize,
+    /// The pattern lists the upper triangle only (`row <= col`, a Hessian: the lower
+    /// triangle is its mirror); otherwise every structural nonzero.
+    pub upper_triangle: bool,
+    /// `cols + 1` offsets: the nonzeros of column `j` are `colptr[j]..colptr[j + 1]`.
+    pub colptr: &'static [usize],
+    /// The row of each nonzero (compressed column).
+    pub rowind: &'static [usize],
+    /// The row of each nonzero, in the same order (coordinates).
+    pub row: &'static [usize],
+    /// The column of each nonzero, in the same order.
+    pub col: &'static [usize],
+    /// `eval(x, u, p, out)` as [`RegisteredFunction::eval`]: the values of the nonzeros.
+    pub eval: SliceEval,
+}
+
+impl SparseForm {
+    /// Number of structural nonzeros listed.
+    pub fn nnz(&self) -> usize {
+        self.rowind.len()
+    }
 }
 
 /// A generated model: names, units, envelope, nominal values and functions.

@@ -46,7 +46,7 @@ pub mod verification;
 
 pub use error::VerifyError;
 pub use gains::{GainAnswer, GainCheck, GainError, GainOutcome, GainQuery, GainSet};
-pub use model::{BlockShape, EvalFn, FunctionUnderTest, Model, builtin_names};
+pub use model::{BlockShape, EvalFn, FunctionUnderTest, Model, SparseUnderTest, builtin_names};
 pub use plan::CheckKind;
-pub use report::{CheckResult, EntryResult, Report};
+pub use report::{CheckResult, EntryResult, PatternResult, Report};
 pub use verification::{Verification, VerifyOptions};

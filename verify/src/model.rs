@@ -48,6 +48,102 @@ pub struct FunctionUnderTest {
     pub blocks: Vec<BlockShape>,
     /// Evaluates it.
     pub eval: EvalFn,
+    /// For a Jacobian or Hessian, its sparse form as the generated code states it.
+    pub sparse: Option<SparseUnderTest>,
+}
+
+/// The sparse form of a Jacobian or Hessian under test: the pattern the generated code
+/// states (compressed column and coordinates) and its call returning the values of the
+/// nonzeros in that order.
+#[derive(Clone)]
+pub struct SparseUnderTest {
+    /// The sparse function's name in the generated code (`<name>_sparse`).
+    pub name: String,
+    /// Rows of the dense matrix.
+    pub rows: usize,
+    /// Columns of the dense matrix.
+    pub cols: usize,
+    /// The pattern lists the upper triangle only (a Hessian; the lower is its mirror).
+    pub upper_triangle: bool,
+    /// `cols + 1` offsets of the compressed columns.
+    pub colptr: Vec<usize>,
+    /// The row of each nonzero (compressed column).
+    pub rowind: Vec<usize>,
+    /// The row of each nonzero, in the same order (coordinates).
+    pub row: Vec<usize>,
+    /// The column of each nonzero.
+    pub col: Vec<usize>,
+    /// Writes the values of the nonzeros, in the pattern's order.
+    pub eval: EvalFn,
+}
+
+impl SparseUnderTest {
+    /// Number of nonzeros the coordinates list.
+    pub fn nnz(&self) -> usize {
+        self.row.len()
+    }
+
+    /// Evaluates the nonzeros at a point.
+    pub fn call(&self, at: &Point) -> Vec<f64> {
+        let mut out = vec![f64::NAN; self.nnz()];
+        (self.eval)(&at.x, &at.u, &at.p, &mut out);
+        out
+    }
+
+    /// What is wrong with the pattern, if anything: the compressed columns and the
+    /// coordinates must list the same entries, in range, rows increasing within a column
+    /// (and in the upper triangle for a Hessian).
+    pub fn malformed(&self) -> Option<String> {
+        let n = self.rowind.len();
+        if self.colptr.len() != self.cols + 1 {
+            return Some(format!(
+                "{} column pointers for {} columns",
+                self.colptr.len(),
+                self.cols
+            ));
+        }
+        if self.colptr.first() != Some(&0) || self.colptr.last() != Some(&n) {
+            return Some(format!(
+                "the column pointers run from {:?} to {:?}, not 0 to {n}",
+                self.colptr.first(),
+                self.colptr.last()
+            ));
+        }
+        if self.row.len() != n || self.col.len() != n {
+            return Some(format!(
+                "{n} compressed-column rows but {} coordinate rows and {} columns",
+                self.row.len(),
+                self.col.len()
+            ));
+        }
+        for j in 0..self.cols {
+            let (a, b) = (self.colptr[j], self.colptr[j + 1]);
+            if a > b {
+                return Some(format!(
+                    "column pointer {j} is past column pointer {}",
+                    j + 1
+                ));
+            }
+            for k in a..b {
+                let i = self.rowind[k];
+                if i >= self.rows || (k > a && self.rowind[k - 1] >= i) {
+                    return Some(format!(
+                        "row {i} of nonzero {k} is out of range or out of order"
+                    ));
+                }
+                if self.row[k] != i || self.col[k] != j {
+                    return Some(format!(
+                        "nonzero {k} is ({}, {}) in coordinates and ({i}, {j}) in compressed column",
+                        self.row[k], self.col[k]
+                    ));
+                }
+                if self.upper_triangle && i > j {
+                    return Some(format!("nonzero {k} ({i}, {j}) is below the diagonal"));
+                }
+            }
+        }
+        None
+    }
 }
 
 impl FunctionUnderTest {
@@ -201,6 +297,26 @@ impl Model {
         Ok(())
     }
 
+    /// Replaces the sparse form of a function by `edit` of it: the way a test plants a
+    /// deliberate error in a pattern (an entry left out) or in the sparse values.
+    pub fn map_sparse(
+        &mut self,
+        name: &str,
+        edit: impl FnOnce(&mut SparseUnderTest),
+    ) -> Result<(), VerifyError> {
+        let k = self.function_index(name)?;
+        match self.functions[k].sparse.as_mut() {
+            Some(s) => {
+                edit(s);
+                Ok(())
+            }
+            None => Err(VerifyError::Mismatch {
+                model: self.name.clone(),
+                message: format!("`{name}` has no sparse form"),
+            }),
+        }
+    }
+
     /// The nominal point (the trim point of the model file), nominal parameters.
     pub fn trim_point(&self) -> Point {
         self.spec.nominal_point()
@@ -224,7 +340,24 @@ fn registered(m: &dynsurf_generated::RegisteredModel) -> Result<Model, VerifyErr
         .iter()
         .map(|info| {
             let eval = info.eval;
+            let sparse = info.sparse.map(|s| {
+                let eval = s.eval;
+                SparseUnderTest {
+                    name: s.name.to_string(),
+                    rows: s.rows,
+                    cols: s.cols,
+                    upper_triangle: s.upper_triangle,
+                    colptr: s.colptr.to_vec(),
+                    rowind: s.rowind.to_vec(),
+                    row: s.row.to_vec(),
+                    col: s.col.to_vec(),
+                    eval: Arc::new(move |x: &[f64], u: &[f64], p: &[f64], out: &mut [f64]| {
+                        eval(x, u, p, out)
+                    }) as EvalFn,
+                }
+            });
             FunctionUnderTest {
+                sparse,
                 name: info.name.to_string(),
                 blocks: info
                     .blocks

@@ -120,6 +120,71 @@ fn ratio(w: &Worst) -> f64 {
     }
 }
 
+/// A structural nonzero the pattern leaves out: an entry whose reference is nonzero beyond
+/// its tolerance at some point.
+#[derive(Clone, Debug, Serialize)]
+pub struct MissingEntry {
+    /// `J[4][0]`.
+    pub entry: String,
+    /// Number of points where the reference is nonzero beyond its tolerance.
+    pub points: usize,
+    /// Index into [`Report::points`] of the point where it is largest against its tolerance.
+    pub worst_point: usize,
+    /// The reference value there.
+    pub reference: f64,
+    /// Its tolerance there (`trunc + round` of the reference check).
+    pub tolerance: f64,
+}
+
+/// A value of the sparse function that is not the dense function's, bit for bit.
+#[derive(Clone, Debug, Serialize)]
+pub struct ValueMismatch {
+    /// `J[4][0]`: the entry the nonzero stands for.
+    pub entry: String,
+    /// Index into [`Report::points`] of the first point where they differ.
+    pub point: usize,
+    /// The sparse function's value.
+    pub sparse: f64,
+    /// The dense function's value of the same entry.
+    pub dense: f64,
+}
+
+/// The check of the sparse form of one Jacobian or Hessian: its pattern against the
+/// reference of the dense function's derivative check, and its values against the dense
+/// function's.
+#[derive(Clone, Debug, Serialize)]
+pub struct PatternResult {
+    /// The dense function.
+    pub function: String,
+    /// Its sparse form (`<name>_sparse`).
+    pub sparse_function: String,
+    /// Rows of the matrix.
+    pub rows: usize,
+    /// Columns of the matrix.
+    pub cols: usize,
+    /// Structural nonzeros the pattern lists.
+    pub nnz: usize,
+    /// The pattern lists the upper triangle (a Hessian; its mirror is listed with it).
+    pub upper_triangle: bool,
+    /// Where the reference values of the entries come from.
+    pub reference: String,
+    /// Points compared.
+    pub points: usize,
+    /// What is wrong with the pattern itself (compressed column against coordinates), if
+    /// anything.
+    pub malformed: Option<String>,
+    /// Entries left out of the pattern whose reference is nonzero beyond its tolerance
+    /// somewhere (a failure).
+    pub missing: Vec<MissingEntry>,
+    /// Listed entries whose value is exactly 0 at every point compared (a warning: the
+    /// pattern still holds every nonzero; the entry costs a stored zero).
+    pub never_nonzero: Vec<String>,
+    /// Sparse values that are not the dense function's, bit for bit (a failure).
+    pub value_mismatches: Vec<ValueMismatch>,
+    /// Well formed, nothing missing, every value equal.
+    pub passed: bool,
+}
+
 /// The whole report.
 #[derive(Clone, Debug, Serialize)]
 pub struct Report {
@@ -145,6 +210,8 @@ pub struct Report {
     pub checks: Vec<CheckResult>,
     /// Checks that could not be made, and why.
     pub skipped: Vec<Skipped>,
+    /// The sparse form of every Jacobian and Hessian checked.
+    pub patterns: Vec<PatternResult>,
     /// How tolerances are made.
     pub method: Vec<String>,
     /// Every check passed.
@@ -161,6 +228,24 @@ impl Report {
                     .map(move |e| (c.function.clone(), c.check, e.entry.clone()))
             })
             .collect()
+    }
+
+    /// The `(function, what)` of every failed pattern check: `malformed: ...`, `missing
+    /// J[4][0]`, `sparse != dense J[4][0]`.
+    pub fn pattern_failures(&self) -> Vec<(String, String)> {
+        let mut out = Vec::new();
+        for p in &self.patterns {
+            if let Some(m) = &p.malformed {
+                out.push((p.function.clone(), format!("malformed: {m}")));
+            }
+            for m in &p.missing {
+                out.push((p.function.clone(), format!("missing {}", m.entry)));
+            }
+            for m in &p.value_mismatches {
+                out.push((p.function.clone(), format!("sparse != dense {}", m.entry)));
+            }
+        }
+        out
     }
 
     /// The report as pretty JSON.
@@ -217,6 +302,9 @@ impl Report {
                 c.worst_ratio(),
                 if c.passed { "pass" } else { "**FAIL**" }
             );
+        }
+        if !self.patterns.is_empty() {
+            self.patterns_markdown(&mut md);
         }
         if !self.skipped.is_empty() {
             let _ = writeln!(md, "\nNot checked:\n");
@@ -346,6 +434,96 @@ impl Report {
             }
         }
         md
+    }
+
+    /// The sparsity patterns section of the Markdown page.
+    fn patterns_markdown(&self, md: &mut String) {
+        let _ = writeln!(md, "\n## Sparsity patterns\n");
+        let _ = writeln!(
+            md,
+            "Each Jacobian and Hessian also comes as its structural nonzeros (`<name>_sparse`) \
+             with the pattern as constants. A pattern fails when it is malformed, when an entry \
+             it leaves out has a reference value beyond its tolerance, or when a sparse value is \
+             not the dense one bit for bit; a listed entry that is exactly 0 at every point is a \
+             warning (the pattern still holds every nonzero).\n"
+        );
+        let _ = writeln!(
+            md,
+            "| function | sparse form | size | nonzeros | against | points | missing | never nonzero (warning) | sparse != dense | result |"
+        );
+        let _ = writeln!(
+            md,
+            "| --- | --- | --- | ---: | --- | ---: | ---: | ---: | ---: | --- |"
+        );
+        for p in &self.patterns {
+            let result = if !p.passed {
+                "**FAIL**"
+            } else if p.never_nonzero.is_empty() {
+                "pass"
+            } else {
+                "pass (warning)"
+            };
+            let _ = writeln!(
+                md,
+                "| `{}` | `{}` | {} x {}{} | {} | {} | {} | {} | {} | {} | {result} |",
+                p.function,
+                p.sparse_function,
+                p.rows,
+                p.cols,
+                if p.upper_triangle {
+                    ", upper triangle"
+                } else {
+                    ""
+                },
+                p.nnz,
+                p.reference,
+                p.points,
+                p.missing.len(),
+                p.never_nonzero.len(),
+                p.value_mismatches.len(),
+            );
+        }
+        for p in &self.patterns {
+            if let Some(m) = &p.malformed {
+                let _ = writeln!(md, "\n`{}`: the pattern is malformed: {m}.", p.function);
+            }
+            if !p.missing.is_empty() {
+                let _ = writeln!(
+                    md,
+                    "\n`{}`: entries left out of the pattern that are not zero:\n",
+                    p.function
+                );
+                for m in &p.missing {
+                    let _ = writeln!(
+                        md,
+                        "- {} at {} point(s); worst at point {}: reference {:.6e}, tolerance {:.2e}",
+                        m.entry, m.points, m.worst_point, m.reference, m.tolerance
+                    );
+                }
+            }
+            if !p.value_mismatches.is_empty() {
+                let _ = writeln!(
+                    md,
+                    "\n`{}`: sparse values that are not the dense ones:\n",
+                    p.function
+                );
+                for m in &p.value_mismatches {
+                    let _ = writeln!(
+                        md,
+                        "- {} at point {}: sparse {:e}, dense {:e}",
+                        m.entry, m.point, m.sparse, m.dense
+                    );
+                }
+            }
+            if !p.never_nonzero.is_empty() {
+                let _ = writeln!(
+                    md,
+                    "\n`{}` (warning): listed entries exactly 0 at every point: {}.",
+                    p.function,
+                    p.never_nonzero.join(", ")
+                );
+            }
+        }
     }
 
     /// The stem of the report's files: `verify_<model>` (`.md` and `.json`).

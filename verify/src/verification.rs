@@ -7,7 +7,10 @@
 use crate::error::VerifyError;
 use crate::model::Model;
 use crate::plan::{self, CheckKind, Plan};
-use crate::report::{CheckResult, EntryResult, PointRecord, Report, UndefinedAt, Worst};
+use crate::report::{
+    CheckResult, EntryResult, MissingEntry, PatternResult, PointRecord, Report, UndefinedAt,
+    ValueMismatch, Worst,
+};
 use crate::run::{self, Sample};
 use crate::trajectory;
 use dynsurf_codegen::Var;
@@ -157,22 +160,37 @@ impl Verification {
             })
             .collect();
         let mut aggregates: Vec<Aggregate> = labels.iter().map(|l| Aggregate::new(l)).collect();
+        let mut patterns: Vec<PatternAggregate> = model
+            .functions
+            .iter()
+            .enumerate()
+            .filter(|(k, f)| f.sparse.is_some() && (self.only.is_empty() || self.only.contains(k)))
+            .map(|(k, _)| PatternAggregate::new(model, &plan, k))
+            .collect();
         // The samples of a chunk of points at a time, in parallel, folded in point order: the
         // memory does not grow with the number of points.
         for (chunk_index, chunk) in points.chunks(POINTS_PER_CHUNK).enumerate() {
-            let per_point: Vec<Vec<Vec<Sample>>> = chunk
+            let per_point: Vec<(Vec<Vec<Sample>>, Vec<(Vec<f64>, Vec<f64>)>)> = chunk
                 .par_iter()
                 .map(|(_, p)| {
-                    plan.checks
+                    let samples = plan
+                        .checks
                         .iter()
                         .map(|c| run::run_check(model, &plan, c, p))
-                        .collect()
+                        .collect();
+                    let values = patterns.iter().map(|a| a.values(model, p)).collect();
+                    (samples, values)
                 })
                 .collect();
-            for (k, samples) in per_point.iter().enumerate() {
-                let at = At::Point(chunk_index * POINTS_PER_CHUNK + k);
+            for (k, (samples, values)) in per_point.iter().enumerate() {
+                let point = chunk_index * POINTS_PER_CHUNK + k;
+                let at = At::Point(point);
                 for (ci, row) in samples.iter().enumerate() {
                     aggregates[ci].add(at, row, &labels[ci]);
+                }
+                for (a, (dense, sparse)) in patterns.iter_mut().zip(values) {
+                    let reference = a.reference.map(|ci| (&plan.checks[ci], &samples[ci][..]));
+                    a.add(point, dense, sparse, reference);
                 }
             }
         }
@@ -215,7 +233,8 @@ impl Verification {
                 ));
             }
         }
-        let passed = checks.iter().all(|c| c.passed);
+        let patterns: Vec<PatternResult> = patterns.into_iter().map(|a| a.finish(model)).collect();
+        let passed = checks.iter().all(|c| c.passed) && patterns.iter().all(|p| p.passed);
         Report {
             model: model.name.clone(),
             seed: self.options.seed,
@@ -236,6 +255,7 @@ impl Verification {
                 .collect(),
             checks,
             skipped: plan.skipped,
+            patterns,
             method: method_notes(),
             passed,
         }
@@ -262,6 +282,13 @@ fn method_notes() -> Vec<String> {
          is taken equal to the candidate's)."
             .into(),
         "Tolerance = truncation estimate + rounding bound, per point; an entry passes when every compared point is within it."
+            .into(),
+        "Sparsity patterns: at every point, each entry a pattern leaves out (the mirror of a listed entry of a \
+         Hessian's upper triangle counts as listed) must have a reference value within the tolerance of the \
+         function's finite-difference check (its dual-number check where there is none); each value of \
+         `<name>_sparse` must be the dense function's at its entry, bit for bit; a listed entry that is exactly 0 \
+         at every point is reported as a warning, not a failure (a pattern may hold more than the nonzeros: a \
+         solver given it is still right)."
             .into(),
         "Undefined: where a difference stencil crosses the boundary of a piecewise definition, or a point lies on one \
          (dual numbers), the derivative is reported undefined there and not compared."
@@ -376,6 +403,215 @@ impl Aggregate {
             reference: reference.to_string(),
             entries: self.entries,
             undefined: self.undefined,
+            passed,
+        }
+    }
+}
+
+/// The check of one sparse form so far, point by point.
+struct PatternAggregate {
+    function: usize,
+    /// The derivative check whose references the left-out entries are held to.
+    reference: Option<usize>,
+    /// That check in words.
+    reference_text: String,
+    /// Whether each dense entry (row-major) is listed, mirrors included.
+    listed: Vec<bool>,
+    /// The dense entry (row-major) of each nonzero.
+    dense_index: Vec<usize>,
+    malformed: Option<String>,
+    points: usize,
+    /// Per dense entry left out: points beyond tolerance, the worst (point, ratio,
+    /// reference, tolerance).
+    missing: Vec<(usize, Option<(usize, f64, f64, f64)>)>,
+    /// Per nonzero: seen nonzero at some point.
+    nonzero: Vec<bool>,
+    /// Per nonzero: the first point where sparse and dense differ.
+    mismatch: Vec<Option<(usize, f64, f64)>>,
+}
+
+impl PatternAggregate {
+    fn new(model: &Model, plan: &Plan, k: usize) -> Self {
+        let f = &model.functions[k];
+        let len = f.len();
+        let (malformed, listed, dense_index) = match &f.sparse {
+            Some(s) => {
+                let malformed = s.malformed().or_else(|| {
+                    (s.rows * s.cols != len).then(|| {
+                        format!(
+                            "the pattern is of a {} x {} matrix, the function returns {len} values",
+                            s.rows, s.cols
+                        )
+                    })
+                });
+                let mut listed = vec![false; len];
+                let mut dense_index = Vec::new();
+                if malformed.is_none() {
+                    for (&i, &j) in s.row.iter().zip(&s.col) {
+                        listed[i * s.cols + j] = true;
+                        dense_index.push(i * s.cols + j);
+                        if s.upper_triangle {
+                            listed[j * s.cols + i] = true;
+                        }
+                    }
+                }
+                (malformed, listed, dense_index)
+            }
+            None => (Some("no sparse form".into()), vec![false; len], Vec::new()),
+        };
+        let nnz = dense_index.len();
+        let reference = [CheckKind::FiniteDifference, CheckKind::Dual]
+            .iter()
+            .find_map(|&kind| {
+                plan.checks
+                    .iter()
+                    .position(|c| c.function == k && c.kind == kind)
+            });
+        let reference_text = match reference {
+            Some(ci) => format!(
+                "{} of {}",
+                plan.checks[ci].kind.name(),
+                plan.checks[ci].reference
+            ),
+            None => "none: the function has no derivative check".to_string(),
+        };
+        PatternAggregate {
+            function: k,
+            reference,
+            reference_text,
+            listed,
+            dense_index,
+            malformed,
+            points: 0,
+            missing: vec![(0, None); len],
+            nonzero: vec![false; nnz],
+            mismatch: vec![None; nnz],
+        }
+    }
+
+    /// The dense and the sparse values at a point.
+    fn values(&self, model: &Model, at: &Point) -> (Vec<f64>, Vec<f64>) {
+        let f = &model.functions[self.function];
+        let sparse = f.sparse.as_ref().map_or_else(Vec::new, |s| s.call(at));
+        (f.call(at), sparse)
+    }
+
+    fn add(
+        &mut self,
+        point: usize,
+        dense: &[f64],
+        sparse: &[f64],
+        reference: Option<(&crate::plan::Check, &[Sample])>,
+    ) {
+        if self.malformed.is_some() {
+            return;
+        }
+        self.points += 1;
+        if let Some((check, samples)) = reference {
+            for (&e, sample) in check.entries.iter().zip(samples) {
+                let Sample::Compared {
+                    reference,
+                    trunc,
+                    round,
+                    ..
+                } = *sample
+                else {
+                    continue;
+                };
+                if self.listed.get(e).copied().unwrap_or(true) {
+                    continue;
+                }
+                let tol = trunc + round;
+                let abs = reference.abs();
+                if abs > tol || !reference.is_finite() {
+                    let ratio = if tol > 0.0 { abs / tol } else { f64::INFINITY };
+                    let m = &mut self.missing[e];
+                    m.0 += 1;
+                    if m.1.is_none_or(|w| ratio > w.1) {
+                        m.1 = Some((point, ratio, reference, tol));
+                    }
+                }
+            }
+        }
+        for (k, &v) in sparse.iter().enumerate() {
+            if v != 0.0 {
+                self.nonzero[k] = true;
+            }
+            if self.mismatch[k].is_none() {
+                let d = self.dense_at(k, dense);
+                if d.to_bits() != v.to_bits() {
+                    self.mismatch[k] = Some((point, v, d));
+                }
+            }
+        }
+    }
+
+    /// The dense function's value of nonzero `k` (NaN if the sparse function returned more
+    /// values than the pattern lists).
+    fn dense_at(&self, k: usize, dense: &[f64]) -> f64 {
+        self.dense_index
+            .get(k)
+            .and_then(|&e| dense.get(e))
+            .copied()
+            .unwrap_or(f64::NAN)
+    }
+
+    fn finish(self, model: &Model) -> PatternResult {
+        let f = &model.functions[self.function];
+        let s = f.sparse.as_ref();
+        let label = |e: usize| f.entry_label(e);
+        let missing: Vec<MissingEntry> = self
+            .missing
+            .iter()
+            .enumerate()
+            .filter_map(|(e, (n, w))| {
+                w.map(|(point, _, reference, tolerance)| MissingEntry {
+                    entry: label(e),
+                    points: *n,
+                    worst_point: point,
+                    reference,
+                    tolerance,
+                })
+            })
+            .collect();
+        let value_mismatches: Vec<ValueMismatch> = self
+            .mismatch
+            .iter()
+            .enumerate()
+            .filter_map(|(k, m)| {
+                m.map(|(point, sparse, dense)| ValueMismatch {
+                    entry: label(self.dense_index[k]),
+                    point,
+                    sparse,
+                    dense,
+                })
+            })
+            .collect();
+        let never_nonzero: Vec<String> = if self.points == 0 {
+            Vec::new()
+        } else {
+            self.nonzero
+                .iter()
+                .enumerate()
+                .filter(|(_, seen)| !**seen)
+                .map(|(k, _)| label(self.dense_index[k]))
+                .collect()
+        };
+        let reference = self.reference_text;
+        let passed = self.malformed.is_none() && missing.is_empty() && value_mismatches.is_empty();
+        PatternResult {
+            function: f.name.clone(),
+            sparse_function: s.map_or_else(String::new, |s| s.name.clone()),
+            rows: s.map_or(0, |s| s.rows),
+            cols: s.map_or(0, |s| s.cols),
+            nnz: s.map_or(0, |s| s.nnz()),
+            upper_triangle: s.is_some_and(|s| s.upper_triangle),
+            reference,
+            points: self.points,
+            malformed: self.malformed,
+            missing,
+            never_nonzero,
+            value_mismatches,
             passed,
         }
     }

@@ -54,6 +54,7 @@ fn model_of(source: &str) -> Model {
             let nodes: Vec<_> = f.blocks.iter().flat_map(|b| b.nodes.clone()).collect();
             let graph = graph.clone();
             FunctionUnderTest {
+                sparse: None,
                 name: f.name.clone(),
                 blocks: f.blocks.iter().map(BlockShape::from).collect(),
                 eval: Arc::new(move |x: &[f64], u: &[f64], p: &[f64], out: &mut [f64]| {
