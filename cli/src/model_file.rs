@@ -9,7 +9,7 @@
 
 use anyhow::{Context, Result, bail};
 use dynsurf_codegen::{COptions, GeneratedC};
-use dynsurf_verify::{BlockShape, FunctionUnderTest, Model};
+use dynsurf_verify::{BlockShape, FunctionUnderTest, Model, SparseUnderTest};
 use std::fmt::Write as _;
 use std::io::{BufReader, Read, Write};
 use std::path::{Path, PathBuf};
@@ -117,6 +117,44 @@ fn harness_source(c: &GeneratedC) -> String {
             args.join(", ")
         );
     }
+    // The sparse form of function `k` is request `SPARSE + k`, its pattern `PATTERN + k`
+    // (the four tables, each entry as a double, written here).
+    for (k, f) in c.functions.iter().enumerate() {
+        let Some(sp) = &f.sparsity else { continue };
+        let mut args = vec!["x".to_string()];
+        if f.uses_input {
+            args.push("u".into());
+        }
+        args.push("&p".into());
+        args.push("out".into());
+        let fname = format!("{name}_{}", f.name);
+        let _ = writeln!(
+            s,
+            "        case {}: {name}_{}({}); n = {}; break;",
+            SPARSE + k as u32,
+            dynsurf_codegen::sparse::sparse_name(&f.name),
+            args.join(", "),
+            sp.nnz()
+        );
+        let _ = writeln!(s, "        case {}: {{", PATTERN + k as u32);
+        let _ = writeln!(s, "            int i;");
+        for (table, len) in [
+            ("colptr", sp.cols + 1),
+            ("rowind", sp.nnz()),
+            ("rows", sp.nnz()),
+            ("cols", sp.nnz()),
+        ] {
+            if len == 0 {
+                continue;
+            }
+            let _ = writeln!(
+                s,
+                "            for (i = 0; i < {len}; ++i) {{ double v = (double){fname}_{table}[i]; \
+                 if (fwrite(&v, 8, 1, stdout) != 1) return 3; }}"
+            );
+        }
+        let _ = writeln!(s, "            break;\n        }}");
+    }
     s.push_str(
         "        default: return 2;\n        }\n        \
          if (fwrite(out, 8, n, stdout) != n || fflush(stdout) != 0) return 3;\n    }\n    \
@@ -124,6 +162,11 @@ fn harness_source(c: &GeneratedC) -> String {
     );
     s
 }
+
+/// The request of the sparse form of function `k` is `SPARSE + k`.
+const SPARSE: u32 = 1 << 20;
+/// The request of the pattern tables of function `k` is `PATTERN + k`.
+const PATTERN: u32 = 2 << 20;
 
 /// Counts the harness folders of this process, so two never share a name.
 static BUILT: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(0);
@@ -163,10 +206,47 @@ pub fn compiled_model(path: &Path) -> Result<Model> {
                 .iter()
                 .map(|b| b.shape.iter().product::<usize>())
                 .sum();
+            let sparse = f.sparsity.as_ref().map(|sp| {
+                // The pattern as the compiled C states it.
+                let (nnz, cols) = (sp.nnz(), sp.cols);
+                let mut tables = vec![0.0; cols + 1 + 3 * nnz];
+                let (x, u, p) = (
+                    vec![0.0; c.model.states.len()],
+                    vec![0.0; c.model.inputs.len()],
+                    vec![0.0; c.model.params.len()],
+                );
+                if let Ok(mut h) = harness.lock() {
+                    h.call(PATTERN + k as u32, [&x, &u, &p], tables.len(), &mut tables);
+                }
+                let ints = |a: usize, n: usize| -> Vec<usize> {
+                    tables[a..a + n]
+                        .iter()
+                        .map(|&v| if v >= 0.0 { v as usize } else { usize::MAX })
+                        .collect()
+                };
+                let harness = Arc::clone(&harness);
+                let request = SPARSE + k as u32;
+                SparseUnderTest {
+                    name: dynsurf_codegen::sparse::sparse_name(&f.name),
+                    rows: sp.rows,
+                    cols,
+                    upper_triangle: sp.triangle == dynsurf_codegen::sparse::Triangle::Upper,
+                    colptr: ints(0, cols + 1),
+                    rowind: ints(cols + 1, nnz),
+                    row: ints(cols + 1 + nnz, nnz),
+                    col: ints(cols + 1 + 2 * nnz, nnz),
+                    eval: Arc::new(move |x: &[f64], u: &[f64], p: &[f64], out: &mut [f64]| {
+                        match harness.lock() {
+                            Ok(mut h) => h.call(request, [x, u, p], nnz, out),
+                            Err(_) => out.iter_mut().for_each(|v| *v = f64::NAN),
+                        }
+                    }),
+                }
+            });
             let harness = Arc::clone(&harness);
             let k = k as u32;
             FunctionUnderTest {
-                sparse: None,
+                sparse,
                 name: f.name.clone(),
                 blocks: f.blocks.iter().map(BlockShape::from).collect(),
                 eval: Arc::new(

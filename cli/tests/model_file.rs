@@ -90,6 +90,49 @@ fn an_error_planted_in_the_compiled_c_is_caught() {
 }
 
 #[test]
+fn a_sparse_value_planted_in_the_compiled_c_is_caught() {
+    let dir = scratch("planted-sparse");
+    // A C compiler that first adds 1e-3 to the first nonzero of the Jacobian's sparse form.
+    let cc = dir.join("cc-planting");
+    std::fs::write(
+        &cc,
+        "#!/bin/sh\nfor a in \"$@\"; do case \"$a\" in *model.c) \
+         sed -i '0,/J_nz\\[0\\] = /s//J_nz[0] = 1e-3 + /' \"$a\";; esac; done\nexec cc \"$@\"\n",
+    )
+    .expect("write");
+    assert!(
+        Command::new("chmod")
+            .args(["+x"])
+            .arg(&cc)
+            .status()
+            .expect("chmod")
+            .success()
+    );
+    let out = dir.join("report");
+    let run = dynsurf(
+        &[
+            "verify",
+            "--model",
+            ARM,
+            "--points",
+            "20",
+            "--out",
+            out.to_str().expect("utf-8"),
+        ],
+        Some(&cc),
+    );
+    let stderr = String::from_utf8_lossy(&run.stderr);
+    assert_eq!(run.status.code(), Some(1), "{stderr}");
+    assert!(
+        stderr.contains("failed: dynamics_jacobian pattern, sparse != dense J["),
+        "{stderr}"
+    );
+    let report = std::fs::read_to_string(out.join("verify_two_link_arm.md")).expect("report");
+    assert!(report.contains("## Sparsity patterns"), "{report}");
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
 fn the_compiled_c_gives_the_values_of_the_rust_output() {
     let values = |model: &str| -> Vec<f64> {
         let run = dynsurf(

@@ -117,3 +117,117 @@ pub fn floats(text: &str) -> Vec<f64> {
         })
         .collect()
 }
+
+/// The model file of the chain of `n` pendulums (`n >= 2`) of the scaling study: neighbours
+/// coupled by sine springs and a velocity-product term, every link pulled by a spring on the
+/// tip position and by a tip force, a base torque, cubic damping; `dynamics`, `jac` (in
+/// `[x, u]`, `2n x (2n + 2)`) and `hess` (of an energy, in `x`). Byte for byte the text the
+/// study's `chain.py N` prints (compared at N = 4 and 64), written here so that no
+/// generated model is committed.
+pub fn chain_model(n: usize) -> String {
+    let mut out = vec![
+        "model! {".to_string(),
+        format!("    //! Chain of {n} pendulums: sine springs, tip spring and tip force."),
+        format!("    name = chain{n};"),
+    ];
+    for i in 1..=n {
+        out.push(format!("    /// Angle {i}"));
+        out.push(format!("    state th{i}: \"rad\" = 0.0 in -1.0..1.0;"));
+    }
+    for i in 1..=n {
+        out.push(format!("    /// Rate {i}"));
+        out.push(format!("    state w{i}: \"rad/s\" = 0.0 in -1.0..1.0;"));
+    }
+    out.push("    /// Base torque".into());
+    out.push("    input tau: \"N m\" = 0.0 in -1.0..1.0;".into());
+    out.push("    /// Tip force".into());
+    out.push("    input fx: \"N\" = 0.0 in -1.0..1.0;".into());
+    for (k, v) in [
+        ("g", "9.81"),
+        ("k", "2.0"),
+        ("c", "0.1"),
+        ("kt", "0.5"),
+        ("a", "0.2"),
+    ] {
+        out.push(format!("    /// {k}"));
+        out.push(format!("    param {k}: \"1\" = {v};"));
+    }
+    let sum = |terms: Vec<String>| terms.join(" + ");
+    out.push(format!(
+        "    let tip_x = {};",
+        sum((1..=n).map(|i| format!("th{i}.sin()")).collect())
+    ));
+    for i in 2..=n {
+        out.push(format!("    let s{i} = (th{i} - th{}).sin();", i - 1));
+        out.push(format!("    let c{i} = (th{i} - th{}).cos();", i - 1));
+    }
+    for i in 1..=n {
+        out.push(format!("    der th{i} = w{i};"));
+    }
+    for i in 1..=n {
+        let mut e = format!("-g * th{i}.sin()");
+        if i >= 2 {
+            e += &format!(" - k * s{i}");
+        }
+        if i < n {
+            e += &format!(" + k * s{}", i + 1);
+        }
+        e += &format!(" - c * w{i} * (1.0 + w{i}.powi(2)) + (fx - kt * tip_x) * th{i}.cos()");
+        if i >= 2 {
+            e += &format!(" - a * w{} * w{i} * c{i}", i - 1);
+        }
+        if i == 1 {
+            e += " + tau";
+        }
+        out.push(format!("    der w{i} = {e};"));
+    }
+    let kin = sum((1..=n).map(|i| format!("w{i}.powi(2)")).collect());
+    let pot = (1..=n)
+        .map(|i| match i {
+            1 => "1.0 - th1.cos()".to_string(),
+            _ => format!("(1.0 - th{i}.cos())"),
+        })
+        .collect::<Vec<_>>()
+        .join(" + ");
+    let spr = (2..=n)
+        .map(|i| match i {
+            2 => "1.0 - c2".to_string(),
+            _ => format!("(1.0 - c{i})"),
+        })
+        .collect::<Vec<_>>()
+        .join(" + ");
+    let cross = sum((2..=n)
+        .map(|i| format!("w{i} * w{} * c{i}", i - 1))
+        .collect());
+    out.push(format!(
+        "    let energy = 0.5 * ({kin}) + g * ({pot}) + 0.5 * kt * tip_x.powi(2) + k * ({spr}) + a * ({cross});"
+    ));
+    for line in [
+        "    /// Vector field",
+        "    fn dynamics = vector_field();",
+        "    /// Jacobian in [x, u]",
+        "    fn jac = jacobian(vector_field, [x, u]);",
+        "    /// Hessian of the energy",
+        "    fn hess = hessian(energy, [x]);",
+        "}",
+    ] {
+        out.push(line.into());
+    }
+    out.join("\n") + "\n"
+}
+
+#[cfg(test)]
+mod tests {
+    /// The chain generates, with the structural nonzeros the study counts at N = 4.
+    #[test]
+    fn the_chain_model_parses_and_has_the_study_s_pattern() {
+        let g = dynsurf_codegen::generate_str(&super::chain_model(4), "chain4.rs");
+        let g = g.unwrap_or_else(|e| panic!("{e}"));
+        let nnz: Vec<usize> = g
+            .functions
+            .iter()
+            .filter_map(|f| f.sparsity.as_ref().map(|s| s.nnz()))
+            .collect();
+        assert_eq!(nnz, [32, 27]);
+    }
+}

@@ -62,6 +62,21 @@ pub fn run(args: Args) -> Result<Status> {
         if report.passed { "pass" } else { "FAIL" }
     );
     outln!("{}", shown(&json).display());
+    for p in report
+        .patterns
+        .iter()
+        .filter(|p| !p.never_nonzero.is_empty())
+    {
+        eprintln!(
+            "warning: {} lists entries that are 0 at every point: {}",
+            p.sparse_function,
+            p.never_nonzero.join(", ")
+        );
+    }
+    let pattern_failures = report.pattern_failures();
+    for (function, what) in &pattern_failures {
+        eprintln!("failed: {function} pattern, {what}");
+    }
     if !failures.is_empty() {
         for (function, check, entry) in &failures {
             eprintln!("failed: {function} {entry} ({})", check.name());
@@ -69,6 +84,12 @@ pub fn run(args: Args) -> Result<Status> {
         return Ok(Status::Negative(format!(
             "{} entries out of tolerance",
             failures.len()
+        )));
+    }
+    if !pattern_failures.is_empty() {
+        return Ok(Status::Negative(format!(
+            "{} faults in the sparse forms",
+            pattern_failures.len()
         )));
     }
     Ok(Status::Success)
