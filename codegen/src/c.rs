@@ -104,6 +104,8 @@ fn string_literal(text: &str) -> String {
 struct Printer<'a> {
     spec: &'a ModelSpec,
     float: CFloat,
+    /// [`crate::Options::dense_limit`].
+    dense_limit: usize,
 }
 
 impl Printer<'_> {
@@ -262,7 +264,7 @@ impl Printer<'_> {
 impl Printer<'_> {
     /// A Jacobian or Hessian with its pattern and its sparse companion: in the header the
     /// pattern's declarations and the companion's after the dense function's; in the source
-    /// the dense function (entry by entry, or past [`crate::sparse::SPARSE_ONLY_ENTRIES`]
+    /// the dense function (entry by entry, or past [`crate::Options::dense_limit`]
     /// entries a scatter of the companion's values into the zeroed array), the pattern's
     /// tables and the companion.
     fn sparse_pair(
@@ -316,7 +318,7 @@ impl Printer<'_> {
             program,
         };
         self.declaration(&sparse_l, h);
-        if sparse_only(s) && nnz > 0 {
+        if sparse_only(s, self.dense_limit) {
             self.scatter_wrapper(l, s, c);
         } else {
             self.definition(l, c)?;
@@ -459,6 +461,7 @@ pub fn emit(
     let p = Printer {
         spec,
         float: options.float,
+        dense_limit: options.limits.dense_limit,
     };
     let ty = options.float.ty();
     let upper = model.to_uppercase();
@@ -719,6 +722,7 @@ mod tests {
         let p = Printer {
             spec: &crate::parse_str(&model("k", "1.0"), "m.rs").expect("parses"),
             float: CFloat::F64,
+            dense_limit: crate::sparse::SPARSE_ONLY_ENTRIES,
         };
         for v in [0.1, 1.0 / 3.0, 6.02214076e23, 5e-324, f64::MAX, 123456789.0] {
             let text = p.value(v).expect("finite");

@@ -111,12 +111,17 @@ pub struct Options {
     /// The most expression nodes a model and its derivations may create; past it the
     /// generation stops with an error naming the function that blew up.
     pub node_limit: usize,
+    /// The most entries (`rows * cols`) of a Jacobian or Hessian whose dense function is
+    /// printed entry by entry; past it the dense function scatters the values of its sparse
+    /// form into a zeroed array (see [`sparse`]).
+    pub dense_limit: usize,
 }
 
 impl Default for Options {
     fn default() -> Self {
         Options {
             node_limit: expr::DEFAULT_NODE_LIMIT,
+            dense_limit: sparse::SPARSE_ONLY_ENTRIES,
         }
     }
 }
@@ -150,7 +155,7 @@ pub fn generate_str_with(src: &str, path: &str, options: Options) -> Result<Gene
                 let _ = frame.set(rust::format_frame(&declared));
             });
             let functions = derive::derive_all(&mut model)?;
-            let printed = rust::lower_and_print(&model, &functions);
+            let printed = rust::lower_and_print(&model, &functions, options.dense_limit);
             Ok::<_, Diag>((functions, printed))
         })?;
         // Formatted by now: the scope ends when all it spawned has.

@@ -151,6 +151,8 @@ struct Printer<'a> {
     leaves: std::cell::RefCell<rustc_hash::FxHashMap<LeafKey, syn::Expr>>,
     /// The name of each temporary `tN`, by `N`, built once (the same in every function).
     tmps: std::cell::RefCell<Vec<Option<proc_macro2::Ident>>>,
+    /// [`crate::Options::dense_limit`].
+    dense_limit: usize,
 }
 
 #[derive(Clone, Copy, PartialEq, Eq, Hash)]
@@ -343,6 +345,7 @@ impl Printer<'_> {
             spec,
             leaves: Default::default(),
             tmps: Default::default(),
+            dense_limit: crate::sparse::SPARSE_ONLY_ENTRIES,
         }
     }
 
@@ -368,7 +371,7 @@ impl Printer<'_> {
         let Some(s) = &l.function.sparsity else {
             return self.body_with(l, line);
         };
-        let dense = if crate::sparse::sparse_only(s) {
+        let dense = if crate::sparse::sparse_only(s, self.dense_limit) {
             self.scatter_wrapper(l, s)
         } else {
             self.body_with(l, line)?
@@ -741,6 +744,7 @@ mod tests {
             spec,
             leaves: Default::default(),
             tmps: Default::default(),
+            dense_limit: crate::sparse::SPARSE_ONLY_ENTRIES,
         }
     }
 

@@ -16,7 +16,7 @@
 //! Each emitted Jacobian and Hessian `name` gets `name_sparse`, which returns the values of
 //! the nonzeros in that order, with the pattern as constants beside it. The values are those
 //! of the dense function, bit for bit: both print the same compiled program, the sparse one
-//! without the outputs that are the constant 0. Past [`SPARSE_ONLY_ENTRIES`] entries the
+//! without the outputs that are the constant 0. Past [`SPARSE_ONLY_ENTRIES`] entries (by default) the
 //! dense function is no longer printed entry by entry: it calls `name_sparse` and scatters
 //! the nonzeros into a zeroed array (see [`sparse_only`]).
 
@@ -64,9 +64,11 @@ pub struct Sparsity {
 /// read the same dense functions as before.
 pub const SPARSE_ONLY_ENTRIES: usize = 1024;
 
-/// Whether the dense form of `s` is a wrapper over the sparse one.
-pub fn sparse_only(s: &Sparsity) -> bool {
-    s.rows.saturating_mul(s.cols) > SPARSE_ONLY_ENTRIES
+/// Whether the dense form of `s` is a wrapper over the sparse one, past `limit` entries
+/// ([`SPARSE_ONLY_ENTRIES`] by default, [`crate::Options::dense_limit`]); never for a
+/// matrix without nonzeros.
+pub fn sparse_only(s: &Sparsity, limit: usize) -> bool {
+    s.rows.saturating_mul(s.cols) > limit && s.nnz() > 0
 }
 
 impl Sparsity {

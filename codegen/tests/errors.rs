@@ -198,8 +198,15 @@ fn blow_up_is_an_error_within_the_node_budget() {
         16,
         "    fn big = lie_derivative((a * b).sin() / (1.0 + a.exp()), 40);",
     );
-    let err =
-        generate_str_with(&src, "m.rs", Options { node_limit: 20_000 }).expect_err("must blow up");
+    let err = generate_str_with(
+        &src,
+        "m.rs",
+        Options {
+            node_limit: 20_000,
+            ..Options::default()
+        },
+    )
+    .expect_err("must blow up");
     assert_eq!(
         err.to_string(),
         "m.rs:16:8: deriving `big` needs more than 20000 expression nodes, the size limit of \
@@ -322,8 +329,15 @@ fn past_the_node_budget_the_placeholders_are_not_taken_for_a_division_by_zero() 
     // here, and must not be reported as a divisor of 0.
     let src = with_line(12, "    der b = w / (k * a.sin()) + w;");
     for limit in [0, 4, 8] {
-        let err = generate_str_with(&src, "m.rs", Options { node_limit: limit })
-            .expect_err("over the budget");
+        let err = generate_str_with(
+            &src,
+            "m.rs",
+            Options {
+                node_limit: limit,
+                ..Options::default()
+            },
+        )
+        .expect_err("over the budget");
         assert_eq!(
             err.to_string(),
             format!(

@@ -39,7 +39,10 @@ fn check_error(src: &str, err: &Error) -> Result<(), TestCaseError> {
 
 /// Any input: it generates, or fails as it should.
 fn generates_or_fails_well(src: &str) -> Result<(), TestCaseError> {
-    let options = Options { node_limit: 20_000 };
+    let options = Options {
+        node_limit: 20_000,
+        ..Options::default()
+    };
     match generate_str_with(src, "m.rs", options) {
         Ok(_) => Ok(()),
         Err(e) => check_error(src, &e),
@@ -508,7 +511,7 @@ proptest! {
     ) {
         let m = Model { lie_order: order, ..m };
         let src = m.text();
-        match generate_str_with(&src, "random.rs", Options { node_limit: limit }) {
+        match generate_str_with(&src, "random.rs", Options { node_limit: limit, ..Options::default() }) {
             Ok(g) => prop_assert!(g.model.graph.len() <= limit),
             Err(e) => {
                 check_error(&src, &e)?;
@@ -603,7 +606,7 @@ proptest! {
             src.push_str(&format!("    der s{i} = ({}).sin();\n", terms.join(" * ")));
         }
         src.push_str("    fn dynamics = vector_field();\n    fn jac = jacobian(vector_field, [x]);\n}\n");
-        let g = generate_str_with(&src, "wide.rs", Options { node_limit: 200_000 });
+        let g = generate_str_with(&src, "wide.rs", Options { node_limit: 200_000, ..Options::default() });
         match g {
             Ok(g) => prop_assert!(g.code.contains("pub fn jac(")),
             Err(e) => {

@@ -9,7 +9,7 @@ fuzz_target!(|data: &[u8]| {
     let Ok(src) = std::str::from_utf8(data) else {
         return;
     };
-    match generate_str_with(src, "fuzz.rs", Options { node_limit: 20_000 }) {
+    match generate_str_with(src, "fuzz.rs", Options { node_limit: 20_000, ..Options::default() }) {
         Ok(_) => {}
         Err(Error::Model {
             line,

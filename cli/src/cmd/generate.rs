@@ -47,6 +47,11 @@ pub struct Args {
     /// each); past it the generation stops with an error naming the function.
     #[arg(long, value_name = "N", default_value_t = dynsurf_codegen::DEFAULT_NODE_LIMIT)]
     pub node_limit: usize,
+    /// The most entries of a Jacobian or Hessian whose dense function is written entry by
+    /// entry; past it the dense function scatters the values of `<name>_sparse` into a
+    /// zeroed array (both forms are emitted either way).
+    #[arg(long, value_name = "N", default_value_t = dynsurf_codegen::sparse::SPARSE_ONLY_ENTRIES)]
+    pub dense_limit: usize,
 }
 
 /// Checks, before writing, that every output path may be written: not the model itself,
@@ -64,6 +69,7 @@ fn check_outputs(model: &Path, outputs: &[&Path]) -> Result<()> {
 pub fn run(args: Args) -> Result<Status> {
     let limits = dynsurf_codegen::Options {
         node_limit: args.node_limit,
+        dense_limit: args.dense_limit,
     };
     let (written, model, rows) = match args.lang {
         Lang::Rust => {

@@ -27,6 +27,8 @@ pub(super) struct Jobs<'a> {
     /// Each function's summary, its text and that of its entry in the `FUNCTIONS` table,
     /// once they are formatted.
     done: Vec<OnceLock<Done>>,
+    /// [`crate::Options::dense_limit`].
+    dense_limit: usize,
 }
 
 /// A function lowered and formatted: its summary, then its text and that of its entry in
@@ -56,12 +58,14 @@ impl<'a> Jobs<'a> {
             order,
             next: AtomicUsize::new(0),
             done: functions.iter().map(|_| OnceLock::new()).collect(),
+            dense_limit: crate::sparse::SPARSE_ONLY_ENTRIES,
         }
     }
 
     /// Takes jobs until none is left.
     fn work(&self) {
-        let printer = Printer::new(self.spec);
+        let mut printer = Printer::new(self.spec);
+        printer.dense_limit = self.dense_limit;
         while let Some(&i) = self.order.get(self.next.fetch_add(1, Ordering::Relaxed)) {
             let function = &self.functions[i];
             let program = compile_function(&self.spec.graph, function);
@@ -102,8 +106,13 @@ impl Printed {
 /// Lowers, builds and formats every function, largest first, on as many threads of the
 /// generator's pool as there are (it must run on one). Each result goes to the function's
 /// slot, so the output does not depend on scheduling.
-pub(crate) fn lower_and_print(spec: &ModelSpec, functions: &[GeneratedFunction]) -> Printed {
-    let jobs = Jobs::new(spec, functions);
+pub(crate) fn lower_and_print(
+    spec: &ModelSpec,
+    functions: &[GeneratedFunction],
+    dense_limit: usize,
+) -> Printed {
+    let mut jobs = Jobs::new(spec, functions);
+    jobs.dense_limit = dense_limit;
     let helpers = rayon::current_num_threads().min(functions.len()).max(1) - 1;
     rayon::scope(|s| {
         for _ in 0..helpers {
