@@ -102,3 +102,38 @@ fn rust_is_the_default() {
         .code;
     assert_eq!(read(&rs), expected);
 }
+
+#[test]
+fn the_limits_are_flags_and_their_errors_say_how_to_raise_them() {
+    let d = dir("generate_limits");
+    let rs = d.join("wc.rs");
+    let out = rs.to_string_lossy();
+    // `dynamics_jacobian` (line 96) is 7 x 9 = 63 entries.
+    let o = dynsurf(&["generate", MODEL, "--max-entries", "62", "-o", &out]);
+    assert_eq!(o.status.code(), Some(2));
+    assert_eq!(
+        String::from_utf8_lossy(&o.stderr),
+        format!(
+            "error: {MODEL}:96:8: `dynamics_jacobian` would have 63 entries, more than the 62 of \
+             one generated function (its code holds every entry, and generating it takes about \
+             500 bytes of memory an entry); raise the limit with `dynsurf generate --max-entries \
+             N` or `Options::max_entries`\n"
+        )
+    );
+    assert!(!rs.exists(), "nothing is written on an error");
+    let o = dynsurf(&["generate", MODEL, "--max-entries", "63", "-o", &out]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    std::fs::remove_file(&rs).expect("written");
+    let o = dynsurf(&["generate", MODEL, "--node-limit", "100", "-o", &out]);
+    assert_eq!(o.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        err.starts_with(&format!("error: {MODEL}:")) && err.ends_with(
+            " needs more than 100 expression nodes, the size limit of one generation (about 150 \
+             bytes a node); raise it with `dynsurf generate --node-limit N` or \
+             `Options::node_limit`\n"
+        ),
+        "{err}"
+    );
+    assert!(!rs.exists(), "nothing is written on an error");
+}

@@ -63,19 +63,49 @@ struct Ctx<'a> {
     input_fields: Option<Vec<Vec<NodeId>>>,
 }
 
-/// The most entries of one generated function (a 500 x 500 Jacobian): the emitted code holds
-/// every entry, zeros included, and emitting it takes about 500 bytes an entry.
-pub const MAX_ENTRIES: usize = 250_000;
+/// The default most entries of one generated function ([`crate::Options::max_entries`]): a
+/// 4096 x 4096 Jacobian. The emitted code holds every entry, and generating it takes about
+/// 500 bytes of memory an entry.
+pub const DEFAULT_MAX_ENTRIES: usize = 1 << 24;
 
-/// Derives every function of the spec, adding their nodes to its graph.
+/// The entries of a function of the spec: rows times columns of a Jacobian or Hessian, the
+/// length of a vector (1 for a scalar), before deriving it.
+pub fn entries(spec: &ModelSpec, f: &FunctionSpec) -> usize {
+    let (nx, nu, ny) = (spec.states.len(), spec.inputs.len(), spec.outputs.len());
+    match &f.kind {
+        FunctionKind::Jacobian { of, wrt, .. } => of.len().saturating_mul(wrt.len()),
+        FunctionKind::Hessian { wrt, .. } => wrt.len().saturating_mul(wrt.len()),
+        FunctionKind::Gradient { wrt, .. } => wrt.len(),
+        FunctionKind::VectorField => nx,
+        FunctionKind::Outputs => ny,
+        FunctionKind::LieDerivative { .. } => 1,
+        // f, G and the coordinates of the transform.
+        FunctionKind::IoLinearization { outputs, .. } => outputs
+            .len()
+            .saturating_mul(nu.saturating_add(1).saturating_add(nx)),
+        FunctionKind::AppendixRoute { .. } => 2usize.saturating_mul(nu.saturating_add(1)),
+    }
+}
+
+/// Derives every function of the spec, adding their nodes to its graph, each function within
+/// [`DEFAULT_MAX_ENTRIES`] entries.
 ///
 /// On every path out the spec holds its graph: on an error, or a panic (which goes on
 /// unwinding), the graph is as it was before the call.
 pub fn derive_all(spec: &mut ModelSpec) -> Result<Vec<GeneratedFunction>, Diag> {
+    derive_all_with(spec, DEFAULT_MAX_ENTRIES)
+}
+
+/// [`derive_all`], each function within `max_entries` entries.
+pub fn derive_all_with(
+    spec: &mut ModelSpec,
+    max_entries: usize,
+) -> Result<Vec<GeneratedFunction>, Diag> {
     let mut g = std::mem::take(&mut spec.graph);
     let mark = g.mark();
-    let outcome =
-        std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| derive_into(spec, &mut g)));
+    let outcome = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+        derive_into(spec, &mut g, max_entries)
+    }));
     if !matches!(outcome, Ok(Ok(_))) {
         g.truncate(mark);
     }
@@ -87,7 +117,11 @@ pub fn derive_all(spec: &mut ModelSpec) -> Result<Vec<GeneratedFunction>, Diag> 
 }
 
 /// [`derive_all`] with the graph apart from the spec.
-fn derive_into(spec: &ModelSpec, g: &mut Graph) -> Result<Vec<GeneratedFunction>, Diag> {
+fn derive_into(
+    spec: &ModelSpec,
+    g: &mut Graph,
+    max_entries: usize,
+) -> Result<Vec<GeneratedFunction>, Diag> {
     {
         let mut ctx = Ctx {
             spec,
@@ -99,20 +133,13 @@ fn derive_into(spec: &ModelSpec, g: &mut Graph) -> Result<Vec<GeneratedFunction>
         let functions = ctx.spec.functions.clone();
         for f in &functions {
             let entries = match &f.kind {
-                FunctionKind::Jacobian { of, wrt, .. } => of.len().saturating_mul(wrt.len()),
-                FunctionKind::Hessian { wrt, .. } => wrt.len().saturating_mul(wrt.len()),
+                FunctionKind::Jacobian { .. } | FunctionKind::Hessian { .. } => {
+                    entries(ctx.spec, f)
+                }
                 _ => 0,
             };
-            if entries > MAX_ENTRIES {
-                return Err(Diag::at(
-                    f.span,
-                    format!(
-                        "`{}` would have {entries} entries: a generated function has at most \
-                         {MAX_ENTRIES} (its code holds every entry, and generating it takes \
-                         about 500 bytes of memory an entry)",
-                        f.name
-                    ),
-                ));
+            if entries > max_entries {
+                return Err(Diag::entry_limit(f.span, &f.name, entries, max_entries));
             }
             ctx.function(f, &mut out)?;
             if ctx.g.over_budget() {

@@ -22,7 +22,7 @@ pub enum Error {
     /// at the item that blew up.
     #[error(
         "{path}:{line}:{column}: {what} needs more than {limit} expression nodes, the size limit \
-         of one generation (about 60 bytes a node); raise it with `dynsurf generate \
+         of one generation (about 150 bytes a node); raise it with `dynsurf generate \
          --node-limit N` or `Options::node_limit`"
     )]
     NodeLimit {
@@ -35,6 +35,28 @@ pub enum Error {
         /// What needed them: `the model`, ``deriving `jac` ``.
         what: String,
         /// The budget ([`crate::Options::node_limit`]).
+        limit: usize,
+    },
+    /// A Jacobian or Hessian with more entries than one generated function may hold, at its
+    /// `fn` item, before it is derived.
+    #[error(
+        "{path}:{line}:{column}: `{function}` would have {entries} entries, more than the \
+         {limit} of one generated function (its code holds every entry, and generating it \
+         takes about 500 bytes of memory an entry); raise the limit with `dynsurf \
+         generate --max-entries N` or `Options::max_entries`"
+    )]
+    EntryLimit {
+        /// The model file as given.
+        path: String,
+        /// Line, from 1.
+        line: usize,
+        /// Column, from 1.
+        column: usize,
+        /// The function.
+        function: String,
+        /// Its entries (rows times columns).
+        entries: usize,
+        /// The limit ([`crate::Options::max_entries`]).
         limit: usize,
     },
     /// A bug in the generator itself: a panic, emitted code that does not parse, or its
@@ -60,6 +82,12 @@ impl Error {
         match self {
             Error::Model { message, .. } => message.clone(),
             Error::NodeLimit { what, limit, .. } => node_limit_message(what, *limit),
+            Error::EntryLimit {
+                function,
+                entries,
+                limit,
+                ..
+            } => entry_limit_message(function, *entries, *limit),
             other => other.to_string(),
         }
     }
@@ -73,9 +101,9 @@ impl Error {
     /// `(line, column)` of a model error.
     pub fn position(&self) -> Option<(usize, usize)> {
         match self {
-            Error::Model { line, column, .. } | Error::NodeLimit { line, column, .. } => {
-                Some((*line, *column))
-            }
+            Error::Model { line, column, .. }
+            | Error::NodeLimit { line, column, .. }
+            | Error::EntryLimit { line, column, .. } => Some((*line, *column)),
             Error::Read { .. } | Error::Internal(_) | Error::Unsupported(_) => None,
         }
     }
@@ -86,8 +114,19 @@ impl Error {
 fn node_limit_message(what: &str, limit: usize) -> String {
     format!(
         "{what} needs more than {limit} expression nodes, the size limit of one generation \
-         (about 60 bytes a node); raise it with `dynsurf generate --node-limit N` or \
+         (about 150 bytes a node); raise it with `dynsurf generate --node-limit N` or \
          `Options::node_limit`"
+    )
+}
+
+/// The message when the function `function` would have `entries` entries, more than the
+/// `limit` of one generated function.
+fn entry_limit_message(function: &str, entries: usize, limit: usize) -> String {
+    format!(
+        "`{function}` would have {entries} entries, more than the {limit} of one generated \
+         function (its code holds every entry, and generating it takes about 500 bytes of \
+         memory an entry); raise the limit with `dynsurf generate --max-entries N` or \
+         `Options::max_entries`"
     )
 }
 
@@ -130,6 +169,12 @@ enum Kind {
     Model,
     /// The node budget ([`Error::NodeLimit`]).
     NodeLimit { what: String, limit: usize },
+    /// The entries of one function ([`Error::EntryLimit`]).
+    EntryLimit {
+        function: String,
+        entries: usize,
+        limit: usize,
+    },
     /// A bug of the generator ([`Error::Internal`]).
     Internal,
 }
@@ -151,6 +196,17 @@ impl Diag {
         let what = what.into();
         let mut d = Diag::at(at, node_limit_message(&what, limit));
         d.kind = Kind::NodeLimit { what, limit };
+        d
+    }
+
+    /// The function `function` would have `entries` entries, more than `limit`, at its item.
+    pub fn entry_limit(at: impl Into<Pos>, function: &str, entries: usize, limit: usize) -> Self {
+        let mut d = Diag::at(at, entry_limit_message(function, entries, limit));
+        d.kind = Kind::EntryLimit {
+            function: function.into(),
+            entries,
+            limit,
+        };
         d
     }
 
@@ -187,6 +243,18 @@ impl Diag {
                 line: self.line,
                 column: self.column,
                 what,
+                limit,
+            },
+            Kind::EntryLimit {
+                function,
+                entries,
+                limit,
+            } => Error::EntryLimit {
+                path,
+                line: self.line,
+                column: self.column,
+                function,
+                entries,
                 limit,
             },
             Kind::Internal => Error::Internal(self.message),

@@ -171,8 +171,13 @@ impl Node {
     }
 }
 
-/// The default bound on the number of nodes in one graph (about 60 MB).
+/// The node budget of a model's graph before its functions are counted: the least budget of
+/// every generation whose limit is not set ([`crate::Options::node_limit`]).
 pub const DEFAULT_NODE_LIMIT: usize = 1 << 20;
+
+/// Nodes the default budget adds for each entry of the functions a model asks for (see
+/// [`crate::Options::node_limit`]).
+pub const NODES_PER_ENTRY: usize = 8;
 
 /// A hash-consed expression DAG.
 ///
@@ -261,6 +266,12 @@ impl Graph {
     /// The node budget.
     pub fn limit(&self) -> usize {
         self.limit
+    }
+
+    /// Sets the node budget (a graph already past it stays as it is, and its next node is
+    /// refused).
+    pub(crate) fn set_limit(&mut self, limit: usize) {
+        self.limit = limit;
     }
 
     /// True once a constructor was refused for lack of budget.

@@ -83,7 +83,7 @@ mod threads;
 pub use c::{CFloat, COptions, GeneratedC};
 pub use derive::{Block, GeneratedFunction, LieDerivative};
 pub use error::{Diag, Error, Pos};
-pub use expr::DEFAULT_NODE_LIMIT;
+pub use expr::{DEFAULT_NODE_LIMIT, NODES_PER_ENTRY};
 pub use expr::{Graph, Node, NodeId, Var};
 pub use model::{FunctionKind, FunctionSpec, MAX_LIE_ORDER, ModelSpec, Output, Symbol};
 pub use program::{OpCount, Program};
@@ -104,29 +104,35 @@ pub struct Generated {
     pub operations: Vec<OpCount>,
 }
 
-/// Limits of one generation.
+/// Limits of one generation: they turn a model too big for the machine into an error naming
+/// the function and the limit, before the memory runs out.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct Options {
     /// The most expression nodes a model and its derivations may create; past it the
-    /// generation stops with an error naming the function that blew up.
-    pub node_limit: usize,
+    /// generation stops with an error naming what blew up ([`Error::NodeLimit`]). `None`
+    /// (the default) scales the budget with the model: [`DEFAULT_NODE_LIMIT`] nodes, and
+    /// [`NODES_PER_ENTRY`] more for each entry of the functions it asks for (a node takes
+    /// about 150 bytes of the generator's memory).
+    pub node_limit: Option<usize>,
+    /// The most entries of one generated function (a Jacobian's rows times its columns);
+    /// past it the generation stops before deriving the function, with an error naming it
+    /// ([`Error::EntryLimit`]).
+    pub max_entries: usize,
 }
 
 impl Default for Options {
     fn default() -> Self {
         Options {
-            node_limit: expr::DEFAULT_NODE_LIMIT,
+            node_limit: None,
+            max_entries: derive::DEFAULT_MAX_ENTRIES,
         }
     }
 }
 
 /// Parses and resolves a model from source text; `path` names it in errors.
+/// Its graph has the default budget of the model ([`Options::node_limit`]).
 pub fn parse_str(src: &str, path: &str) -> Result<ModelSpec, Error> {
-    on_big_stack(|| {
-        let ast = ast::parse_file(src)?;
-        model::build(&ast, Options::default().node_limit, dir_of(path))
-    })
-    .map_err(|d| d.in_file(path))
+    on_big_stack(|| declare(src, path, Options::default())).map_err(|d| d.in_file(path))
 }
 
 /// Generates the Rust code of a model from source text; `path` names it in errors.
@@ -148,7 +154,7 @@ pub fn generate_str_with(src: &str, path: &str, options: Options) -> Result<Gene
             s.spawn(|_| {
                 let _ = frame.set(rust::format_frame(&declared));
             });
-            let functions = derive::derive_all(&mut model)?;
+            let functions = derive::derive_all_with(&mut model, options.max_entries)?;
             let printed = rust::lower_and_print(&model, &functions);
             Ok::<_, Diag>((functions, printed))
         })?;
@@ -234,7 +240,11 @@ pub fn generate_c_spec(
         use rayon::prelude::*;
         let mut model = model;
         names::check_functions(&model.name, &model.functions)?;
-        let functions = derive::derive_all(&mut model)?;
+        if options.limits.node_limit.is_none() {
+            let budget = default_budget(&model);
+            model.graph.set_limit(model.graph.limit().max(budget));
+        }
+        let functions = derive::derive_all_with(&mut model, options.limits.max_entries)?;
         let programs = functions
             .par_iter()
             .map(|f| compile::compile_function(&model.graph, f))
@@ -291,14 +301,36 @@ fn derive_here(
     options: Options,
 ) -> Result<(ModelSpec, Vec<GeneratedFunction>), Diag> {
     let mut model = declare(src, path, options)?;
-    let functions = derive::derive_all(&mut model)?;
+    let functions = derive::derive_all_with(&mut model, options.max_entries)?;
     Ok((model, functions))
 }
 
 /// Parses a model and resolves its declarations and equations, before any derivation.
+/// The model is resolved within [`DEFAULT_NODE_LIMIT`] nodes (or the limit set); without a
+/// limit set its graph's budget then grows to the model's default (see
+/// [`Options::node_limit`]).
 fn declare(src: &str, path: &str, options: Options) -> Result<ModelSpec, Diag> {
     let ast = ast::parse_file(src)?;
-    model::build(&ast, options.node_limit, dir_of(path))
+    let mut model = model::build(
+        &ast,
+        options.node_limit.unwrap_or(DEFAULT_NODE_LIMIT),
+        dir_of(path),
+    )?;
+    if options.node_limit.is_none() {
+        let budget = default_budget(&model);
+        model.graph.set_limit(budget);
+    }
+    Ok(model)
+}
+
+/// The default node budget of a model: [`DEFAULT_NODE_LIMIT`], and [`NODES_PER_ENTRY`] for
+/// each entry of the functions it asks for.
+fn default_budget(model: &ModelSpec) -> usize {
+    let entries = model
+        .functions
+        .iter()
+        .fold(0usize, |n, f| n.saturating_add(derive::entries(model, f)));
+    DEFAULT_NODE_LIMIT.saturating_add(entries.saturating_mul(NODES_PER_ENTRY))
 }
 
 /// The folder of the model file `path`, where its tables' CSV files are.

@@ -2,6 +2,14 @@
 
 use dynsurf_codegen::{Options, generate_str, generate_str_with};
 
+/// The default options with the node budget `limit`.
+fn node_limit(limit: usize) -> Options {
+    Options {
+        node_limit: Some(limit),
+        ..Options::default()
+    }
+}
+
 /// A small valid model; tests replace one line of it.
 const BASE: &str = r#"model! {
     name = chain;
@@ -198,12 +206,11 @@ fn blow_up_is_an_error_within_the_node_budget() {
         16,
         "    fn big = lie_derivative((a * b).sin() / (1.0 + a.exp()), 40);",
     );
-    let err =
-        generate_str_with(&src, "m.rs", Options { node_limit: 20_000 }).expect_err("must blow up");
+    let err = generate_str_with(&src, "m.rs", node_limit(20_000)).expect_err("must blow up");
     assert_eq!(
         err.to_string(),
         "m.rs:16:8: deriving `big` needs more than 20000 expression nodes, the size limit of \
-         one generation (about 60 bytes a node); raise it with `dynsurf generate --node-limit N` \
+         one generation (about 150 bytes a node); raise it with `dynsurf generate --node-limit N` \
          or `Options::node_limit`"
     );
     // The budget is its own kind of error, with the item and the limit as values.
@@ -287,33 +294,66 @@ fn wide(n: usize, function: &str) -> String {
     src
 }
 
+/// The message of a function of `entries` entries past the entry limit `limit`.
+fn entry_limit(line: usize, function: &str, entries: usize, limit: usize) -> String {
+    format!(
+        "m.rs:{line}:8: `{function}` would have {entries} entries, more than the {limit} of one \
+         generated function (its code holds every entry, and generating it takes about \
+         500 bytes of memory an entry); raise the limit with `dynsurf generate \
+         --max-entries N` or `Options::max_entries`"
+    )
+}
+
 #[test]
-fn a_jacobian_or_hessian_past_250000_entries_is_refused_before_deriving() {
-    let n = 501;
+fn a_jacobian_or_hessian_past_the_entry_limit_is_refused_before_deriving() {
+    let n = 10;
+    let line = 4 + 2 * n + n + 2;
+    let limit = |max_entries| Options {
+        max_entries,
+        ..Options::default()
+    };
+    let jac = wide(n, "    fn jac = jacobian(vector_field, [x, u]);");
+    let hess = wide(n, "    fn hess = hessian(s0, [x]);");
+    let err = generate_str_with(&jac, "m.rs", limit(109)).expect_err("10 x 11 > 109");
+    assert_eq!(err.to_string(), entry_limit(line, "jac", 110, 109));
+    // The limit and what hit it are values of the error too.
+    let dynsurf_codegen::Error::EntryLimit {
+        function,
+        entries,
+        limit: max,
+        ..
+    } = &err
+    else {
+        panic!("not an entry-limit error: {err:?}");
+    };
+    assert_eq!((function.as_str(), *entries, *max), ("jac", 110, 109));
+    assert!(err.is_bad_input());
+    assert_eq!(err.position(), Some((line, 8)));
+    assert!(err.message().starts_with("`jac` would have 110 entries"));
+    let err = generate_str_with(&hess, "m.rs", limit(99)).expect_err("10 x 10 > 99");
+    assert_eq!(err.to_string(), entry_limit(line, "hess", 100, 99));
+    // At the limit they generate.
+    for (src, max) in [(&jac, 110), (&hess, 100)] {
+        let g = generate_str_with(src, "m.rs", limit(max)).expect("within the limit");
+        assert_eq!(g.functions.len(), 1);
+    }
+}
+
+#[test]
+fn the_default_entry_limit_is_a_4096_by_4096_function() {
+    assert_eq!(
+        dynsurf_codegen::derive::DEFAULT_MAX_ENTRIES,
+        4096 * 4096,
+        "the docs and the --max-entries help name this figure"
+    );
+    // A 4097-state Hessian is refused before anything is derived (so this is quick); the
+    // limit is raised with the option.
+    let n = 4097;
     let line = 4 + 2 * n + n + 2;
     check(
-        &wide(n, "    fn jac = jacobian(vector_field, [x, u]);"),
-        &format!(
-            "m.rs:{line}:8: `jac` would have 251502 entries: a generated function has at most \
-             250000 (its code holds every entry, and generating it takes about 500 bytes of \
-             memory an entry)"
-        ),
-    );
-    check(
         &wide(n, "    fn hess = hessian(s0, [x]);"),
-        &format!(
-            "m.rs:{line}:8: `hess` would have 251001 entries: a generated function has at most \
-             250000 (its code holds every entry, and generating it takes about 500 bytes of \
-             memory an entry)"
-        ),
+        &entry_limit(line, "hess", n * n, 4096 * 4096),
     );
-    // A 499-state Jacobian (499 x 500) is within the limit.
-    let g = generate_str(
-        &wide(499, "    fn jac = jacobian(vector_field, [x, u]);"),
-        "m.rs",
-    )
-    .expect("within the limit");
-    assert!(g.code.contains("pub fn jac("));
 }
 
 #[test]
@@ -322,13 +362,12 @@ fn past_the_node_budget_the_placeholders_are_not_taken_for_a_division_by_zero() 
     // here, and must not be reported as a divisor of 0.
     let src = with_line(12, "    der b = w / (k * a.sin()) + w;");
     for limit in [0, 4, 8] {
-        let err = generate_str_with(&src, "m.rs", Options { node_limit: limit })
-            .expect_err("over the budget");
+        let err = generate_str_with(&src, "m.rs", node_limit(limit)).expect_err("over the budget");
         assert_eq!(
             err.to_string(),
             format!(
                 "m.rs:1:1: the model needs more than {limit} expression nodes, the size limit of \
-                 one generation (about 60 bytes a node); raise it with `dynsurf generate \
+                 one generation (about 150 bytes a node); raise it with `dynsurf generate \
                  --node-limit N` or `Options::node_limit`"
             )
         );
@@ -846,5 +885,30 @@ fn linear_systems() {
             "let [p, q] = inverse([[a, 1.0], [1.0, 2.0]], [1.0, b]);",
         ),
         "m.rs:18:18: a list of intermediates is `let [a, b] = solve([[m11, m12], [m21, m22]], [b1, b2]);` (2 or 3 unknowns)",
+    );
+}
+
+#[test]
+fn the_default_node_budget_grows_with_the_entries_of_the_functions() {
+    use dynsurf_codegen::{DEFAULT_NODE_LIMIT, NODES_PER_ENTRY};
+    let n = 10;
+    let src = wide(
+        n,
+        "    fn field = vector_field();\n    fn jac = jacobian(vector_field, [x, u]);\n    \
+         fn hess = hessian(s0, [x]);\n    fn grad = gradient(s0, [x]);",
+    );
+    let spec = dynsurf_codegen::parse_str(&src, "m.rs").expect("parses");
+    let entries = n + n * (n + 1) + n * n + n;
+    assert_eq!(
+        spec.graph.limit(),
+        DEFAULT_NODE_LIMIT + NODES_PER_ENTRY * entries
+    );
+    // A limit set is the limit, whatever the model.
+    let g = generate_str_with(&src, "m.rs", node_limit(5000)).expect("fits");
+    assert_eq!(g.model.graph.limit(), 5000);
+    let err = generate_str_with(&src, "m.rs", node_limit(20)).expect_err("too small");
+    assert!(
+        err.message()
+            .contains("needs more than 20 expression nodes")
     );
 }

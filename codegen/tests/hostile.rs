@@ -39,7 +39,10 @@ fn check_error(src: &str, err: &Error) -> Result<(), TestCaseError> {
 
 /// Any input: it generates, or fails as it should.
 fn generates_or_fails_well(src: &str) -> Result<(), TestCaseError> {
-    let options = Options { node_limit: 20_000 };
+    let options = Options {
+        node_limit: Some(20_000),
+        ..Options::default()
+    };
     match generate_str_with(src, "m.rs", options) {
         Ok(_) => Ok(()),
         Err(e) => check_error(src, &e),
@@ -472,7 +475,7 @@ fn model() -> impl Strategy<Value = Model> {
 fn is_budget_error(err: &Error, limit: usize) -> bool {
     let m = err.message();
     let budget = format!(
-        " needs more than {limit} expression nodes, the size limit of one generation (about 60 \
+        " needs more than {limit} expression nodes, the size limit of one generation (about 150 \
          bytes a node); raise it with `dynsurf generate --node-limit N` or `Options::node_limit`"
     );
     (m.starts_with("the model needs") || m.starts_with("deriving `")) && m.ends_with(&budget)
@@ -491,7 +494,13 @@ proptest! {
             Ok(g) => g,
             Err(e) => {
                 check_error(&src, &e)?;
-                prop_assert!(is_budget_error(&e, 1 << 20), "a valid model failed: {e}\n{src}");
+                // The default budget: at least 2^20 nodes, more for a model of many entries.
+                let limit = match &e {
+                    Error::NodeLimit { limit, .. } => *limit,
+                    _ => dynsurf_codegen::DEFAULT_NODE_LIMIT,
+                };
+                prop_assert!(limit >= dynsurf_codegen::DEFAULT_NODE_LIMIT);
+                prop_assert!(is_budget_error(&e, limit), "a valid model failed: {e}\n{src}");
                 return Ok(());
             }
         };
@@ -508,7 +517,14 @@ proptest! {
     ) {
         let m = Model { lie_order: order, ..m };
         let src = m.text();
-        match generate_str_with(&src, "random.rs", Options { node_limit: limit }) {
+        match generate_str_with(
+            &src,
+            "random.rs",
+            Options {
+                node_limit: Some(limit),
+                ..Options::default()
+            },
+        ) {
             Ok(g) => prop_assert!(g.model.graph.len() <= limit),
             Err(e) => {
                 check_error(&src, &e)?;
@@ -603,7 +619,14 @@ proptest! {
             src.push_str(&format!("    der s{i} = ({}).sin();\n", terms.join(" * ")));
         }
         src.push_str("    fn dynamics = vector_field();\n    fn jac = jacobian(vector_field, [x]);\n}\n");
-        let g = generate_str_with(&src, "wide.rs", Options { node_limit: 200_000 });
+        let g = generate_str_with(
+            &src,
+            "wide.rs",
+            Options {
+                node_limit: Some(200_000),
+                ..Options::default()
+            },
+        );
         match g {
             Ok(g) => prop_assert!(g.code.contains("pub fn jac(")),
             Err(e) => {

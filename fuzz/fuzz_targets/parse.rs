@@ -9,7 +9,11 @@ fuzz_target!(|data: &[u8]| {
     let Ok(src) = std::str::from_utf8(data) else {
         return;
     };
-    match generate_str_with(src, "fuzz.rs", Options { node_limit: 20_000 }) {
+    let options = Options {
+        node_limit: Some(20_000),
+        ..Options::default()
+    };
+    match generate_str_with(src, "fuzz.rs", options) {
         Ok(_) => {}
         Err(Error::Model {
             line,
@@ -22,7 +26,7 @@ fuzz_target!(|data: &[u8]| {
             assert!(line >= 1 && column >= 1);
             assert!(line <= src.lines().count() + 1, "line {line}: {message}");
         }
-        Err(Error::NodeLimit { line, column, .. }) => {
+        Err(Error::NodeLimit { line, column, .. } | Error::EntryLimit { line, column, .. }) => {
             assert!(line >= 1 && column >= 1);
             assert!(line <= src.lines().count() + 1, "line {line}");
         }

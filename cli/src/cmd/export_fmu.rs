@@ -78,8 +78,8 @@ pub fn run(args: Args) -> Result<Status> {
         outln!("  directional derivatives from the generated Jacobians");
     } else {
         outln!(
-            "  no directional derivatives: the dense Jacobians would pass the generator's limit of {} entries",
-            dynsurf_codegen::derive::MAX_ENTRIES
+            "  no directional derivatives: the dense Jacobians would pass the FMU's limit of {} entries",
+            dynsurf::fmu::MAX_JACOBIAN_ENTRIES
         );
     }
     Ok(Status::Success)

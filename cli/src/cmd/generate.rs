@@ -43,10 +43,15 @@ pub struct Args {
     /// The floating-point type; `f32` is for C only.
     #[arg(long, value_enum, default_value = "f64")]
     pub float: Float,
-    /// The most expression nodes the model and its derivations may create (about 60 bytes
-    /// each); past it the generation stops with an error naming the function.
-    #[arg(long, value_name = "N", default_value_t = dynsurf_codegen::DEFAULT_NODE_LIMIT)]
-    pub node_limit: usize,
+    /// The most expression nodes the model and its derivations may create (about 150 bytes
+    /// each); past it the generation stops with an error naming the function. By default
+    /// 1048576, and 8 more for each entry of the functions the model asks for.
+    #[arg(long, value_name = "N")]
+    pub node_limit: Option<usize>,
+    /// The most entries (rows times columns) of one generated Jacobian or Hessian; past it
+    /// the generation stops with an error naming the function.
+    #[arg(long, value_name = "N", default_value_t = dynsurf_codegen::derive::DEFAULT_MAX_ENTRIES)]
+    pub max_entries: usize,
 }
 
 /// Checks, before writing, that every output path may be written: not the model itself,
@@ -64,6 +69,7 @@ fn check_outputs(model: &Path, outputs: &[&Path]) -> Result<()> {
 pub fn run(args: Args) -> Result<Status> {
     let limits = dynsurf_codegen::Options {
         node_limit: args.node_limit,
+        max_entries: args.max_entries,
     };
     let (written, model, rows) = match args.lang {
         Lang::Rust => {

@@ -8,7 +8,7 @@
 //!
 //! What the FMU computes is generated for it, whatever functions the model file asks for:
 //! the vector field, the outputs `y = h(x, u)` and, when the dense Jacobians fit the
-//! generator's limit, `d der(x) / d [x, u]` and `d y / d [x, u]` behind
+//! FMU's limit ([`MAX_JACOBIAN_ENTRIES`]), `d der(x) / d [x, u]` and `d y / d [x, u]` behind
 //! `fmi2GetDirectionalDerivative` (and the structural zeros of the same Jacobians give the
 //! dependencies of `ModelStructure`).
 //!
@@ -48,6 +48,11 @@ const DERIVATIVES: &str = "fmu_derivatives";
 const OUTPUTS: &str = "fmu_outputs";
 const JACOBIAN: &str = "fmu_jacobian";
 const OUTPUT_JACOBIAN: &str = "fmu_output_jacobian";
+
+/// The most entries of a dense Jacobian the FMU carries (a 500 x 500 Jacobian): its C is
+/// compiled when the FMU is exported, and a bigger one makes that slow; past it the FMU has
+/// no directional derivatives.
+pub const MAX_JACOBIAN_ENTRIES: usize = 250_000;
 
 /// What can go wrong exporting an FMU.
 #[derive(Debug, thiserror::Error)]
@@ -116,7 +121,7 @@ pub struct Fmu {
     /// States, inputs, outputs and parameters.
     pub counts: [usize; 4],
     /// Whether `fmi2GetDirectionalDerivative` is provided (the dense Jacobians fit the
-    /// generator's limit of entries).
+    /// limit [`MAX_JACOBIAN_ENTRIES`]).
     pub directional_derivatives: bool,
 }
 
@@ -198,7 +203,7 @@ fn fmu_functions(spec: &ModelSpec) -> (Vec<FunctionSpec>, bool) {
     if !spec.outputs.is_empty() {
         functions.push(function(OUTPUTS, FunctionKind::Outputs));
     }
-    let max = dynsurf_codegen::derive::MAX_ENTRIES;
+    let max = MAX_JACOBIAN_ENTRIES;
     let fits = |rows: usize| rows.saturating_mul(wrt.len()) <= max;
     let jacobians = fits(spec.states.len()) && fits(spec.outputs.len());
     if jacobians {
