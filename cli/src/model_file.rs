@@ -127,7 +127,7 @@ fn harness_source(c: &GeneratedC) -> String {
         }
         args.push("&p".into());
         args.push("out".into());
-        let fname = format!("{name}_{}", f.name);
+        let upper = format!("{name}_{}", f.name).to_uppercase();
         let _ = writeln!(
             s,
             "        case {}: {name}_{}({}); n = {}; break;",
@@ -139,17 +139,17 @@ fn harness_source(c: &GeneratedC) -> String {
         let _ = writeln!(s, "        case {}: {{", PATTERN + k as u32);
         let _ = writeln!(s, "            int i;");
         for (table, len) in [
-            ("colptr", sp.cols + 1),
-            ("rowind", sp.nnz()),
-            ("rows", sp.nnz()),
-            ("cols", sp.nnz()),
+            ("COLPTR", sp.cols + 1),
+            ("ROWIND", sp.nnz()),
+            ("ROWS", sp.nnz()),
+            ("COLS", sp.nnz()),
         ] {
             if len == 0 {
                 continue;
             }
             let _ = writeln!(
                 s,
-                "            for (i = 0; i < {len}; ++i) {{ double v = (double){fname}_{table}[i]; \
+                "            for (i = 0; i < {len}; ++i) {{ double v = (double){upper}_{table}[i]; \
                  if (fwrite(&v, 8, 1, stdout) != 1) return 3; }}"
             );
         }

@@ -292,8 +292,8 @@ impl Printer<'_> {
             "/*\n * The pattern of {name}: {nnz} structural nonzeros of {block} ({} x {}, {} entries){which},\n \
              * in the order {sparse} writes their values.\n \
              * Compressed column (CasADi's convention): the nonzeros of column j are the values\n \
-             * {name}_colptr[j] to {name}_colptr[j + 1] - 1, in the rows {name}_rowind lists there,\n \
-             * increasing. Coordinates: value k is {block}[{name}_rows[k] * {} + {name}_cols[k]].\n */",
+             * {upper}_COLPTR[j] to {upper}_COLPTR[j + 1] - 1, in the rows {upper}_ROWIND lists there,\n \
+             * increasing. Coordinates: value k is {block}[{upper}_ROWS[k] * {} + {upper}_COLS[k]].\n */",
             s.rows,
             s.cols,
             s.rows * s.cols,
@@ -301,14 +301,14 @@ impl Printer<'_> {
         );
         let _ = writeln!(h, "#define {upper}_NNZ {nnz}");
         let tables = [
-            ("colptr", format!("{}", s.cols + 1), &s.colptr),
-            ("rowind", format!("{upper}_NNZ"), &s.rowind),
-            ("rows", format!("{upper}_NNZ"), &s.row),
-            ("cols", format!("{upper}_NNZ"), &s.col),
+            ("COLPTR", format!("{}", s.cols + 1), &s.colptr),
+            ("ROWIND", format!("{upper}_NNZ"), &s.rowind),
+            ("ROWS", format!("{upper}_NNZ"), &s.row),
+            ("COLS", format!("{upper}_NNZ"), &s.col),
         ];
         for (what, len, values) in &tables {
             if !values.is_empty() {
-                let _ = writeln!(h, "extern const int {name}_{what}[{len}];");
+                let _ = writeln!(h, "extern const int {upper}_{what}[{len}];");
             }
         }
         h.push('\n');
@@ -329,7 +329,7 @@ impl Printer<'_> {
                 // its column pointers.
                 continue;
             }
-            let _ = write!(c, "const int {name}_{what}[{len}] = {{");
+            let _ = write!(c, "const int {upper}_{what}[{len}] = {{");
             for (k, v) in values.iter().enumerate() {
                 let sep = if k == 0 {
                     "\n    "
@@ -377,13 +377,13 @@ impl Printer<'_> {
         let _ = writeln!(c, "    for (k = 0; k < {upper}_NNZ; ++k) {{");
         let _ = writeln!(
             c,
-            "        {block}[{name}_rows[k] * {} + {name}_cols[k]] = nz[k];",
+            "        {block}[{upper}_ROWS[k] * {} + {upper}_COLS[k]] = nz[k];",
             s.cols
         );
         if s.triangle == Triangle::Upper {
             let _ = writeln!(
                 c,
-                "        {block}[{name}_cols[k] * {} + {name}_rows[k]] = nz[k];",
+                "        {block}[{upper}_COLS[k] * {} + {upper}_ROWS[k]] = nz[k];",
                 s.cols
             );
         }

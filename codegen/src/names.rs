@@ -278,5 +278,40 @@ pub(crate) fn check_functions(model: &str, functions: &[FunctionSpec]) -> Result
             return Err(Diag::at(f.span, message));
         }
     }
+    // The pattern constants of a Jacobian or Hessian (`JAC_ROWS` in Rust, `M_JAC_ROWS` in
+    // C): upper case, so only a function spelled in capitals can take one.
+    for f in functions {
+        if !matches!(
+            f.kind,
+            FunctionKind::Jacobian { .. } | FunctionKind::Hessian { .. }
+        ) {
+            continue;
+        }
+        for table in PATTERN_TABLES {
+            let constant = format!("{}_{table}", f.name.to_uppercase());
+            let by = emitted
+                .iter()
+                .find(|(other, ..)| *other == constant)
+                .map(|(_, g, _)| format!("the function `{constant}` (line {})", g.span.line))
+                .or_else(|| {
+                    RUST_ITEMS
+                        .contains(&constant.as_str())
+                        .then(|| "an item the generator emits".to_string())
+                });
+            if let Some(by) = by {
+                return Err(Diag::at(
+                    f.span,
+                    format!(
+                        "`{constant}`, a pattern constant of `{}`, is taken by {by}",
+                        f.name
+                    ),
+                ));
+            }
+        }
+    }
     Ok(())
 }
+
+/// The suffixes of the pattern constants of a Jacobian or Hessian `name`: `<NAME>_NNZ` and
+/// the tables `<NAME>_COLPTR`, `_ROWIND`, `_ROWS`, `_COLS` (in C after `<MODEL>_`).
+pub const PATTERN_TABLES: [&str; 5] = ["NNZ", "COLPTR", "ROWIND", "ROWS", "COLS"];

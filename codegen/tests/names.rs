@@ -2,7 +2,7 @@
 //! file and every `<model>_` identifier of an emitted C header is a generated function or
 //! in the lists of `dynsurf_codegen::names`, so that a new emitted item cannot go unreserved.
 
-use dynsurf_codegen::names::{C_ITEMS, RUST_ITEMS};
+use dynsurf_codegen::names::{C_ITEMS, PATTERN_TABLES, RUST_ITEMS};
 use dynsurf_codegen::{generate_c_str, generate_str};
 
 const MODEL: &str = r#"model! {
@@ -31,7 +31,16 @@ const MODEL: &str = r#"model! {
 fn every_item_of_the_rust_output_is_a_function_or_reserved() {
     let g = generate_str(MODEL, "m.rs").expect("valid");
     let file = syn::parse_file(&g.code).expect("parses");
-    let functions: Vec<&str> = g.functions.iter().map(|f| f.name.as_str()).collect();
+    let mut functions: Vec<String> = Vec::new();
+    for f in &g.functions {
+        functions.push(f.name.clone());
+        if f.sparsity.is_some() {
+            functions.push(format!("{}_sparse", f.name));
+            for table in PATTERN_TABLES {
+                functions.push(format!("{}_{table}", f.name.to_uppercase()));
+            }
+        }
+    }
     let mut seen = 0;
     for item in &file.items {
         let name = match item {
@@ -43,7 +52,7 @@ fn every_item_of_the_rust_output_is_a_function_or_reserved() {
             other => panic!("an item the test does not know: {}", quote::quote!(#other)),
         };
         assert!(
-            functions.contains(&name.as_str()) || RUST_ITEMS.contains(&name.as_str()),
+            functions.contains(&name) || RUST_ITEMS.contains(&name.as_str()),
             "`{name}` is emitted and not reserved"
         );
         seen += 1;
@@ -54,7 +63,13 @@ fn every_item_of_the_rust_output_is_a_function_or_reserved() {
 #[test]
 fn every_prefixed_identifier_of_the_c_output_is_a_function_or_reserved() {
     let c = generate_c_str(MODEL, "m.rs", &Default::default()).expect("valid");
-    let functions: Vec<&str> = c.functions.iter().map(|f| f.name.as_str()).collect();
+    let mut functions: Vec<String> = Vec::new();
+    for f in &c.functions {
+        functions.push(f.name.clone());
+        if f.sparsity.is_some() {
+            functions.push(format!("{}_sparse", f.name));
+        }
+    }
     let text = format!("{}\n{}", c.header, c.source);
     let mut found = 0;
     for word in text.split(|ch: char| !(ch.is_ascii_alphanumeric() || ch == '_')) {
@@ -63,7 +78,7 @@ fn every_prefixed_identifier_of_the_c_output_is_a_function_or_reserved() {
         };
         found += 1;
         assert!(
-            functions.contains(&rest) || C_ITEMS.contains(&rest),
+            functions.iter().any(|f| f == rest) || C_ITEMS.contains(&rest),
             "`{word}` is emitted and not reserved"
         );
     }

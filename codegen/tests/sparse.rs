@@ -70,8 +70,8 @@ fn the_pattern_of_a_small_model_is_the_one_written_by_hand() {
         .unwrap_or_else(|e| panic!("{e}"));
     for line in [
         "#define THREE_JAC_NNZ 5\n",
-        "extern const int three_jac_colptr[5];\n",
-        "extern const int three_jac_rowind[THREE_JAC_NNZ];\n",
+        "extern const int THREE_JAC_COLPTR[5];\n",
+        "extern const int THREE_JAC_ROWIND[THREE_JAC_NNZ];\n",
         "void three_jac_sparse(const double *x, const three_params *p, double *J_nz);\n",
         "#define THREE_HESS_NNZ 2\n",
         "void three_hess_sparse(const double *x, const three_params *p, double *H_nz);\n",
@@ -79,10 +79,10 @@ fn the_pattern_of_a_small_model_is_the_one_written_by_hand() {
         assert!(c.header.contains(line), "no `{line}` in\n{}", c.header);
     }
     for line in [
-        "const int three_jac_colptr[5] = {\n    0, 2, 3, 4, 5\n};\n",
-        "const int three_jac_rows[THREE_JAC_NNZ] = {\n    1, 2, 0, 2, 1\n};\n",
-        "const int three_jac_cols[THREE_JAC_NNZ] = {\n    0, 0, 1, 2, 3\n};\n",
-        "const int three_hess_rowind[THREE_HESS_NNZ] = {\n    0, 2\n};\n",
+        "const int THREE_JAC_COLPTR[5] = {\n    0, 2, 3, 4, 5\n};\n",
+        "const int THREE_JAC_ROWS[THREE_JAC_NNZ] = {\n    1, 2, 0, 2, 1\n};\n",
+        "const int THREE_JAC_COLS[THREE_JAC_NNZ] = {\n    0, 0, 1, 2, 3\n};\n",
+        "const int THREE_HESS_ROWIND[THREE_HESS_NNZ] = {\n    0, 2\n};\n",
         // The values: b' = -k sin a + w by a, then w; H[0][1] = 1, H[2][2] = 6 c.
         "    J_nz[4] = 1.0;\n",
         "    H_nz[0] = 1.0;\n",
@@ -169,4 +169,25 @@ fn a_function_name_taken_by_a_sparse_form_is_an_error() {
         err.to_string(),
         "m.rs:3:12: the name `jac_sparse` is taken by `jac_sparse`, the sparse form of `jac` (line 2)"
     );
+}
+
+#[test]
+fn a_function_named_like_a_pattern_constant_is_an_error_and_a_lower_case_one_is_not() {
+    let src = r#"model! { name = m; state a: "1" = 0.0; der a = -a;
+        fn jac = jacobian(vector_field, [x]);
+        fn JAC_ROWS = vector_field(); }"#;
+    let err = dynsurf_codegen::generate_str(src, "m.rs")
+        .map(|_| ())
+        .unwrap_err();
+    assert_eq!(
+        err.to_string(),
+        "m.rs:2:12: `JAC_ROWS`, a pattern constant of `jac`, is taken by the function `JAC_ROWS` (line 3)"
+    );
+    // `jac_rows` is `m_jac_rows` in C, apart from the table `M_JAC_ROWS`; both outputs compile
+    // (tests/tests/corpus.rs compiles such a model).
+    let ok = src.replace("JAC_ROWS", "jac_rows");
+    let c = dynsurf_codegen::generate_c_str(&ok, "m.rs", &Default::default())
+        .unwrap_or_else(|e| panic!("{e}"));
+    assert!(c.header.contains("extern const int M_JAC_ROWS[M_JAC_NNZ];"));
+    assert!(c.header.contains("void m_jac_rows("));
 }

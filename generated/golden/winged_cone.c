@@ -205,18 +205,18 @@ void winged_cone_dynamics_jacobian(const double *x, const double *u, const winge
     J[62] = 0.0;
 }
 
-const int winged_cone_dynamics_jacobian_colptr[10] = {
+const int WINGED_CONE_DYNAMICS_JACOBIAN_COLPTR[10] = {
     0, 5, 9, 13, 17, 19, 23, 25, 26, 27
 };
-const int winged_cone_dynamics_jacobian_rowind[WINGED_CONE_DYNAMICS_JACOBIAN_NNZ] = {
+const int WINGED_CONE_DYNAMICS_JACOBIAN_ROWIND[WINGED_CONE_DYNAMICS_JACOBIAN_NNZ] = {
     0, 1, 2, 3, 4, 0, 1, 2, 3, 0, 1, 3, 4, 0, 1, 3,
     4, 3, 4, 0, 1, 3, 6, 5, 6, 6, 4
 };
-const int winged_cone_dynamics_jacobian_rows[WINGED_CONE_DYNAMICS_JACOBIAN_NNZ] = {
+const int WINGED_CONE_DYNAMICS_JACOBIAN_ROWS[WINGED_CONE_DYNAMICS_JACOBIAN_NNZ] = {
     0, 1, 2, 3, 4, 0, 1, 2, 3, 0, 1, 3, 4, 0, 1, 3,
     4, 3, 4, 0, 1, 3, 6, 5, 6, 6, 4
 };
-const int winged_cone_dynamics_jacobian_cols[WINGED_CONE_DYNAMICS_JACOBIAN_NNZ] = {
+const int WINGED_CONE_DYNAMICS_JACOBIAN_COLS[WINGED_CONE_DYNAMICS_JACOBIAN_NNZ] = {
     0, 0, 0, 0, 0, 1, 1, 1, 1, 2, 2, 2, 2, 3, 3, 3,
     3, 4, 4, 5, 5, 5, 5, 6, 6, 7, 8
 };
@@ -427,16 +427,16 @@ void winged_cone_omega2(const double *x, const winged_cone_params *p, double *H)
     H[24] = t44 * ((t28 - t27) * t47) - t32 * (t34 * (2.0 + 4.0 * t30 * t36));
 }
 
-const int winged_cone_omega2_colptr[6] = {
+const int WINGED_CONE_OMEGA2_COLPTR[6] = {
     0, 1, 2, 4, 6, 11
 };
-const int winged_cone_omega2_rowind[WINGED_CONE_OMEGA2_NNZ] = {
+const int WINGED_CONE_OMEGA2_ROWIND[WINGED_CONE_OMEGA2_NNZ] = {
     0, 1, 0, 2, 0, 2, 0, 1, 2, 3, 4
 };
-const int winged_cone_omega2_rows[WINGED_CONE_OMEGA2_NNZ] = {
+const int WINGED_CONE_OMEGA2_ROWS[WINGED_CONE_OMEGA2_NNZ] = {
     0, 1, 0, 2, 0, 2, 0, 1, 2, 3, 4
 };
-const int winged_cone_omega2_cols[WINGED_CONE_OMEGA2_NNZ] = {
+const int WINGED_CONE_OMEGA2_COLS[WINGED_CONE_OMEGA2_NNZ] = {
     0, 1, 2, 2, 3, 3, 4, 4, 4, 4, 4
 };
 
@@ -637,16 +637,16 @@ void winged_cone_pi2(const double *x, const winged_cone_params *p, double *H)
     H[24] = t40 * (x[0] * t13 + t15 * t41) + t33 * ((t52 + t53) * t62);
 }
 
-const int winged_cone_pi2_colptr[6] = {
+const int WINGED_CONE_PI2_COLPTR[6] = {
     0, 1, 3, 5, 7, 12
 };
-const int winged_cone_pi2_rowind[WINGED_CONE_PI2_NNZ] = {
+const int WINGED_CONE_PI2_ROWIND[WINGED_CONE_PI2_NNZ] = {
     0, 0, 1, 0, 2, 0, 2, 0, 1, 2, 3, 4
 };
-const int winged_cone_pi2_rows[WINGED_CONE_PI2_NNZ] = {
+const int WINGED_CONE_PI2_ROWS[WINGED_CONE_PI2_NNZ] = {
     0, 0, 1, 0, 2, 0, 2, 0, 1, 2, 3, 4
 };
-const int winged_cone_pi2_cols[WINGED_CONE_PI2_NNZ] = {
+const int WINGED_CONE_PI2_COLS[WINGED_CONE_PI2_NNZ] = {
     0, 1, 1, 2, 2, 3, 3, 4, 4, 4, 4, 4
 };
 

@@ -133,14 +133,14 @@ void winged_cone_dynamics_jacobian(const double *x, const double *u, const winge
  * The pattern of winged_cone_dynamics_jacobian: 27 structural nonzeros of J (7 x 9, 63 entries),
  * in the order winged_cone_dynamics_jacobian_sparse writes their values.
  * Compressed column (CasADi's convention): the nonzeros of column j are the values
- * winged_cone_dynamics_jacobian_colptr[j] to winged_cone_dynamics_jacobian_colptr[j + 1] - 1, in the rows winged_cone_dynamics_jacobian_rowind lists there,
- * increasing. Coordinates: value k is J[winged_cone_dynamics_jacobian_rows[k] * 9 + winged_cone_dynamics_jacobian_cols[k]].
+ * WINGED_CONE_DYNAMICS_JACOBIAN_COLPTR[j] to WINGED_CONE_DYNAMICS_JACOBIAN_COLPTR[j + 1] - 1, in the rows WINGED_CONE_DYNAMICS_JACOBIAN_ROWIND lists there,
+ * increasing. Coordinates: value k is J[WINGED_CONE_DYNAMICS_JACOBIAN_ROWS[k] * 9 + WINGED_CONE_DYNAMICS_JACOBIAN_COLS[k]].
  */
 #define WINGED_CONE_DYNAMICS_JACOBIAN_NNZ 27
-extern const int winged_cone_dynamics_jacobian_colptr[10];
-extern const int winged_cone_dynamics_jacobian_rowind[WINGED_CONE_DYNAMICS_JACOBIAN_NNZ];
-extern const int winged_cone_dynamics_jacobian_rows[WINGED_CONE_DYNAMICS_JACOBIAN_NNZ];
-extern const int winged_cone_dynamics_jacobian_cols[WINGED_CONE_DYNAMICS_JACOBIAN_NNZ];
+extern const int WINGED_CONE_DYNAMICS_JACOBIAN_COLPTR[10];
+extern const int WINGED_CONE_DYNAMICS_JACOBIAN_ROWIND[WINGED_CONE_DYNAMICS_JACOBIAN_NNZ];
+extern const int WINGED_CONE_DYNAMICS_JACOBIAN_ROWS[WINGED_CONE_DYNAMICS_JACOBIAN_NNZ];
+extern const int WINGED_CONE_DYNAMICS_JACOBIAN_COLS[WINGED_CONE_DYNAMICS_JACOBIAN_NNZ];
 
 /*
  * winged_cone_dynamics_jacobian_sparse
@@ -183,14 +183,14 @@ void winged_cone_omega2(const double *x, const winged_cone_params *p, double *H)
  * its upper triangle (row <= col; the lower triangle is its mirror),
  * in the order winged_cone_omega2_sparse writes their values.
  * Compressed column (CasADi's convention): the nonzeros of column j are the values
- * winged_cone_omega2_colptr[j] to winged_cone_omega2_colptr[j + 1] - 1, in the rows winged_cone_omega2_rowind lists there,
- * increasing. Coordinates: value k is H[winged_cone_omega2_rows[k] * 5 + winged_cone_omega2_cols[k]].
+ * WINGED_CONE_OMEGA2_COLPTR[j] to WINGED_CONE_OMEGA2_COLPTR[j + 1] - 1, in the rows WINGED_CONE_OMEGA2_ROWIND lists there,
+ * increasing. Coordinates: value k is H[WINGED_CONE_OMEGA2_ROWS[k] * 5 + WINGED_CONE_OMEGA2_COLS[k]].
  */
 #define WINGED_CONE_OMEGA2_NNZ 11
-extern const int winged_cone_omega2_colptr[6];
-extern const int winged_cone_omega2_rowind[WINGED_CONE_OMEGA2_NNZ];
-extern const int winged_cone_omega2_rows[WINGED_CONE_OMEGA2_NNZ];
-extern const int winged_cone_omega2_cols[WINGED_CONE_OMEGA2_NNZ];
+extern const int WINGED_CONE_OMEGA2_COLPTR[6];
+extern const int WINGED_CONE_OMEGA2_ROWIND[WINGED_CONE_OMEGA2_NNZ];
+extern const int WINGED_CONE_OMEGA2_ROWS[WINGED_CONE_OMEGA2_NNZ];
+extern const int WINGED_CONE_OMEGA2_COLS[WINGED_CONE_OMEGA2_NNZ];
 
 /*
  * winged_cone_omega2_sparse
@@ -233,14 +233,14 @@ void winged_cone_pi2(const double *x, const winged_cone_params *p, double *H);
  * its upper triangle (row <= col; the lower triangle is its mirror),
  * in the order winged_cone_pi2_sparse writes their values.
  * Compressed column (CasADi's convention): the nonzeros of column j are the values
- * winged_cone_pi2_colptr[j] to winged_cone_pi2_colptr[j + 1] - 1, in the rows winged_cone_pi2_rowind lists there,
- * increasing. Coordinates: value k is H[winged_cone_pi2_rows[k] * 5 + winged_cone_pi2_cols[k]].
+ * WINGED_CONE_PI2_COLPTR[j] to WINGED_CONE_PI2_COLPTR[j + 1] - 1, in the rows WINGED_CONE_PI2_ROWIND lists there,
+ * increasing. Coordinates: value k is H[WINGED_CONE_PI2_ROWS[k] * 5 + WINGED_CONE_PI2_COLS[k]].
  */
 #define WINGED_CONE_PI2_NNZ 12
-extern const int winged_cone_pi2_colptr[6];
-extern const int winged_cone_pi2_rowind[WINGED_CONE_PI2_NNZ];
-extern const int winged_cone_pi2_rows[WINGED_CONE_PI2_NNZ];
-extern const int winged_cone_pi2_cols[WINGED_CONE_PI2_NNZ];
+extern const int WINGED_CONE_PI2_COLPTR[6];
+extern const int WINGED_CONE_PI2_ROWIND[WINGED_CONE_PI2_NNZ];
+extern const int WINGED_CONE_PI2_ROWS[WINGED_CONE_PI2_NNZ];
+extern const int WINGED_CONE_PI2_COLS[WINGED_CONE_PI2_NNZ];
 
 /*
  * winged_cone_pi2_sparse

@@ -56,10 +56,10 @@ int main(void)
     static double J[CHAIN{n}_JAC_J_LEN], Jnz[CHAIN{n}_JAC_NNZ];
     static double H[CHAIN{n}_HESS_H_LEN], Hnz[CHAIN{n}_HESS_NNZ];
     int i;
-    for (i = 0; i < CHAIN{n}_JAC_NNZ; i++) printf("%d ", chain{n}_jac_rows[i]);
-    for (i = 0; i < CHAIN{n}_JAC_NNZ; i++) printf("%d ", chain{n}_jac_cols[i]);
-    for (i = 0; i < CHAIN{n}_HESS_NNZ; i++) printf("%d ", chain{n}_hess_rows[i]);
-    for (i = 0; i < CHAIN{n}_HESS_NNZ; i++) printf("%d ", chain{n}_hess_cols[i]);
+    for (i = 0; i < CHAIN{n}_JAC_NNZ; i++) printf("%d ", CHAIN{n}_JAC_ROWS[i]);
+    for (i = 0; i < CHAIN{n}_JAC_NNZ; i++) printf("%d ", CHAIN{n}_JAC_COLS[i]);
+    for (i = 0; i < CHAIN{n}_HESS_NNZ; i++) printf("%d ", CHAIN{n}_HESS_ROWS[i]);
+    for (i = 0; i < CHAIN{n}_HESS_NNZ; i++) printf("%d ", CHAIN{n}_HESS_COLS[i]);
     printf("\n");
     for (;;) {{
         for (i = 0; i < CHAIN{n}_NX + CHAIN{n}_NU; i++) {{
