@@ -164,7 +164,7 @@ fn a_function_name_taken_by_a_sparse_form_is_an_error() {
         fn jac_sparse = vector_field(); }"#;
     let err = dynsurf_codegen::generate_str(src, "m.rs")
         .map(|_| ())
-        .unwrap_err();
+        .expect_err("a name clash");
     assert_eq!(
         err.to_string(),
         "m.rs:3:12: the name `jac_sparse` is taken by `jac_sparse`, the sparse form of `jac` (line 2)"
@@ -178,7 +178,7 @@ fn a_function_named_like_a_pattern_constant_is_an_error_and_a_lower_case_one_is_
         fn JAC_ROWS = vector_field(); }"#;
     let err = dynsurf_codegen::generate_str(src, "m.rs")
         .map(|_| ())
-        .unwrap_err();
+        .expect_err("a name clash");
     assert_eq!(
         err.to_string(),
         "m.rs:2:12: `JAC_ROWS`, a pattern constant of `jac`, is taken by the function `JAC_ROWS` (line 3)"

@@ -170,7 +170,7 @@ impl Verification {
         // The samples of a chunk of points at a time, in parallel, folded in point order: the
         // memory does not grow with the number of points.
         for (chunk_index, chunk) in points.chunks(POINTS_PER_CHUNK).enumerate() {
-            let per_point: Vec<(Vec<Vec<Sample>>, Vec<(Vec<f64>, Vec<f64>)>)> = chunk
+            let per_point: Vec<PointResults> = chunk
                 .par_iter()
                 .map(|(_, p)| {
                     let samples = plan
@@ -421,13 +421,26 @@ struct PatternAggregate {
     dense_index: Vec<usize>,
     malformed: Option<String>,
     points: usize,
-    /// Per dense entry left out: points beyond tolerance, the worst (point, ratio,
-    /// reference, tolerance).
-    missing: Vec<(usize, Option<(usize, f64, f64, f64)>)>,
+    /// Per dense entry left out: points beyond tolerance, and the worst of them.
+    missing: Vec<(usize, Option<Excess>)>,
     /// Per nonzero: seen nonzero at some point.
     nonzero: Vec<bool>,
     /// Per nonzero: the first point where sparse and dense differ.
     mismatch: Vec<Option<(usize, f64, f64)>>,
+}
+
+/// What one point gives: the samples of each check, and the (dense, sparse) values of each
+/// function whose pattern is checked.
+type PointResults = (Vec<Vec<Sample>>, Vec<(Vec<f64>, Vec<f64>)>);
+
+/// A left-out entry's reference value beyond its tolerance at a point.
+#[derive(Debug, Clone, Copy)]
+struct Excess {
+    point: usize,
+    /// `|reference| / tolerance`.
+    ratio: f64,
+    reference: f64,
+    tolerance: f64,
 }
 
 impl PatternAggregate {
@@ -527,8 +540,13 @@ impl PatternAggregate {
                     let ratio = if tol > 0.0 { abs / tol } else { f64::INFINITY };
                     let m = &mut self.missing[e];
                     m.0 += 1;
-                    if m.1.is_none_or(|w| ratio > w.1) {
-                        m.1 = Some((point, ratio, reference, tol));
+                    if m.1.is_none_or(|w| ratio > w.ratio) {
+                        m.1 = Some(Excess {
+                            point,
+                            ratio,
+                            reference,
+                            tolerance: tol,
+                        });
                     }
                 }
             }
@@ -565,12 +583,12 @@ impl PatternAggregate {
             .iter()
             .enumerate()
             .filter_map(|(e, (n, w))| {
-                w.map(|(point, _, reference, tolerance)| MissingEntry {
+                w.map(|w| MissingEntry {
                     entry: label(e),
                     points: *n,
-                    worst_point: point,
-                    reference,
-                    tolerance,
+                    worst_point: w.point,
+                    reference: w.reference,
+                    tolerance: w.tolerance,
                 })
             })
             .collect();
