@@ -211,6 +211,18 @@ impl Printer<'_> {
     }
 
     fn definition(&self, l: &Compiled, out: &mut String) -> Result<(), Error> {
+        self.definition_with(l, out, None)
+    }
+
+    /// [`Printer::definition`]; with a pattern `zero_filled` (a matrix past
+    /// [`crate::Options::dense_limit`] entries) the block is zeroed and only its structural
+    /// nonzeros are assigned (a mirror as a copy), so the text grows with the nonzeros.
+    fn definition_with(
+        &self,
+        l: &Compiled,
+        out: &mut String,
+        zero_filled: Option<&Sparsity>,
+    ) -> Result<(), Error> {
         let f = l.function;
         let ty = self.float.ty();
         let _ = writeln!(out, "{}\n{{", self.signature(f));
@@ -250,10 +262,32 @@ impl Printer<'_> {
                 }
             }
         }
-        let mut outputs = l.program.outputs.iter();
-        for b in &f.blocks {
-            for (k, e) in outputs.by_ref().take(b.nodes.len()).enumerate() {
-                let _ = writeln!(out, "    {}[{k}] = {};", b.name, self.code(e)?);
+        if let Some(s) = zero_filled {
+            let block = &f.blocks[0].name;
+            let _ = writeln!(
+                out,
+                "    for (int k = 0; k < {}; ++k) {{\n        {block}[k] = 0;\n    }}",
+                s.rows * s.cols
+            );
+            for k in 0..s.nnz() {
+                let (i, j) = (s.row[k], s.col[k]);
+                let e = &l.program.outputs[s.dense_index(k)];
+                let _ = writeln!(out, "    {block}[{}] = {};", i * s.cols + j, self.code(e)?);
+                if s.triangle == Triangle::Upper && i != j {
+                    let _ = writeln!(
+                        out,
+                        "    {block}[{}] = {block}[{}];",
+                        j * s.cols + i,
+                        i * s.cols + j
+                    );
+                }
+            }
+        } else {
+            let mut outputs = l.program.outputs.iter();
+            for b in &f.blocks {
+                for (k, e) in outputs.by_ref().take(b.nodes.len()).enumerate() {
+                    let _ = writeln!(out, "    {}[{k}] = {};", b.name, self.code(e)?);
+                }
             }
         }
         out.push_str("}\n\n");
@@ -265,8 +299,7 @@ impl Printer<'_> {
     /// A Jacobian or Hessian with its pattern and its sparse companion: in the header the
     /// pattern's declarations and the companion's after the dense function's; in the source
     /// the dense function (entry by entry, or past [`crate::Options::dense_limit`]
-    /// entries a scatter of the companion's values into the zeroed array), the pattern's
-    /// tables and the companion.
+    /// entries a zeroed array and its nonzeros), the pattern's tables and the companion.
     fn sparse_pair(
         &self,
         l: &Compiled,
@@ -318,11 +351,8 @@ impl Printer<'_> {
             program,
         };
         self.declaration(&sparse_l, h);
-        if sparse_only(s, self.dense_limit) {
-            self.scatter_wrapper(l, s, c);
-        } else {
-            self.definition(l, c)?;
-        }
+        let zero_filled = sparse_only(s, self.dense_limit).then_some(s);
+        self.definition_with(l, c, zero_filled)?;
         for (what, len, values) in &tables {
             if values.is_empty() {
                 // ISO C has no arrays of size zero: an all-zero matrix has no table but
@@ -344,50 +374,6 @@ impl Printer<'_> {
         }
         c.push('\n');
         self.definition(&sparse_l, c)
-    }
-
-    /// The dense function as the scatter of its sparse companion's values into the zeroed
-    /// array (mirrored, for a Hessian).
-    fn scatter_wrapper(&self, l: &Compiled, s: &Sparsity, c: &mut String) {
-        let f = l.function;
-        let ty = self.float.ty();
-        let model = &self.spec.name;
-        let name = format!("{model}_{}", f.name);
-        let upper = name.to_uppercase();
-        let block = &f.blocks[0].name;
-        let mut args = vec!["x"];
-        if f.uses_input {
-            args.push("u");
-        }
-        args.push("p");
-        args.push("nz");
-        let _ = writeln!(c, "{}\n{{", self.signature(f));
-        let _ = writeln!(c, "    {ty} nz[{upper}_NNZ];\n    int k;");
-        let _ = writeln!(
-            c,
-            "    for (k = 0; k < {}; ++k) {{\n        {block}[k] = 0;\n    }}",
-            s.rows * s.cols
-        );
-        let _ = writeln!(
-            c,
-            "    {model}_{}({});",
-            sparse_name(&f.name),
-            args.join(", ")
-        );
-        let _ = writeln!(c, "    for (k = 0; k < {upper}_NNZ; ++k) {{");
-        let _ = writeln!(
-            c,
-            "        {block}[{upper}_ROWS[k] * {} + {upper}_COLS[k]] = nz[k];",
-            s.cols
-        );
-        if s.triangle == Triangle::Upper {
-            let _ = writeln!(
-                c,
-                "        {block}[{upper}_COLS[k] * {} + {upper}_ROWS[k]] = nz[k];",
-                s.cols
-            );
-        }
-        c.push_str("    }\n}\n\n");
     }
 }
 

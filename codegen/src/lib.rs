@@ -120,8 +120,8 @@ pub struct Options {
     /// ([`Error::EntryLimit`]).
     pub max_entries: usize,
     /// The most entries (`rows * cols`) of a Jacobian or Hessian whose dense function is
-    /// printed entry by entry; past it the dense function scatters the values of its sparse
-    /// form into a zeroed array (see [`sparse`]).
+    /// printed entry by entry; past it the dense function zeroes its array and assigns only
+    /// the structural nonzeros (see [`sparse`]).
     pub dense_limit: usize,
 }
 

@@ -40,6 +40,7 @@ use crate::infix::{self, Conditional, Spelling};
 use crate::math::{self, MathOp};
 use crate::model::{ModelSpec, Symbol};
 use crate::program::{Ex, OpCount, Program, Stmt};
+use crate::sparse::{Sparsity, Triangle};
 use proc_macro2::{Literal, Span};
 use quote::quote;
 use syntax::{
@@ -369,13 +370,10 @@ impl Printer<'_> {
         line: fn(&Printer, &Stmt, &mut String) -> bool,
     ) -> Result<String, crate::Error> {
         let Some(s) = &l.function.sparsity else {
-            return self.body_with(l, line);
+            return self.body_with(l, line, None);
         };
-        let dense = if crate::sparse::sparse_only(s, self.dense_limit) {
-            self.scatter_wrapper(l, s)
-        } else {
-            self.body_with(l, line)?
-        };
+        let zero_filled = crate::sparse::sparse_only(s, self.dense_limit).then_some(s);
+        let dense = self.body_with(l, line, zero_filled)?;
         let (function, program) = crate::sparse::companion(l.function, s, &l.program);
         let sparse = self.body_with(
             &Compiled {
@@ -383,6 +381,7 @@ impl Printer<'_> {
                 program,
             },
             line,
+            None,
         )?;
         Ok(format!(
             "{dense}\n{}\n{sparse}",
@@ -422,27 +421,15 @@ impl Printer<'_> {
         syntax::signature(&f.name, self.inputs(f.uses_input), Some(ret))
     }
 
-    /// The formatted text of one function printed entry by entry.
-    fn body_with(
-        &self,
-        l: &Compiled,
-        line: fn(&Printer, &Stmt, &mut String) -> bool,
-    ) -> Result<String, crate::Error> {
-        let f = l.function;
-        let mut attrs = self.function_attrs(l);
-        attrs.push(attr_list(
-            "allow",
-            quote!(non_snake_case, unused_variables, clippy::all),
-        ));
-        attrs.push(syntax::attr_path("inline"));
-        let sig = self.function_sig(f);
+    /// The value of a function as one array literal a block (a tuple of them for several).
+    fn value_literal(&self, l: &Compiled) -> Result<syn::Expr, crate::Error> {
         let mut entries = l.program.outputs.iter().map(|e| self.code(e).expr);
-        let mut values = Vec::with_capacity(f.blocks.len());
-        for b in &f.blocks {
+        let mut values = Vec::with_capacity(l.function.blocks.len());
+        for b in &l.function.blocks {
             let part: Vec<syn::Expr> = entries.by_ref().take(b.nodes.len()).collect();
             values.push(Self::block_value(&b.shape, part)?);
         }
-        let value = if values.len() == 1 {
+        Ok(if values.len() == 1 {
             values.remove(0)
         } else {
             syn::Expr::Tuple(syn::ExprTuple {
@@ -450,6 +437,62 @@ impl Printer<'_> {
                 paren_token: Default::default(),
                 elems: values.into_iter().collect(),
             })
+        })
+    }
+
+    /// `let mut m = [[0.0; cols]; rows];` and `m[i][j] = ..;` for each nonzero of `s` (the
+    /// mirror of a Hessian's off-diagonal nonzero `m[j][i] = m[i][j];`).
+    fn zero_fill(&self, l: &Compiled, s: &Sparsity) -> Vec<syn::Stmt> {
+        let (r, c) = (
+            Literal::usize_unsuffixed(s.rows),
+            Literal::usize_unsuffixed(s.cols),
+        );
+        let mut stmts: Vec<syn::Stmt> = vec![syn::parse_quote!(let mut m = [[0.0; #c]; #r];)];
+        for k in 0..s.nnz() {
+            let (i, j) = (
+                Literal::usize_unsuffixed(s.row[k]),
+                Literal::usize_unsuffixed(s.col[k]),
+            );
+            let e = self.code(&l.program.outputs[s.dense_index(k)]).expr;
+            stmts.push(syn::parse_quote!(m[#i][#j] = #e;));
+            if s.triangle == Triangle::Upper && s.row[k] != s.col[k] {
+                stmts.push(syn::parse_quote!(m[#j][#i] = m[#i][#j];));
+            }
+        }
+        stmts
+    }
+
+    /// The formatted text of one function printed entry by entry.
+    ///
+    /// With a pattern `zero_filled` (a matrix past [`crate::Options::dense_limit`] entries) the
+    /// value is a zeroed array and one assignment a structural nonzero (its mirror a copy of
+    /// it), so the text grows with the nonzeros, not the entries.
+    fn body_with(
+        &self,
+        l: &Compiled,
+        line: fn(&Printer, &Stmt, &mut String) -> bool,
+        zero_filled: Option<&Sparsity>,
+    ) -> Result<String, crate::Error> {
+        let f = l.function;
+        let mut attrs = self.function_attrs(l);
+        if zero_filled.is_some() {
+            attrs.push(doc(&format!(
+                " Past {} entries only the structural nonzeros are assigned (the pattern \
+                 `{}_ROWS`, `{}_COLS`); every other entry is 0.",
+                self.dense_limit,
+                sparse::const_prefix(&f.name),
+                sparse::const_prefix(&f.name)
+            )));
+        }
+        attrs.push(attr_list(
+            "allow",
+            quote!(non_snake_case, unused_variables, clippy::all),
+        ));
+        attrs.push(syntax::attr_path("inline"));
+        let sig = self.function_sig(f);
+        let value = match zero_filled {
+            Some(_) => path_expr(&["m"]),
+            None => self.value_literal(l)?,
         };
         // Statements that fit on a line are written as text in runs, each run standing in
         // the syntax tree as a marker statement until the function is formatted.
@@ -468,6 +511,9 @@ impl Printer<'_> {
         if !run.is_empty() {
             stmts.push(run_marker(runs.len()));
             runs.push(run);
+        }
+        if let Some(s) = zero_filled {
+            stmts.extend(self.zero_fill(l, s));
         }
         stmts.push(syn::Stmt::Expr(value, None));
         let item = syntax::fn_item(attrs, syntax::public(), sig, stmts);

@@ -16,9 +16,9 @@
 //! Each emitted Jacobian and Hessian `name` gets `name_sparse`, which returns the values of
 //! the nonzeros in that order, with the pattern as constants beside it. The values are those
 //! of the dense function, bit for bit: both print the same compiled program, the sparse one
-//! without the outputs that are the constant 0. Past [`SPARSE_ONLY_ENTRIES`] entries (by default) the
-//! dense function is no longer printed entry by entry: it calls `name_sparse` and scatters
-//! the nonzeros into a zeroed array (see [`sparse_only`]).
+//! without the outputs that are the constant 0. Past [`SPARSE_ONLY_ENTRIES`] entries (by
+//! default; [`crate::Options::dense_limit`]) the dense function is no longer printed entry by
+//! entry: it zeroes its array and assigns the nonzeros only (see [`sparse_only`]).
 
 use crate::derive::{Block, GeneratedFunction};
 use crate::program::Program;
@@ -53,15 +53,16 @@ pub struct Sparsity {
 }
 
 /// The most entries (`rows * cols`) of a Jacobian or Hessian whose dense function is still
-/// printed entry by entry; past it the dense function calls the sparse one and scatters its
-/// values into a zeroed array.
+/// printed entry by entry; past it the dense function zeroes its array and assigns only the
+/// structural nonzeros, so its text grows with the nonzeros and not with the entries (the
+/// chain of 64 pendulums: 4,352 assignments instead of 16,640).
 ///
-/// Measured on the pendulum chain (`tests/benches/sparse_jacobian.rs`, docs in
-/// `docs/sparse.md`): the dense function printed entry by entry is as fast as the wrapper
-/// up to a few hundred entries and slower past that, where the zeros are most of what it
-/// writes; the sparse values alone are what a sparse solver needs in any case. The winged
-/// cone's largest matrix (its 7 x 9 Jacobian) stays below it, so its controller and trim
-/// read the same dense functions as before.
+/// The choice is one of code size, not speed: on the pendulum chain
+/// (`tests/benches/sparse_jacobian.rs`) the zero-filled dense function runs within noise of
+/// the one printed entry by entry at N = 32 and 64 (4,224 and 16,640 entries), and the sparse
+/// values alone, which a sparse solver wants, take 0.8x the time. The winged cone's largest
+/// matrix (its 7 x 9 Jacobian) stays below the limit, so its controller and trim read the
+/// same dense functions as before.
 pub const SPARSE_ONLY_ENTRIES: usize = 1024;
 
 /// Whether the dense form of `s` is a wrapper over the sparse one, past `limit` entries

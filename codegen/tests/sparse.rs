@@ -116,7 +116,7 @@ fn the_sparse_values_are_the_dense_program_s_at_the_pattern() {
 }
 
 #[test]
-fn past_the_size_limit_the_dense_function_scatters_the_sparse_one() {
+fn past_the_size_limit_the_dense_function_assigns_only_the_nonzeros() {
     // A chain of `n` states, each driven by its neighbours: J is n x n, tridiagonal.
     let n = 40;
     assert!(n * n > SPARSE_ONLY_ENTRIES);
@@ -134,21 +134,33 @@ fn past_the_size_limit_the_dense_function_scatters_the_sparse_one() {
         g.functions[0].sparsity.as_ref().map(|s| s.nnz()),
         Some(3 * n)
     );
-    let wrapper = format!(
-        "pub fn jac(x: &[f64; NX], p: &Params) -> [[f64; {n}]; {n}] {{\n    \
-         let v = jac_sparse(x, p);\n    \
-         let mut m = [[0.0; {n}]; {n}];\n    \
-         for k in 0..JAC_NNZ {{\n        m[JAC_ROWS[k]][JAC_COLS[k]] = v[k];\n    }}\n    m\n}}\n"
+    // The dense function: a zeroed array and one assignment a nonzero, at constant indices.
+    let start = g.code.find("pub fn jac(").expect("jac");
+    let end = start + g.code[start..].find("\n}\n").expect("its end");
+    let jac = &g.code[start..end];
+    assert!(
+        jac.contains(&format!("    let mut m = [[0.0; {n}]; {n}];\n")),
+        "{jac}"
     );
-    assert!(g.code.contains(&wrapper), "{}", g.code);
+    assert!(
+        jac.contains("    m[1][0] = ") && jac.contains(&format!("    m[{}][{}] = ", n - 1, n - 1)),
+        "{jac}"
+    );
+    assert_eq!(jac.matches("\n    m[").count(), 3 * n, "{jac}");
+    assert!(jac.ends_with("\n    m"), "{jac}");
     let c = dynsurf_codegen::generate_c_str(&src, "ring.rs", &Default::default())
         .unwrap_or_else(|e| panic!("{e}"));
+    let start = c.source.find("void ring_jac(").expect("ring_jac");
+    let end = start + c.source[start..].find("\n}\n").expect("its end");
+    let jac = &c.source[start..end];
     assert!(
-        c.source
-            .contains("    ring_jac_sparse(x, p, nz);\n    for (k = 0; k < RING_JAC_NNZ; ++k) {\n"),
-        "{}",
-        c.source
+        jac.contains(&format!(
+            "    for (int k = 0; k < {}; ++k) {{\n        J[k] = 0;\n    }}\n    J[0] = ",
+            n * n
+        )),
+        "{jac}"
     );
+    assert_eq!(jac.matches("\n    J[").count(), 3 * n, "{jac}");
     // Deterministic: the same bytes again.
     let again = dynsurf_codegen::generate_str(&src, "ring.rs").unwrap_or_else(|e| panic!("{e}"));
     assert_eq!(g.code, again.code);

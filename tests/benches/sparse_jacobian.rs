@@ -1,8 +1,8 @@
 //! Dense against sparse evaluation of the Jacobian of the chain of N pendulums (the scaling
 //! study's model, `dynsurf_tests::chain_model`), in Rust, side by side in one run: the dense
-//! function printed entry by entry (`--dense-limit` past its size), the dense function as
-//! the scatter of the sparse values into a zeroed array (what is emitted past 1024 entries),
-//! and the sparse values alone (`jac_sparse`). The generated Rust is compiled with `rustc -C
+//! function printed entry by entry (`--dense-limit` past its size), the dense function as a
+//! zeroed array with only the nonzeros assigned (what is emitted past 1024 entries), and the
+//! sparse values alone (`jac_sparse`). The generated Rust is compiled with `rustc -C
 //! opt-level=3` (the default target: no target-cpu, no FMA) into one harness program per N,
 //! which times the variants in interleaved rounds over the same 1000 points (a monotonic
 //! clock around each loop; every result passed to `black_box`, so the dense array is
@@ -17,7 +17,7 @@ use dynsurf_codegen::Options;
 use dynsurf_tests::{chain_model, fresh_dir, write};
 use std::process::Command;
 
-/// Times `entry::jac`, `wrapper::jac` and `wrapper::jac_sparse` (the same in both modules)
+/// Times `entry::jac`, `wrapper::jac` (zero-filled) and `wrapper::jac_sparse` (the same in both modules)
 /// over POINTS points, `rounds` interleaved rounds of `calls` calls each; prints one line
 /// per round: the nanoseconds per call of each, then the checksum.
 const HARNESS: &str = r#"
@@ -179,7 +179,7 @@ fn main() {
         }
     );
     println!(
-        "| N | entries | nonzeros | operations | dense, entry by entry | dense, scatter of the sparse | sparse | sparse / entry by entry | scatter / entry by entry | rounds x calls |"
+        "| N | entries | nonzeros | operations | dense, entry by entry | dense, zero-filled | sparse | sparse / entry by entry | zero-filled / entry by entry | rounds x calls |"
     );
     println!("| ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | --- |");
     for r in &rows {

@@ -1,5 +1,5 @@
 //! The sparse forms as compiled code: the chain of 16 pendulums (its 32 x 34 Jacobian past
-//! the size limit, so its dense function is the scatter wrapper; its 32 x 32 Hessian printed
+//! the size limit, so its dense function is zero-filled (only its nonzeros assigned); its 32 x 32 Hessian printed
 //! entry by entry) and the winged cone, in Rust (compiled with `rustc`, and the registry)
 //! and in C (strict C99): the pattern tables are the generator's, every sparse value is the
 //! dense one at its entry bit for bit, every other entry is 0, and the C computes what the
@@ -125,7 +125,10 @@ fn the_compiled_sparse_forms_of_the_chain_are_its_dense_values() {
     let (jac, hess) = (pattern(1), pattern(2));
     assert!(jac.rows * jac.cols > SPARSE_ONLY_ENTRIES);
     assert!(hess.rows * hess.cols <= SPARSE_ONLY_ENTRIES);
-    assert!(g.code.contains("    let v = jac_sparse(x, u, p);\n"));
+    assert!(g.code.contains(&format!(
+        "    let mut m = [[0.0; {}]; {}];\n",
+        jac.cols, jac.rows
+    )));
     let dir = fresh_dir(env!("CARGO_TARGET_TMPDIR"), "sparse_output");
     write(&dir, "chain.rs", &g.code);
     let main = write(&dir, "main.rs", RUST_DRIVER);

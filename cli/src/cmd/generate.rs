@@ -53,8 +53,8 @@ pub struct Args {
     #[arg(long, value_name = "N", default_value_t = dynsurf_codegen::derive::DEFAULT_MAX_ENTRIES)]
     pub max_entries: usize,
     /// The most entries of a Jacobian or Hessian whose dense function is written entry by
-    /// entry; past it the dense function scatters the values of `<name>_sparse` into a
-    /// zeroed array (both forms are emitted either way).
+    /// entry; past it the dense function zeroes its array and assigns only the structural
+    /// nonzeros (`<name>_sparse` is emitted either way).
     #[arg(long, value_name = "N", default_value_t = dynsurf_codegen::sparse::SPARSE_ONLY_ENTRIES)]
     pub dense_limit: usize,
 }

@@ -1,8 +1,8 @@
 //! The sparse output of a Jacobian or Hessian in Rust: its pattern as constants
-//! (`<NAME>_NNZ`, `<NAME>_COLPTR`, `<NAME>_ROWIND`, `<NAME>_ROWS`, `<NAME>_COLS`), and, past
-//! [`crate::sparse::SPARSE_ONLY_ENTRIES`] entries, the dense function as a wrapper that
-//! scatters the values of `<name>_sparse` into a zeroed array. The companion itself is
-//! printed as any function (see [`crate::sparse::companion`]).
+//! (`<NAME>_NNZ`, `<NAME>_COLPTR`, `<NAME>_ROWIND`, `<NAME>_ROWS`, `<NAME>_COLS`). The
+//! companion `<name>_sparse` is printed as any function (see [`crate::sparse::companion`]);
+//! past [`crate::Options::dense_limit`] entries the dense function assigns only the
+//! nonzeros of a zeroed array (`Printer::zero_fill`).
 
 use super::*;
 use crate::sparse::{Sparsity, Triangle, sparse_name};
@@ -84,53 +84,5 @@ impl Printer<'_> {
             ),
         ];
         unparse(items)
-    }
-
-    /// The dense function of `l` as a call of its sparse companion and a scatter into a
-    /// zeroed array (mirrored, for a Hessian), formatted.
-    pub(super) fn scatter_wrapper(&self, l: &Compiled, s: &Sparsity) -> String {
-        let f = l.function;
-        let up = const_prefix(&f.name);
-        let mut attrs = self.function_attrs(l);
-        attrs.push(doc(&format!(
-            " Past {} entries the dense form is the nonzeros of `{}` scattered into a zeroed array.",
-            crate::sparse::SPARSE_ONLY_ENTRIES,
-            sparse_name(&f.name)
-        )));
-        attrs.push(attr_list(
-            "allow",
-            quote!(non_snake_case, unused_variables, clippy::all),
-        ));
-        attrs.push(syntax::attr_path("inline"));
-        let sig = self.function_sig(f);
-        let sparse = ident(&sparse_name(&f.name));
-        let (rows, cols, nnz) = (
-            ident(&format!("{up}_ROWS")),
-            ident(&format!("{up}_COLS")),
-            ident(&format!("{up}_NNZ")),
-        );
-        let (r, c) = (
-            Literal::usize_unsuffixed(s.rows),
-            Literal::usize_unsuffixed(s.cols),
-        );
-        let call: syn::Expr = if f.uses_input {
-            syn::parse_quote!(#sparse(x, u, p))
-        } else {
-            syn::parse_quote!(#sparse(x, p))
-        };
-        let mirror: Vec<syn::Stmt> = match s.triangle {
-            Triangle::Full => Vec::new(),
-            Triangle::Upper => vec![syn::parse_quote!(m[#cols[k]][#rows[k]] = v[k];)],
-        };
-        let stmts: Vec<syn::Stmt> = vec![
-            syn::parse_quote!(let v = #call;),
-            syn::parse_quote!(let mut m = [[0.0; #c]; #r];),
-            syn::parse_quote!(for k in 0..#nnz {
-                m[#rows[k]][#cols[k]] = v[k];
-                #(#mirror)*
-            }),
-            syn::Stmt::Expr(path_expr(&["m"]), None),
-        ];
-        unparse(vec![syntax::fn_item(attrs, syntax::public(), sig, stmts)])
     }
 }
