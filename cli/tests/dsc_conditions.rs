@@ -8,7 +8,7 @@ use dynsurf_verify::gains::{PAPER_BANDWIDTH_FLOOR, PAPER_K_FLOOR, rates};
 
 #[test]
 fn the_defaults_satisfy_the_paper_conditions() {
-    let c = paper_check(&DscConfig::default());
+    let c = paper_check(&DscConfig::default()).expect("three steps");
     assert!(c.admissible, "{c:?}");
     // alpha0 = min(3 - 2, 3 - 2.25, 3 - 0.25, 50 - 1.25, 0.02 * 3 / 2) = 0.03, set by leakage.
     assert_relative_eq!(c.alpha0, 0.03, max_relative = 1e-12);
@@ -19,7 +19,7 @@ fn the_defaults_satisfy_the_paper_conditions() {
 fn a_violated_condition_binds_and_is_refused() {
     let mut dsc = DscConfig::default();
     dsc.k[1] = 2.0;
-    let c = paper_check(&dsc);
+    let c = paper_check(&dsc).expect("three steps");
     assert!(!c.admissible);
     assert_eq!(c.binding, "k2 >= 2.25 + alpha0");
     assert_relative_eq!(c.alpha0, -0.25, max_relative = 1e-12);
@@ -28,11 +28,14 @@ fn a_violated_condition_binds_and_is_refused() {
 #[test]
 fn the_rates_are_the_gains_less_the_paper_floors() {
     let dsc = DscConfig {
-        k: [3.5, 4.0, 1.0],
-        tau: [0.1, 0.2],
+        k: vec![3.5, 4.0, 1.0],
+        tau: vec![0.1, 0.2],
         ..DscConfig::default()
     };
-    let r = rates(&gain_set(&dsc), dynsurf_verify::gains::Certificate::Paper);
+    let r = rates(
+        &gain_set(&dsc).expect("three steps"),
+        dynsurf_verify::gains::Certificate::Paper,
+    );
     for i in 0..3 {
         assert_relative_eq!(r[i].1, dsc.k[i] - PAPER_K_FLOOR[i], max_relative = 1e-12);
     }

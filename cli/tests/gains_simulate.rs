@@ -60,7 +60,7 @@ fn max_w1(scenario: &std::path::Path) -> f64 {
         &WingedCone::parameter_words(),
     )
     .expect("scenario");
-    s.dsc.tau = [0.04, 0.04];
+    s.dsc.tau = vec![0.04, 0.04];
     for (n, g) in s.dsc.networks.iter_mut().zip([10.0, 10.0, 8.0]) {
         n.gamma = g;
     }

@@ -99,7 +99,7 @@ fn a_slower_controller_holds_its_input_between_steps() {
     s.record_every = 1;
     // A 0.05 s controller period: the default 0.02 s filters would be faster than the
     // controller samples them (the sampled loop is then unstable), so slow them to 0.05 s.
-    s.dsc.tau = [0.05; 2];
+    s.dsc.tau = vec![0.05; 2];
     let run = run_scenario::<ToyChain, 6>(&s, ControllerKind::Dsc).expect("run");
     assert!(run.summary.complete, "{:?}", run.summary.stop_reason);
     assert_eq!(run.summary.control_steps, 1000 / 5 + 1);

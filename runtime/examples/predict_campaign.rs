@@ -91,7 +91,7 @@ fn main() {
     base.duration = 30.0;
 
     let mut paper = base.clone();
-    paper.dsc.tau = [0.05; 2];
+    paper.dsc.tau = vec![0.05; 2];
     for (n, g) in paper.dsc.networks.iter_mut().zip([10.0, 10.0, 8.0]) {
         n.gamma = g;
     }

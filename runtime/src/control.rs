@@ -1,6 +1,6 @@
 //! What every controller sees and returns, and the solve `G u = -r` they share.
 
-use crate::model::{ControlModel, NETWORK_INPUTS, NU, NY};
+use crate::model::{ControlModel, MAX_RELATIVE_DEGREE, NETWORK_INPUTS, NU, NY, Transform};
 use crate::reference::ReferenceSample;
 
 /// The model quantities at the measured state, computed once per control step with the
@@ -9,11 +9,11 @@ use crate::reference::ReferenceSample;
 pub struct Measurement<const NX: usize> {
     /// The measured state.
     pub x: [f64; NX],
-    /// `[x1, x2, x3] = [y, y', y'']` of the nominal model.
-    pub xs: [[f64; NY]; 3],
-    /// `f` of `y''' = f + G u`.
+    /// `[x1, ..., xr] = [y, y', ..., y^(r-1)]` of the nominal model (rows from `r` on 0).
+    pub xs: Transform,
+    /// `f` of `y^(r) = f + G u`.
     pub f: [f64; NY],
-    /// `G` of `y''' = f + G u`.
+    /// `G` of `y^(r) = f + G u`.
     pub g: [[f64; NU]; NY],
     /// The raw network input (before normalisation).
     pub network_input: [f64; NETWORK_INPUTS],
@@ -25,7 +25,7 @@ impl<const NX: usize> Measurement<NX> {
     /// prefiltered commands.
     pub fn new<M: ControlModel<NX>>(
         x: &[f64; NX],
-        xs: [[f64; NY]; 3],
+        xs: Transform,
         p: &M::Params,
         commands: &[f64; NY],
     ) -> Self {
@@ -40,19 +40,34 @@ impl<const NX: usize> Measurement<NX> {
     }
 }
 
-/// A controller's demand and what it tracked, for one control step.
+/// A controller's demand and what it tracked, for one control step. The per-step arrays have
+/// [`MAX_RELATIVE_DEGREE`] rows, of which a model of relative degree `r` fills the first `r`
+/// (`r - 1` filters); the rest stay 0 (NaN for filters).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ControlLaw {
     /// The input demanded, before the actuator limits.
     pub u: [f64; NU],
     /// True when `G` was near-singular and the damped least-squares solve was used.
     pub singular: bool,
-    /// The errors `w1, w2, w3` (for feedback linearization: `x_k - y_r^(k-1)`).
-    pub errors: [[f64; NY]; 3],
-    /// The filter states `z2, z3` (NaN for a controller without filters).
-    pub filters: [[f64; NY]; 2],
-    /// Frobenius norms of the three weight estimates (0 without networks).
-    pub weight_norms: [f64; 3],
+    /// The errors `w1, ..., wr` (for feedback linearization: `x_k - y_r^(k-1)`).
+    pub errors: [[f64; NY]; MAX_RELATIVE_DEGREE],
+    /// The filter states `z2, ..., zr` (NaN for a controller without filters).
+    pub filters: [[f64; NY]; MAX_RELATIVE_DEGREE - 1],
+    /// Frobenius norms of the weight estimates of the `r` networks (0 without networks).
+    pub weight_norms: [f64; MAX_RELATIVE_DEGREE],
+}
+
+impl ControlLaw {
+    /// The law before the first control step: the input `u`, no errors, no filters.
+    pub fn initial(u: [f64; NU]) -> Self {
+        Self {
+            u,
+            singular: false,
+            errors: [[0.0; NY]; MAX_RELATIVE_DEGREE],
+            filters: [[f64::NAN; NY]; MAX_RELATIVE_DEGREE - 1],
+            weight_norms: [0.0; MAX_RELATIVE_DEGREE],
+        }
+    }
 }
 
 /// A controller on the common interface.

@@ -1,12 +1,20 @@
 //! The robust adaptive dynamic surface controller, paper eqs. (16)-(36) as fixed in DESIGN.md
 //! section 3, and its plain variant without networks and robust terms.
 //!
+//! The paper's design has three steps (relative degree `r = 3`); the same construction holds
+//! for any `r` ([`crate::ControlModel::RELATIVE_DEGREE`]): surfaces `w1 .. wr`, first-order
+//! filters `z2 .. zr` and a network per step. With `z1 = y_r` and `w0 = 0`:
+//!
 //! ```text
-//! w1 = x1 - y_r          x2d = y_r' - k1 w1 - W_1^T phi_1(X) - v1      v_i = w_i eps_iH / (|w_i| + 1)
-//! tau2 z2' + z2 = x2d    w2 = x2 - z2      x3d = z2' - k2 w2 - w1 - W_2^T phi_2(X) - v2
-//! tau3 z3' + z3 = x3d    w3 = x3 - z3      u = -G^-1 (f - z3' + k3 w3 + w2 + W_3^T phi_3(X) + v3)
-//! W_i' = Gamma_i (phi_i w_i^T - eta_i W_i)
+//! w_j = x_j - z_j                                                    (j = 1 .. r)
+//! x_(j+1)d = z_j' - k_j w_j - w_(j-1) - W_j^T phi_j(X) - v_j         (j = 1 .. r-1)
+//! tau_(j+1) z_(j+1)' + z_(j+1) = x_(j+1)d
+//! u = -G^-1 (f - z_r' + k_r w_r + w_(r-1) + W_r^T phi_r(X) + v_r)
+//! v_j = w_j eps_jH / (|w_j| + 1),    W_j' = Gamma_j (phi_j w_j^T - eta_j W_j)
 //! ```
+//! For `r = 3` this is the paper's
+//! `x2d = y_r' - k1 w1 - W_1^T phi_1 - v1`, `x3d = z2' - k2 w2 - w1 - W_2^T phi_2 - v2`,
+//! `u = -G^-1 (f - z3' + k3 w3 + w2 + W_3^T phi_3 + v3)`.
 //! Here `W_i` are the networks' weight estimates (`networks[i]`), not the appendix gradient
 //! `W1 = dV'/dx5` of the generated code.
 
@@ -14,14 +22,16 @@ use crate::control::{
     ControlLaw, Controller, DEFAULT_SINGULAR_THRESHOLD, Measurement, solve_input,
 };
 use crate::filter::FirstOrderFilter;
-use crate::model::{NETWORK_INPUTS, NU, NY};
+use crate::model::{MAX_RELATIVE_DEGREE, NETWORK_INPUTS, NU, NY};
 use crate::rbf::{InputNormalisation, NetworkConfig, RbfNetwork};
 use crate::reference::ReferenceSample;
 use serde::{Deserialize, Serialize};
 
-/// Gains and networks of the DSC.
+/// Gains and networks of the DSC: one gain, robust bound and network per step, one filter
+/// per step after the first, so `k`, `eps` and `networks` have `r` entries and `tau` `r - 1`
+/// for a model of relative degree `r` (a run checks the lengths against its model).
 ///
-/// The defaults keep the paper's structure (k_i = 3, widths 4, 3, 2, the paper's input and
+/// The defaults are the winged cone's (`r = 3`). They keep the paper's structure (k_i = 3, widths 4, 3, 2, the paper's input and
 /// centre vector for networks 1 and 2, three nodes each) and choose what the paper leaves out,
 /// or gets wrong, from the closed-loop linear analysis ([`crate::analyse`], `dynsurf
 /// stability`):
@@ -54,15 +64,15 @@ use serde::{Deserialize, Serialize};
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct DscConfig {
-    /// `k1, k2, k3`.
-    pub k: [f64; 3],
-    /// Filter time constants `tau2, tau3` (s).
-    pub tau: [f64; 2],
-    /// Robust-term bounds `eps_1H, eps_2H, eps_3H`.
-    pub eps: [f64; 3],
-    /// The three networks.
-    pub networks: [NetworkConfig; 3],
-    /// The normalisation of the network input, shared by the three networks.
+    /// `k1 .. kr` (the paper: `k1, k2, k3`).
+    pub k: Vec<f64>,
+    /// Filter time constants `tau2 .. taur` (s).
+    pub tau: Vec<f64>,
+    /// Robust-term bounds `eps_1H .. eps_rH`.
+    pub eps: Vec<f64>,
+    /// The networks, one per step.
+    pub networks: Vec<NetworkConfig>,
+    /// The normalisation of the network input, shared by the networks.
     pub normalisation: InputNormalisation,
     /// See [`solve_input`].
     pub singular_threshold: f64,
@@ -89,10 +99,10 @@ impl Default for DscConfig {
             max_weight_norm: crate::rbf::DEFAULT_MAX_WEIGHT_NORM,
         };
         Self {
-            k: [3.0; 3],
-            tau: [0.02; 2],
-            eps: [0.1; 3],
-            networks: [net(c12, 4.0, 3.0), net(c12, 3.0, 3.0), net(c3, 2.0, 3.0)],
+            k: vec![3.0; 3],
+            tau: vec![0.02; 2],
+            eps: vec![0.1; 3],
+            networks: vec![net(c12, 4.0, 3.0), net(c12, 3.0, 3.0), net(c3, 2.0, 3.0)],
             normalisation: InputNormalisation::default(),
             singular_threshold: DEFAULT_SINGULAR_THRESHOLD,
             anti_windup: true,
@@ -100,16 +110,75 @@ impl Default for DscConfig {
     }
 }
 
+/// A list of [`DscConfig`] whose length does not fit the model's relative degree.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[error(
+    "`dsc.{key}` has {given} entries, but model {model} has relative degree {r}, so it takes {expected}{hint}"
+)]
+pub struct GainLengthError {
+    /// The key (`k`, `tau`, `eps`, `networks`).
+    pub key: &'static str,
+    /// Entries given.
+    pub given: usize,
+    /// Entries the model takes.
+    pub expected: usize,
+    /// The model.
+    pub model: String,
+    /// Its relative degree.
+    pub r: usize,
+    /// What to write (`(one per step)`, ...).
+    pub hint: &'static str,
+}
+
+impl DscConfig {
+    /// Checks that every list has the length a model of relative degree `r` takes: `r`
+    /// gains, robust bounds and networks, `r - 1` filter time constants.
+    pub fn check_lengths(&self, r: usize, model: &str) -> Result<(), GainLengthError> {
+        let lists = [
+            ("k", self.k.len(), r, " (one gain per step)"),
+            (
+                "tau",
+                self.tau.len(),
+                r.saturating_sub(1),
+                " (one filter per step after the first)",
+            ),
+            ("eps", self.eps.len(), r, " (one robust bound per step)"),
+            (
+                "networks",
+                self.networks.len(),
+                r,
+                " (one network per step)",
+            ),
+        ];
+        for (key, given, expected, hint) in lists {
+            if given != expected {
+                return Err(GainLengthError {
+                    key,
+                    given,
+                    expected,
+                    model: model.to_string(),
+                    r,
+                    hint,
+                });
+            }
+        }
+        Ok(())
+    }
+}
+
 /// The DSC, with networks and robust terms (`dsc`) or without (`dsc-plain`).
 #[derive(Debug, Clone)]
 pub struct Dsc {
-    k: [f64; 3],
-    eps: [f64; 3],
-    networks: Option<[RbfNetwork; 3]>,
+    /// The relative degree `r`: the number of steps.
+    r: usize,
+    k: [f64; MAX_RELATIVE_DEGREE],
+    eps: [f64; MAX_RELATIVE_DEGREE],
+    /// The `r` networks.
+    networks: Option<Vec<RbfNetwork>>,
     normalisation: InputNormalisation,
     singular_threshold: f64,
-    z2: FirstOrderFilter,
-    z3: FirstOrderFilter,
+    /// The filters `z2 .. zr`.
+    filters: Vec<FirstOrderFilter>,
     /// Actuator limits `[lo, hi]` per input, if the simulator told them
     /// ([`Controller::set_input_limits`]): adaptation stops while the demand lies outside.
     limits: Option<[[f64; NU]; 2]>,
@@ -131,32 +200,44 @@ fn sub(a: &[f64; NY], b: &[f64; NY]) -> [f64; NY] {
     [a[0] - b[0], a[1] - b[1]]
 }
 
-/// One evaluation of the law at the current states, before anything advances.
+/// One evaluation of the law at the current states, before anything advances (rows beyond
+/// the model's `r` surfaces and `r - 1` filters stay 0, NaN for the filter states).
 struct Evaluation {
     u: [f64; NU],
     singular: bool,
-    errors: [[f64; NY]; 3],
-    /// The filter inputs `x2d, x3d`.
-    demands: [[f64; NY]; 2],
-    /// The filter states `z2, z3`.
-    filters: [[f64; NY]; 2],
-    /// The filter rates `z2', z3'`.
-    filter_rates: [[f64; NY]; 2],
+    errors: [[f64; NY]; MAX_RELATIVE_DEGREE],
+    /// The filter inputs `x2d .. xrd`.
+    demands: [[f64; NY]; MAX_RELATIVE_DEGREE - 1],
+    /// The filter states `z2 .. zr`.
+    filters: [[f64; NY]; MAX_RELATIVE_DEGREE - 1],
+    /// The filter rates `z2' .. zr'`.
+    filter_rates: [[f64; NY]; MAX_RELATIVE_DEGREE - 1],
 }
 
 impl Dsc {
-    /// The full controller: networks and robust terms.
+    /// The full controller: networks and robust terms. Its number of steps `r` is the
+    /// length of `config.k` (1 to [`MAX_RELATIVE_DEGREE`]); the other lists are read as far
+    /// as they go ([`DscConfig::check_lengths`] checks them against the model first).
     pub fn new(config: &DscConfig) -> Self {
+        let r = config.k.len().clamp(1, MAX_RELATIVE_DEGREE);
+        let at = |v: &[f64], i: usize, missing: f64| v.get(i).copied().unwrap_or(missing);
         Self {
-            k: config.k,
-            eps: config.eps,
-            networks: Some(std::array::from_fn(|i| {
-                RbfNetwork::new(&config.networks[i])
-            })),
+            r,
+            k: std::array::from_fn(|i| if i < r { at(&config.k, i, 0.0) } else { 0.0 }),
+            eps: std::array::from_fn(|i| if i < r { at(&config.eps, i, 0.0) } else { 0.0 }),
+            networks: Some(
+                config
+                    .networks
+                    .iter()
+                    .take(r)
+                    .map(RbfNetwork::new)
+                    .collect(),
+            ),
             normalisation: config.normalisation,
             singular_threshold: config.singular_threshold,
-            z2: FirstOrderFilter::new(config.tau[0]),
-            z3: FirstOrderFilter::new(config.tau[1]),
+            filters: (1..r)
+                .map(|j| FirstOrderFilter::new(at(&config.tau, j - 1, f64::NAN)))
+                .collect(),
             limits: None,
             rates: [0.0; NU],
             last_command: None,
@@ -168,14 +249,14 @@ impl Dsc {
     pub fn plain(config: &DscConfig) -> Self {
         Self {
             networks: None,
-            eps: [0.0; 3],
+            eps: [0.0; MAX_RELATIVE_DEGREE],
             ..Self::new(config)
         }
     }
 
     /// The networks, if any.
-    pub fn networks(&self) -> Option<&[RbfNetwork; 3]> {
-        self.networks.as_ref()
+    pub fn networks(&self) -> Option<&[RbfNetwork]> {
+        self.networks.as_deref()
     }
 
     /// The law at the current states (starting the filters at their first input).
@@ -184,42 +265,47 @@ impl Dsc {
         m: &Measurement<NX>,
         r: &ReferenceSample,
     ) -> Evaluation {
-        let [x1, x2, x3] = m.xs;
-        let [k1, k2, k3] = self.k;
+        let n = self.r;
         let input: [f64; NETWORK_INPUTS] = self.normalisation.apply(&m.network_input);
-        let mut net_out = [[0.0; NY]; 3];
+        let mut net_out = [[0.0; NY]; MAX_RELATIVE_DEGREE];
         if let Some(nets) = &mut self.networks {
-            for (o, n) in net_out.iter_mut().zip(nets.iter_mut()) {
-                *o = n.output(&input);
+            for (o, net) in net_out.iter_mut().zip(nets.iter_mut()) {
+                *o = net.output(&input);
             }
         }
-
-        let w1 = sub(&x1, &r.y_r[0]);
-        let v1 = robust_term(&w1, self.eps[0]);
-        let x2d: [f64; NY] =
-            std::array::from_fn(|i| r.y_r[1][i] - k1 * w1[i] - net_out[0][i] - v1[i]);
-        let (z2, z2_rate) = self.z2.state_and_rate(&x2d);
-
-        let w2 = sub(&x2, &z2);
-        let v2 = robust_term(&w2, self.eps[1]);
-        let x3d: [f64; NY] =
-            std::array::from_fn(|i| z2_rate[i] - k2 * w2[i] - w1[i] - net_out[1][i] - v2[i]);
-        let (z3, z3_rate) = self.z3.state_and_rate(&x3d);
-
-        let w3 = sub(&x3, &z3);
-        let v3 = robust_term(&w3, self.eps[2]);
-        let rhs: [f64; NY] = std::array::from_fn(|i| {
-            m.f[i] - z3_rate[i] + k3 * w3[i] + w2[i] + net_out[2][i] + v3[i]
-        });
-        let (u, singular) = solve_input(&m.g, &rhs, self.singular_threshold);
-        Evaluation {
-            u,
-            singular,
-            errors: [w1, w2, w3],
-            demands: [x2d, x3d],
-            filters: [z2, z3],
-            filter_rates: [z2_rate, z3_rate],
+        let mut e = Evaluation {
+            u: [0.0; NU],
+            singular: false,
+            errors: [[0.0; NY]; MAX_RELATIVE_DEGREE],
+            demands: [[0.0; NY]; MAX_RELATIVE_DEGREE - 1],
+            filters: [[f64::NAN; NY]; MAX_RELATIVE_DEGREE - 1],
+            filter_rates: [[0.0; NY]; MAX_RELATIVE_DEGREE - 1],
+        };
+        // Step j (0-based) tracks z_j (y_r for the first step) with the surface w_j.
+        let (mut z, mut z_rate) = (r.y_r[0], r.y_r[1]);
+        let mut w_prev = [0.0; NY];
+        for j in 0..n {
+            let w = sub(&m.xs[j], &z);
+            let v = robust_term(&w, self.eps[j]);
+            let k = self.k[j];
+            e.errors[j] = w;
+            if j + 1 == n {
+                let rhs: [f64; NY] = std::array::from_fn(|i| {
+                    m.f[i] - z_rate[i] + k * w[i] + w_prev[i] + net_out[j][i] + v[i]
+                });
+                (e.u, e.singular) = solve_input(&m.g, &rhs, self.singular_threshold);
+            } else {
+                let demand: [f64; NY] = std::array::from_fn(|i| {
+                    z_rate[i] - k * w[i] - w_prev[i] - net_out[j][i] - v[i]
+                });
+                (z, z_rate) = self.filters[j].state_and_rate(&demand);
+                e.demands[j] = demand;
+                e.filters[j] = z;
+                e.filter_rates[j] = z_rate;
+            }
+            w_prev = w;
         }
+        e
     }
 
     /// True when the demand lies outside the actuator limits the simulator clips it to.
@@ -267,7 +353,7 @@ impl<const NX: usize> Controller<NX> for Dsc {
         let command = self.command(&e.u);
         let frozen = self.anti_windup && (self.saturates(&e.u) || self.outpaces(&command, dt));
         self.last_command = Some(command);
-        let mut weight_norms = [0.0; 3];
+        let mut weight_norms = [0.0; MAX_RELATIVE_DEGREE];
         if let Some(nets) = &mut self.networks {
             for ((n, w), norm) in nets.iter_mut().zip(&e.errors).zip(&mut weight_norms) {
                 *norm = if frozen {
@@ -277,8 +363,9 @@ impl<const NX: usize> Controller<NX> for Dsc {
                 };
             }
         }
-        self.z2.advance(&e.demands[0], dt);
-        self.z3.advance(&e.demands[1], dt);
+        for (f, demand) in self.filters.iter_mut().zip(&e.demands) {
+            f.advance(demand, dt);
+        }
         ControlLaw {
             u: e.u,
             singular: e.singular,
@@ -290,7 +377,11 @@ impl<const NX: usize> Controller<NX> for Dsc {
 
     fn rates(&mut self, m: &Measurement<NX>, r: &ReferenceSample) -> ([f64; NU], Vec<f64>) {
         let e = self.evaluate(m, r);
-        let mut rates: Vec<f64> = e.filter_rates.iter().flatten().copied().collect();
+        let mut rates: Vec<f64> = e.filter_rates[..self.filters.len()]
+            .iter()
+            .flatten()
+            .copied()
+            .collect();
         if let Some(nets) = &self.networks {
             for (n, w) in nets.iter().zip(&e.errors) {
                 rates.extend(n.weight_rate(w));
@@ -299,9 +390,10 @@ impl<const NX: usize> Controller<NX> for Dsc {
         (e.u, rates)
     }
 
-    /// `z2, z3`, then the weights of each network, node by node (`[W_j1, W_j2]`).
+    /// `z2 .. zr`, then the weights of each network, node by node (`[W_j1, W_j2]`).
     fn internal_state(&self) -> Vec<f64> {
-        let mut s: Vec<f64> = [&self.z2, &self.z3]
+        let mut s: Vec<f64> = self
+            .filters
             .iter()
             .flat_map(|f| f.state().unwrap_or([0.0; NY]))
             .collect();
@@ -315,9 +407,10 @@ impl<const NX: usize> Controller<NX> for Dsc {
 
     fn set_internal_state(&mut self, state: &[f64]) {
         let get = |i: usize| state.get(i).copied().unwrap_or(0.0);
-        self.z2.set_state([get(0), get(1)]);
-        self.z3.set_state([get(2), get(3)]);
-        let mut at = 4;
+        for (j, f) in self.filters.iter_mut().enumerate() {
+            f.set_state([get(NY * j), get(NY * j + 1)]);
+        }
+        let mut at = NY * self.filters.len();
         if let Some(nets) = &mut self.networks {
             for n in nets.iter_mut() {
                 let len = NY * n.nodes();
@@ -329,9 +422,8 @@ impl<const NX: usize> Controller<NX> for Dsc {
     }
 
     fn internal_state_names(&self, outputs: &[&str; NY]) -> Vec<String> {
-        let mut names: Vec<String> = ["z2", "z3"]
-            .iter()
-            .flat_map(|z| outputs.iter().map(move |o| format!("{z}_{o}")))
+        let mut names: Vec<String> = (2..=self.r)
+            .flat_map(|j| outputs.iter().map(move |o| format!("z{j}_{o}")))
             .collect();
         if let Some(nets) = &self.networks {
             for (i, n) in nets.iter().enumerate() {

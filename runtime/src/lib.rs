@@ -72,12 +72,12 @@ pub use campaign::{
 };
 pub use control::{ControlLaw, Controller, DEFAULT_SINGULAR_THRESHOLD, Measurement, solve_input};
 pub use divergence::DivergenceTest;
-pub use dsc::{Dsc, DscConfig};
+pub use dsc::{Dsc, DscConfig, GainLengthError};
 pub use feedback::{FeedbackConfig, FeedbackLinearization};
 pub use filter::FirstOrderFilter;
 pub use model::{
-    Alias, Change, ChangeKind, ControlModel, NETWORK_INPUTS, NU, NY, ParamChange, ParameterWords,
-    Uncertainty, UncertaintyError, perturbed,
+    Alias, Change, ChangeKind, ControlModel, MAX_RELATIVE_DEGREE, NETWORK_INPUTS, NU, NY,
+    ParamChange, ParameterWords, Transform, Uncertainty, UncertaintyError, perturbed,
 };
 pub use plant::{InputGain, PAPER_TORQUE_AMPLITUDE_LBF_FT, PitchTorque, Plant};
 pub use rbf::{InputNormalisation, NetworkConfig, RbfNetwork};

@@ -1,14 +1,16 @@
 //! What the controller and the simulator need from a model: the [`ControlModel`] trait.
 //!
-//! The trait describes a square input-output linearization with two inputs and two outputs,
-//! each of relative degree 3, which is the structure of the paper's three-step design:
+//! The trait describes a square input-output linearization with two inputs and two outputs of
+//! one relative degree `r` ([`ControlModel::RELATIVE_DEGREE`], at most
+//! [`MAX_RELATIVE_DEGREE`]), the structure of the paper's `r`-step design (the paper's is
+//! `r = 3`, the two-link arm's `r = 2`):
 //!
 //! ```text
-//! x1 = y,  x2 = y',  x3 = y'',   x3' = y''' = f(x) + G(x) u       (all 2-vectors, G is 2x2)
+//! x1 = y,  x2 = y',  ...,  xr = y^(r-1),   xr' = y^(r) = f(x) + G(x) u   (2-vectors, G 2x2)
 //! ```
 //!
 //! The generated code of a model (for example `dynsurf_generated::winged_cone`) provides the
-//! vector field, its Jacobian, `f`, `G` and the transform `[y, y', y'']`; an implementation of this
+//! vector field, its Jacobian, `f`, `G` and the transform `[y, ..., y^(r-1)]`; an implementation of this
 //! trait only forwards to those functions and adds the few facts the runtime needs besides
 //! (actuator limits, how to trim, the parameter names uncertainty is written in, how the
 //! pitch-torque disturbance enters).
@@ -19,6 +21,17 @@ use crate::actuator::Actuator;
 pub const NY: usize = 2;
 /// Number of inputs.
 pub const NU: usize = NY;
+/// The largest relative degree a [`ControlModel`] may have. The per-step quantities of the
+/// controllers (the transform, the surface errors, the filters, the reference's derivatives)
+/// are fixed-size arrays of this many rows, of which a model of relative degree `r` uses the
+/// first `r`, so that a control step allocates nothing. 3 is the paper's design; a larger one
+/// needs these arrays widened and the prefilter's derivatives
+/// ([`crate::reference::COMMAND_DERIVATIVES`]) extended to `MAX_RELATIVE_DEGREE + 2`.
+pub const MAX_RELATIVE_DEGREE: usize = 3;
+
+/// `[y, y', ..., y^(r-1)]` of a model, one row per derivative (rows from `r` on are 0).
+pub type Transform = [[f64; NY]; MAX_RELATIVE_DEGREE];
+
 /// Number of entries of the raw network input vector (the paper's six: two states, two commands
 /// and two angles); see [`ControlModel::network_input`].
 pub const NETWORK_INPUTS: usize = 6;
@@ -351,7 +364,8 @@ pub fn perturbed<M: ControlModel<NX>, const NX: usize>(
     Ok(M::params_from_values(&values))
 }
 
-/// A model with a square (2 x 2) input-output linearization of relative degree (3, 3).
+/// A model with a square (2 x 2) input-output linearization of one relative degree `r` for
+/// both outputs (`RELATIVE_DEGREE`).
 ///
 /// `NX` is the state dimension. Every function is a pure function of its arguments; the
 /// parameters are passed explicitly so that the plant can run a perturbed copy while the
@@ -362,6 +376,9 @@ pub trait ControlModel<const NX: usize> {
 
     /// Short model name, for reports.
     const NAME: &'static str;
+    /// The relative degree `r` of both outputs (1 to [`MAX_RELATIVE_DEGREE`]): the DSC has
+    /// `r` surfaces, `r - 1` filters and `r` networks; feedback linearization `r` error gains.
+    const RELATIVE_DEGREE: usize;
     /// State names, in state order.
     const STATE_NAMES: [&'static str; NX];
     /// State units, in state order.
@@ -402,10 +419,11 @@ pub trait ControlModel<const NX: usize> {
         u: &[f64; NU],
         p: &Self::Params,
     ) -> ([[f64; NX]; NX], [[f64; NU]; NX]);
-    /// `y''' = f + G u`: returns `(f, G)` with `G[i][j] = d y_i''' / d u_j`.
+    /// `y^(r) = f + G u`: returns `(f, G)` with `G[i][j] = d y_i^(r) / d u_j`.
     fn f_g(x: &[f64; NX], p: &Self::Params) -> ([f64; NY], [[f64; NU]; NY]);
-    /// The transform `[y, y', y'']`, the paper's `x1, x2, x3`.
-    fn transform(x: &[f64; NX], p: &Self::Params) -> [[f64; NY]; 3];
+    /// The transform `[y, y', ..., y^(r-1)]`, the paper's `x1, x2, x3` (rows from `r` on 0).
+    fn transform(x: &[f64; NX], p: &Self::Params) -> Transform;
+
     /// The raw network input before normalisation, from the state and the two commands (the
     /// prefiltered command of each output channel, or of its held integral).
     fn network_input(x: &[f64; NX], commands: &[f64; NY]) -> [f64; NETWORK_INPUTS];

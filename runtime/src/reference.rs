@@ -11,11 +11,15 @@
 //! commanded through the climb-rate law of DESIGN.md section 3,
 //! `H_dot_r = H_dot_d + k_H (H_d - h)`, where `H_d` is the prefiltered altitude command.
 
-use crate::model::NY;
+use crate::model::{MAX_RELATIVE_DEGREE, NY, Transform};
 use serde::{Deserialize, Serialize};
 
 /// Number of derivatives of a command signal that are evaluated (value and up to the fourth).
 pub const COMMAND_DERIVATIVES: usize = 5;
+
+// A held integral of a model of the largest relative degree reads the command up to its
+// derivative `MAX_RELATIVE_DEGREE + 1`.
+const _: () = assert!(COMMAND_DERIVATIVES >= MAX_RELATIVE_DEGREE + 2);
 
 /// One step of a command: `amplitude` (in the channel's unit) applied at `time` (s).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -120,8 +124,9 @@ impl CommandSignal {
 /// The reference at one instant, as the controllers use it.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ReferenceSample {
-    /// `[y_r, y_r', y_r'', y_r''']` (rows are derivatives, columns outputs).
-    pub y_r: [[f64; NY]; 4],
+    /// `[y_r, y_r', ..., y_r^(MAX_RELATIVE_DEGREE)]` (rows are derivatives, columns
+    /// outputs); a model of relative degree `r` uses the first `r + 1`.
+    pub y_r: [[f64; NY]; MAX_RELATIVE_DEGREE + 1],
     /// The prefiltered command of each channel (the output itself, or its held integral).
     pub commands: [f64; NY],
 }
@@ -138,25 +143,27 @@ pub struct Reference {
 }
 
 impl Reference {
-    /// The reference at `t` for the state `x` and its transform `xs = [y, y', y'']`.
+    /// The reference at `t` for the state `x` and its transform `xs = [y, y', ...]`.
     ///
-    /// For a held integral `h` of output `i` the measured `h, h', h'', h'''` are `x[h]`,
-    /// `xs[0][i]`, `xs[1][i]`, `xs[2][i]`, and `y_r^(k) = H_d^(k+1) + k_H (H_d^(k) - h^(k))`.
-    pub fn sample(&self, t: f64, x: &[f64], xs: &[[f64; NY]; 3]) -> ReferenceSample {
-        let mut y_r = [[0.0; NY]; 4];
+    /// For a held integral `h` of output `i` the measured `h, h', h'', ...` are `x[h]`,
+    /// `xs[0][i]`, `xs[1][i]`, ..., and `y_r^(k) = H_d^(k+1) + k_H (H_d^(k) - h^(k))`
+    /// (rows beyond the model's relative degree are computed from zeros and not used).
+    pub fn sample(&self, t: f64, x: &[f64], xs: &Transform) -> ReferenceSample {
+        let mut y_r = [[0.0; NY]; MAX_RELATIVE_DEGREE + 1];
         let mut commands = [0.0; NY];
         for i in 0..NY {
             let c = self.channels[i].eval(t);
             commands[i] = c[0];
             match self.integral[i] {
                 None => {
-                    for k in 0..4 {
+                    for k in 0..=MAX_RELATIVE_DEGREE {
                         y_r[k][i] = c[k];
                     }
                 }
                 Some(state) => {
-                    let measured = [x[state], xs[0][i], xs[1][i], xs[2][i]];
-                    for k in 0..4 {
+                    let measured: [f64; MAX_RELATIVE_DEGREE + 1] =
+                        std::array::from_fn(|k| if k == 0 { x[state] } else { xs[k - 1][i] });
+                    for k in 0..=MAX_RELATIVE_DEGREE {
                         y_r[k][i] = c[k + 1] + self.hold_gain * (c[k] - measured[k]);
                     }
                 }

@@ -12,7 +12,7 @@
 use crate::actuator::{Actuator, ActuatorState};
 use crate::control::{ControlLaw, Controller, Measurement};
 use crate::divergence::{DivergenceTest, Watched, Windows};
-use crate::model::{ControlModel, NU, NY};
+use crate::model::{ControlModel, MAX_RELATIVE_DEGREE, NU, NY};
 use crate::plant::Plant;
 use crate::reference::Reference;
 use crate::sensors::Sensors;
@@ -112,10 +112,10 @@ pub struct Summary {
     pub rate_limited_steps: [usize; NU],
     /// Control steps at which `G` was near-singular (damped least squares used).
     pub singular_steps: usize,
-    /// RMS of |w1|, |w2|, |w3| over the control steps.
-    pub rms_surface_errors: [f64; 3],
-    /// Largest weight-estimate norm of each network.
-    pub max_weight_norms: [f64; 3],
+    /// RMS of |w1| .. |wr| over the control steps (`r` the model's relative degree).
+    pub rms_surface_errors: Vec<f64>,
+    /// Largest weight-estimate norm of each of the `r` networks.
+    pub max_weight_norms: Vec<f64>,
     /// What the run's figures do not show: an input that sits at a limit for more than
     /// [`INFEASIBLE_FRACTION`] of the run (the command is infeasible under the actuator
     /// limits), a start from the nominal trim where the perturbed plant had none.
@@ -166,10 +166,13 @@ pub fn columns<M: ControlModel<NX>, const NX: usize>(tracked: &[String; NY]) -> 
     c.extend(M::INPUT_NAMES.iter().map(|s| format!("{s}_demand")));
     c.extend(tracked.iter().map(|s| format!("{s}_cmd")));
     c.extend(M::OUTPUT_NAMES.iter().map(|s| format!("{s}_ref")));
-    for w in ["w1", "w2", "w3", "z2", "z3"] {
+    // w1 .. wr, then z2 .. zr (the winged cone: w1, w2, w3, z2, z3).
+    let r = M::RELATIVE_DEGREE;
+    let surfaces = (1..=r).map(|j| format!("w{j}"));
+    for w in surfaces.chain((2..=r).map(|j| format!("z{j}"))) {
         c.extend(M::OUTPUT_NAMES.iter().map(|s| format!("{w}_{s}")));
     }
-    c.extend((1..=3).map(|i| format!("net{i}_weight_norm")));
+    c.extend((1..=r).map(|i| format!("net{i}_weight_norm")));
     c.push("pitch_torque".to_string());
     c
 }
@@ -235,18 +238,13 @@ pub fn run<M: ControlModel<NX>, const NX: usize>(
     let mut x = setup.x0;
     let mut command = actuator.command(&setup.u0);
     let mut u = actuator.position();
-    let mut law = ControlLaw {
-        u: setup.u0,
-        singular: false,
-        errors: [[0.0; NY]; 3],
-        filters: [[f64::NAN; NY]; 2],
-        weight_norms: [0.0; 3],
-    };
+    let r = M::RELATIVE_DEGREE.clamp(1, MAX_RELATIVE_DEGREE);
+    let mut law = ControlLaw::initial(setup.u0);
     let mut commands = [0.0; NY];
     let mut y_ref = [0.0; NY];
     let mut trackers: [Tracker; NY] = Default::default();
-    let mut surface_sq = [0.0; 3];
-    let mut max_weights = [0.0f64; 3];
+    let mut surface_sq = [0.0; MAX_RELATIVE_DEGREE];
+    let mut max_weights = [0.0f64; MAX_RELATIVE_DEGREE];
     let mut saturated_steps = [0usize; NU];
     let mut limit_steps = [0usize; NU];
     let mut rate_limited_steps = [0usize; NU];
@@ -330,6 +328,7 @@ pub fn run<M: ControlModel<NX>, const NX: usize>(
                 &commands,
                 &y_ref,
                 setup.plant.torque.at(t),
+                r,
             );
         }
         if k == steps {
@@ -424,8 +423,8 @@ pub fn run<M: ControlModel<NX>, const NX: usize>(
         limit_steps,
         rate_limited_steps,
         singular_steps,
-        rms_surface_errors: surface_sq.map(|s| (s / n).sqrt()),
-        max_weight_norms: max_weights,
+        rms_surface_errors: surface_sq[..r].iter().map(|s| (s / n).sqrt()).collect(),
+        max_weight_norms: max_weights[..r].to_vec(),
         notes,
     };
     RunResult {
@@ -445,6 +444,7 @@ fn push_row<const NX: usize>(
     commands: &[f64; NY],
     y_ref: &[f64; NY],
     torque: f64,
+    r: usize,
 ) {
     values.push(t);
     values.extend_from_slice(x);
@@ -452,13 +452,14 @@ fn push_row<const NX: usize>(
     values.extend_from_slice(&law.u);
     values.extend_from_slice(commands);
     values.extend_from_slice(y_ref);
-    for e in &law.errors {
+    for e in &law.errors[..r] {
         values.extend_from_slice(e);
     }
-    for z in &law.filters {
+    for z in &law.filters[..r - 1] {
         values.extend_from_slice(z);
     }
-    values.extend_from_slice(&law.weight_norms);
+    values.extend_from_slice(&law.weight_norms[..r]);
+
     values.push(torque);
 }
 

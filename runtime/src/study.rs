@@ -3,7 +3,7 @@
 
 use crate::control::Controller;
 use crate::divergence::DivergenceTest;
-use crate::dsc::Dsc;
+use crate::dsc::{Dsc, GainLengthError};
 use crate::feedback::FeedbackLinearization;
 use crate::model::{ControlModel, NY, Uncertainty, UncertaintyError, perturbed};
 use crate::plant::Plant;
@@ -38,12 +38,19 @@ impl ControllerKind {
         }
     }
 
-    /// The controller for a scenario's settings.
-    pub fn build<const NX: usize>(self, scenario: &Scenario) -> Box<dyn Controller<NX>> {
+    /// The controller for a scenario's settings on model `M` (whose relative degree sets the
+    /// number of steps; [`setup`] checks the DSC's lists against it).
+    pub fn build<M: ControlModel<NX>, const NX: usize>(
+        self,
+        scenario: &Scenario,
+    ) -> Box<dyn Controller<NX>> {
         match self {
             Self::Dsc => Box::new(Dsc::new(&scenario.dsc)),
             Self::DscPlain => Box::new(Dsc::plain(&scenario.dsc)),
-            Self::FeedbackLinearization => Box::new(FeedbackLinearization::new(&scenario.feedback)),
+            Self::FeedbackLinearization => Box::new(FeedbackLinearization::new(
+                &scenario.feedback,
+                M::RELATIVE_DEGREE,
+            )),
         }
     }
 }
@@ -94,6 +101,14 @@ pub enum SimulationError {
         /// The key and the valid ones.
         error: UncertaintyError,
     },
+    /// A list of `[dsc]` has the wrong length for the model's relative degree.
+    #[error("invalid scenario `{scenario}`: {error}")]
+    GainLength {
+        /// The scenario.
+        scenario: String,
+        /// The key, its length and the expected one.
+        error: GainLengthError,
+    },
     /// The time series of a recorded run would exceed its size limit.
     #[error("invalid scenario `{scenario}`: {bad}")]
     TooLong {
@@ -113,6 +128,7 @@ impl SimulationError {
             | SimulationError::UnknownEnvelopeState { .. }
             | SimulationError::UnknownName { .. }
             | SimulationError::Uncertainty { .. }
+            | SimulationError::GainLength { .. }
             | SimulationError::TooLong { .. } => true,
             SimulationError::Trim(e) => e.is_bad_input(),
         }
@@ -132,6 +148,13 @@ pub fn setup<M: ControlModel<NX>, const NX: usize>(
     scenario: &Scenario,
 ) -> Result<(RunSetup<M, NX>, TrimPoint<NX>), SimulationError> {
     scenario.validate()?;
+    scenario
+        .dsc
+        .check_lengths(M::RELATIVE_DEGREE, M::NAME)
+        .map_err(|error| SimulationError::GainLength {
+            scenario: scenario.name.clone(),
+            error,
+        })?;
     let nominal = M::Params::default();
     let envelope = validate::envelope_of::<M, NX>(scenario).map_err(|name| {
         SimulationError::UnknownEnvelopeState {
@@ -278,7 +301,8 @@ pub fn run_scenario<M: ControlModel<NX>, const NX: usize>(
         bad,
     })?;
     let (setup, _) = setup::<M, NX>(scenario)?;
-    let mut controller = kind.build::<NX>(scenario);
+    let mut controller = kind.build::<M, NX>(scenario);
+
     Ok(run(&setup, controller.as_mut()))
 }
 

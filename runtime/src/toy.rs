@@ -8,7 +8,7 @@
 //! so `y1''' = a3'` and `y2' = b2 + a1`, `y2'' = b3 + a2`, `y2''' = b3' + a3`. The pitch-torque
 //! disturbance enters as `d = torque / inertia` in `a3'`.
 
-use crate::model::{Alias, ControlModel, NETWORK_INPUTS, NU, NY};
+use crate::model::{Alias, ControlModel, NETWORK_INPUTS, NU, NY, Transform};
 
 /// The test chain (see the module docs).
 #[derive(Debug, Clone, Copy)]
@@ -35,6 +35,7 @@ impl Default for ToyParams {
 impl ControlModel<6> for ToyChain {
     type Params = ToyParams;
     const NAME: &'static str = "toy_chain";
+    const RELATIVE_DEGREE: usize = 3;
     const STATE_NAMES: [&'static str; 6] = ["a1", "a2", "a3", "b1", "b2", "b3"];
     const STATE_UNITS: [&'static str; 6] = ["1"; 6];
     const INPUT_NAMES: [&'static str; NU] = ["u1", "u2"];
@@ -93,7 +94,7 @@ impl ControlModel<6> for ToyChain {
         )
     }
 
-    fn transform(x: &[f64; 6], _p: &ToyParams) -> [[f64; NY]; 3] {
+    fn transform(x: &[f64; 6], _p: &ToyParams) -> Transform {
         let [a1, a2, a3, b1, b2, b3] = *x;
         [[a1, b1], [a2, b2 + a1], [a3, b3 + a2]]
     }

@@ -10,7 +10,7 @@
 //! where it stops are [`WINGED_CONE_ACTUATORS`] and [`WINGED_CONE_FLIGHT_LIMITS`].
 
 use crate::actuator::Actuator;
-use crate::model::{Alias, ControlModel, NETWORK_INPUTS, NU, NY};
+use crate::model::{Alias, ControlModel, NETWORK_INPUTS, NU, NY, Transform};
 use dynsurf_generated::winged_cone as wc;
 
 /// The names uncertainty and spread files used before they spoke the model's words, kept as
@@ -89,6 +89,7 @@ pub const WINGED_CONE_FLIGHT_LIMITS: [[f64; 2]; wc::NX] = [
 impl ControlModel<{ wc::NX }> for WingedCone {
     type Params = wc::Params;
     const NAME: &'static str = wc::MODEL_NAME;
+    const RELATIVE_DEGREE: usize = 3;
     const STATE_NAMES: [&'static str; wc::NX] = wc::STATE_NAMES;
     const STATE_UNITS: [&'static str; wc::NX] = wc::STATE_UNITS;
     const INPUT_NAMES: [&'static str; NU] = wc::INPUT_NAMES;
@@ -127,7 +128,7 @@ impl ControlModel<{ wc::NX }> for WingedCone {
         wc::f_g(x, p)
     }
 
-    fn transform(x: &[f64; wc::NX], p: &wc::Params) -> [[f64; NY]; 3] {
+    fn transform(x: &[f64; wc::NX], p: &wc::Params) -> Transform {
         wc::f_g_transform(x, p)
     }
 

@@ -14,8 +14,8 @@ fn toy_scenario(k: [f64; 3], tau: f64) -> Scenario {
         name: "toy".into(),
         trim: [("a1".to_string(), 0.0), ("b1".to_string(), 0.0)].into(),
         dsc: DscConfig {
-            k,
-            tau: [tau; 2],
+            k: k.to_vec(),
+            tau: vec![tau; 2],
             ..DscConfig::default()
         },
         ..Scenario::default()
@@ -56,7 +56,7 @@ fn char_poly(jac: &DMatrix<f64>) -> Vec<f64> {
 
 fn toy_jacobian(s: &Scenario, kind: ControllerKind) -> DMatrix<f64> {
     let (run_setup, trim) = setup::<ToyChain, 6>(s).expect("setup");
-    let mut c = kind.build::<6>(s);
+    let mut c = kind.build::<ToyChain, 6>(s);
     let mut lp = ClosedLoop::new(&run_setup, c.as_mut());
     let mut start = trim.x.to_vec();
     start.resize(lp.dim(), 0.0);
@@ -157,7 +157,7 @@ fn winged_cone_analysis_matches_a_finite_difference_linearisation_of_the_loop() 
     let s = Scenario::builtin("xu2004").expect("built-in");
     let (run_setup, trim) = setup::<WingedCone, WINGED_CONE_NX>(&s).expect("setup");
     for kind in ControllerKind::ALL {
-        let mut c = kind.build::<7>(&s);
+        let mut c = kind.build::<WingedCone, 7>(&s);
         let mut lp = ClosedLoop::new(&run_setup, c.as_mut());
         let mut start = trim.x.to_vec();
         start.resize(lp.dim(), 0.0);
@@ -214,7 +214,7 @@ fn the_linearisation_predicts_which_campaign_runs_diverge() {
     use dynsurf_runtime::{CampaignOptions, Spread, analyse, run_campaign};
     let mut s = Scenario::builtin("xu2004").expect("built-in");
     s.duration = 30.0;
-    s.dsc.tau = [0.05; 2];
+    s.dsc.tau = vec![0.05; 2];
     for (n, g) in s.dsc.networks.iter_mut().zip([10.0, 10.0, 8.0]) {
         n.gamma = g;
     }
@@ -316,7 +316,7 @@ fn winged_cone_delay_margins_agree_with_pade_loops() {
             .fold(f64::NEG_INFINITY, f64::max)
     };
     for kind in ControllerKind::ALL {
-        let mut c = kind.build::<7>(&s);
+        let mut c = kind.build::<WingedCone, 7>(&s);
         let mut lp = ClosedLoop::new(&run_setup, c.as_mut());
         let mut start = trim.x.to_vec();
         start.resize(lp.dim(), 0.0);

@@ -442,7 +442,7 @@ fn dsc_with(base: &DscConfig, g: &GainSet) -> Result<DscConfig, GainError> {
         c.networks[i].eta = g.eta[i];
         c.networks[i].gamma = scalar_gain(&format!("network{}.gamma", i + 1), &g.gamma[i])?;
     }
-    c.tau = g.tau;
+    c.tau = g.tau.to_vec();
     Ok(c)
 }
 

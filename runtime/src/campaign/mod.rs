@@ -588,7 +588,7 @@ where
             // The summary does not depend on the recording interval: keep only the first
             // and last rows.
             s.timing.record_every = usize::MAX;
-            let mut controller = options.controller.build::<NX>(scenario);
+            let mut controller = options.controller.build::<M, NX>(scenario);
             let result = run(&s, controller.as_mut());
             let mut summary = result.summary;
             summary.scenario = scenario.name.clone();
@@ -651,8 +651,8 @@ mod tests {
             limit_steps: [0; 2],
             rate_limited_steps: [0; 2],
             singular_steps: 0,
-            rms_surface_errors: [0.0; 3],
-            max_weight_norms: [0.0; 3],
+            rms_surface_errors: vec![0.0; 3],
+            max_weight_norms: vec![0.0; 3],
             notes: Vec::new(),
         }
     }

@@ -185,7 +185,7 @@ pub fn probe<M: ControlModel<NX>, const NX: usize>(
     let width: [f64; NX] = std::array::from_fn(|k| (M::X_MAX[k] - M::X_MIN[k]).abs());
     run_setup.x0 = std::array::from_fn(|k| x_eq[k] + options.perturbation * width[k]);
     run_setup.u0 = analysis.input;
-    let mut controller = kind.build::<NX>(&s);
+    let mut controller = kind.build::<M, NX>(&s);
     let period = s.dt * s.control_every.max(1) as f64;
     let result = if delay.iter().any(|d| *d > 0.0) {
         let mut delayed = Delayed::new(controller.as_mut(), delay, analysis.input, period);

@@ -320,7 +320,7 @@ pub fn network_gains(
             let mut net = RbfNetwork::new(c);
             net.output(&x);
             let gain = net.integrator_gain();
-            let tau = config.tau[i.min(1)];
+            let tau = config.tau[i.min(config.tau.len().saturating_sub(1))];
             NetworkGain {
                 network: i + 1,
                 nodes: net.nodes(),
@@ -399,7 +399,7 @@ pub fn analyse_with<M: ControlModel<NX>, const NX: usize>(
     let mut s = scenario.clone();
     s.uncertainty = uncertainty.clone();
     let (run_setup, nominal_trim) = setup::<M, NX>(&s)?;
-    let mut controller = kind.build::<NX>(&s);
+    let mut controller = kind.build::<M, NX>(&s);
     let mut lp = ClosedLoop::new(&run_setup, controller.as_mut());
     // Start from the perturbed plant's own trim at the scenario's trim values (the nominal
     // trim if that fails), zero controller state.
