@@ -1,12 +1,15 @@
 //! dynsurf-runtime: the robust adaptive dynamic surface controller (DSC) of the paper, driving a
 //! model's plant, with trim, references, scenarios and results.
 //!
-//! The crate is generic over any model with a square input-output linearization of relative
-//! degree (3, 3): [`ControlModel`]. It holds
-//! - the controllers on one interface ([`Controller`]): the DSC of paper eqs. (16)-(36)
-//!   ([`Dsc::new`]), the same without networks and robust terms ([`Dsc::plain`]), and exact
+//! The crate is generic over any model with a square input-output linearization of one
+//! relative degree `r` for both outputs (up to [`MAX_RELATIVE_DEGREE`]): [`ControlModel`].
+//! Two are built in: the paper's winged cone ([`WingedCone`], `r = 3`) and a two-link planar
+//! arm ([`TwoLinkArm`], `r = 2`). It holds
+//! - the controllers on one interface ([`Controller`]): the DSC of paper eqs. (16)-(36),
+//!   `r` steps for a model of relative degree `r` ([`Dsc::new`]), the same without networks
+//!   and robust terms ([`Dsc::plain`]), and exact
 //!   feedback linearization with the nominal model ([`FeedbackLinearization`]);
-//! - the plant ([`Plant`]: RK4 on the vector field with perturbed parameters and the pitch-torque
+//! - the plant ([`Plant`]: RK4 on the vector field with perturbed parameters and the model's torque
 //!   disturbance), [`trim`] by Newton's method on the model's Jacobian, prefiltered references
 //!   ([`Reference`]);
 //! - scenarios ([`Scenario`], built in or from TOML), closed-loop runs ([`run_scenario`],
@@ -44,6 +47,7 @@
 //! ```
 
 pub mod actuator;
+mod arm;
 mod campaign;
 mod control;
 pub mod divergence;
@@ -65,6 +69,8 @@ pub mod validate;
 mod winged_cone;
 
 pub use actuator::{Actuator, ActuatorOverride, ActuatorSettings};
+pub use arm::{TWO_LINK_ARM_LIMITS, TWO_LINK_ARM_NX, TWO_LINK_ARM_SPREAD, TwoLinkArm};
+
 pub use campaign::{
     Campaign, CampaignError, CampaignOptions, CampaignStatistics, ChannelStatistics, Criteria,
     Distribution, Failure, MAX_RUNS, MAX_TOTAL_RUNS, RunRecord, Shard, ShardError, Spread,

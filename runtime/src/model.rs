@@ -450,9 +450,10 @@ pub trait ControlModel<const NX: usize> {
             default_spread: Self::DEFAULT_SPREAD,
         }
     }
-    /// Adds the effect of an external pitch torque (in the model's moment unit) to the state
-    /// derivative `dx`.
-    fn add_pitch_torque(p: &Self::Params, torque: f64, dx: &mut [f64; NX]);
+    /// Adds the effect of the scenario's disturbance torque `torque` (`[disturbance]`, in the
+    /// model's moment unit: the winged cone's pitch torque in lbf ft, the arm's shoulder
+    /// torque in N m) at the state `x` to the state derivative `dx`.
+    fn add_disturbance_torque(x: &[f64; NX], p: &Self::Params, torque: f64, dx: &mut [f64; NX]);
 
     /// The actuators between the controller's demand and the plant (see [`crate::actuator`]);
     /// by default ideal ones with the declared input range `[U_MIN, U_MAX]`.

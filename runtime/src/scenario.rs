@@ -210,46 +210,110 @@ impl Default for Scenario {
     }
 }
 
-/// The built-in scenarios: each name with its file of `runtime/scenarios/builtin/`.
-const BUILTIN_FILES: [(&str, &str); 8] = [
-    ("xu2004", include_str!("../scenarios/builtin/xu2004.toml")),
-    (
+/// A built-in scenario: its name, the model it is written for, the built-in scenario its
+/// file starts from (`None`: the defaults, `xu2004`), and its file of
+/// `runtime/scenarios/builtin/`.
+struct Builtin {
+    name: &'static str,
+    model: &'static str,
+    base: Option<&'static str>,
+    text: &'static str,
+}
+
+const fn cone(name: &'static str, text: &'static str) -> Builtin {
+    Builtin {
+        name,
+        model: "winged_cone",
+        base: None,
+        text,
+    }
+}
+
+/// A scenario of the two-link arm; every file but `arm-step` starts from `arm-step`.
+const fn arm(name: &'static str, base: Option<&'static str>, text: &'static str) -> Builtin {
+    Builtin {
+        name,
+        model: "two_link_arm",
+        base,
+        text,
+    }
+}
+
+/// The built-in scenarios, in the order `--help` lists them. The first of a model without a
+/// base is that model's base: a scenario file for the model starts from it
+/// ([`Scenario::model_base`]).
+const BUILTIN_FILES: [Builtin; 12] = [
+    cone("xu2004", include_str!("../scenarios/builtin/xu2004.toml")),
+    cone(
         "xu2004-dist",
         include_str!("../scenarios/builtin/xu2004-dist.toml"),
     ),
-    (
+    cone(
         "xu2004-unc",
         include_str!("../scenarios/builtin/xu2004-unc.toml"),
     ),
-    (
+    cone(
         "xu2004-dist-unc",
         include_str!("../scenarios/builtin/xu2004-dist-unc.toml"),
     ),
-    ("paper", include_str!("../scenarios/builtin/paper.toml")),
-    (
+    cone("paper", include_str!("../scenarios/builtin/paper.toml")),
+    cone(
         "paper-dist",
         include_str!("../scenarios/builtin/paper-dist.toml"),
     ),
-    (
+    cone(
         "paper-unc",
         include_str!("../scenarios/builtin/paper-unc.toml"),
     ),
-    (
+    cone(
         "paper-dist-unc",
         include_str!("../scenarios/builtin/paper-dist-unc.toml"),
+    ),
+    arm(
+        "arm-step",
+        None,
+        include_str!("../scenarios/builtin/arm-step.toml"),
+    ),
+    arm(
+        "arm-step-dist",
+        Some("arm-step"),
+        include_str!("../scenarios/builtin/arm-step-dist.toml"),
+    ),
+    arm(
+        "arm-step-unc",
+        Some("arm-step"),
+        include_str!("../scenarios/builtin/arm-step-unc.toml"),
+    ),
+    arm(
+        "arm-step-dist-unc",
+        Some("arm-step"),
+        include_str!("../scenarios/builtin/arm-step-dist-unc.toml"),
     ),
 ];
 
 /// The built-in scenario names.
-pub const BUILTIN_SCENARIOS: [&str; 8] = {
-    let mut names = [""; 8];
+pub const BUILTIN_SCENARIOS: [&str; 12] = {
+    let mut names = [""; 12];
     let mut i = 0;
     while i < names.len() {
-        names[i] = BUILTIN_FILES[i].0;
+        names[i] = BUILTIN_FILES[i].name;
         i += 1;
     }
     names
 };
+
+/// `from` laid over `into`: tables merge key by key, every other value (a number, a string,
+/// an array) replaces the one it meets.
+fn merge(into: &mut toml::Table, from: toml::Table) {
+    for (key, value) in from {
+        match (into.get_mut(&key), value) {
+            (Some(toml::Value::Table(a)), toml::Value::Table(b)) => merge(a, b),
+            (_, value) => {
+                into.insert(key, value);
+            }
+        }
+    }
+}
 
 impl Scenario {
     /// A built-in scenario by name, from its TOML file in `runtime/scenarios/builtin/`
@@ -261,18 +325,80 @@ impl Scenario {
     ///   verification envelope;
     /// - suffix `-dist`: the paper's pitch torque on; `-unc`: -20 % lift (`k_L`), +20 % drag (`k_D`);
     ///   `-dist-unc`: both.
+    /// - `arm-step` (two-link arm): joint-angle steps of +0.5 rad (shoulder) and -0.4 rad
+    ///   (elbow) at t = 0.5 s from the pose q = (0.3, 0.6) rad; suffix `-dist`: a shoulder
+    ///   torque of 0.3 sin(2 pi t) N m; `-unc`: a payload, +30 % forearm mass `m2` and +10 % `lc2`.
     pub fn builtin(name: &str) -> Option<Self> {
-        let (_, text) = BUILTIN_FILES.iter().find(|(n, _)| *n == name)?;
+        let b = BUILTIN_FILES.iter().find(|b| b.name == name)?;
+        let base = match b.base {
+            Some(base) => Self::builtin(base)?,
+            None => Self::default(),
+        };
         // Every built-in file parses and validates (tested in `every_builtin_loads`).
-        Self::from_toml(text, name).ok()
+        Self::from_toml_over(b.text, name, &base).ok()
     }
 
     /// The TOML text of a built-in scenario, as compiled in.
     pub fn builtin_text(name: &str) -> Option<&'static str> {
         BUILTIN_FILES
             .iter()
-            .find(|(n, _)| *n == name)
-            .map(|(_, text)| *text)
+            .find(|b| b.name == name)
+            .map(|b| b.text)
+    }
+
+    /// The model a built-in scenario is written for (`winged_cone`, `two_link_arm`).
+    pub fn builtin_model(name: &str) -> Option<&'static str> {
+        BUILTIN_FILES
+            .iter()
+            .find(|b| b.name == name)
+            .map(|b| b.model)
+    }
+
+    /// The built-in scenarios of `model`, in order.
+    pub fn builtins_of(model: &str) -> Vec<&'static str> {
+        BUILTIN_FILES
+            .iter()
+            .filter(|b| b.model == model)
+            .map(|b| b.name)
+            .collect()
+    }
+
+    /// The scenario a file for `model` starts from: its first built-in scenario without a
+    /// base (`xu2004` for the winged cone, `arm-step` for the arm); the defaults (`xu2004`)
+    /// for a model without built-in scenarios.
+    pub fn model_base(model: &str) -> Self {
+        BUILTIN_FILES
+            .iter()
+            .find(|b| b.model == model && b.base.is_none())
+            .and_then(|b| Self::builtin(b.name))
+            .unwrap_or_default()
+    }
+
+    /// Parses a scenario from TOML text over `base`: every key the text leaves out keeps
+    /// `base`'s value (tables merge key by key, any other value replaces). The text is
+    /// parsed over the defaults first, so that its errors point into it.
+    pub fn from_toml_over(
+        text: &str,
+        origin: &str,
+        base: &Scenario,
+    ) -> Result<Self, ScenarioError> {
+        let own = Self::from_toml(text, origin)?;
+        if *base == Self::default() {
+            return Ok(own);
+        }
+        let internal = |message: String| ScenarioError::Parse {
+            path: origin.to_string(),
+            message,
+        };
+        let mut table =
+            toml::Table::try_from(base).map_err(|e| internal(format!("the base scenario: {e}")))?;
+        let over: toml::Table = text
+            .parse()
+            .map_err(|e: toml::de::Error| internal(e.to_string()))?;
+        merge(&mut table, over);
+        table
+            .try_into()
+            .map_err(|e: toml::de::Error| internal(e.to_string()))
     }
 
     /// Parses a scenario from TOML text; `origin` names the source in errors.
@@ -289,8 +415,18 @@ impl Scenario {
     /// ([`validate::check_scenario`]), and a `name` it gives must be a safe name
     /// ([`validate::check_name`]); errors name `path`.
     pub fn from_file_text(text: &str, path: &Path) -> Result<Self, ScenarioError> {
+        Self::from_file_text_over(text, path, &Self::default())
+    }
+
+    /// [`Scenario::from_file_text`] for a file whose missing keys take the values of `base`
+    /// (a model's [`Scenario::model_base`]) instead of the defaults.
+    pub fn from_file_text_over(
+        text: &str,
+        path: &Path,
+        base: &Scenario,
+    ) -> Result<Self, ScenarioError> {
         let origin = path.display().to_string();
-        let mut s = Self::from_toml(text, &origin)?;
+        let mut s = Self::from_toml_over(text, &origin, base)?;
         let invalid = |bad| ScenarioError::InvalidValue {
             path: origin.clone(),
             bad,
@@ -332,7 +468,8 @@ mod tests {
     fn every_builtin_loads() {
         for name in BUILTIN_SCENARIOS {
             let text = Scenario::builtin_text(name).expect(name);
-            let s = Scenario::from_toml(text, name).expect(name);
+            Scenario::from_toml(text, name).expect(name);
+            let s = Scenario::builtin(name).expect(name);
             assert_eq!(s.name, name);
             s.validate().expect(name);
         }
@@ -404,7 +541,7 @@ mod tests {
 
     #[test]
     fn the_builtin_files_equal_the_scenarios_they_replace() {
-        for name in BUILTIN_SCENARIOS {
+        for name in Scenario::builtins_of("winged_cone") {
             assert_eq!(Scenario::builtin(name), builtin_in_rust(name), "{name}");
         }
     }

@@ -115,7 +115,7 @@ impl ControlModel<6> for ToyChain {
         }
     }
 
-    fn add_pitch_torque(p: &ToyParams, torque: f64, dx: &mut [f64; 6]) {
+    fn add_disturbance_torque(_x: &[f64; 6], p: &ToyParams, torque: f64, dx: &mut [f64; 6]) {
         dx[2] += torque / p.inertia;
     }
 }

@@ -155,7 +155,12 @@ impl ControlModel<{ wc::NX }> for WingedCone {
     }
 
     /// `q' += torque / I_yy` (torque in lbf ft).
-    fn add_pitch_torque(p: &wc::Params, torque: f64, dx: &mut [f64; wc::NX]) {
+    fn add_disturbance_torque(
+        _x: &[f64; wc::NX],
+        p: &wc::Params,
+        torque: f64,
+        dx: &mut [f64; wc::NX],
+    ) {
         dx[4] += torque / p.I_yy;
     }
 }
