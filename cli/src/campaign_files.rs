@@ -30,8 +30,14 @@ fn io(path: &Path) -> impl FnOnce(std::io::Error) -> FileError + use<> {
 
 /// The command that reruns a worst case from its scenario file.
 pub fn rerun_command(campaign: &Campaign, file: &Path) -> String {
+    // `--model` only where it is not the default, so the winged cone's command reads as before.
+    let model = if campaign.model == dynsurf_runtime::DEFAULT_CONTROL_MODEL {
+        String::new()
+    } else {
+        format!("--model {} ", campaign.model)
+    };
     format!(
-        "dynsurf simulate --scenario {} --controller {}",
+        "dynsurf simulate {model}--scenario {} --controller {}",
         file.display(),
         campaign.options.controller.name()
     )

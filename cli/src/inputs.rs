@@ -2,7 +2,7 @@
 //! no file): scenarios by built-in name or path, and spread files.
 
 use dynsurf_runtime::{
-    BUILTIN_SCENARIOS, ParameterWords, Scenario, ScenarioError, Spread, SpreadError,
+    DEFAULT_CONTROL_MODEL, ParameterWords, Scenario, ScenarioError, Spread, SpreadError,
     UncertaintyError,
 };
 use std::path::Path;
@@ -16,6 +16,20 @@ pub enum InputError {
         /// What was asked for.
         name: String,
         /// The built-in names.
+        builtins: String,
+    },
+    /// A built-in scenario of another model.
+    #[error(
+        "built-in scenario `{name}` is for model {model}, not {asked} (give --model {model}, or a scenario of {asked}: {builtins})"
+    )]
+    OtherModel {
+        /// The scenario.
+        name: String,
+        /// Its model.
+        model: String,
+        /// The model asked for.
+        asked: String,
+        /// The built-in scenarios of that model.
         builtins: String,
     },
     /// A file could not be read.
@@ -53,27 +67,47 @@ fn read(what: &'static str, path: &Path) -> Result<String, InputError> {
     })
 }
 
-/// A built-in scenario by name, or else the scenario file at that path
-/// ([`Scenario::from_file_text`]: named after its stem unless it names itself, every number
-/// checked), for the model whose parameters `words` names: every `[uncertainty]` key must
-/// name one of them.
+/// The model a command runs: the one `--model` names, else the model of the built-in
+/// scenario `scenario` names, else the default (`winged_cone`).
+pub fn model_for(model: Option<&str>, scenario: &str) -> String {
+    model
+        .or_else(|| Scenario::builtin_model(scenario))
+        .unwrap_or(DEFAULT_CONTROL_MODEL)
+        .to_string()
+}
+
+/// A built-in scenario of the model whose parameters `words` names, or else the scenario
+/// file at that path ([`Scenario::from_file_text_over`] the model's base scenario, so that
+/// every key the file leaves out takes that scenario's value: named after its stem unless it
+/// names itself, every number checked); every `[uncertainty]` key must name a parameter of
+/// the model.
 pub fn scenario(name_or_path: &str, words: &ParameterWords) -> Result<Scenario, InputError> {
     let check = |s: Scenario, origin: String| match s.uncertainty.resolve(words) {
         Ok(_) => Ok(s),
         Err(error) => Err(InputError::Uncertainty { origin, error }),
     };
+    let builtins = || Scenario::builtins_of(words.model).join(", ");
     if let Some(s) = Scenario::builtin(name_or_path) {
+        let model = Scenario::builtin_model(name_or_path).unwrap_or(DEFAULT_CONTROL_MODEL);
+        if model != words.model {
+            return Err(InputError::OtherModel {
+                name: name_or_path.to_string(),
+                model: model.to_string(),
+                asked: words.model.to_string(),
+                builtins: builtins(),
+            });
+        }
         return check(s, format!("`{name_or_path}`"));
     }
     let path = Path::new(name_or_path);
     if !path.is_file() {
         return Err(InputError::NoScenario {
             name: name_or_path.to_string(),
-            builtins: BUILTIN_SCENARIOS.join(", "),
+            builtins: builtins(),
         });
     }
     let text = read("scenario", path)?;
-    let s = Scenario::from_file_text(&text, path)?;
+    let s = Scenario::from_file_text_over(&text, path, &Scenario::model_base(words.model))?;
     check(s, format!("file {}", path.display()))
 }
 

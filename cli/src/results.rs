@@ -88,14 +88,15 @@ pub fn write_study(dir: &Path, study: &Study) -> Result<WrittenFiles, FileError>
         (&study.toggled, &study.main)
     };
     let responses = dir.join("responses.svg");
-    // The runtime's plant is the winged cone (its runs carry no units of their own).
-    let units = dynsurf_generated::model("winged_cone")
+    // The runs carry no units of their own: the model's generated registry has them.
+    let units = dynsurf_generated::model(&study.model)
         .map(plots::Units::of)
         .unwrap_or(plots::Units {
             units: Vec::new(),
             limits: Vec::new(),
         });
     let raw = raw_commands(study, &study.main);
+    let disturbed = format!("{} disturbance", study.disturbance_name);
     plots::draw_runs(
         &responses,
         &format!(
@@ -105,10 +106,7 @@ pub fn write_study(dir: &Path, study: &Study) -> Result<WrittenFiles, FileError>
         ),
         // The disturbed run first: drawn widest underneath, its oscillation cannot hide the
         // undisturbed run drawn dashed on top of it.
-        &[
-            (with, "pitch torque disturbance"),
-            (without, "no disturbance"),
-        ],
+        &[(with, &disturbed), (without, "no disturbance")],
         &units,
         &raw,
     )?;

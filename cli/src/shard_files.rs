@@ -81,12 +81,19 @@ pub struct ShardHeader {
     pub spread: Spread,
     /// Its options, with this shard.
     pub options: CampaignOptions,
+    /// The model (shards written before models were named are the winged cone's).
+    #[serde(default = "default_model")]
+    pub model: String,
     /// The model's input names.
     pub input_names: [String; NU],
     /// Runs this shard finished.
     pub finished: usize,
     /// True when the shard was interrupted before all of its runs.
     pub interrupted: bool,
+}
+
+fn default_model() -> String {
+    dynsurf_runtime::DEFAULT_CONTROL_MODEL.to_string()
 }
 
 impl ShardHeader {
@@ -102,6 +109,7 @@ impl ShardHeader {
             ("run counts", a.runs != b.runs),
             ("controllers", a.controller != b.controller),
             ("worst-case counts", a.worst != b.worst),
+            ("models", self.model != other.model),
             ("models' inputs", self.input_names != other.input_names),
         ]
         .into_iter()
@@ -124,6 +132,7 @@ pub fn write_shard(dir: &Path, campaign: &Campaign) -> Result<(), MergeError> {
         scenario: campaign.scenario.clone(),
         spread: campaign.spread.clone(),
         options: campaign.options.clone(),
+        model: campaign.model.clone(),
         input_names: campaign.input_names.clone(),
         finished: campaign.records.len(),
         interrupted: campaign.interrupted,
@@ -290,6 +299,7 @@ pub fn merge_shards(dirs: &[PathBuf]) -> Result<Campaign, MergeError> {
         scenario: first.scenario.clone(),
         spread: first.spread.clone(),
         options,
+        model: first.model.clone(),
         input_names: first.input_names.clone(),
         records,
         interrupted: false,

@@ -66,6 +66,7 @@ impl ControlModel<{ arm::NX }> for TwoLinkArm {
     const TRIM_BALANCE: &'static [usize] = &[2, 3];
     const PARAM_NAMES: &'static [&'static str] = &arm::PARAM_NAMES;
     const DEFAULT_SPREAD: &'static [(&'static str, f64)] = &TWO_LINK_ARM_SPREAD;
+    const DISTURBANCE_NAME: &'static str = "shoulder torque";
 
     fn dynamics(x: &[f64; arm::NX], u: &[f64; NU], p: &arm::Params) -> [f64; arm::NX] {
         arm::dynamics(x, u, p)

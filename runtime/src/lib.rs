@@ -58,6 +58,7 @@ mod model;
 mod plant;
 mod rbf;
 mod reference;
+mod registry;
 mod scenario;
 mod sensors;
 mod simulate;
@@ -70,7 +71,6 @@ mod winged_cone;
 
 pub use actuator::{Actuator, ActuatorOverride, ActuatorSettings};
 pub use arm::{TWO_LINK_ARM_LIMITS, TWO_LINK_ARM_NX, TWO_LINK_ARM_SPREAD, TwoLinkArm};
-
 pub use campaign::{
     Campaign, CampaignError, CampaignOptions, CampaignStatistics, ChannelStatistics, Criteria,
     Distribution, Failure, MAX_RUNS, MAX_TOTAL_RUNS, RunRecord, Shard, ShardError, Spread,
@@ -88,6 +88,9 @@ pub use model::{
 pub use plant::{InputGain, PAPER_TORQUE_AMPLITUDE_LBF_FT, PitchTorque, Plant};
 pub use rbf::{InputNormalisation, NetworkConfig, RbfNetwork};
 pub use reference::{CommandSignal, Prefilter, Reference, ReferenceSample, Step};
+pub use registry::{
+    CONTROL_MODELS, DEFAULT_CONTROL_MODEL, ModelJob, UnknownModel, with_control_model,
+};
 pub use scenario::{BUILTIN_SCENARIOS, ReferenceSpec, Scenario, ScenarioError};
 pub use sensors::{SensorSettings, Sensors};
 pub use simulate::{

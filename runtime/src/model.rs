@@ -372,7 +372,7 @@ pub fn perturbed<M: ControlModel<NX>, const NX: usize>(
 /// controller uses the nominal one.
 pub trait ControlModel<const NX: usize> {
     /// The model's parameters (`Default` is nominal).
-    type Params: Clone + Default + std::fmt::Debug;
+    type Params: Clone + Default + std::fmt::Debug + Send + Sync;
 
     /// Short model name, for reports.
     const NAME: &'static str;
@@ -454,6 +454,8 @@ pub trait ControlModel<const NX: usize> {
     /// model's moment unit: the winged cone's pitch torque in lbf ft, the arm's shoulder
     /// torque in N m) at the state `x` to the state derivative `dx`.
     fn add_disturbance_torque(x: &[f64; NX], p: &Self::Params, torque: f64, dx: &mut [f64; NX]);
+    /// What the disturbance torque is, for legends: `pitch torque`, `shoulder torque`.
+    const DISTURBANCE_NAME: &'static str = "disturbance torque";
 
     /// The actuators between the controller's demand and the plant (see [`crate::actuator`]);
     /// by default ideal ones with the declared input range `[U_MIN, U_MAX]`.

@@ -302,14 +302,22 @@ pub const BUILTIN_SCENARIOS: [&str; 12] = {
     names
 };
 
-/// `from` laid over `into`: tables merge key by key, every other value (a number, a string,
-/// an array) replaces the one it meets.
-fn merge(into: &mut toml::Table, from: toml::Table) {
-    for (key, value) in from {
-        match (into.get_mut(&key), value) {
-            (Some(toml::Value::Table(a)), toml::Value::Table(b)) => merge(a, b),
-            (_, value) => {
-                into.insert(key, value);
+/// `own`'s values laid over `base` (both a scenario as JSON) at the keys the TOML table
+/// `given` names: a table the text gives merges key by key, every other value (a number, a
+/// string, an array) replaces the base's. JSON, not `toml::Value`, carries the values, since
+/// it holds every `u64` (a worst-case file's drawn sensor seed is above `i64::MAX`).
+fn overlay(base: &mut serde_json::Value, own: &serde_json::Value, given: &toml::de::DeTable) {
+    for (key, value) in given {
+        let key = key.get_ref().as_ref();
+        let Some(own) = own.get(key) else { continue };
+        match (value.get_ref(), base.get_mut(key)) {
+            (toml::de::DeValue::Table(sub), Some(b @ serde_json::Value::Object(_))) => {
+                overlay(b, own, sub);
+            }
+            _ => {
+                if let Some(map) = base.as_object_mut() {
+                    map.insert(key.to_string(), own.clone());
+                }
             }
         }
     }
@@ -390,15 +398,19 @@ impl Scenario {
             path: origin.to_string(),
             message,
         };
-        let mut table =
-            toml::Table::try_from(base).map_err(|e| internal(format!("the base scenario: {e}")))?;
-        let over: toml::Table = text
-            .parse()
-            .map_err(|e: toml::de::Error| internal(e.to_string()))?;
-        merge(&mut table, over);
-        table
-            .try_into()
-            .map_err(|e: toml::de::Error| internal(e.to_string()))
+        let given = toml::de::DeTable::parse(text).map_err(|e| internal(e.to_string()))?;
+        let json = |s: &Scenario| {
+            serde_json::to_value(s).map_err(|e| internal(format!("the scenario as data: {e}")))
+        };
+        let mut merged = json(base)?;
+        overlay(&mut merged, &json(&own)?, given.get_ref());
+        // A number that JSON cannot carry (an infinite one) fails here; the defaults' parse
+        // above already holds every other rule of the file.
+        serde_json::from_value(merged).map_err(|e| {
+            internal(format!(
+                "{e} (a scenario over a model's base scenario takes finite numbers only)"
+            ))
+        })
     }
 
     /// Parses a scenario from TOML text; `origin` names the source in errors.
@@ -463,6 +475,26 @@ impl Scenario {
 mod tests {
     use super::*;
     use crate::model::ChangeKind;
+
+    #[test]
+    fn a_file_over_a_base_keeps_what_it_leaves_out() {
+        let base = Scenario::builtin("arm-step").expect("arm-step");
+        let text = "duration = 2.0\n[sensors]\nseed = 11867511765133525639\n\
+                    [dsc]\nk = [10.0, 12.0]\n[uncertainty]\nm2 = 1.2\n";
+        let s = Scenario::from_toml_over(text, "t.toml", &base).expect("parses");
+        assert_eq!(s.duration, 2.0);
+        assert_eq!(s.sensors.seed, 11_867_511_765_133_525_639);
+        assert_eq!(s.dsc.k, [10.0, 12.0]);
+        assert_eq!(s.dsc.tau, base.dsc.tau);
+        assert_eq!(s.dsc.networks, base.dsc.networks);
+        assert_eq!(s.trim, base.trim);
+        assert_eq!(s.reference, base.reference);
+        assert_eq!(s.feedback, base.feedback);
+        assert_eq!(s.uncertainty, Uncertainty::scales([("m2", 1.2)]));
+        // Over the defaults, the same text is the winged cone's xu2004 with those keys.
+        let cone = Scenario::from_toml_over(text, "t.toml", &Scenario::default()).expect("parses");
+        assert_eq!(cone.trim, Scenario::default().trim);
+    }
 
     #[test]
     fn every_builtin_loads() {

@@ -310,6 +310,10 @@ pub fn run_scenario<M: ControlModel<NX>, const NX: usize>(
 /// the disturbance switched the other way, and all three controllers on the scenario.
 #[derive(Debug, Clone)]
 pub struct Study {
+    /// The model's name ([`ControlModel::NAME`]).
+    pub model: String,
+    /// What its disturbance is ([`ControlModel::DISTURBANCE_NAME`]).
+    pub disturbance_name: String,
     /// The scenario.
     pub scenario: Scenario,
     /// The chosen controller.
@@ -349,6 +353,8 @@ pub fn run_study<M: ControlModel<NX>, const NX: usize>(
     );
     let toggled = run_scenario::<M, NX>(&other, controller)?;
     Ok(Study {
+        model: M::NAME.to_string(),
+        disturbance_name: M::DISTURBANCE_NAME.to_string(),
         scenario: scenario.clone(),
         controller,
         main,

@@ -107,6 +107,7 @@ impl ControlModel<{ wc::NX }> for WingedCone {
     const PARAM_NAMES: &'static [&'static str] = &wc::PARAM_NAMES;
     const UNCERTAINTY_ALIASES: &'static [Alias] = &WINGED_CONE_ALIASES;
     const DEFAULT_SPREAD: &'static [(&'static str, f64)] = &WINGED_CONE_SPREAD;
+    const DISTURBANCE_NAME: &'static str = "pitch torque";
 
     fn dynamics(x: &[f64; wc::NX], u: &[f64; NU], p: &wc::Params) -> [f64; wc::NX] {
         wc::dynamics(x, u, p)

@@ -1,6 +1,7 @@
 //! `dynsurf campaign --scenario NAME|FILE --runs N [--seed S] [--spread FILE] [--out DIR]
 //! [--controller C] [--threads T] [--worst K] [--shard K/N|auto] [--json]`: a Monte Carlo
-//! campaign of the winged cone over the plant's scale factors (see
+//! [--model NAME]`: a Monte Carlo campaign of a controlled model (the winged cone, the
+//! two-link arm) over the plant's parameters (see
 //! `dynsurf_runtime::run_campaign` for the success criteria, the determinism and the spread
 //! file); and `dynsurf campaign merge OUT DIR...`, which merges shard folders into the one
 //! campaign (see `dynsurf_runtime::merge_shards`).
@@ -10,10 +11,9 @@ use anyhow::{Context, Result, bail};
 use dynsurf::campaign_files::{WrittenCampaign, campaign_json, write_campaign_to};
 use dynsurf::output::OutputDir;
 use dynsurf::shard_files::{merge_shards, write_shard};
-use dynsurf_runtime::WINGED_CONE_NX;
 use dynsurf_runtime::{
-    Campaign, CampaignOptions, ControlModel, ControllerKind, RunRecord, Shard, Spread, Stats,
-    WingedCone, run_campaign, worker_threads,
+    Campaign, CampaignOptions, ControlModel, ControllerKind, ModelJob, RunRecord, Shard, Spread,
+    Stats, run_campaign, with_control_model, worker_threads,
 };
 use indicatif::{ProgressBar, ProgressStyle};
 use std::io::IsTerminal;
@@ -32,9 +32,14 @@ pub struct Args {
     /// `merge`: shard folders into one campaign.
     #[command(subcommand)]
     pub action: Option<Action>,
-    /// A built-in scenario (xu2004, paper, with suffix -dist, -unc or -dist-unc) or a TOML file.
+    /// A built-in scenario (xu2004, paper, with suffix -dist, -unc or -dist-unc; the arm's
+    /// arm-step with the same suffixes) or a TOML file.
     #[arg(long, required = true)]
     pub scenario: Option<String>,
+    /// The model: winged_cone, two_link_arm (default: the built-in scenario's, else
+    /// winged_cone). A scenario file's missing keys take the model's first built-in scenario.
+    #[arg(long, value_name = "NAME")]
+    pub model: Option<String>,
     /// Number of runs (of the whole campaign, when sharded).
     #[arg(long, required = true)]
     pub runs: Option<usize>,
@@ -154,10 +159,41 @@ pub fn run(args: Args) -> Result<Status> {
     let (Some(scenario), Some(runs)) = (&args.scenario, args.runs) else {
         bail!("a campaign needs --scenario and --runs");
     };
-    let scenario = dynsurf::inputs::scenario(scenario, &WingedCone::parameter_words())?;
+    let model = dynsurf::inputs::model_for(args.model.as_deref(), scenario);
+    with_control_model(
+        &model,
+        Run {
+            args: &args,
+            scenario,
+            runs,
+        },
+    )?
+}
+
+/// A campaign once the model is known.
+struct Run<'a> {
+    args: &'a Args,
+    scenario: &'a str,
+    runs: usize,
+}
+
+impl ModelJob for Run<'_> {
+    type Output = Result<Status>;
+    fn run<M: ControlModel<NX>, const NX: usize>(self) -> Result<Status> {
+        campaign::<M, NX>(self.args, self.scenario, self.runs)
+    }
+}
+
+fn campaign<M: ControlModel<NX>, const NX: usize>(
+    args: &Args,
+    scenario: &str,
+    runs: usize,
+) -> Result<Status> {
+    let words = M::parameter_words();
+    let scenario = dynsurf::inputs::scenario(scenario, &words)?;
     let spread = match &args.spread {
-        Some(path) => dynsurf::inputs::spread(path, &scenario, &WingedCone::parameter_words())?,
-        None => Spread::defaults_for(&scenario, &WingedCone::parameter_words()),
+        Some(path) => dynsurf::inputs::spread(path, &scenario, &words)?,
+        None => Spread::defaults_for(&scenario, &words),
     };
     let shard = shard_of(&args)?;
     let options = CampaignOptions {
@@ -223,9 +259,8 @@ pub fn run(args: Args) -> Result<Status> {
         .build()
         .context("cannot start the worker threads")?;
     let threads = pool.current_num_threads();
-    let campaign = pool.install(|| {
-        run_campaign::<WingedCone, WINGED_CONE_NX>(&scenario, &spread, &options, &STOP, &on_done)
-    });
+    let campaign =
+        pool.install(|| run_campaign::<M, NX>(&scenario, &spread, &options, &STOP, &on_done));
     RUNNING.store(false, Ordering::SeqCst);
     let campaign = campaign?;
     let wall = start.elapsed().as_secs_f64();

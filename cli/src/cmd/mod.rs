@@ -12,6 +12,7 @@ pub mod export_fmu;
 pub mod gains;
 pub mod generate;
 pub mod report;
+pub mod report_model;
 pub mod robustness;
 pub mod simulate;
 pub mod stability;

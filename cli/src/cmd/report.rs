@@ -1,6 +1,7 @@
 //! `dynsurf report [--out DIR]`: the main job. Verification of the derivatives, the gain
 //! query for the paper's settings, the `paper` and `xu2004` scenarios with and without the
-//! disturbance, and the controller comparison, into one folder with an `index.md`.
+//! disturbance, the controller comparison, the robustness campaigns, and the section on the
+//! second model (the two-link arm, `report_model.rs`), into one folder with an `index.md`.
 //!
 //! The report is built in a staging folder and moved into place at the end
 //! (`dynsurf::output::OutputDir`), so an interrupted or failed run leaves the
@@ -40,7 +41,7 @@ pub struct Args {
 const SCENARIOS: [&str; 3] = ["xu2004", "paper", "xu2004-dist-unc"];
 
 /// Steps, for the progress lines.
-const STEPS: usize = 4 + SCENARIOS.len();
+const STEPS: usize = 5 + SCENARIOS.len();
 
 /// One line of the index: what was produced and whether it holds.
 struct Entry {
@@ -136,6 +137,19 @@ fn build(dir: &Path, args: &Args) -> Result<usize> {
         "robustness: campaigns and linear analysis of the three controllers",
     );
     let robust = super::robustness::robustness(dir, &args.out, args.robustness_runs)?;
+    progress(
+        5 + SCENARIOS.len(),
+        &format!(
+            "the second model `{}`: trim, three controllers, campaigns",
+            super::report_model::MODEL
+        ),
+    );
+    let second = super::report_model::section(dir, &args.out)?;
+    entries.push(Entry {
+        section: second.title,
+        link: second.link,
+        verdict: second.verdict,
+    });
     let failures = entries
         .iter()
         .filter(|e| e.verdict.starts_with("FAIL"))
@@ -433,6 +447,10 @@ const GUIDE: &str = "
   against the prefiltered and the raw step command, tracking errors, alpha and q in degrees,
   inputs with their limits); and their internals (surface errors `w1..w3`, network weight
   norms, a controller without networks named as such). `xu2004-dist-unc` adds -20 % lift, +20 % drag and the pitch-torque disturbance.
+- **Second model**: the two-link arm (`generated/models/two_link_arm.rs`, relative degree 2)
+  through the same trim, controllers and campaigns: its page lists the trim, the three
+  controllers on a step with a disturbance and an unknown payload, and a small campaign per
+  controller over the arm's default spread (`docs/arm.md`).
 - **Robustness** compares the controllers over many perturbed plants; its sentences are
   written from its own figures, so which controller it favours follows the numbers.
 ";

@@ -1,20 +1,27 @@
 //! `dynsurf simulate --scenario NAME|FILE [--controller dsc|dsc-plain|feedback-linearization]
-//! [--out DIR] [--json]`: closed-loop runs of the winged cone with CSV, JSON and SVG results.
+//! [--model NAME] [--out DIR] [--json]`: closed-loop runs of a controlled model (the winged
+//! cone, the two-link arm) with CSV, JSON and SVG results.
 
 use super::{Internal, Status, outln};
 use anyhow::Result;
 use dynsurf::output::OutputDir;
 use dynsurf::results::{summary_json, write_study};
-use dynsurf_runtime::WINGED_CONE_NX;
-use dynsurf_runtime::{ControlModel, ControllerKind, Summary, WingedCone, run_study};
+use dynsurf_runtime::{
+    ControlModel, ControllerKind, ModelJob, Summary, run_study, with_control_model,
+};
 use std::path::{Path, PathBuf};
 
 /// Arguments of `dynsurf simulate`.
 #[derive(clap::Args)]
 pub struct Args {
-    /// A built-in scenario (xu2004, paper, with suffix -dist, -unc or -dist-unc) or a TOML file.
+    /// A built-in scenario (xu2004, paper, with suffix -dist, -unc or -dist-unc; the arm's
+    /// arm-step with the same suffixes) or a TOML file.
     #[arg(long)]
     pub scenario: String,
+    /// The model: winged_cone, two_link_arm (default: the built-in scenario's, else
+    /// winged_cone). A scenario file's missing keys take the model's first built-in scenario.
+    #[arg(long, value_name = "NAME")]
+    pub model: Option<String>,
     /// The controller whose run is written as the time series.
     #[arg(long, default_value = "dsc", value_parser = super::controller_parser())]
     pub controller: ControllerKind,
@@ -65,13 +72,28 @@ fn print_summary(s: &Summary) {
 
 /// Runs `dynsurf simulate`.
 pub fn run(args: Args) -> Result<Status> {
-    let scenario = dynsurf::inputs::scenario(&args.scenario, &WingedCone::parameter_words())?;
+    let model = dynsurf::inputs::model_for(args.model.as_deref(), &args.scenario);
+    with_control_model(&model, Simulate(args))?
+}
+
+/// `dynsurf simulate` once the model is known.
+struct Simulate(Args);
+
+impl ModelJob for Simulate {
+    type Output = Result<Status>;
+    fn run<M: ControlModel<NX>, const NX: usize>(self) -> Result<Status> {
+        simulate::<M, NX>(self.0)
+    }
+}
+
+fn simulate<M: ControlModel<NX>, const NX: usize>(args: Args) -> Result<Status> {
+    let scenario = dynsurf::inputs::scenario(&args.scenario, &M::parameter_words())?;
     let out = args
         .out
         .unwrap_or_else(|| PathBuf::from("report/simulate").join(&scenario.name));
     // Before the runs: the folder can take the output, and no other run writes there.
     let folder = OutputDir::open(&out)?;
-    let study = run_study::<WingedCone, WINGED_CONE_NX>(&scenario, args.controller)?;
+    let study = run_study::<M, NX>(&scenario, args.controller)?;
     let files = write_study(folder.staging(), &study).map_err(|e| Internal(e.to_string()))?;
     folder.commit()?;
     // The files as the user finds them, in `out` (they were written into the staging folder).

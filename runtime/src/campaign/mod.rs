@@ -222,6 +222,8 @@ impl RunRecord {
 /// A finished (or interrupted) campaign.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Campaign {
+    /// The model's name ([`ControlModel::NAME`]).
+    pub model: String,
     /// The scenario every run starts from.
     pub scenario: Scenario,
     /// The distributions and criteria.
@@ -613,6 +615,7 @@ where
         .collect::<Result<Vec<RunRecord>, SimulationError>>()
         .map_err(CampaignError::Simulation)?;
     Ok(Campaign {
+        model: M::NAME.to_string(),
         scenario: scenario.clone(),
         spread: spread.clone(),
         options: options.clone(),
