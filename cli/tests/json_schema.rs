@@ -286,6 +286,26 @@ fn trim_and_eval_follow_their_schemas() {
     let d = scratch("trim-eval");
     let trim = json_of(&d, &["trim", "--x", "V=15060,h=110000", "--json"], 0);
     schemas::assert_valid("trim", &trim, "trim --json");
+    // The schema takes any model's entries by name; the winged cone's are all there.
+    for key in [
+        "V", "gamma", "h", "q", "beta_dot", "alpha", "beta", "beta_c", "delta_e",
+    ] {
+        assert!(trim[key].is_number(), "{key}: {trim}");
+    }
+    assert_eq!(trim["model"], "winged_cone");
+    let arm = json_of(
+        &d,
+        &[
+            "trim",
+            "--model",
+            "two_link_arm",
+            "--x",
+            "q1=0.3,q2=0.6",
+            "--json",
+        ],
+        0,
+    );
+    schemas::assert_valid("trim", &arm, "trim --model two_link_arm --json");
     let eval = json_of(&d, &["eval", "--json"], 0);
     schemas::assert_valid("eval", &eval, "eval --json");
 }
