@@ -298,7 +298,11 @@ fn trim_outside_the_envelope_and_the_actuator_limits_is_an_error() {
 fn trim_of_v_0_nan_or_inf_names_what_is_violated() {
     let err = fails(&["trim", "--V", "0", "--h", "110000"]);
     assert!(
-        err.contains("the model is not defined at V = 0 ft/s, h = 110000 ft, gamma = 0 rad"),
+        // Every held state, in state order.
+        err.contains(
+            "the model is not defined at V = 0 ft/s, gamma = 0 rad, h = 110000 ft, q = 0 rad/s, \
+             beta_dot = 0 1/s: gamma' = NaN there"
+        ),
         "{err}"
     );
     for v in ["NaN", "inf"] {

@@ -43,7 +43,7 @@ fn report_writes_every_section_and_links_only_files_it_wrote() {
     let stderr = String::from_utf8_lossy(&run.stderr);
     assert!(run.status.success(), "report failed: {stderr}");
     assert!(
-        stderr.contains("[1/7]") && stderr.contains("[7/7]"),
+        stderr.contains("[1/8]") && stderr.contains("[8/8]"),
         "progress: {stderr}"
     );
     assert!(
@@ -60,6 +60,7 @@ fn report_writes_every_section_and_links_only_files_it_wrote() {
         "Scenario `xu2004-dist-unc`",
         "Controller comparison",
         "## Robustness",
+        "Second model `two_link_arm` (relative degree 2)",
         "How to read this report",
     ] {
         assert!(index.contains(section), "index lacks {section}");
@@ -98,6 +99,38 @@ fn report_writes_every_section_and_links_only_files_it_wrote() {
             "index links {t}, which is not there"
         );
     }
+    // The second model's page: its trim, the three controllers, a campaign each, every link
+    // there; and its verdict in the index holds (no run stopped or diverged).
+    let arm = std::fs::read_to_string(out.join("two_link_arm/two_link_arm.md")).expect("arm page");
+    for part in [
+        "## Trim",
+        "| tau1 | 17.106773",
+        "## Scenario `arm-step-dist-unc`",
+        "## Campaign",
+    ] {
+        assert!(arm.contains(part), "the arm page lacks {part}:\n{arm}");
+    }
+    for kind in ["dsc", "dsc-plain", "feedback-linearization"] {
+        assert!(arm.contains(&format!("| {kind} | q1 |")), "{kind}:\n{arm}");
+        assert!(
+            arm.contains(&format!("| {kind} | 30 of 30 |")) || kind != "dsc",
+            "{arm}"
+        );
+    }
+    for t in links(&arm) {
+        assert!(
+            out.join("two_link_arm").join(&t).is_file(),
+            "the arm page links {t}, which is not there"
+        );
+    }
+    let arm_row = index
+        .lines()
+        .find(|l| l.contains("Second model"))
+        .expect("the arm's row");
+    assert!(
+        arm_row.contains("| dsc on arm-step-dist-unc: q1 rms"),
+        "{arm_row}"
+    );
     // Every JSON file of the report follows its schema (docs/schemas/).
     let mut json_files = Vec::new();
     let mut folders = vec![out.clone()];
@@ -115,7 +148,12 @@ fn report_writes_every_section_and_links_only_files_it_wrote() {
     let mut validated = std::collections::BTreeMap::new();
     for file in &json_files {
         let relative = file.strip_prefix(&out).expect("inside the report");
-        let top = relative.components().next().expect("a component");
+        let mut components = relative.components();
+        let mut top = components.next().expect("a component");
+        // The second model's folder holds scenarios and campaigns as the report's do.
+        if top.as_os_str() == "two_link_arm" {
+            top = components.next().expect("a component");
+        }
         let schema = match (
             top.as_os_str().to_str(),
             file.file_name().and_then(|n| n.to_str()),
@@ -123,7 +161,7 @@ fn report_writes_every_section_and_links_only_files_it_wrote() {
             (Some("verification"), _) => "verification",
             (Some("gains"), Some("gains.json")) => "report-gains",
             (Some("scenarios"), Some("summary.json")) => "simulate",
-            (Some("robustness"), Some("summary.json")) => "campaign",
+            (Some("robustness" | "campaign"), Some("summary.json")) => "campaign",
             _ => panic!("{}: a JSON file without a schema", relative.display()),
         };
         let text = std::fs::read_to_string(file).expect("read");
@@ -134,9 +172,9 @@ fn report_writes_every_section_and_links_only_files_it_wrote() {
     assert_eq!(
         validated.into_iter().collect::<Vec<_>>(),
         [
-            ("campaign", 3),
+            ("campaign", 6),
             ("report-gains", 1),
-            ("simulate", 3),
+            ("simulate", 4),
             ("verification", 1)
         ],
         "{json_files:?}"

@@ -3,8 +3,9 @@
 //! caller (the `dynsurf` crate) and handed over as text ([`Scenario::from_file_text`]).
 //!
 //! A scenario file may give any subset of the fields below; every missing field takes the
-//! value of the `xu2004` scenario (winged cone, US customary units), and an unknown field is
-//! an error that names it. `runtime/scenarios/example.toml` spells out every field (it is the
+//! value of its model's base scenario ([`Scenario::model_base`]: `xu2004` for the winged cone,
+//! US customary units; `arm-step` for the two-link arm, SI), and an unknown field is an error
+//! that names it. `runtime/scenarios/example.toml` spells out every field (it is the
 //! built-in `xu2004-dist-unc`); in short:
 //!
 //! ```toml
