@@ -284,20 +284,19 @@ impl Dsc {
         // Step j (0-based) tracks z_j (y_r for the first step) with the surface w_j.
         let (mut z, mut z_rate) = (r.y_r[0], r.y_r[1]);
         let mut w_prev = [0.0; NY];
-        for j in 0..n {
+        for (j, net) in net_out.iter().enumerate().take(n) {
             let w = sub(&m.xs[j], &z);
             let v = robust_term(&w, self.eps[j]);
             let k = self.k[j];
             e.errors[j] = w;
             if j + 1 == n {
                 let rhs: [f64; NY] = std::array::from_fn(|i| {
-                    m.f[i] - z_rate[i] + k * w[i] + w_prev[i] + net_out[j][i] + v[i]
+                    m.f[i] - z_rate[i] + k * w[i] + w_prev[i] + net[i] + v[i]
                 });
                 (e.u, e.singular) = solve_input(&m.g, &rhs, self.singular_threshold);
             } else {
-                let demand: [f64; NY] = std::array::from_fn(|i| {
-                    z_rate[i] - k * w[i] - w_prev[i] - net_out[j][i] - v[i]
-                });
+                let demand: [f64; NY] =
+                    std::array::from_fn(|i| z_rate[i] - k * w[i] - w_prev[i] - net[i] - v[i]);
                 (z, z_rate) = self.filters[j].state_and_rate(&demand);
                 e.demands[j] = demand;
                 e.filters[j] = z;

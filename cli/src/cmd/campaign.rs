@@ -195,7 +195,7 @@ fn campaign<M: ControlModel<NX>, const NX: usize>(
         Some(path) => dynsurf::inputs::spread(path, &scenario, &words)?,
         None => Spread::defaults_for(&scenario, &words),
     };
-    let shard = shard_of(&args)?;
+    let shard = shard_of(args)?;
     let options = CampaignOptions {
         runs,
         seed: args.seed,
