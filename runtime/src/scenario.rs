@@ -3,8 +3,9 @@
 //! caller (the `dynsurf` crate) and handed over as text ([`Scenario::from_file_text`]).
 //!
 //! A scenario file may give any subset of the fields below; every missing field takes the
-//! value of the `xu2004` scenario (winged cone, US customary units), and an unknown field is
-//! an error that names it. `runtime/scenarios/example.toml` spells out every field (it is the
+//! value of its model's base scenario ([`Scenario::model_base`]: `xu2004` for the winged cone,
+//! US customary units; `arm-step` for the two-link arm, SI), and an unknown field is an error
+//! that names it. `runtime/scenarios/example.toml` spells out every field (it is the
 //! built-in `xu2004-dist-unc`); in short:
 //!
 //! ```toml
@@ -210,46 +211,118 @@ impl Default for Scenario {
     }
 }
 
-/// The built-in scenarios: each name with its file of `runtime/scenarios/builtin/`.
-const BUILTIN_FILES: [(&str, &str); 8] = [
-    ("xu2004", include_str!("../scenarios/builtin/xu2004.toml")),
-    (
+/// A built-in scenario: its name, the model it is written for, the built-in scenario its
+/// file starts from (`None`: the defaults, `xu2004`), and its file of
+/// `runtime/scenarios/builtin/`.
+struct Builtin {
+    name: &'static str,
+    model: &'static str,
+    base: Option<&'static str>,
+    text: &'static str,
+}
+
+const fn cone(name: &'static str, text: &'static str) -> Builtin {
+    Builtin {
+        name,
+        model: "winged_cone",
+        base: None,
+        text,
+    }
+}
+
+/// A scenario of the two-link arm; every file but `arm-step` starts from `arm-step`.
+const fn arm(name: &'static str, base: Option<&'static str>, text: &'static str) -> Builtin {
+    Builtin {
+        name,
+        model: "two_link_arm",
+        base,
+        text,
+    }
+}
+
+/// The built-in scenarios, in the order `--help` lists them. The first of a model without a
+/// base is that model's base: a scenario file for the model starts from it
+/// ([`Scenario::model_base`]).
+const BUILTIN_FILES: [Builtin; 12] = [
+    cone("xu2004", include_str!("../scenarios/builtin/xu2004.toml")),
+    cone(
         "xu2004-dist",
         include_str!("../scenarios/builtin/xu2004-dist.toml"),
     ),
-    (
+    cone(
         "xu2004-unc",
         include_str!("../scenarios/builtin/xu2004-unc.toml"),
     ),
-    (
+    cone(
         "xu2004-dist-unc",
         include_str!("../scenarios/builtin/xu2004-dist-unc.toml"),
     ),
-    ("paper", include_str!("../scenarios/builtin/paper.toml")),
-    (
+    cone("paper", include_str!("../scenarios/builtin/paper.toml")),
+    cone(
         "paper-dist",
         include_str!("../scenarios/builtin/paper-dist.toml"),
     ),
-    (
+    cone(
         "paper-unc",
         include_str!("../scenarios/builtin/paper-unc.toml"),
     ),
-    (
+    cone(
         "paper-dist-unc",
         include_str!("../scenarios/builtin/paper-dist-unc.toml"),
+    ),
+    arm(
+        "arm-step",
+        None,
+        include_str!("../scenarios/builtin/arm-step.toml"),
+    ),
+    arm(
+        "arm-step-dist",
+        Some("arm-step"),
+        include_str!("../scenarios/builtin/arm-step-dist.toml"),
+    ),
+    arm(
+        "arm-step-unc",
+        Some("arm-step"),
+        include_str!("../scenarios/builtin/arm-step-unc.toml"),
+    ),
+    arm(
+        "arm-step-dist-unc",
+        Some("arm-step"),
+        include_str!("../scenarios/builtin/arm-step-dist-unc.toml"),
     ),
 ];
 
 /// The built-in scenario names.
-pub const BUILTIN_SCENARIOS: [&str; 8] = {
-    let mut names = [""; 8];
+pub const BUILTIN_SCENARIOS: [&str; 12] = {
+    let mut names = [""; 12];
     let mut i = 0;
     while i < names.len() {
-        names[i] = BUILTIN_FILES[i].0;
+        names[i] = BUILTIN_FILES[i].name;
         i += 1;
     }
     names
 };
+
+/// `own`'s values laid over `base` (both a scenario as JSON) at the keys the TOML table
+/// `given` names: a table the text gives merges key by key, every other value (a number, a
+/// string, an array) replaces the base's. JSON, not `toml::Value`, carries the values, since
+/// it holds every `u64` (a worst-case file's drawn sensor seed is above `i64::MAX`).
+fn overlay(base: &mut serde_json::Value, own: &serde_json::Value, given: &toml::de::DeTable) {
+    for (key, value) in given {
+        let key = key.get_ref().as_ref();
+        let Some(own) = own.get(key) else { continue };
+        match (value.get_ref(), base.get_mut(key)) {
+            (toml::de::DeValue::Table(sub), Some(b @ serde_json::Value::Object(_))) => {
+                overlay(b, own, sub);
+            }
+            _ => {
+                if let Some(map) = base.as_object_mut() {
+                    map.insert(key.to_string(), own.clone());
+                }
+            }
+        }
+    }
+}
 
 impl Scenario {
     /// A built-in scenario by name, from its TOML file in `runtime/scenarios/builtin/`
@@ -261,18 +334,84 @@ impl Scenario {
     ///   verification envelope;
     /// - suffix `-dist`: the paper's pitch torque on; `-unc`: -20 % lift (`k_L`), +20 % drag (`k_D`);
     ///   `-dist-unc`: both.
+    /// - `arm-step` (two-link arm): joint-angle steps of +0.5 rad (shoulder) and -0.4 rad
+    ///   (elbow) at t = 0.5 s from the pose q = (0.3, 0.6) rad; suffix `-dist`: a shoulder
+    ///   torque of 0.3 sin(2 pi t) N m; `-unc`: a payload, +30 % forearm mass `m2` and +10 % `lc2`.
     pub fn builtin(name: &str) -> Option<Self> {
-        let (_, text) = BUILTIN_FILES.iter().find(|(n, _)| *n == name)?;
+        let b = BUILTIN_FILES.iter().find(|b| b.name == name)?;
+        let base = match b.base {
+            Some(base) => Self::builtin(base)?,
+            None => Self::default(),
+        };
         // Every built-in file parses and validates (tested in `every_builtin_loads`).
-        Self::from_toml(text, name).ok()
+        Self::from_toml_over(b.text, name, &base).ok()
     }
 
     /// The TOML text of a built-in scenario, as compiled in.
     pub fn builtin_text(name: &str) -> Option<&'static str> {
         BUILTIN_FILES
             .iter()
-            .find(|(n, _)| *n == name)
-            .map(|(_, text)| *text)
+            .find(|b| b.name == name)
+            .map(|b| b.text)
+    }
+
+    /// The model a built-in scenario is written for (`winged_cone`, `two_link_arm`).
+    pub fn builtin_model(name: &str) -> Option<&'static str> {
+        BUILTIN_FILES
+            .iter()
+            .find(|b| b.name == name)
+            .map(|b| b.model)
+    }
+
+    /// The built-in scenarios of `model`, in order.
+    pub fn builtins_of(model: &str) -> Vec<&'static str> {
+        BUILTIN_FILES
+            .iter()
+            .filter(|b| b.model == model)
+            .map(|b| b.name)
+            .collect()
+    }
+
+    /// The scenario a file for `model` starts from: its first built-in scenario without a
+    /// base (`xu2004` for the winged cone, `arm-step` for the arm); the defaults (`xu2004`)
+    /// for a model without built-in scenarios.
+    pub fn model_base(model: &str) -> Self {
+        BUILTIN_FILES
+            .iter()
+            .find(|b| b.model == model && b.base.is_none())
+            .and_then(|b| Self::builtin(b.name))
+            .unwrap_or_default()
+    }
+
+    /// Parses a scenario from TOML text over `base`: every key the text leaves out keeps
+    /// `base`'s value (tables merge key by key, any other value replaces). The text is
+    /// parsed over the defaults first, so that its errors point into it.
+    pub fn from_toml_over(
+        text: &str,
+        origin: &str,
+        base: &Scenario,
+    ) -> Result<Self, ScenarioError> {
+        let own = Self::from_toml(text, origin)?;
+        if *base == Self::default() {
+            return Ok(own);
+        }
+        let internal = |message: String| ScenarioError::Parse {
+            path: origin.to_string(),
+            message,
+        };
+        let given = toml::de::DeTable::parse(text).map_err(|e| internal(e.to_string()))?;
+        let json = |s: &Scenario| {
+            serde_json::to_value(s).map_err(|e| internal(format!("the scenario as data: {e}")))
+        };
+        let mut merged = json(base)?;
+        overlay(&mut merged, &json(&own)?, given.get_ref());
+        // A number that JSON cannot carry (an infinite one) fails here; the defaults' parse
+        // above already holds every other rule of the file.
+        serde_json::from_value(merged).map_err(|e| {
+            internal(format!(
+                "{e} (a scenario over a model's base scenario takes finite numbers only)"
+            ))
+        })
     }
 
     /// Parses a scenario from TOML text; `origin` names the source in errors.
@@ -289,8 +428,18 @@ impl Scenario {
     /// ([`validate::check_scenario`]), and a `name` it gives must be a safe name
     /// ([`validate::check_name`]); errors name `path`.
     pub fn from_file_text(text: &str, path: &Path) -> Result<Self, ScenarioError> {
+        Self::from_file_text_over(text, path, &Self::default())
+    }
+
+    /// [`Scenario::from_file_text`] for a file whose missing keys take the values of `base`
+    /// (a model's [`Scenario::model_base`]) instead of the defaults.
+    pub fn from_file_text_over(
+        text: &str,
+        path: &Path,
+        base: &Scenario,
+    ) -> Result<Self, ScenarioError> {
         let origin = path.display().to_string();
-        let mut s = Self::from_toml(text, &origin)?;
+        let mut s = Self::from_toml_over(text, &origin, base)?;
         let invalid = |bad| ScenarioError::InvalidValue {
             path: origin.clone(),
             bad,
@@ -329,10 +478,31 @@ mod tests {
     use crate::model::ChangeKind;
 
     #[test]
+    fn a_file_over_a_base_keeps_what_it_leaves_out() {
+        let base = Scenario::builtin("arm-step").expect("arm-step");
+        let text = "duration = 2.0\n[sensors]\nseed = 11867511765133525639\n\
+                    [dsc]\nk = [10.0, 12.0]\n[uncertainty]\nm2 = 1.2\n";
+        let s = Scenario::from_toml_over(text, "t.toml", &base).expect("parses");
+        assert_eq!(s.duration, 2.0);
+        assert_eq!(s.sensors.seed, 11_867_511_765_133_525_639);
+        assert_eq!(s.dsc.k, [10.0, 12.0]);
+        assert_eq!(s.dsc.tau, base.dsc.tau);
+        assert_eq!(s.dsc.networks, base.dsc.networks);
+        assert_eq!(s.trim, base.trim);
+        assert_eq!(s.reference, base.reference);
+        assert_eq!(s.feedback, base.feedback);
+        assert_eq!(s.uncertainty, Uncertainty::scales([("m2", 1.2)]));
+        // Over the defaults, the same text is the winged cone's xu2004 with those keys.
+        let cone = Scenario::from_toml_over(text, "t.toml", &Scenario::default()).expect("parses");
+        assert_eq!(cone.trim, Scenario::default().trim);
+    }
+
+    #[test]
     fn every_builtin_loads() {
         for name in BUILTIN_SCENARIOS {
             let text = Scenario::builtin_text(name).expect(name);
-            let s = Scenario::from_toml(text, name).expect(name);
+            Scenario::from_toml(text, name).expect(name);
+            let s = Scenario::builtin(name).expect(name);
             assert_eq!(s.name, name);
             s.validate().expect(name);
         }
@@ -404,7 +574,7 @@ mod tests {
 
     #[test]
     fn the_builtin_files_equal_the_scenarios_they_replace() {
-        for name in BUILTIN_SCENARIOS {
+        for name in Scenario::builtins_of("winged_cone") {
             assert_eq!(Scenario::builtin(name), builtin_in_rust(name), "{name}");
         }
     }
