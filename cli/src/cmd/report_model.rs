@@ -80,12 +80,14 @@ fn build<M: ControlModel<NX>, const NX: usize>(job: &Job) -> Result<Section> {
     // The trim of the scenario's starting point.
     let scenario = dynsurf::inputs::scenario(job.scenario, &words)?;
     let (_, t) = setup::<M, NX>(&scenario)?;
-    md.push_str("## Trim\n\n| entry | value |\n| --- | ---: |\n");
-    for (name, v) in M::STATE_NAMES.iter().zip(t.x) {
-        let _ = writeln!(md, "| {name} | {v:.9} |");
+    md.push_str("## Trim\n\n| entry | value | unit |\n| --- | ---: | --- |\n");
+    for ((name, unit), v) in M::STATE_NAMES.iter().zip(M::STATE_UNITS).zip(t.x) {
+        let _ = writeln!(md, "| {name} | {v:.9} | {unit} |");
     }
-    for (name, v) in M::INPUT_NAMES.iter().zip(t.u) {
-        let _ = writeln!(md, "| {name} | {v:.9} |");
+    let input_units = dynsurf_generated::model(M::NAME).map_or(&[][..], |m| m.input_units);
+    for (k, (name, v)) in M::INPUT_NAMES.iter().zip(t.u).enumerate() {
+        let unit = input_units.get(k).copied().unwrap_or("");
+        let _ = writeln!(md, "| {name} | {v:.9} | {unit} |");
     }
     let _ = writeln!(
         md,
