@@ -45,7 +45,7 @@ fn xu2004_run(c: &mut Criterion) {
     group.sample_size(10);
     group.bench_function("xu2004_100s_dt1ms_dsc", |b| {
         b.iter(|| {
-            let mut dsc = ControllerKind::Dsc.build::<WingedCone, 7>(&scenario);
+            let mut dsc = ControllerKind::Dsc.build::<WingedCone, WINGED_CONE_NX>(&scenario);
             black_box(run(&run_setup, dsc.as_mut()).summary.channels[0].rms_error)
         })
     });

@@ -157,7 +157,7 @@ fn winged_cone_analysis_matches_a_finite_difference_linearisation_of_the_loop() 
     let s = Scenario::builtin("xu2004").expect("built-in");
     let (run_setup, trim) = setup::<WingedCone, WINGED_CONE_NX>(&s).expect("setup");
     for kind in ControllerKind::ALL {
-        let mut c = kind.build::<WingedCone, 7>(&s);
+        let mut c = kind.build::<WingedCone, WINGED_CONE_NX>(&s);
         let mut lp = ClosedLoop::new(&run_setup, c.as_mut());
         let mut start = trim.x.to_vec();
         start.resize(lp.dim(), 0.0);
@@ -316,7 +316,7 @@ fn winged_cone_delay_margins_agree_with_pade_loops() {
             .fold(f64::NEG_INFINITY, f64::max)
     };
     for kind in ControllerKind::ALL {
-        let mut c = kind.build::<WingedCone, 7>(&s);
+        let mut c = kind.build::<WingedCone, WINGED_CONE_NX>(&s);
         let mut lp = ClosedLoop::new(&run_setup, c.as_mut());
         let mut start = trim.x.to_vec();
         start.resize(lp.dim(), 0.0);
