@@ -312,6 +312,27 @@ mod tests {
     }
 
     #[test]
+    fn a_variable_negated_once_serves_every_product_needing_its_sign() {
+        // -(d a), -(d b), -(d c): t = -d once, then t a, t b, t c (three negations before).
+        let mut g = Graph::default();
+        let [a, b, c] = states(&mut g);
+        let d = g.var(Var::State(3));
+        let (da, db, dc) = (g.mul(d, a), g.mul(d, b), g.mul(d, c));
+        let (n1, n2, n3) = (g.neg(da), g.neg(db), g.neg(dc));
+        let p = lowered(&g, &[n1, n2, n3]);
+        assert_eq!((p.ops.neg, p.ops.mul), (1, 3), "{p}");
+        // One such product keeps its negation where it is: -(d a) and d b.
+        let mut g = Graph::default();
+        let [a, b, _] = states(&mut g);
+        let d = g.var(Var::State(3));
+        let (da, db) = (g.mul(d, a), g.mul(d, b));
+        let n1 = g.neg(da);
+        let p = lowered(&g, &[n1, db]);
+        assert_eq!((p.ops.neg, p.ops.mul), (1, 2), "{p}");
+        assert!(p.stmts.is_empty(), "{p}");
+    }
+
+    #[test]
     fn sin_and_cos_of_one_argument_are_one_call() {
         let mut g = Graph::default();
         let [a, ..] = states(&mut g);

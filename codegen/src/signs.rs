@@ -12,8 +12,12 @@
 //! it with a pending sign, which they absorb as above. Negating is exact, so the values
 //! are the same bits.
 
+use crate::expr::Var;
 use crate::program::{Ex, OpCount, Program, Stmt};
 use rustc_hash::FxHashMap;
+use std::cell::RefCell;
+use std::cmp::Reverse;
+use std::collections::BTreeMap;
 
 /// How one use of a temporary would take its negation.
 #[derive(Default, Clone, Copy)]
@@ -27,7 +31,72 @@ struct Uses {
 }
 
 /// Folds the negations of `p`; the counts are recounted.
-pub(crate) fn fold_signs(mut p: Program) -> Program {
+///
+/// A variable may be negated once into a temporary of its own (`let t = -p.kt;`) that
+/// products of two factors use as a factor where they need a sign (`t cos(q)` for
+/// `-(kt cos(q))`): a trial fold with every variable so available counts the signs each
+/// could take, and those that could take two or more are available to the fold that
+/// counts, the most wanted first.
+pub(crate) fn fold_signs(p: Program) -> Program {
+    let next = first_free_tmp(&p);
+    let mut vars = BTreeMap::new();
+    p.stmts.iter().for_each(|s| match s {
+        Stmt::Let(_, e) | Stmt::SinCos(_, _, e) => var_factors(e, &mut vars),
+    });
+    p.outputs.iter().for_each(|e| var_factors(e, &mut vars));
+    let all = Negated {
+        tmps: vars.keys().copied().zip(next..).collect(),
+        rank: BTreeMap::new(),
+    };
+    let mut wanted = BTreeMap::new();
+    let mut trial = p.clone();
+    fold_with(&mut trial, &all, Some(&mut wanted));
+    if wanted.is_empty() {
+        // No variable took a sign: the trial is the fold, but for its refinement.
+        let none = Negated {
+            tmps: BTreeMap::new(),
+            rank: BTreeMap::new(),
+        };
+        refine(&mut trial, &none);
+        trial.ops = count_program(&trial);
+        return trial;
+    }
+    let negated = Negated {
+        tmps: wanted
+            .iter()
+            .filter(|&(_, &n)| n >= 2)
+            .map(|(v, _)| *v)
+            .zip(next..)
+            .collect(),
+        rank: wanted,
+    };
+    let mut p = p;
+    fold_with(&mut p, &negated, None);
+    if !negated.tmps.is_empty() {
+        let uses = tmp_uses(&p);
+        let defs: Vec<Stmt> = negated
+            .tmps
+            .iter()
+            .filter(|(_, t)| uses.contains_key(t))
+            .map(|(v, t)| Stmt::Let(*t, Ex::Neg(Box::new(Ex::Var(*v)))))
+            .collect();
+        p.stmts.splice(0..0, defs);
+    }
+    p.ops = count_program(&p);
+    p
+}
+
+/// The variables available negated: the temporary of each (defined by the caller), and
+/// how much each is wanted (the most wanted takes a sign first).
+struct Negated {
+    tmps: BTreeMap<Var, usize>,
+    rank: BTreeMap<Var, usize>,
+}
+
+/// Folds the signs of `p` in place with the variables of `negated` available negated
+/// (their temporaries not defined yet). A trial (`wanted` given) counts there how many
+/// signs each variable could take where nothing else could, and is not refined.
+fn fold_with(p: &mut Program, negated: &Negated, wanted: Option<&mut BTreeMap<Var, usize>>) {
     let mut uses: FxHashMap<usize, Uses> = FxHashMap::default();
     for s in &p.stmts {
         match s {
@@ -39,38 +108,271 @@ pub(crate) fn fold_signs(mut p: Program) -> Program {
     for e in &p.outputs {
         survey(e, Ctx::Bare, &mut uses);
     }
-    let mut flipped = FxHashMap::default();
-    let stmts = std::mem::take(&mut p.stmts);
-    for s in stmts {
-        p.stmts.push(match s {
+    let trial = wanted.is_some();
+    let mut f = Folder {
+        flipped: FxHashMap::default(),
+        negated,
+        wanted: trial.then(|| RefCell::new(BTreeMap::new())),
+    };
+    for s in &mut p.stmts {
+        match s {
             Stmt::Let(t, e) => {
-                let (e, sign) = fold(e, &flipped);
-                let u = uses.get(&t).copied().unwrap_or_default();
+                let sign = f.fold_mut(e);
+                let u = uses.get(t).copied().unwrap_or_default();
+                let absorbs = f.absorbs(e, true);
                 // Cost of the definition and the uses, stored as is or negated.
-                let keep = i64::from(sign && !absorbs(&e)) + u.negated;
-                let flip = i64::from(!sign && !absorbs(&e)) + u.bare;
+                let keep = i64::from(sign && !absorbs) + u.negated;
+                let flip = i64::from(!sign && !absorbs) + u.bare;
                 if flip < keep {
-                    flipped.insert(t, ());
-                    Stmt::Let(t, materialize(e, !sign))
+                    f.flipped.insert(*t, ());
+                    f.materialize_mut(e, !sign);
                 } else {
-                    Stmt::Let(t, materialize(e, sign))
+                    f.materialize_mut(e, sign);
                 }
             }
-            Stmt::SinCos(ts, tc, e) => {
-                let (e, sign) = fold(e, &flipped);
-                Stmt::SinCos(ts, tc, materialize(e, sign))
+            Stmt::SinCos(_, _, e) => {
+                let sign = f.fold_mut(e);
+                f.materialize_mut(e, sign);
             }
-        });
+        }
     }
-    p.outputs = std::mem::take(&mut p.outputs)
-        .into_iter()
-        .map(|e| {
-            let (e, sign) = fold(e, &flipped);
-            materialize(e, sign)
-        })
+    for e in &mut p.outputs {
+        let sign = f.fold_mut(e);
+        f.materialize_mut(e, sign);
+    }
+    if !trial {
+        refine(p, negated);
+    }
+    if let (Some(out), Some(counted)) = (wanted, f.wanted) {
+        *out = counted.into_inner();
+    }
+}
+
+/// The most temporaries toggled together, and the most statements whose cost is compared.
+const MAX_TOGGLED: usize = 16;
+const MAX_COMPARED: usize = 256;
+
+/// Improves the choice of the temporaries stored negated, by the negations it leaves: a
+/// temporary is toggled together with the products that take its sign (definitions whose
+/// value is a product or quotient with it as a factor, and so on), where that leaves fewer
+/// negations in their definitions and their uses (`-(t c)` loses its negation when `t`,
+/// `0.5 + 1.3 x`, is stored as `-0.5 - 1.3 x` and `c = t y` as `t y` negated). The
+/// program is folded already; a toggle folds the statements it touches again, reading the
+/// toggled temporaries with a sign.
+fn refine(p: &mut Program, negated: &Negated) {
+    let n_stmts = p.stmts.len();
+    let sites = n_stmts + p.outputs.len();
+    // The negations of each site now: only a group read where one is left can gain.
+    let mut now: Vec<usize> = (0..sites)
+        .map(|site| negations(site_expr(p, site)))
         .collect();
-    p.ops = count_program(&p);
-    p
+    if now.iter().all(|&n| n == 0) {
+        return;
+    }
+    let temps = first_free_tmp(p);
+    let mut def: Vec<Option<usize>> = vec![None; temps];
+    for (site, s) in p.stmts.iter().enumerate() {
+        if let Stmt::Let(t, _) = s {
+            def[*t] = Some(site);
+        }
+    }
+    // The sites reading each temporary, and the definitions taking its sign.
+    let mut users: Vec<Vec<usize>> = vec![Vec::new(); temps];
+    let mut takers: Vec<Vec<usize>> = vec![Vec::new(); temps];
+    let mut read = Vec::new();
+    for site in 0..sites {
+        read.clear();
+        tmps_of(site_expr(p, site), &mut read);
+        read.sort_unstable();
+        read.dedup();
+        for &t in read.iter().filter(|&&t| t < temps) {
+            users[t].push(site);
+        }
+        if let Some(Stmt::Let(u, e)) = p.stmts.get(site) {
+            read.clear();
+            sign_factors(e, &mut read);
+            for &t in read.iter().filter(|&&t| t < temps) {
+                takers[t].push(*u);
+            }
+        }
+    }
+    // The candidates: the temporaries read or defined where a negation is left.
+    let mut candidates = Vec::new();
+    for (site, _) in now.iter().enumerate().filter(|&(_, &n)| n > 0) {
+        tmps_of(site_expr(p, site), &mut candidates);
+        if let Some(Stmt::Let(t, _)) = p.stmts.get(site) {
+            candidates.push(*t);
+        }
+    }
+    candidates.sort_unstable();
+    candidates.dedup();
+    candidates.retain(|&t| t < temps && def[t].is_some());
+    let mut f = Folder {
+        flipped: FxHashMap::default(),
+        negated,
+        wanted: None,
+    };
+    for _sweep in 0..2 {
+        let mut improved = false;
+        for &t in &candidates {
+            // The temporary and the definitions its sign would pass into.
+            let mut group = vec![t];
+            let mut k = 0;
+            while k < group.len() && group.len() <= MAX_TOGGLED {
+                for &u in &takers[group[k]] {
+                    if !group.contains(&u) {
+                        group.push(u);
+                    }
+                }
+                k += 1;
+            }
+            if group.len() > MAX_TOGGLED {
+                continue;
+            }
+            let mut compared: Vec<usize> = group
+                .iter()
+                .flat_map(|&g| def[g].into_iter().chain(users[g].iter().copied()))
+                .collect();
+            compared.sort_unstable();
+            compared.dedup();
+            if compared.len() > MAX_COMPARED || compared.iter().all(|&c| now[c] == 0) {
+                continue;
+            }
+            let before: usize = compared.iter().map(|&c| now[c]).sum();
+            f.flipped = group.iter().map(|&g| (g, ())).collect();
+            let after: Vec<Ex> = compared
+                .iter()
+                .map(|&c| {
+                    let mut e = site_expr(p, c).clone();
+                    let sign = f.fold_mut(&mut e);
+                    let own = match p.stmts.get(c) {
+                        Some(Stmt::Let(t, _)) => f.flipped.contains_key(t),
+                        _ => false,
+                    };
+                    f.materialize_mut(&mut e, sign != own);
+                    e
+                })
+                .collect();
+            let counts: Vec<usize> = after.iter().map(negations).collect();
+            if counts.iter().sum::<usize>() < before {
+                improved = true;
+                for ((&c, e), n) in compared.iter().zip(after).zip(counts) {
+                    now[c] = n;
+                    match p.stmts.get_mut(c) {
+                        Some(Stmt::Let(_, x) | Stmt::SinCos(_, _, x)) => *x = e,
+                        None => p.outputs[c - n_stmts] = e,
+                    }
+                }
+            }
+        }
+        if !improved {
+            break;
+        }
+    }
+}
+
+/// The expression of a statement (by position) or, past them, of an output.
+fn site_expr(p: &Program, site: usize) -> &Ex {
+    match p.stmts.get(site) {
+        Some(Stmt::Let(_, e) | Stmt::SinCos(_, _, e)) => e,
+        None => &p.outputs[site - p.stmts.len()],
+    }
+}
+
+/// The temporaries `e` reads.
+fn tmps_of(e: &Ex, out: &mut Vec<usize>) {
+    match e {
+        Ex::Tmp(t) => out.push(*t),
+        Ex::Const(_) | Ex::Var(_) => {}
+        Ex::Neg(a) | Ex::Call(_, a) => tmps_of(a, out),
+        Ex::Add(a, b) | Ex::Sub(a, b) | Ex::Mul(a, b) | Ex::Div(a, b) | Ex::Call2(_, a, b) => {
+            tmps_of(a, out);
+            tmps_of(b, out);
+        }
+        Ex::Select(_, parts) => parts.iter().for_each(|x| tmps_of(x, out)),
+    }
+}
+
+/// The temporaries whose sign is the sign of `e`'s value: factors of its product or
+/// quotient chain, through negations.
+fn sign_factors(e: &Ex, out: &mut Vec<usize>) {
+    match e {
+        Ex::Tmp(t) => out.push(*t),
+        Ex::Neg(a) => sign_factors(a, out),
+        Ex::Mul(a, b) | Ex::Div(a, b) => {
+            sign_factors(a, out);
+            sign_factors(b, out);
+        }
+        _ => {}
+    }
+}
+
+/// The negations written in `e`.
+fn negations(e: &Ex) -> usize {
+    match e {
+        Ex::Const(_) | Ex::Var(_) | Ex::Tmp(_) => 0,
+        Ex::Neg(a) => 1 + negations(a),
+        Ex::Call(_, a) => negations(a),
+        Ex::Add(a, b) | Ex::Sub(a, b) | Ex::Mul(a, b) | Ex::Div(a, b) | Ex::Call2(_, a, b) => {
+            negations(a) + negations(b)
+        }
+        Ex::Select(_, parts) => parts.iter().map(negations).sum(),
+    }
+}
+
+/// The first temporary `p` does not define.
+fn first_free_tmp(p: &Program) -> usize {
+    p.stmts
+        .iter()
+        .map(|s| match s {
+            Stmt::Let(t, _) => t + 1,
+            Stmt::SinCos(ts, tc, _) => ts.max(tc) + 1,
+        })
+        .max()
+        .unwrap_or(0)
+}
+
+/// Each variable of `e` with the number of products it is a factor of.
+fn var_factors(e: &Ex, out: &mut BTreeMap<Var, usize>) {
+    match e {
+        Ex::Const(_) | Ex::Var(_) | Ex::Tmp(_) => {}
+        Ex::Mul(a, b) => {
+            for x in [a, b] {
+                if let Ex::Var(v) = &**x {
+                    *out.entry(*v).or_default() += 1;
+                }
+                var_factors(x, out);
+            }
+        }
+        Ex::Neg(a) | Ex::Call(_, a) => var_factors(a, out),
+        Ex::Add(a, b) | Ex::Sub(a, b) | Ex::Div(a, b) | Ex::Call2(_, a, b) => {
+            var_factors(a, out);
+            var_factors(b, out);
+        }
+        Ex::Select(_, parts) => parts.iter().for_each(|x| var_factors(x, out)),
+    }
+}
+
+/// How many times each temporary is read.
+fn tmp_uses(p: &Program) -> FxHashMap<usize, usize> {
+    fn walk(e: &Ex, out: &mut FxHashMap<usize, usize>) {
+        match e {
+            Ex::Tmp(t) => *out.entry(*t).or_default() += 1,
+            Ex::Const(_) | Ex::Var(_) => {}
+            Ex::Neg(a) | Ex::Call(_, a) => walk(a, out),
+            Ex::Add(a, b) | Ex::Sub(a, b) | Ex::Mul(a, b) | Ex::Div(a, b) | Ex::Call2(_, a, b) => {
+                walk(a, out);
+                walk(b, out);
+            }
+            Ex::Select(_, parts) => parts.iter().for_each(|x| walk(x, out)),
+        }
+    }
+    let mut out = FxHashMap::default();
+    p.stmts.iter().for_each(|s| match s {
+        Stmt::Let(_, e) | Stmt::SinCos(_, _, e) => walk(e, &mut out),
+    });
+    p.outputs.iter().for_each(|e| walk(e, &mut out));
+    out
 }
 
 #[derive(Clone, Copy, PartialEq)]
@@ -122,107 +424,229 @@ fn survey(e: &Ex, ctx: Ctx, uses: &mut FxHashMap<usize, Uses>) {
     }
 }
 
-/// `e` as a value and a pending sign (`true`: the value of `e` is minus the returned one).
-fn fold(e: Ex, flipped: &FxHashMap<usize, ()>) -> (Ex, bool) {
-    match e {
-        Ex::Tmp(t) => (Ex::Tmp(t), flipped.contains_key(&t)),
-        Ex::Const(c) if c < 0.0 => (Ex::Const(-c), true),
-        e @ (Ex::Const(_) | Ex::Var(_)) => (e, false),
-        Ex::Neg(a) => {
-            let (a, s) = fold(*a, flipped);
-            (a, !s)
-        }
-        Ex::Mul(a, b) => {
-            let ((a, sa), (b, sb)) = (fold(*a, flipped), fold(*b, flipped));
-            (Ex::Mul(Box::new(a), Box::new(b)), sa != sb)
-        }
-        Ex::Div(a, b) => {
-            let ((a, sa), (b, sb)) = (fold(*a, flipped), fold(*b, flipped));
-            (Ex::Div(Box::new(a), Box::new(b)), sa != sb)
-        }
-        e @ (Ex::Add(..) | Ex::Sub(..)) => {
-            let mut terms = Vec::new();
-            e.into_terms(true, &mut terms);
-            let mut signed: Vec<(bool, Ex)> = terms
-                .into_iter()
-                .map(|(plus, t)| {
-                    let (t, s) = fold(t, flipped);
-                    (plus != s, t)
-                })
-                .collect();
-            let negated = signed.iter().all(|(plus, _)| !plus);
-            if negated {
-                signed.iter_mut().for_each(|(plus, _)| *plus = true);
-            }
-            (rebuild(signed), negated)
-        }
-        Ex::Call(f, a) => {
-            let (a, s) = fold(*a, flipped);
-            (Ex::Call(f, Box::new(materialize(a, s))), false)
-        }
-        Ex::Call2(f, a, b) => {
-            let ((a, sa), (b, sb)) = (fold(*a, flipped), fold(*b, flipped));
-            (
-                Ex::Call2(
-                    f,
-                    Box::new(materialize(a, sa)),
-                    Box::new(materialize(b, sb)),
-                ),
-                false,
-            )
-        }
-        Ex::Select(c, parts) => {
-            let parts = (*parts).map(|x| {
-                let (x, s) = fold(x, flipped);
-                materialize(x, s)
-            });
-            (Ex::Select(c, Box::new(parts)), false)
-        }
-    }
+/// The fold of one program: the temporaries stored negated, and the variables available
+/// negated.
+struct Folder<'a> {
+    flipped: FxHashMap<usize, ()>,
+    negated: &'a Negated,
+    /// In a trial: for each variable, the signs it could have taken where nothing else could.
+    wanted: Option<RefCell<BTreeMap<Var, usize>>>,
 }
 
-/// True when a sign on `e` is free: a constant, a product or quotient with a factor that
-/// takes it, or a sum with a negative term or a term that takes it (`-(a - b)` is `b - a`).
-fn absorbs(e: &Ex) -> bool {
-    match e {
-        Ex::Const(_) | Ex::Sub(..) => true,
-        Ex::Mul(a, b) => absorbs(a) || absorbs(b),
-        Ex::Div(a, _) => absorbs(a),
-        Ex::Add(a, b) => absorbs(a) || absorbs(b),
-        _ => false,
-    }
-}
-
-/// Negates `e` in place where that costs nothing (see [`absorbs`]); false, and `e` as it
-/// was, where it would cost a negation.
-fn absorb(e: &mut Ex) -> bool {
-    match e {
-        Ex::Const(c) => {
-            *c = -*c;
-            true
-        }
-        Ex::Mul(a, b) => absorb(a) || absorb(b),
-        Ex::Div(a, _) => absorb(a),
-        Ex::Add(..) | Ex::Sub(..) => {
-            if !absorbs(e) {
-                return false;
+impl Folder<'_> {
+    /// Folds `e` in place to a value and a pending sign (`true`: the value of `e` was minus
+    /// the value it is now).
+    fn fold_mut(&self, e: &mut Ex) -> bool {
+        match e {
+            Ex::Tmp(t) => self.flipped.contains_key(t),
+            Ex::Const(c) if *c < 0.0 => {
+                *c = -*c;
+                true
             }
-            let mut terms = Vec::new();
-            std::mem::replace(e, Ex::Const(0.0)).into_terms(true, &mut terms);
-            // Every term changes sign; where none is negative, one takes its sign itself.
-            let mut taken = terms.iter().any(|(plus, _)| !plus);
-            for (plus, t) in &mut terms {
-                if !taken && absorbs(t) && absorb(t) {
-                    taken = true;
-                } else {
-                    *plus = !*plus;
+            Ex::Const(_) | Ex::Var(_) => false,
+            Ex::Neg(a) => {
+                let s = self.fold_mut(a);
+                *e = take(a);
+                !s
+            }
+            Ex::Mul(a, b) | Ex::Div(a, b) => self.fold_mut(a) != self.fold_mut(b),
+            Ex::Add(..) | Ex::Sub(..) => {
+                let mut signed = Vec::new();
+                take(e).into_terms(true, &mut signed);
+                for (plus, t) in &mut signed {
+                    *plus = *plus != self.fold_mut(t);
+                }
+                let negated = signed.iter().all(|(plus, _)| !plus);
+                if negated {
+                    signed.iter_mut().for_each(|(plus, _)| *plus = true);
+                }
+                *e = rebuild(signed);
+                negated
+            }
+            Ex::Call(_, a) => {
+                let s = self.fold_mut(a);
+                self.materialize_mut(a, s);
+                false
+            }
+            Ex::Call2(_, a, b) => {
+                for x in [a, b] {
+                    let s = self.fold_mut(x);
+                    self.materialize_mut(x, s);
+                }
+                false
+            }
+            Ex::Select(_, parts) => {
+                for x in parts.iter_mut() {
+                    let s = self.fold_mut(x);
+                    self.materialize_mut(x, s);
+                }
+                false
+            }
+        }
+    }
+
+    /// True when a sign on `e` is free: a constant, a product or quotient with a factor that
+    /// takes it, or a sum with a negative term or a term that takes it (`-(a - b)` is `b - a`);
+    /// with `vars`, also a variable available negated, alone or in a product of two factors
+    /// (in a longer product it would split pairs of factors the later passes share).
+    fn absorbs(&self, e: &Ex, vars: bool) -> bool {
+        match e {
+            Ex::Const(_) | Ex::Sub(..) => true,
+            Ex::Var(v) => vars && self.negated.tmps.contains_key(v),
+            Ex::Mul(a, b) => {
+                self.absorbs(a, false)
+                    || self.absorbs(b, false)
+                    || (vars && self.best_factor(e).is_some())
+            }
+            Ex::Add(a, b) => self.absorbs(a, vars) || self.absorbs(b, vars),
+            Ex::Div(a, _) => self.absorbs(a, vars),
+            _ => false,
+        }
+    }
+
+    /// Negates `e` in place where that costs nothing (see [`Folder::absorbs`]), a constant,
+    /// a difference or a sum's term before a variable available negated; false, and `e` as
+    /// it was, where it would cost a negation.
+    fn absorb(&self, e: &mut Ex) -> bool {
+        if self.absorbs(e, false) {
+            return self.absorb_at(e, false);
+        }
+        if let Some(wanted) = &self.wanted {
+            let mut candidates = Vec::new();
+            self.candidates(e, &mut candidates);
+            candidates.sort_unstable();
+            candidates.dedup();
+            let mut wanted = wanted.borrow_mut();
+            for v in candidates {
+                *wanted.entry(v).or_default() += 1;
+            }
+        }
+        self.absorbs(e, true) && self.absorb_at(e, true)
+    }
+
+    /// The variables available negated that could take a sign on `e`.
+    fn candidates(&self, e: &Ex, out: &mut Vec<Var>) {
+        match e {
+            Ex::Var(v) if self.negated.tmps.contains_key(v) => out.push(*v),
+            Ex::Mul(a, b) => {
+                for (x, other) in [(a, b), (b, a)] {
+                    if let Ex::Var(v) = &**x
+                        && self.negated.tmps.contains_key(v)
+                        && !matches!(**other, Ex::Mul(..))
+                    {
+                        out.push(*v);
+                    }
                 }
             }
-            *e = rebuild(terms);
-            true
+            Ex::Add(a, b) => {
+                self.candidates(a, out);
+                self.candidates(b, out);
+            }
+            Ex::Div(a, _) => self.candidates(a, out),
+            _ => {}
         }
-        _ => false,
     }
+
+    /// Of a product of two factors, the more wanted variable available negated (the first of
+    /// equals in the order of the variables); of a quotient, that of its numerator.
+    fn best_factor(&self, e: &Ex) -> Option<(usize, Reverse<Var>)> {
+        let rank = |x: &Ex, other: &Ex| match x {
+            Ex::Var(v) if self.negated.tmps.contains_key(v) && !matches!(other, Ex::Mul(..)) => {
+                Some((self.negated.rank.get(v).copied().unwrap_or(0), Reverse(*v)))
+            }
+            _ => None,
+        };
+        match e {
+            Ex::Mul(a, b) => rank(a, b).max(rank(b, a)),
+            Ex::Div(a, _) => self.best_factor(a),
+            _ => None,
+        }
+    }
+
+    /// Replaces the first `v` of a product chain by its negated temporary.
+    fn negate_factor(&self, e: &mut Ex, v: Var) -> bool {
+        match e {
+            Ex::Var(w) if *w == v => match self.negated.tmps.get(&v) {
+                Some(&t) => {
+                    *e = Ex::Tmp(t);
+                    true
+                }
+                None => false,
+            },
+            Ex::Mul(a, b) => self.negate_factor(a, v) || self.negate_factor(b, v),
+            Ex::Div(a, _) => self.negate_factor(a, v),
+            _ => false,
+        }
+    }
+
+    fn absorb_at(&self, e: &mut Ex, vars: bool) -> bool {
+        match e {
+            Ex::Const(c) => {
+                *c = -*c;
+                true
+            }
+            Ex::Var(v) => match self.negated.tmps.get(v) {
+                Some(&t) if vars => {
+                    *e = Ex::Tmp(t);
+                    true
+                }
+                _ => false,
+            },
+            Ex::Mul(..) | Ex::Div(..) if vars && !self.absorbs(e, false) => {
+                match self.best_factor(e) {
+                    Some((_, Reverse(v))) => self.negate_factor(e, v),
+                    None => self.absorb_chain(e, vars),
+                }
+            }
+            Ex::Mul(..) | Ex::Div(..) => self.absorb_chain(e, vars),
+            Ex::Add(..) | Ex::Sub(..) => {
+                if !self.absorbs(e, vars) {
+                    return false;
+                }
+                let mut terms = Vec::new();
+                std::mem::replace(e, Ex::Const(0.0)).into_terms(true, &mut terms);
+                // Every term changes sign; where none is negative, one takes its sign itself.
+                let mut taken = terms.iter().any(|(plus, _)| !plus);
+                for (plus, t) in &mut terms {
+                    if !taken && self.absorbs(t, vars) && self.absorb_at(t, vars) {
+                        taken = true;
+                    } else {
+                        *plus = !*plus;
+                    }
+                }
+                *e = rebuild(terms);
+                true
+            }
+            _ => false,
+        }
+    }
+
+    /// A product's or quotient's sign taken by the first factor that can.
+    fn absorb_chain(&self, e: &mut Ex, vars: bool) -> bool {
+        match e {
+            Ex::Mul(a, b) => {
+                if self.absorbs(a, vars) {
+                    self.absorb_at(a, vars)
+                } else {
+                    self.absorb_at(b, vars)
+                }
+            }
+            Ex::Div(a, _) => self.absorb_at(a, vars),
+            _ => false,
+        }
+    }
+
+    /// `e`, negated if `sign`: where that is free (see [`Folder::absorb`]), else as `-e`.
+    fn materialize_mut(&self, e: &mut Ex, sign: bool) {
+        if sign && !self.absorb(e) {
+            *e = Ex::Neg(Box::new(take(e)));
+        }
+    }
+}
+
+/// `e`, leaving a placeholder.
+fn take(e: &mut Ex) -> Ex {
+    std::mem::replace(e, Ex::Const(0.0))
 }
 
 /// The sum of signed terms, a positive one first (there is one).
@@ -236,19 +660,6 @@ fn rebuild(mut signed: Vec<(bool, Ex)>) -> Ex {
             Ex::Sub(Box::new(acc), Box::new(t))
         }
     })
-}
-
-/// `e`, negated if `sign`: where that is free (see [`absorb`]), else as `-e`.
-fn materialize(e: Ex, sign: bool) -> Ex {
-    if !sign {
-        return e;
-    }
-    let mut e = e;
-    if absorb(&mut e) {
-        e
-    } else {
-        Ex::Neg(Box::new(e))
-    }
 }
 
 /// The operations `p` executes (of a piecewise expression's branches, the dearer).

@@ -102,8 +102,9 @@ fn f_and_g_take_fewer_operations_than_before_sign_folding() {
     let ops = at.map(|i| g.operations[i].total());
     assert!(
         // 290 before negations were folded: 288 on the model without the pitching-moment
-        // bias dC_M (CasADi 3.8.2 on that model: 363), whose term costs 2 (289 after).
-        ops.is_some_and(|n| n < 290),
+        // bias dC_M (CasADi 3.8.2 on that model: 363), whose term costs 2 (289 after); 288
+        // once a temporary takes a sign together with the products it is a factor of.
+        ops.is_some_and(|n| n < 289),
         "f_g takes {ops:?} operations"
     );
 }

@@ -10,12 +10,12 @@
  * Operation counts after common-subexpression elimination (the same program as the
  * Rust output; a sin/cos pair counts as one call there and is two calls here):
  *   dynamics                    75  (20 add/sub, 43 mul, 7 div, 1 neg, 3 calls, 1 comparisons)
- *   dynamics_jacobian          158  (34 add/sub, 107 mul, 7 div, 5 neg, 3 calls, 2 comparisons)
+ *   dynamics_jacobian          156  (34 add/sub, 106 mul, 7 div, 4 neg, 3 calls, 2 comparisons)
  *   w1                          54  (9 add/sub, 37 mul, 3 div, 0 neg, 3 calls, 2 comparisons)
- *   omega2                      86  (13 add/sub, 62 mul, 3 div, 3 neg, 3 calls, 2 comparisons)
+ *   omega2                      84  (13 add/sub, 62 mul, 3 div, 1 neg, 3 calls, 2 comparisons)
  *   pi1                         67  (12 add/sub, 47 mul, 3 div, 0 neg, 3 calls, 2 comparisons)
  *   pi2                        141  (29 add/sub, 103 mul, 3 div, 1 neg, 3 calls, 2 comparisons)
- *   f_g                        289  (83 add/sub, 193 mul, 7 div, 1 neg, 3 calls, 2 comparisons)
+ *   f_g                        288  (83 add/sub, 193 mul, 7 div, 0 neg, 3 calls, 2 comparisons)
  *   f_g_transform              118  (31 add/sub, 77 mul, 5 div, 0 neg, 3 calls, 2 comparisons)
  *   appendix_f_g               456  (138 add/sub, 306 mul, 7 div, 0 neg, 3 calls, 2 comparisons)
  */
@@ -129,7 +129,7 @@ void winged_cone_dynamics_jacobian(const double *x, const double *u, const winge
     const double t49 = p->cbar * t17;
     const double t50 = x[4] * t47;
     const double t51 = t48 * t50;
-    const double t52 = p->k_M * (0.035 * t9 - p->c_e * (u[1] - x[3]) - (5.3261e-6 + 0.036617 * x[3]) - t51) - p->dC_M;
+    const double t52 = p->dC_M - p->k_M * (0.035 * t9 - p->c_e * (u[1] - x[3]) - (5.3261e-6 + 0.036617 * x[3]) - t51);
     const double t53 = p->omega_n * p->omega_n;
     const double t54 = 1.0 / p->m;
     const double t55 = -1.0 / t15;
@@ -176,9 +176,9 @@ void winged_cone_dynamics_jacobian(const double *x, const double *u, const winge
     J[33] = 0.0;
     J[34] = 0.0;
     J[35] = 0.0;
-    J[36] = t57 * (t8 * (-2.0 * t62) - 2.0 * t46 * t51 * t58);
+    J[36] = t57 * (2.0 * (t62 * t8 - t46 * t51 * t58));
     J[37] = 0.0;
-    J[38] = -(t57 * t62 * t18);
+    J[38] = t57 * t62 * t18;
     J[39] = (0.036617 - p->c_e - 0.07 * x[3] + (0.3015 - 13.592 * x[3]) * t50) * t60;
     J[40] = t48 * t47 * t60;
     J[41] = 0.0;
@@ -275,7 +275,7 @@ void winged_cone_dynamics_jacobian_sparse(const double *x, const double *u, cons
     const double t49 = p->cbar * t17;
     const double t50 = x[4] * t47;
     const double t51 = t48 * t50;
-    const double t52 = p->k_M * (0.035 * t9 - p->c_e * (u[1] - x[3]) - (5.3261e-6 + 0.036617 * x[3]) - t51) - p->dC_M;
+    const double t52 = p->dC_M - p->k_M * (0.035 * t9 - p->c_e * (u[1] - x[3]) - (5.3261e-6 + 0.036617 * x[3]) - t51);
     const double t53 = p->omega_n * p->omega_n;
     const double t54 = 1.0 / p->m;
     const double t55 = -1.0 / t15;
@@ -290,7 +290,7 @@ void winged_cone_dynamics_jacobian_sparse(const double *x, const double *u, cons
     J_nz[1] = t39 - t32;
     J_nz[2] = t4;
     J_nz[3] = t32 - t39;
-    J_nz[4] = t57 * (t8 * (-2.0 * t62) - 2.0 * t46 * t51 * t58);
+    J_nz[4] = t57 * (2.0 * (t62 * t8 - t46 * t51 * t58));
     J_nz[5] = t5 * t59;
     J_nz[6] = t40;
     J_nz[7] = x[0] * t5;
@@ -298,7 +298,7 @@ void winged_cone_dynamics_jacobian_sparse(const double *x, const double *u, cons
     J_nz[9] = t59 * (t55 * (2.0 * t14 * t4)) + t56 * (t3 * t19 - t61 * t18);
     J_nz[10] = t42 - t41;
     J_nz[11] = t41 - t42;
-    J_nz[12] = -(t57 * t62 * t18);
+    J_nz[12] = t57 * t62 * t18;
     J_nz[13] = -0.5 * t54 * (p->k_D * (0.0043378 + 1.29 * x[3]) * t17 + t22);
     J_nz[14] = t43;
     J_nz[15] = -t43;
@@ -363,13 +363,13 @@ void winged_cone_omega2(const double *x, const winged_cone_params *p, double *H)
     const double t8 = x[3] * x[3];
     const double t9 = 0.645 * t8 + (0.003772 + 0.0043378 * x[3]);
     const double t10 = x[5] < 1.0 ? 0.02576 * x[5] : 0.0224 + 0.00336 * x[5];
-    const double t11 = 0.0043378 + 1.29 * x[3];
+    const double t11 = -0.0043378 - 1.29 * x[3];
     const double t12 = x[0] * t7;
     const double t13 = p->k_T * t12;
     const double t14 = 1.0 / p->m;
-    const double t15 = t10 * t2;
-    const double t16 = p->k_D * t11;
-    const double t17 = -(t14 * (t16 * t12 + t15 * t13));
+    const double t15 = p->k_D * t11;
+    const double t16 = t10 * t2;
+    const double t17 = t14 * (t15 * t12 - t16 * t13);
     const double t18 = x[5] < 1.0 ? 0.02576 : 0.00336;
     const double t19 = t18 * t14;
     const double t20 = t19 * t3;
@@ -397,7 +397,7 @@ void winged_cone_omega2(const double *x, const winged_cone_params *p, double *H)
     const double t42 = t38 * t24;
     const double t43 = p->k_T * t42;
     const double t44 = 0.5 * t14;
-    const double t45 = -(t44 * (t16 * t42 + t15 * t43));
+    const double t45 = t44 * (t15 * t42 - t16 * t43);
     const double t46 = 0.5 * t20 * t43;
     const double t47 = t0 * t42;
     H[0] = t14 * ((t28 - t27) * t7);
@@ -453,13 +453,13 @@ void winged_cone_omega2_sparse(const double *x, const winged_cone_params *p, dou
     const double t8 = x[3] * x[3];
     const double t9 = 0.645 * t8 + (0.003772 + 0.0043378 * x[3]);
     const double t10 = x[5] < 1.0 ? 0.02576 * x[5] : 0.0224 + 0.00336 * x[5];
-    const double t11 = 0.0043378 + 1.29 * x[3];
+    const double t11 = -0.0043378 - 1.29 * x[3];
     const double t12 = x[0] * t7;
     const double t13 = p->k_T * t12;
     const double t14 = 1.0 / p->m;
-    const double t15 = t10 * t2;
-    const double t16 = p->k_D * t11;
-    const double t17 = -(t14 * (t16 * t12 + t15 * t13));
+    const double t15 = p->k_D * t11;
+    const double t16 = t10 * t2;
+    const double t17 = t14 * (t15 * t12 - t16 * t13);
     const double t18 = x[5] < 1.0 ? 0.02576 : 0.00336;
     const double t19 = t18 * t14;
     const double t20 = t19 * t3;
@@ -487,7 +487,7 @@ void winged_cone_omega2_sparse(const double *x, const winged_cone_params *p, dou
     const double t42 = t38 * t24;
     const double t43 = p->k_T * t42;
     const double t44 = 0.5 * t14;
-    const double t45 = -(t44 * (t16 * t42 + t15 * t43));
+    const double t45 = t44 * (t15 * t42 - t16 * t43);
     const double t46 = 0.5 * t20 * t43;
     const double t47 = t0 * t42;
     H_nz[0] = t14 * ((t28 - t27) * t7);
@@ -797,7 +797,7 @@ void winged_cone_f_g(const double *x, const winged_cone_params *p, double *f, do
     const double t63 = t47 + t62;
     const double t64 = t5 * t63 - t24 * t41;
     const double t65 = p->k_D * t55;
-    const double t66 = 0.0043378 + 1.29 * x[3];
+    const double t66 = -0.0043378 - 1.29 * x[3];
     const double t67 = t66 * t49;
     const double t68 = t49 * t49;
     const double t69 = p->cbar * t15;
@@ -805,7 +805,7 @@ void winged_cone_f_g(const double *x, const winged_cone_params *p, double *f, do
     const double t71 = t70 * t69;
     const double t72 = (p->dC_M + p->k_M * (5.3261e-6 + x[3] * (0.036617 - p->c_e) - 0.035 * t29 + x[4] * (0.3015 * x[3] - 0.2289 - 6.796 * t29) * (p->cbar / t42))) * t71 - t63;
     const double t73 = t2 * t49;
-    const double t74 = t31 * (t3 * t59 - (t18 * t73 + t28 * t67 + t30 * t65)) - t40;
+    const double t74 = t31 * (t28 * t67 - t18 * t73 - t30 * t65 + t3 * t59) - t40;
     const double t75 = t33 * t33;
     const double t76 = t75 + x[0] * t74;
     const double t77 = 4.0 * t44;
@@ -814,13 +814,13 @@ void winged_cone_f_g(const double *x, const winged_cone_params *p, double *f, do
     const double t80 = t57 * t16;
     const double t81 = 2.0 * t58 * t56 - (2.0 * x[6] * (p->zeta * p->omega_n) + x[5] * t79) * t80 + p->k_T * t17 * t78;
     const double t82 = 4.0 * t38;
-    const double t83 = t31 * (t3 * t81 - (2.0 * (t67 * t65 + t73 * t59) + t18 * (t49 * t50 + t2 * t72) + (p->k_D * t30 * t78 + t28 * (1.29 * t68 + t66 * t72)))) - t26 * (p->mu * t64 - (t82 * t40 + t39 * t37));
+    const double t83 = t31 * (t3 * t81 + (2.0 * (t67 * t65 - t73 * t59) - t18 * (t49 * t50 + t2 * t72) - (p->k_D * t30 * t78 + t28 * (1.29 * t68 - t66 * t72)))) - t26 * (p->mu * t64 - (t82 * t40 + t39 * t37));
     const double t84 = t24 * t25 + t4 * t63;
     const double t85 = t48 * t62;
     const double t86 = t79 * t80;
     const double t87 = t31 * t3 * t86;
     const double t88 = p->c_e * p->k_M * t71;
-    const double t89 = -(t31 * (t88 * (t66 * t28 + t22)));
+    const double t89 = t31 * (t88 * (t66 * t28 - t22));
     const double t90 = t20 * t5;
     const double t91 = x[0] * t90;
     f[0] = t83;

@@ -10,12 +10,12 @@
  * Operation counts after common-subexpression elimination (the same program as the
  * Rust output; a sin/cos pair counts as one call there and is two calls here):
  *   dynamics                    75  (20 add/sub, 43 mul, 7 div, 1 neg, 3 calls, 1 comparisons)
- *   dynamics_jacobian          158  (34 add/sub, 107 mul, 7 div, 5 neg, 3 calls, 2 comparisons)
+ *   dynamics_jacobian          156  (34 add/sub, 106 mul, 7 div, 4 neg, 3 calls, 2 comparisons)
  *   w1                          54  (9 add/sub, 37 mul, 3 div, 0 neg, 3 calls, 2 comparisons)
- *   omega2                      86  (13 add/sub, 62 mul, 3 div, 3 neg, 3 calls, 2 comparisons)
+ *   omega2                      84  (13 add/sub, 62 mul, 3 div, 1 neg, 3 calls, 2 comparisons)
  *   pi1                         67  (12 add/sub, 47 mul, 3 div, 0 neg, 3 calls, 2 comparisons)
  *   pi2                        141  (29 add/sub, 103 mul, 3 div, 1 neg, 3 calls, 2 comparisons)
- *   f_g                        289  (83 add/sub, 193 mul, 7 div, 1 neg, 3 calls, 2 comparisons)
+ *   f_g                        288  (83 add/sub, 193 mul, 7 div, 0 neg, 3 calls, 2 comparisons)
  *   f_g_transform              118  (31 add/sub, 77 mul, 5 div, 0 neg, 3 calls, 2 comparisons)
  *   appendix_f_g               456  (138 add/sub, 306 mul, 7 div, 0 neg, 3 calls, 2 comparisons)
  */
@@ -124,7 +124,7 @@ void winged_cone_dynamics(const double *x, const double *u, const winged_cone_pa
  * Writes:
  * - J[63], row-major 7 x 9 (`J[i][j]` is `J[i * 9 + j]`): `J[i][j] = d row_i / d col_j`, rows `[V', gamma', h', alpha', q', beta', beta_dot']`, columns `[V, gamma, h, alpha, q, beta, beta_dot, beta_c, delta_e]`.
  *
- * 158 operations (34 add/sub, 107 mul, 7 div, 5 neg, 3 calls, 2 comparisons).
+ * 156 operations (34 add/sub, 106 mul, 7 div, 4 neg, 3 calls, 2 comparisons).
  */
 #define WINGED_CONE_DYNAMICS_JACOBIAN_J_LEN 63
 void winged_cone_dynamics_jacobian(const double *x, const double *u, const winged_cone_params *p, double *J);
@@ -149,7 +149,7 @@ extern const int winged_cone_dynamics_jacobian_cols[WINGED_CONE_DYNAMICS_JACOBIA
  * Writes:
  * - J_nz[27]: `J_nz[k] = J[rows[k]][cols[k]]` of the pattern's coordinates, `J[i][j] = d row_i / d col_j`, rows `[V', gamma', h', alpha', q', beta', beta_dot']`, columns `[V, gamma, h, alpha, q, beta, beta_dot, beta_c, delta_e]`.
  *
- * 158 operations (34 add/sub, 107 mul, 7 div, 5 neg, 3 calls, 2 comparisons).
+ * 156 operations (34 add/sub, 106 mul, 7 div, 4 neg, 3 calls, 2 comparisons).
  */
 #define WINGED_CONE_DYNAMICS_JACOBIAN_SPARSE_J_NZ_LEN 27
 void winged_cone_dynamics_jacobian_sparse(const double *x, const double *u, const winged_cone_params *p, double *J_nz);
@@ -173,7 +173,7 @@ void winged_cone_w1(const double *x, const winged_cone_params *p, double *grad);
  * Writes:
  * - H[25], row-major 5 x 5 (`H[i][j]` is `H[i * 5 + j]`): `H[i][j] = d2(der (V)) / d v_i d v_j` (symmetric), v = `[V, gamma, alpha, beta, h]`.
  *
- * 86 operations (13 add/sub, 62 mul, 3 div, 3 neg, 3 calls, 2 comparisons).
+ * 84 operations (13 add/sub, 62 mul, 3 div, 1 neg, 3 calls, 2 comparisons).
  */
 #define WINGED_CONE_OMEGA2_H_LEN 25
 void winged_cone_omega2(const double *x, const winged_cone_params *p, double *H);
@@ -199,7 +199,7 @@ extern const int winged_cone_omega2_cols[WINGED_CONE_OMEGA2_NNZ];
  * Writes:
  * - H_nz[11]: `H_nz[k] = H[rows[k]][cols[k]]` of the pattern's coordinates, `H[i][j] = d2(der (V)) / d v_i d v_j` (symmetric), v = `[V, gamma, alpha, beta, h]`.
  *
- * 86 operations (13 add/sub, 62 mul, 3 div, 3 neg, 3 calls, 2 comparisons).
+ * 84 operations (13 add/sub, 62 mul, 3 div, 1 neg, 3 calls, 2 comparisons).
  */
 #define WINGED_CONE_OMEGA2_SPARSE_H_NZ_LEN 11
 void winged_cone_omega2_sparse(const double *x, const winged_cone_params *p, double *H_nz);
@@ -263,7 +263,7 @@ void winged_cone_pi2_sparse(const double *x, const winged_cone_params *p, double
  * - f[2]: `f[i] = y_i^(r_i)` at `u = 0`, rows `[V, h_dot]`.
  * - G[4], row-major 2 x 2 (`G[i][j]` is `G[i * 2 + j]`): `G[i][j] = d y_i^(r_i) / d u_j`, rows `[V, h_dot]`, columns `[beta_c, delta_e]`.
  *
- * 289 operations (83 add/sub, 193 mul, 7 div, 1 neg, 3 calls, 2 comparisons).
+ * 288 operations (83 add/sub, 193 mul, 7 div, 0 neg, 3 calls, 2 comparisons).
  */
 #define WINGED_CONE_F_G_F_LEN 2
 #define WINGED_CONE_F_G_G_LEN 4

@@ -2,12 +2,12 @@
 //
 // Operation counts after common-subexpression elimination:
 //   dynamics                    75  (20 add/sub, 43 mul, 7 div, 1 neg, 3 calls, 1 comparisons)
-//   dynamics_jacobian          158  (34 add/sub, 107 mul, 7 div, 5 neg, 3 calls, 2 comparisons)
+//   dynamics_jacobian          156  (34 add/sub, 106 mul, 7 div, 4 neg, 3 calls, 2 comparisons)
 //   w1                          54  (9 add/sub, 37 mul, 3 div, 0 neg, 3 calls, 2 comparisons)
-//   omega2                      86  (13 add/sub, 62 mul, 3 div, 3 neg, 3 calls, 2 comparisons)
+//   omega2                      84  (13 add/sub, 62 mul, 3 div, 1 neg, 3 calls, 2 comparisons)
 //   pi1                         67  (12 add/sub, 47 mul, 3 div, 0 neg, 3 calls, 2 comparisons)
 //   pi2                        141  (29 add/sub, 103 mul, 3 div, 1 neg, 3 calls, 2 comparisons)
-//   f_g                        289  (83 add/sub, 193 mul, 7 div, 1 neg, 3 calls, 2 comparisons)
+//   f_g                        288  (83 add/sub, 193 mul, 7 div, 0 neg, 3 calls, 2 comparisons)
 //   f_g_transform              118  (31 add/sub, 77 mul, 5 div, 0 neg, 3 calls, 2 comparisons)
 //   appendix_f_g               456  (138 add/sub, 306 mul, 7 div, 0 neg, 3 calls, 2 comparisons)
 
@@ -299,7 +299,7 @@ pub fn dynamics(x: &[f64; NX], u: &[f64; NU], p: &Params) -> [f64; 7] {
 ///
 /// - `J`: `J[i][j] = d row_i / d col_j`, rows `[V', gamma', h', alpha', q', beta', beta_dot']`, columns `[V, gamma, h, alpha, q, beta, beta_dot, beta_c, delta_e]`.
 ///
-/// 158 operations (34 add/sub, 107 mul, 7 div, 5 neg, 3 calls, 2 comparisons).
+/// 156 operations (34 add/sub, 106 mul, 7 div, 4 neg, 3 calls, 2 comparisons).
 #[allow(non_snake_case, unused_variables, clippy::all)]
 #[inline]
 pub fn dynamics_jacobian(x: &[f64; NX], u: &[f64; NU], p: &Params) -> [[f64; 9]; 7] {
@@ -353,9 +353,9 @@ pub fn dynamics_jacobian(x: &[f64; NX], u: &[f64; NU], p: &Params) -> [[f64; 9];
     let t49 = p.cbar * t17;
     let t50 = x[4] * t47;
     let t51 = t48 * t50;
-    let t52 = p.k_M
-        * (0.035 * t9 - p.c_e * (u[1] - x[3]) - (5.3261e-6 + 0.036617 * x[3]) - t51)
-        - p.dC_M;
+    let t52 = p.dC_M
+        - p.k_M
+            * (0.035 * t9 - p.c_e * (u[1] - x[3]) - (5.3261e-6 + 0.036617 * x[3]) - t51);
     let t53 = p.omega_n * p.omega_n;
     let t54 = 1.0 / p.m;
     let t55 = -1.0 / t15;
@@ -382,9 +382,9 @@ pub fn dynamics_jacobian(x: &[f64; NX], u: &[f64; NU], p: &Params) -> [[f64; 9];
         [t4, x[0] * t5, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0],
         [t32 - t39, -t40, t41 - t42, -t43, 1.0, -t44, 0.0, 0.0, 0.0],
         [
-            t57 * (t8 * (-2.0 * t62) - 2.0 * t46 * t51 * t58),
+            t57 * (2.0 * (t62 * t8 - t46 * t51 * t58)),
             0.0,
-            -(t57 * t62 * t18),
+            t57 * t62 * t18,
             (0.036617 - p.c_e - 0.07 * x[3] + (0.3015 - 13.592 * x[3]) * t50) * t60,
             t48 * t47 * t60,
             0.0,
@@ -418,7 +418,7 @@ pub const DYNAMICS_JACOBIAN_COLS: [usize; DYNAMICS_JACOBIAN_NNZ] = [
 ///
 /// - `J_nz`: `J_nz[k] = J[rows[k]][cols[k]]` of the pattern's coordinates, `J[i][j] = d row_i / d col_j`, rows `[V', gamma', h', alpha', q', beta', beta_dot']`, columns `[V, gamma, h, alpha, q, beta, beta_dot, beta_c, delta_e]`.
 ///
-/// 158 operations (34 add/sub, 107 mul, 7 div, 5 neg, 3 calls, 2 comparisons).
+/// 156 operations (34 add/sub, 106 mul, 7 div, 4 neg, 3 calls, 2 comparisons).
 #[allow(non_snake_case, unused_variables, clippy::all)]
 #[inline]
 pub fn dynamics_jacobian_sparse(x: &[f64; NX], u: &[f64; NU], p: &Params) -> [f64; 27] {
@@ -472,9 +472,9 @@ pub fn dynamics_jacobian_sparse(x: &[f64; NX], u: &[f64; NU], p: &Params) -> [f6
     let t49 = p.cbar * t17;
     let t50 = x[4] * t47;
     let t51 = t48 * t50;
-    let t52 = p.k_M
-        * (0.035 * t9 - p.c_e * (u[1] - x[3]) - (5.3261e-6 + 0.036617 * x[3]) - t51)
-        - p.dC_M;
+    let t52 = p.dC_M
+        - p.k_M
+            * (0.035 * t9 - p.c_e * (u[1] - x[3]) - (5.3261e-6 + 0.036617 * x[3]) - t51);
     let t53 = p.omega_n * p.omega_n;
     let t54 = 1.0 / p.m;
     let t55 = -1.0 / t15;
@@ -490,7 +490,7 @@ pub fn dynamics_jacobian_sparse(x: &[f64; NX], u: &[f64; NU], p: &Params) -> [f6
         t39 - t32,
         t4,
         t32 - t39,
-        t57 * (t8 * (-2.0 * t62) - 2.0 * t46 * t51 * t58),
+        t57 * (2.0 * (t62 * t8 - t46 * t51 * t58)),
         t5 * t59,
         t40,
         x[0] * t5,
@@ -498,7 +498,7 @@ pub fn dynamics_jacobian_sparse(x: &[f64; NX], u: &[f64; NU], p: &Params) -> [f6
         t59 * (t55 * (2.0 * t14 * t4)) + t56 * (t3 * t19 - t61 * t18),
         t42 - t41,
         t41 - t42,
-        -(t57 * t62 * t18),
+        t57 * t62 * t18,
         -0.5 * t54 * (p.k_D * (0.0043378 + 1.29 * x[3]) * t17 + t22),
         t43,
         -t43,
@@ -561,7 +561,7 @@ pub fn w1(x: &[f64; NX], p: &Params) -> [f64; 5] {
 ///
 /// - `H`: `H[i][j] = d2(der (V)) / d v_i d v_j` (symmetric), v = `[V, gamma, alpha, beta, h]`.
 ///
-/// 86 operations (13 add/sub, 62 mul, 3 div, 3 neg, 3 calls, 2 comparisons).
+/// 84 operations (13 add/sub, 62 mul, 3 div, 1 neg, 3 calls, 2 comparisons).
 #[allow(non_snake_case, unused_variables, clippy::all)]
 #[inline]
 pub fn omega2(x: &[f64; NX], p: &Params) -> [[f64; 5]; 5] {
@@ -574,13 +574,13 @@ pub fn omega2(x: &[f64; NX], p: &Params) -> [[f64; 5]; 5] {
     let t8 = x[3] * x[3];
     let t9 = 0.645 * t8 + (0.003772 + 0.0043378 * x[3]);
     let t10 = if x[5] < 1.0 { 0.02576 * x[5] } else { 0.0224 + 0.00336 * x[5] };
-    let t11 = 0.0043378 + 1.29 * x[3];
+    let t11 = -0.0043378 - 1.29 * x[3];
     let t12 = x[0] * t7;
     let t13 = p.k_T * t12;
     let t14 = 1.0 / p.m;
-    let t15 = t10 * t2;
-    let t16 = p.k_D * t11;
-    let t17 = -(t14 * (t16 * t12 + t15 * t13));
+    let t15 = p.k_D * t11;
+    let t16 = t10 * t2;
+    let t17 = t14 * (t15 * t12 - t16 * t13);
     let t18 = if x[5] < 1.0 { 0.02576 } else { 0.00336 };
     let t19 = t18 * t14;
     let t20 = t19 * t3;
@@ -608,7 +608,7 @@ pub fn omega2(x: &[f64; NX], p: &Params) -> [[f64; 5]; 5] {
     let t42 = t38 * t24;
     let t43 = p.k_T * t42;
     let t44 = 0.5 * t14;
-    let t45 = -(t44 * (t16 * t42 + t15 * t43));
+    let t45 = t44 * (t15 * t42 - t16 * t43);
     let t46 = 0.5 * t20 * t43;
     let t47 = t0 * t42;
     [
@@ -641,7 +641,7 @@ pub const OMEGA2_COLS: [usize; OMEGA2_NNZ] = [0, 1, 2, 2, 3, 3, 4, 4, 4, 4, 4];
 ///
 /// - `H_nz`: `H_nz[k] = H[rows[k]][cols[k]]` of the pattern's coordinates, `H[i][j] = d2(der (V)) / d v_i d v_j` (symmetric), v = `[V, gamma, alpha, beta, h]`.
 ///
-/// 86 operations (13 add/sub, 62 mul, 3 div, 3 neg, 3 calls, 2 comparisons).
+/// 84 operations (13 add/sub, 62 mul, 3 div, 1 neg, 3 calls, 2 comparisons).
 #[allow(non_snake_case, unused_variables, clippy::all)]
 #[inline]
 pub fn omega2_sparse(x: &[f64; NX], p: &Params) -> [f64; 11] {
@@ -654,13 +654,13 @@ pub fn omega2_sparse(x: &[f64; NX], p: &Params) -> [f64; 11] {
     let t8 = x[3] * x[3];
     let t9 = 0.645 * t8 + (0.003772 + 0.0043378 * x[3]);
     let t10 = if x[5] < 1.0 { 0.02576 * x[5] } else { 0.0224 + 0.00336 * x[5] };
-    let t11 = 0.0043378 + 1.29 * x[3];
+    let t11 = -0.0043378 - 1.29 * x[3];
     let t12 = x[0] * t7;
     let t13 = p.k_T * t12;
     let t14 = 1.0 / p.m;
-    let t15 = t10 * t2;
-    let t16 = p.k_D * t11;
-    let t17 = -(t14 * (t16 * t12 + t15 * t13));
+    let t15 = p.k_D * t11;
+    let t16 = t10 * t2;
+    let t17 = t14 * (t15 * t12 - t16 * t13);
     let t18 = if x[5] < 1.0 { 0.02576 } else { 0.00336 };
     let t19 = t18 * t14;
     let t20 = t19 * t3;
@@ -688,7 +688,7 @@ pub fn omega2_sparse(x: &[f64; NX], p: &Params) -> [f64; 11] {
     let t42 = t38 * t24;
     let t43 = p.k_T * t42;
     let t44 = 0.5 * t14;
-    let t45 = -(t44 * (t16 * t42 + t15 * t43));
+    let t45 = t44 * (t15 * t42 - t16 * t43);
     let t46 = 0.5 * t20 * t43;
     let t47 = t0 * t42;
     [
@@ -949,7 +949,7 @@ pub fn pi2_sparse(x: &[f64; NX], p: &Params) -> [f64; 12] {
 /// - `f`: `f[i] = y_i^(r_i)` at `u = 0`, rows `[V, h_dot]`.
 /// - `G`: `G[i][j] = d y_i^(r_i) / d u_j`, rows `[V, h_dot]`, columns `[beta_c, delta_e]`.
 ///
-/// 289 operations (83 add/sub, 193 mul, 7 div, 1 neg, 3 calls, 2 comparisons).
+/// 288 operations (83 add/sub, 193 mul, 7 div, 0 neg, 3 calls, 2 comparisons).
 #[allow(non_snake_case, unused_variables, clippy::all)]
 #[inline]
 pub fn f_g(x: &[f64; NX], p: &Params) -> ([f64; 2], [[f64; 2]; 2]) {
@@ -1019,7 +1019,7 @@ pub fn f_g(x: &[f64; NX], p: &Params) -> ([f64; 2], [[f64; 2]; 2]) {
     let t63 = t47 + t62;
     let t64 = t5 * t63 - t24 * t41;
     let t65 = p.k_D * t55;
-    let t66 = 0.0043378 + 1.29 * x[3];
+    let t66 = -0.0043378 - 1.29 * x[3];
     let t67 = t66 * t49;
     let t68 = t49 * t49;
     let t69 = p.cbar * t15;
@@ -1031,7 +1031,7 @@ pub fn f_g(x: &[f64; NX], p: &Params) -> ([f64; 2], [[f64; 2]; 2]) {
                 + x[4] * (0.3015 * x[3] - 0.2289 - 6.796 * t29) * (p.cbar / t42))) * t71
         - t63;
     let t73 = t2 * t49;
-    let t74 = t31 * (t3 * t59 - (t18 * t73 + t28 * t67 + t30 * t65)) - t40;
+    let t74 = t31 * (t28 * t67 - t18 * t73 - t30 * t65 + t3 * t59) - t40;
     let t75 = t33 * t33;
     let t76 = t75 + x[0] * t74;
     let t77 = 4.0 * t44;
@@ -1043,15 +1043,15 @@ pub fn f_g(x: &[f64; NX], p: &Params) -> ([f64; 2], [[f64; 2]; 2]) {
     let t82 = 4.0 * t38;
     let t83 = t31
         * (t3 * t81
-            - (2.0 * (t67 * t65 + t73 * t59) + t18 * (t49 * t50 + t2 * t72)
-                + (p.k_D * t30 * t78 + t28 * (1.29 * t68 + t66 * t72))))
+            + (2.0 * (t67 * t65 - t73 * t59) - t18 * (t49 * t50 + t2 * t72)
+                - (p.k_D * t30 * t78 + t28 * (1.29 * t68 - t66 * t72))))
         - t26 * (p.mu * t64 - (t82 * t40 + t39 * t37));
     let t84 = t24 * t25 + t4 * t63;
     let t85 = t48 * t62;
     let t86 = t79 * t80;
     let t87 = t31 * t3 * t86;
     let t88 = p.c_e * p.k_M * t71;
-    let t89 = -(t31 * (t88 * (t66 * t28 + t22)));
+    let t89 = t31 * (t88 * (t66 * t28 - t22));
     let t90 = t20 * t5;
     let t91 = x[0] * t90;
     (
@@ -1414,7 +1414,7 @@ pub const FUNCTIONS: [FunctionInfo; 9] = [
             },
         ],
         len: 63,
-        operations: 158,
+        operations: 156,
         eval: |x, u, p, out| {
             let _ = u;
             let r = dynamics_jacobian(x, u, p);
@@ -1458,7 +1458,7 @@ pub const FUNCTIONS: [FunctionInfo; 9] = [
             },
         ],
         len: 25,
-        operations: 86,
+        operations: 84,
         eval: |x, u, p, out| {
             let _ = u;
             let r = omega2(x, p);
@@ -1529,7 +1529,7 @@ pub const FUNCTIONS: [FunctionInfo; 9] = [
             },
         ],
         len: 6,
-        operations: 289,
+        operations: 288,
         eval: |x, u, p, out| {
             let _ = u;
             let r = f_g(x, p);
