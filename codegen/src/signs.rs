@@ -9,8 +9,17 @@
 //! A temporary may hold its value negated: when its definition ends with a pending sign
 //! (so storing it positive saves that negation), or when most of its uses negate it (the
 //! Jacobian entries `-(k cos qi cos qj)` use `k cos qj` negated only). Its uses then read
-//! it with a pending sign, which they absorb as above. Negating is exact, so the values
-//! are the same bits.
+//! it with a pending sign, which they absorb as above. After that first choice, a
+//! temporary is toggled together with the products that take its sign where that leaves
+//! fewer negations (`t = 0.5 + 1.3 x` stored as `-0.5 - 1.3 x` and `c = t y` negated,
+//! so that `-(u (t w + v))` is `u (t w - v)`).
+//!
+//! A variable may be negated once into a temporary (`let t = -p.kt;`) that every product
+//! of two factors needing a sign takes as its factor: the Jacobian entries
+//! `-(kt cos qi cos qj)` of a chain take `-kt` instead of a negation each. Longer products
+//! do not (the factor pairs their `kt` belongs to are shared by the later passes).
+//!
+//! Negating is exact, so the values are the same bits.
 
 use crate::expr::Var;
 use crate::program::{Ex, OpCount, Program, Stmt};
