@@ -24,7 +24,6 @@
 use crate::expr::Var;
 use crate::program::{Ex, OpCount, Program, Stmt};
 use rustc_hash::FxHashMap;
-use std::cell::RefCell;
 use std::cmp::Reverse;
 use std::collections::BTreeMap;
 
@@ -57,19 +56,7 @@ pub(crate) fn fold_signs(p: Program) -> Program {
         tmps: vars.keys().copied().zip(next..).collect(),
         rank: BTreeMap::new(),
     };
-    let mut wanted = BTreeMap::new();
-    let mut trial = p.clone();
-    fold_with(&mut trial, &all, Some(&mut wanted));
-    if wanted.is_empty() {
-        // No variable took a sign: the trial is the fold, but for its refinement.
-        let none = Negated {
-            tmps: BTreeMap::new(),
-            rank: BTreeMap::new(),
-        };
-        refine(&mut trial, &none);
-        trial.ops = count_program(&trial);
-        return trial;
-    }
+    let wanted = trial(&p, &all);
     let negated = Negated {
         tmps: wanted
             .iter()
@@ -80,7 +67,7 @@ pub(crate) fn fold_signs(p: Program) -> Program {
         rank: wanted,
     };
     let mut p = p;
-    fold_with(&mut p, &negated, None);
+    fold_with(&mut p, &negated);
     if !negated.tmps.is_empty() {
         let uses = tmp_uses(&p);
         let defs: Vec<Stmt> = negated
@@ -103,9 +90,8 @@ struct Negated {
 }
 
 /// Folds the signs of `p` in place with the variables of `negated` available negated
-/// (their temporaries not defined yet). A trial (`wanted` given) counts there how many
-/// signs each variable could take where nothing else could, and is not refined.
-fn fold_with(p: &mut Program, negated: &Negated, wanted: Option<&mut BTreeMap<Var, usize>>) {
+/// (their temporaries not defined yet), then refines the choice.
+fn fold_with(p: &mut Program, negated: &Negated) {
     let mut uses: FxHashMap<usize, Uses> = FxHashMap::default();
     for s in &p.stmts {
         match s {
@@ -117,11 +103,9 @@ fn fold_with(p: &mut Program, negated: &Negated, wanted: Option<&mut BTreeMap<Va
     for e in &p.outputs {
         survey(e, Ctx::Bare, &mut uses);
     }
-    let trial = wanted.is_some();
     let mut f = Folder {
         flipped: FxHashMap::default(),
         negated,
-        wanted: trial.then(|| RefCell::new(BTreeMap::new())),
     };
     for s in &mut p.stmts {
         match s {
@@ -149,11 +133,192 @@ fn fold_with(p: &mut Program, negated: &Negated, wanted: Option<&mut BTreeMap<Va
         let sign = f.fold_mut(e);
         f.materialize_mut(e, sign);
     }
-    if !trial {
-        refine(p, negated);
+    refine(p, negated);
+}
+
+/// The signs each variable of `negated` could take where nothing else could, in a fold of
+/// `p` with all of them available: the fold's choices made on `p` as it is, without
+/// writing the folded program.
+fn trial(p: &Program, negated: &Negated) -> BTreeMap<Var, usize> {
+    let mut uses: FxHashMap<usize, Uses> = FxHashMap::default();
+    for s in &p.stmts {
+        match s {
+            Stmt::Let(_, e) => survey(e, Ctx::Term, &mut uses),
+            Stmt::SinCos(_, _, e) => survey(e, Ctx::Bare, &mut uses),
+        }
     }
-    if let (Some(out), Some(counted)) = (wanted, f.wanted) {
-        *out = counted.into_inner();
+    p.outputs
+        .iter()
+        .for_each(|e| survey(e, Ctx::Bare, &mut uses));
+    let mut t = Trial {
+        flipped: FxHashMap::default(),
+        negated,
+        wanted: BTreeMap::new(),
+    };
+    for s in &p.stmts {
+        match s {
+            Stmt::Let(tmp, e) => {
+                let sign = t.sign(e);
+                let u = uses.get(tmp).copied().unwrap_or_default();
+                let absorbs = t.absorbs(e, true);
+                let keep = i64::from(sign && !absorbs) + u.negated;
+                let flip = i64::from(!sign && !absorbs) + u.bare;
+                if flip < keep {
+                    t.flipped.insert(*tmp, ());
+                    t.materialize(e, !sign);
+                } else {
+                    t.materialize(e, sign);
+                }
+            }
+            Stmt::SinCos(_, _, e) => {
+                let sign = t.sign(e);
+                t.materialize(e, sign);
+            }
+        }
+    }
+    for e in &p.outputs {
+        let sign = t.sign(e);
+        t.materialize(e, sign);
+    }
+    t.wanted
+}
+
+/// The fold of [`trial`], read off the expressions as they are (what [`Folder`] does,
+/// without writing).
+struct Trial<'a> {
+    flipped: FxHashMap<usize, ()>,
+    negated: &'a Negated,
+    wanted: BTreeMap<Var, usize>,
+}
+
+impl Trial<'_> {
+    /// The pending sign of `e` once folded; the arguments of calls inside are materialized.
+    fn sign(&mut self, e: &Ex) -> bool {
+        match e {
+            Ex::Tmp(t) => self.flipped.contains_key(t),
+            Ex::Const(c) => *c < 0.0,
+            Ex::Var(_) => false,
+            Ex::Neg(a) => !self.sign(a),
+            Ex::Mul(a, b) | Ex::Div(a, b) => self.sign(a) != self.sign(b),
+            Ex::Add(..) | Ex::Sub(..) => {
+                let (plus, minus) = self.term_signs(e, true);
+                minus && !plus
+            }
+            Ex::Call(_, a) => {
+                let s = self.sign(a);
+                self.materialize(a, s);
+                false
+            }
+            Ex::Call2(_, a, b) => {
+                for x in [a, b] {
+                    let s = self.sign(x);
+                    self.materialize(x, s);
+                }
+                false
+            }
+            Ex::Select(_, parts) => {
+                for x in parts.iter() {
+                    let s = self.sign(x);
+                    self.materialize(x, s);
+                }
+                false
+            }
+        }
+    }
+
+    /// Whether the folded sum chain `e` has an added term, and a subtracted one.
+    fn term_signs(&mut self, e: &Ex, plus: bool) -> (bool, bool) {
+        match e {
+            Ex::Add(x, y) | Ex::Sub(x, y) => {
+                let (p1, m1) = self.term_signs(x, plus);
+                let (p2, m2) = self.term_signs(y, plus == matches!(e, Ex::Add(..)));
+                (p1 || p2, m1 || m2)
+            }
+            _ => {
+                let added = plus != self.sign(e);
+                (added, !added)
+            }
+        }
+    }
+
+    /// The folded form of `e` with its negations taken off.
+    fn strip(e: &Ex) -> &Ex {
+        match e {
+            Ex::Neg(a) => Self::strip(a),
+            _ => e,
+        }
+    }
+
+    /// [`Folder::absorbs`] of the folded `e` (signs of sums read off its terms).
+    fn absorbs(&mut self, e: &Ex, vars: bool) -> bool {
+        match e {
+            Ex::Const(_) => true,
+            Ex::Var(v) => vars && self.negated.tmps.contains_key(v),
+            Ex::Neg(a) => self.absorbs(a, vars),
+            Ex::Mul(a, b) => {
+                self.absorbs(a, false)
+                    || self.absorbs(b, false)
+                    || (vars && !self.two_factor_vars(a, b).is_empty())
+            }
+            Ex::Div(a, _) => self.absorbs(a, vars),
+            Ex::Add(..) | Ex::Sub(..) => {
+                let (plus, minus) = self.term_signs(e, true);
+                (plus && minus) || self.any_term_absorbs(e, vars)
+            }
+            _ => false,
+        }
+    }
+
+    fn any_term_absorbs(&mut self, e: &Ex, vars: bool) -> bool {
+        match e {
+            Ex::Add(x, y) | Ex::Sub(x, y) => {
+                self.any_term_absorbs(x, vars) || self.any_term_absorbs(y, vars)
+            }
+            _ => self.absorbs(e, vars),
+        }
+    }
+
+    /// The variables available negated that are a factor of the two-factor product `a b`.
+    fn two_factor_vars(&self, a: &Ex, b: &Ex) -> Vec<Var> {
+        let (a, b) = (Self::strip(a), Self::strip(b));
+        let mut out = Vec::new();
+        for (x, other) in [(a, b), (b, a)] {
+            if let Ex::Var(v) = x
+                && self.negated.tmps.contains_key(v)
+                && !matches!(other, Ex::Mul(..))
+            {
+                out.push(*v);
+            }
+        }
+        out
+    }
+
+    /// The variables that could take a sign on the folded `e` (the variables of a product of two factors, or of its terms).
+    fn candidates(&mut self, e: &Ex, out: &mut Vec<Var>) {
+        match e {
+            Ex::Var(v) if self.negated.tmps.contains_key(v) => out.push(*v),
+            Ex::Neg(a) | Ex::Div(a, _) => self.candidates(a, out),
+            Ex::Mul(a, b) => out.extend(self.two_factor_vars(a, b)),
+            Ex::Add(x, y) | Ex::Sub(x, y) => {
+                self.candidates(x, out);
+                self.candidates(y, out);
+            }
+            _ => {}
+        }
+    }
+
+    /// Counts the variables that could take a sign on `e` where nothing free can.
+    fn materialize(&mut self, e: &Ex, sign: bool) {
+        if !sign || self.absorbs(e, false) {
+            return;
+        }
+        let mut candidates = Vec::new();
+        self.candidates(e, &mut candidates);
+        candidates.sort_unstable();
+        candidates.dedup();
+        for v in candidates {
+            *self.wanted.entry(v).or_default() += 1;
+        }
     }
 }
 
@@ -219,7 +384,6 @@ fn refine(p: &mut Program, negated: &Negated) {
     let mut f = Folder {
         flipped: FxHashMap::default(),
         negated,
-        wanted: None,
     };
     for _sweep in 0..2 {
         let mut improved = false;
@@ -438,8 +602,6 @@ fn survey(e: &Ex, ctx: Ctx, uses: &mut FxHashMap<usize, Uses>) {
 struct Folder<'a> {
     flipped: FxHashMap<usize, ()>,
     negated: &'a Negated,
-    /// In a trial: for each variable, the signs it could have taken where nothing else could.
-    wanted: Option<RefCell<BTreeMap<Var, usize>>>,
 }
 
 impl Folder<'_> {
@@ -520,40 +682,7 @@ impl Folder<'_> {
         if self.absorbs(e, false) {
             return self.absorb_at(e, false);
         }
-        if let Some(wanted) = &self.wanted {
-            let mut candidates = Vec::new();
-            self.candidates(e, &mut candidates);
-            candidates.sort_unstable();
-            candidates.dedup();
-            let mut wanted = wanted.borrow_mut();
-            for v in candidates {
-                *wanted.entry(v).or_default() += 1;
-            }
-        }
         self.absorbs(e, true) && self.absorb_at(e, true)
-    }
-
-    /// The variables available negated that could take a sign on `e`.
-    fn candidates(&self, e: &Ex, out: &mut Vec<Var>) {
-        match e {
-            Ex::Var(v) if self.negated.tmps.contains_key(v) => out.push(*v),
-            Ex::Mul(a, b) => {
-                for (x, other) in [(a, b), (b, a)] {
-                    if let Ex::Var(v) = &**x
-                        && self.negated.tmps.contains_key(v)
-                        && !matches!(**other, Ex::Mul(..))
-                    {
-                        out.push(*v);
-                    }
-                }
-            }
-            Ex::Add(a, b) => {
-                self.candidates(a, out);
-                self.candidates(b, out);
-            }
-            Ex::Div(a, _) => self.candidates(a, out),
-            _ => {}
-        }
     }
 
     /// Of a product of two factors, the more wanted variable available negated (the first of
