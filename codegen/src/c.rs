@@ -4,7 +4,11 @@
 //! Conventions of the emitted code:
 //! - every function is `void <model>_<name>(const double *x, [const double *u,] const
 //!   <model>_params *p, double *<block>...)`: inputs through `const` pointers, one
-//!   caller-owned output array per block, matrices row-major (`G[i * cols + j]`);
+//!   caller-owned output array per block, matrices row-major (`G[i * cols + j]`); the
+//!   outputs must not overlap the inputs or each other, and the definitions declare them
+//!   `restrict` (the header's declarations do not, so that C++ can include it);
+//! - an output block with eight or more zero entries is cleared by a `for` loop first, then
+//!   its other entries are stored (gcc stores each `= 0.0;` statement on its own);
 //! - no allocation, no global state (the name and nominal tables are `const` data), no
 //!   dependency beyond `<math.h>`: link with `-lm`;
 //! - a `sin_cos` pair of the program is a `sin` and a `cos` call (plain C99 has no `sincos`);
@@ -151,8 +155,11 @@ impl Printer<'_> {
         Ok(out)
     }
 
-    /// The declaration of a function, without the final `;` or body.
-    fn signature(&self, f: &GeneratedFunction) -> String {
+    /// The declaration of a function, without the final `;` or body. In a definition
+    /// (`restrict`) the output pointers are `restrict`: the compiler may then keep what it
+    /// read of `x`, `u` and `p` across the stores to the outputs (the header's declarations
+    /// leave the qualifier out, which C allows and C++, which has no `restrict`, needs).
+    fn signature(&self, f: &GeneratedFunction, restrict: bool) -> String {
         let ty = self.float.ty();
         let model = &self.spec.name;
         let mut args = vec![format!("const {ty} *x")];
@@ -160,8 +167,9 @@ impl Printer<'_> {
             args.push(format!("const {ty} *u"));
         }
         args.push(format!("const {model}_params *p"));
+        let out = if restrict { "*restrict " } else { "*" };
         for b in &f.blocks {
-            args.push(format!("{ty} *{}", b.name));
+            args.push(format!("{ty} {out}{}", b.name));
         }
         format!("void {model}_{}({})", f.name, args.join(", "))
     }
@@ -207,13 +215,13 @@ impl Printer<'_> {
                 b.nodes.len()
             );
         }
-        let _ = writeln!(out, "{};\n", self.signature(f));
+        let _ = writeln!(out, "{};\n", self.signature(f, false));
     }
 
     fn definition(&self, l: &Compiled, out: &mut String) -> Result<(), Error> {
         let f = l.function;
         let ty = self.float.ty();
-        let _ = writeln!(out, "{}\n{{", self.signature(f));
+        let _ = writeln!(out, "{}\n{{", self.signature(f, true));
         let (mut reads_x, mut reads_u, mut reads_p) = (false, false, false);
         let mut mark = |e: &Ex| {
             visit_vars(e, &mut |v| match v {
@@ -252,8 +260,22 @@ impl Printer<'_> {
         }
         let mut outputs = l.program.outputs.iter();
         for b in &f.blocks {
-            for (k, e) in outputs.by_ref().take(b.nodes.len()).enumerate() {
-                let _ = writeln!(out, "    {}[{k}] = {};", b.name, self.code(e)?);
+            let values: Vec<&Ex> = outputs.by_ref().take(b.nodes.len()).collect();
+            let zeros = values.iter().filter(|e| is_zero(e)).count();
+            let cleared = zeros >= ZEROS_CLEARED;
+            if cleared {
+                let _ = writeln!(
+                    out,
+                    "    for (int k = 0; k < {}; ++k) {{\n        {}[k] = {};\n    }}",
+                    values.len(),
+                    b.name,
+                    self.literal(0.0)?
+                );
+            }
+            for (k, e) in values.iter().enumerate() {
+                if !(cleared && is_zero(e)) {
+                    let _ = writeln!(out, "    {}[{k}] = {};", b.name, self.code(e)?);
+                }
             }
         }
         out.push_str("}\n\n");
@@ -361,7 +383,7 @@ impl Printer<'_> {
         }
         args.push("p");
         args.push("nz");
-        let _ = writeln!(c, "{}\n{{", self.signature(f));
+        let _ = writeln!(c, "{}\n{{", self.signature(f, true));
         let _ = writeln!(c, "    {ty} nz[{upper}_NNZ];\n    int k;");
         let _ = writeln!(
             c,
@@ -411,6 +433,20 @@ impl Spelling for Printer<'_> {
     fn func2(&self, f: Func2, out: &mut String) {
         out.push_str(&self.math(math::binary(f).libm));
     }
+}
+
+/// The fewest zero entries of an output block for which the block is cleared by a loop
+/// first and only its other entries are stored: gcc writes every `J[k] = 0.0;` as its own
+/// 8-byte store of 12 bytes of code, and a run of them in a loop as a `rep stos` with its
+/// start-up cost, where rustc merges the zeros of the same array into wide stores. On the
+/// dense Jacobian of the 64-pendulum chain (12 288 zeros of 16 640 entries, `cc -O2`) the
+/// C took 1.53x the time of the Rust with a store each, 1.18x with a loop for each run of
+/// eight or more zeros, and 1.01x cleared first (the Hessian 1.41x, 1.46x, 0.96x).
+const ZEROS_CLEARED: usize = 8;
+
+/// `+0.0` exactly (a `-0.0` keeps its own store, so the values stay bit for bit).
+fn is_zero(e: &Ex) -> bool {
+    matches!(e, Ex::Const(v) if v.to_bits() == 0)
 }
 
 fn visit_vars(e: &Ex, f: &mut impl FnMut(Var)) {
@@ -480,7 +516,8 @@ pub fn emit(
         banner,
         " * C99, `{ty}` throughout. No allocation and no global state: every function reads\n \
          * `const {ty} *` inputs and a parameter struct and writes caller-owned output arrays\n \
-         * (matrices row-major), which must not overlap the inputs. Link with -lm.\n *"
+         * (matrices row-major), which must not overlap the inputs or each other (the\n \
+         * definitions declare them `restrict`). Link with -lm.\n *"
     );
     let _ = writeln!(
         banner,

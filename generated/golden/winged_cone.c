@@ -5,7 +5,8 @@
  *
  * C99, `double` throughout. No allocation and no global state: every function reads
  * `const double *` inputs and a parameter struct and writes caller-owned output arrays
- * (matrices row-major), which must not overlap the inputs. Link with -lm.
+ * (matrices row-major), which must not overlap the inputs or each other (the
+ * definitions declare them `restrict`). Link with -lm.
  *
  * Operation counts after common-subexpression elimination (the same program as the
  * Rust output; a sin/cos pair counts as one call there and is two calls here):
@@ -50,7 +51,7 @@ const double winged_cone_x_max[WINGED_CONE_NX] = {16000.0, 0.05, 135000.0, 0.15,
 const double winged_cone_u_min[WINGED_CONE_NU] = {0.05, -0.35};
 const double winged_cone_u_max[WINGED_CONE_NU] = {0.95, 0.35};
 
-void winged_cone_dynamics(const double *x, const double *u, const winged_cone_params *p, double *dx)
+void winged_cone_dynamics(const double *x, const double *u, const winged_cone_params *p, double *restrict dx)
 {
     const double t0 = exp(-(x[2] / p->hs));
     const double t1 = sin(x[3]);
@@ -75,7 +76,7 @@ void winged_cone_dynamics(const double *x, const double *u, const winged_cone_pa
     dx[6] = t13 * (u[0] - x[5]) - 2.0 * x[6] * (p->zeta * p->omega_n);
 }
 
-void winged_cone_dynamics_jacobian(const double *x, const double *u, const winged_cone_params *p, double *J)
+void winged_cone_dynamics_jacobian(const double *x, const double *u, const winged_cone_params *p, double *restrict J)
 {
     const double t0 = -1.0 / p->hs;
     const double t1 = exp(x[2] * t0);
@@ -140,69 +141,36 @@ void winged_cone_dynamics_jacobian(const double *x, const double *u, const winge
     const double t60 = t57 * t58;
     const double t61 = p->k_D * t10;
     const double t62 = p->cbar * t52;
+    for (int k = 0; k < 63; ++k) {
+        J[k] = 0.0;
+    }
     J[0] = t54 * (t3 * t13 - t61 * t8);
     J[1] = t5 * t59;
     J[2] = t59 * (t55 * (2.0 * t14 * t4)) + t56 * (t3 * t19 - t61 * t18);
     J[3] = -0.5 * t54 * (p->k_D * (0.0043378 + 1.29 * x[3]) * t17 + t22);
-    J[4] = 0.0;
     J[5] = t56 * t3 * t24;
-    J[6] = 0.0;
-    J[7] = 0.0;
-    J[8] = 0.0;
     J[9] = t39 - t32;
     J[10] = t40;
     J[11] = t42 - t41;
     J[12] = t43;
-    J[13] = 0.0;
     J[14] = t44;
-    J[15] = 0.0;
-    J[16] = 0.0;
-    J[17] = 0.0;
     J[18] = t4;
     J[19] = x[0] * t5;
-    J[20] = 0.0;
-    J[21] = 0.0;
-    J[22] = 0.0;
-    J[23] = 0.0;
-    J[24] = 0.0;
-    J[25] = 0.0;
-    J[26] = 0.0;
     J[27] = t32 - t39;
     J[28] = -t40;
     J[29] = t41 - t42;
     J[30] = -t43;
     J[31] = 1.0;
     J[32] = -t44;
-    J[33] = 0.0;
-    J[34] = 0.0;
-    J[35] = 0.0;
     J[36] = t57 * (t8 * (-2.0 * t62) - 2.0 * t46 * t51 * t58);
-    J[37] = 0.0;
     J[38] = -(t57 * t62 * t18);
     J[39] = (0.036617 - p->c_e - 0.07 * x[3] + (0.3015 - 13.592 * x[3]) * t50) * t60;
     J[40] = t48 * t47 * t60;
-    J[41] = 0.0;
-    J[42] = 0.0;
-    J[43] = 0.0;
     J[44] = p->c_e * t60;
-    J[45] = 0.0;
-    J[46] = 0.0;
-    J[47] = 0.0;
-    J[48] = 0.0;
-    J[49] = 0.0;
-    J[50] = 0.0;
     J[51] = 1.0;
-    J[52] = 0.0;
-    J[53] = 0.0;
-    J[54] = 0.0;
-    J[55] = 0.0;
-    J[56] = 0.0;
-    J[57] = 0.0;
-    J[58] = 0.0;
     J[59] = -t53;
     J[60] = p->omega_n * (-2.0 * p->zeta);
     J[61] = t53;
-    J[62] = 0.0;
 }
 
 const int winged_cone_dynamics_jacobian_colptr[10] = {
@@ -221,7 +189,7 @@ const int winged_cone_dynamics_jacobian_cols[WINGED_CONE_DYNAMICS_JACOBIAN_NNZ] 
     3, 4, 4, 5, 5, 5, 5, 6, 6, 7, 8
 };
 
-void winged_cone_dynamics_jacobian_sparse(const double *x, const double *u, const winged_cone_params *p, double *J_nz)
+void winged_cone_dynamics_jacobian_sparse(const double *x, const double *u, const winged_cone_params *p, double *restrict J_nz)
 {
     const double t0 = -1.0 / p->hs;
     const double t1 = exp(x[2] * t0);
@@ -315,7 +283,7 @@ void winged_cone_dynamics_jacobian_sparse(const double *x, const double *u, cons
     J_nz[26] = p->c_e * t60;
 }
 
-void winged_cone_w1(const double *x, const winged_cone_params *p, double *grad)
+void winged_cone_w1(const double *x, const winged_cone_params *p, double *restrict grad)
 {
     const double t0 = -1.0 / p->hs;
     const double t1 = exp(x[2] * t0);
@@ -350,7 +318,7 @@ void winged_cone_w1(const double *x, const winged_cone_params *p, double *grad)
     grad[4] = t22 * (t20 * (2.0 * t12 * t4)) + t21 * ((t25 - t24) * t18);
 }
 
-void winged_cone_omega2(const double *x, const winged_cone_params *p, double *H)
+void winged_cone_omega2(const double *x, const winged_cone_params *p, double *restrict H)
 {
     const double t0 = -1.0 / p->hs;
     const double t1 = exp(x[2] * t0);
@@ -440,7 +408,7 @@ const int winged_cone_omega2_cols[WINGED_CONE_OMEGA2_NNZ] = {
     0, 1, 2, 2, 3, 3, 4, 4, 4, 4, 4
 };
 
-void winged_cone_omega2_sparse(const double *x, const winged_cone_params *p, double *H_nz)
+void winged_cone_omega2_sparse(const double *x, const winged_cone_params *p, double *restrict H_nz)
 {
     const double t0 = -1.0 / p->hs;
     const double t1 = exp(x[2] * t0);
@@ -503,7 +471,7 @@ void winged_cone_omega2_sparse(const double *x, const winged_cone_params *p, dou
     H_nz[10] = t44 * ((t28 - t27) * t47) - t32 * (t34 * (2.0 + 4.0 * t30 * t36));
 }
 
-void winged_cone_pi1(const double *x, const winged_cone_params *p, double *grad)
+void winged_cone_pi1(const double *x, const winged_cone_params *p, double *restrict grad)
 {
     const double t0 = -1.0 / p->hs;
     const double t1 = exp(x[2] * t0);
@@ -545,7 +513,7 @@ void winged_cone_pi1(const double *x, const winged_cone_params *p, double *grad)
     grad[4] = t11 * (t9 * t5 + t31 * t13) + t26 * ((0.31015 * t28 + 0.5 * t32) * t25);
 }
 
-void winged_cone_pi2(const double *x, const winged_cone_params *p, double *H)
+void winged_cone_pi2(const double *x, const winged_cone_params *p, double *restrict H)
 {
     const double t0 = -1.0 / p->hs;
     const double t1 = exp(x[2] * t0);
@@ -650,7 +618,7 @@ const int winged_cone_pi2_cols[WINGED_CONE_PI2_NNZ] = {
     0, 1, 1, 2, 2, 3, 3, 4, 4, 4, 4, 4
 };
 
-void winged_cone_pi2_sparse(const double *x, const winged_cone_params *p, double *H_nz)
+void winged_cone_pi2_sparse(const double *x, const winged_cone_params *p, double *restrict H_nz)
 {
     const double t0 = -1.0 / p->hs;
     const double t1 = exp(x[2] * t0);
@@ -729,7 +697,7 @@ void winged_cone_pi2_sparse(const double *x, const winged_cone_params *p, double
     H_nz[11] = t40 * (x[0] * t13 + t15 * t41) + t33 * ((t52 + t53) * t62);
 }
 
-void winged_cone_f_g(const double *x, const winged_cone_params *p, double *f, double *G)
+void winged_cone_f_g(const double *x, const winged_cone_params *p, double *restrict f, double *restrict G)
 {
     const double t0 = -1.0 / p->hs;
     const double t1 = exp(x[2] * t0);
@@ -831,7 +799,7 @@ void winged_cone_f_g(const double *x, const winged_cone_params *p, double *f, do
     G[3] = t91 * (t88 * (t21 + t32)) + t4 * t89;
 }
 
-void winged_cone_f_g_transform(const double *x, const winged_cone_params *p, double *xi)
+void winged_cone_f_g_transform(const double *x, const winged_cone_params *p, double *restrict xi)
 {
     const double t0 = -1.0 / p->hs;
     const double t1 = exp(x[2] * t0);
@@ -887,7 +855,7 @@ void winged_cone_f_g_transform(const double *x, const winged_cone_params *p, dou
     xi[5] = t45 * t33 + t4 * t43 + x[0] * (t5 * (t25 * (t24 * t44 + t26 * (x[0] * t42 + t8 * t22) + t5 * (t37 + t7 * t36)) + t29 * (t2 * t41 + (t21 * t39 - p->m * t31 * t45 + 0.6203 * (t28 * t39 + x[3] * p->k_L * t38)))) - t32 * t44);
 }
 
-void winged_cone_appendix_f_g(const double *x, const winged_cone_params *p, double *f, double *G)
+void winged_cone_appendix_f_g(const double *x, const winged_cone_params *p, double *restrict f, double *restrict G)
 {
     const double t0 = -1.0 / p->hs;
     const double t1 = exp(x[2] * t0);

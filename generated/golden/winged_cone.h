@@ -5,7 +5,8 @@
  *
  * C99, `double` throughout. No allocation and no global state: every function reads
  * `const double *` inputs and a parameter struct and writes caller-owned output arrays
- * (matrices row-major), which must not overlap the inputs. Link with -lm.
+ * (matrices row-major), which must not overlap the inputs or each other (the
+ * definitions declare them `restrict`). Link with -lm.
  *
  * Operation counts after common-subexpression elimination (the same program as the
  * Rust output; a sin/cos pair counts as one call there and is two calls here):
