@@ -1,13 +1,15 @@
-//! The generated C (`cc -O3`) against the generated Rust on f and G (`f_g`) of the winged
-//! cone, side by side in one run: the same 1000 envelope points, cycled through the same
-//! number of calls, timed in the same way (a monotonic clock around the loop, the median of
-//! interleaved rounds). The C is timed by a harness program this bench writes and compiles,
-//! once calling the generated function in its own translation unit (a library call, as a
-//! user links it) and once with the generated source included into the harness (so the
-//! compiler may inline it, as Rust does with the `#[inline]` generated function), and once
-//! with `-fno-math-errno` (the math functions then need not set `errno`, as in Rust).
+//! dynsurf's own two emitters side by side: the C it generates (`cc -O3`) against the Rust
+//! it generates, on f and G (`f_g`) of the winged cone. It is not a comparison with CasADi
+//! (that is `benches/casadi.rs`, which runs CasADi's generated C). In one run: the same 1000
+//! envelope points, cycled through the same number of calls, timed in the same way (a
+//! monotonic clock around the loop, the median of interleaved rounds). The C is timed by a
+//! harness program this bench writes and compiles, once calling the generated function in
+//! its own translation unit (a library call, as a user links it) and once with the
+//! generated source included into the harness (so the compiler may inline it, as Rust does
+//! with the `#[inline]` generated function), and once with `-fno-math-errno` (the math
+//! functions then need not set `errno`, as in Rust).
 //!
-//! `cargo bench -p dynsurf-tests --bench c_vs_rust`; without `--bench` (as `cargo test
+//! `cargo bench -p dynsurf-tests --bench emitters`; without `--bench` (as `cargo test
 //! --all-targets` runs it) it makes a few calls only, as a smoke test.
 
 use dynsurf_codegen::{CFloat, COptions};
@@ -127,8 +129,8 @@ fn main() {
         points.push('\n');
     }
 
-    let dir = fresh_dir(env!("CARGO_TARGET_TMPDIR"), "bench_c_vs_rust");
-    let dir32 = fresh_dir(env!("CARGO_TARGET_TMPDIR"), "bench_c_vs_rust_f32");
+    let dir = fresh_dir(env!("CARGO_TARGET_TMPDIR"), "bench_emitters");
+    let dir32 = fresh_dir(env!("CARGO_TARGET_TMPDIR"), "bench_emitters_f32");
     generate_c(&dir, &COptions::default());
     generate_c(
         &dir32,
