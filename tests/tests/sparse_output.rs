@@ -90,12 +90,12 @@ fn check_line(line: &[f64], jac: &Sparsity, hess: &Sparsity, what: &str) {
         let (dense, sparse) = (&line[at..at + len], &line[at + len..at + len + s.nnz()]);
         at += len + s.nnz();
         let mut listed = vec![false; len];
-        for k in 0..s.nnz() {
+        for (k, value) in sparse.iter().enumerate() {
             let e = s.row[k] * s.cols + s.col[k];
             listed[e] = true;
             assert_eq!(
                 dense[e].to_bits(),
-                sparse[k].to_bits(),
+                value.to_bits(),
                 "{what}: nonzero {k}"
             );
             if s.triangle == Triangle::Upper {
@@ -103,7 +103,7 @@ fn check_line(line: &[f64], jac: &Sparsity, hess: &Sparsity, what: &str) {
                 listed[m] = true;
                 assert_eq!(
                     dense[m].to_bits(),
-                    sparse[k].to_bits(),
+                    value.to_bits(),
                     "{what}: mirror {k}"
                 );
             }
