@@ -4,7 +4,11 @@
 //! Conventions of the emitted code:
 //! - every function is `void <model>_<name>(const double *x, [const double *u,] const
 //!   <model>_params *p, double *<block>...)`: inputs through `const` pointers, one
-//!   caller-owned output array per block, matrices row-major (`G[i * cols + j]`);
+//!   caller-owned output array per block, matrices row-major (`G[i * cols + j]`); the
+//!   outputs must not overlap the inputs or each other, and the definitions declare them
+//!   `restrict` (the header's declarations do not, so that C++ can include it);
+//! - an output block with eight or more zero entries is cleared by a `for` loop first, then
+//!   its other entries are stored (gcc stores each `= 0.0;` statement on its own);
 //! - no allocation, no global state (the name and nominal tables are `const` data), no
 //!   dependency beyond `<math.h>`: link with `-lm`;
 //! - a `sin_cos` pair of the program is a `sin` and a `cos` call (plain C99 has no `sincos`);
@@ -25,7 +29,7 @@ use crate::infix::{self, Conditional, Spelling};
 use crate::math;
 use crate::model::{ModelSpec, Symbol};
 use crate::program::{Ex, OpCount, Stmt};
-use crate::sparse::{Sparsity, Triangle, companion, sparse_name, sparse_only};
+use crate::sparse::{Sparsity, Triangle, companion, sparse_name};
 use crate::{Error, GeneratedFunction};
 use std::fmt::Write as _;
 
@@ -104,8 +108,6 @@ fn string_literal(text: &str) -> String {
 struct Printer<'a> {
     spec: &'a ModelSpec,
     float: CFloat,
-    /// [`crate::Options::dense_limit`].
-    dense_limit: usize,
 }
 
 impl Printer<'_> {
@@ -151,8 +153,11 @@ impl Printer<'_> {
         Ok(out)
     }
 
-    /// The declaration of a function, without the final `;` or body.
-    fn signature(&self, f: &GeneratedFunction) -> String {
+    /// The declaration of a function, without the final `;` or body. In a definition
+    /// (`restrict`) the output pointers are `restrict`: the compiler may then keep what it
+    /// read of `x`, `u` and `p` across the stores to the outputs (the header's declarations
+    /// leave the qualifier out, which C allows and C++, which has no `restrict`, needs).
+    fn signature(&self, f: &GeneratedFunction, restrict: bool) -> String {
         let ty = self.float.ty();
         let model = &self.spec.name;
         let mut args = vec![format!("const {ty} *x")];
@@ -160,8 +165,9 @@ impl Printer<'_> {
             args.push(format!("const {ty} *u"));
         }
         args.push(format!("const {model}_params *p"));
+        let out = if restrict { "*restrict " } else { "*" };
         for b in &f.blocks {
-            args.push(format!("{ty} *{}", b.name));
+            args.push(format!("{ty} {out}{}", b.name));
         }
         format!("void {model}_{}({})", f.name, args.join(", "))
     }
@@ -207,25 +213,13 @@ impl Printer<'_> {
                 b.nodes.len()
             );
         }
-        let _ = writeln!(out, "{};\n", self.signature(f));
+        let _ = writeln!(out, "{};\n", self.signature(f, false));
     }
 
     fn definition(&self, l: &Compiled, out: &mut String) -> Result<(), Error> {
-        self.definition_with(l, out, None)
-    }
-
-    /// [`Printer::definition`]; with a pattern `zero_filled` (a matrix past
-    /// [`crate::Options::dense_limit`] entries) the block is zeroed and only its structural
-    /// nonzeros are assigned (a mirror as a copy), so the text grows with the nonzeros.
-    fn definition_with(
-        &self,
-        l: &Compiled,
-        out: &mut String,
-        zero_filled: Option<&Sparsity>,
-    ) -> Result<(), Error> {
         let f = l.function;
         let ty = self.float.ty();
-        let _ = writeln!(out, "{}\n{{", self.signature(f));
+        let _ = writeln!(out, "{}\n{{", self.signature(f, true));
         let (mut reads_x, mut reads_u, mut reads_p) = (false, false, false);
         let mut mark = |e: &Ex| {
             visit_vars(e, &mut |v| match v {
@@ -262,30 +256,22 @@ impl Printer<'_> {
                 }
             }
         }
-        if let Some(s) = zero_filled {
-            let block = &f.blocks[0].name;
-            let _ = writeln!(
-                out,
-                "    for (int k = 0; k < {}; ++k) {{\n        {block}[k] = 0;\n    }}",
-                s.rows * s.cols
-            );
-            for k in 0..s.nnz() {
-                let (i, j) = (s.row[k], s.col[k]);
-                let e = &l.program.outputs[s.dense_index(k)];
-                let _ = writeln!(out, "    {block}[{}] = {};", i * s.cols + j, self.code(e)?);
-                if s.triangle == Triangle::Upper && i != j {
-                    let _ = writeln!(
-                        out,
-                        "    {block}[{}] = {block}[{}];",
-                        j * s.cols + i,
-                        i * s.cols + j
-                    );
-                }
+        let mut outputs = l.program.outputs.iter();
+        for b in &f.blocks {
+            let values: Vec<&Ex> = outputs.by_ref().take(b.nodes.len()).collect();
+            let zeros = values.iter().filter(|e| is_zero(e)).count();
+            let cleared = zeros >= ZEROS_CLEARED;
+            if cleared {
+                let _ = writeln!(
+                    out,
+                    "    for (int k = 0; k < {}; ++k) {{\n        {}[k] = {};\n    }}",
+                    values.len(),
+                    b.name,
+                    self.literal(0.0)?
+                );
             }
-        } else {
-            let mut outputs = l.program.outputs.iter();
-            for b in &f.blocks {
-                for (k, e) in outputs.by_ref().take(b.nodes.len()).enumerate() {
+            for (k, e) in values.iter().enumerate() {
+                if !(cleared && is_zero(e)) {
                     let _ = writeln!(out, "    {}[{k}] = {};", b.name, self.code(e)?);
                 }
             }
@@ -298,8 +284,8 @@ impl Printer<'_> {
 impl Printer<'_> {
     /// A Jacobian or Hessian with its pattern and its sparse companion: in the header the
     /// pattern's declarations and the companion's after the dense function's; in the source
-    /// the dense function (entry by entry, or past [`crate::Options::dense_limit`]
-    /// entries a zeroed array and its nonzeros), the pattern's tables and the companion.
+    /// the dense function (as any: a block of [`ZEROS_CLEARED`] or more zeros is cleared by
+    /// one loop, then its other entries are stored), the pattern's tables and the companion.
     fn sparse_pair(
         &self,
         l: &Compiled,
@@ -351,8 +337,7 @@ impl Printer<'_> {
             program,
         };
         self.declaration(&sparse_l, h);
-        let zero_filled = sparse_only(s, self.dense_limit).then_some(s);
-        self.definition_with(l, c, zero_filled)?;
+        self.definition(l, c)?;
         for (what, len, values) in &tables {
             if values.is_empty() {
                 // ISO C has no arrays of size zero: an all-zero matrix has no table but
@@ -397,6 +382,20 @@ impl Spelling for Printer<'_> {
     fn func2(&self, f: Func2, out: &mut String) {
         out.push_str(&self.math(math::binary(f).libm));
     }
+}
+
+/// The fewest zero entries of an output block for which the block is cleared by a loop
+/// first and only its other entries are stored: gcc writes every `J[k] = 0.0;` as its own
+/// 8-byte store of 12 bytes of code, and a run of them in a loop as a `rep stos` with its
+/// start-up cost, where rustc merges the zeros of the same array into wide stores. On the
+/// dense Jacobian of the 64-pendulum chain (12 288 zeros of 16 640 entries, `cc -O2`) the
+/// C took 1.53x the time of the Rust with a store each, 1.18x with a loop for each run of
+/// eight or more zeros, and 1.01x cleared first (the Hessian 1.41x, 1.46x, 0.96x).
+const ZEROS_CLEARED: usize = 8;
+
+/// `+0.0` exactly (a `-0.0` keeps its own store, so the values stay bit for bit).
+fn is_zero(e: &Ex) -> bool {
+    matches!(e, Ex::Const(v) if v.to_bits() == 0)
 }
 
 fn visit_vars(e: &Ex, f: &mut impl FnMut(Var)) {
@@ -447,7 +446,6 @@ pub fn emit(
     let p = Printer {
         spec,
         float: options.float,
-        dense_limit: options.limits.dense_limit,
     };
     let ty = options.float.ty();
     let upper = model.to_uppercase();
@@ -466,7 +464,8 @@ pub fn emit(
         banner,
         " * C99, `{ty}` throughout. No allocation and no global state: every function reads\n \
          * `const {ty} *` inputs and a parameter struct and writes caller-owned output arrays\n \
-         * (matrices row-major), which must not overlap the inputs. Link with -lm.\n *"
+         * (matrices row-major), which must not overlap the inputs or each other (the\n \
+         * definitions declare them `restrict`). Link with -lm.\n *"
     );
     let _ = writeln!(
         banner,
@@ -708,7 +707,6 @@ mod tests {
         let p = Printer {
             spec: &crate::parse_str(&model("k", "1.0"), "m.rs").expect("parses"),
             float: CFloat::F64,
-            dense_limit: crate::sparse::SPARSE_ONLY_ENTRIES,
         };
         for v in [0.1, 1.0 / 3.0, 6.02214076e23, 5e-324, f64::MAX, 123456789.0] {
             let text = p.value(v).expect("finite");

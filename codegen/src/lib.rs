@@ -120,8 +120,9 @@ pub struct Options {
     /// ([`Error::EntryLimit`]).
     pub max_entries: usize,
     /// The most entries (`rows * cols`) of a Jacobian or Hessian whose dense function is
-    /// printed entry by entry; past it the dense function zeroes its array and assigns only
-    /// the structural nonzeros (see [`sparse`]).
+    /// printed entry by entry in Rust; past it the dense function zeroes its array and
+    /// assigns only the structural nonzeros (see [`sparse`]; the C output clears any block
+    /// of 8 or more zeros first, whatever its size).
     pub dense_limit: usize,
 }
 

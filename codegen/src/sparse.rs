@@ -17,8 +17,9 @@
 //! the nonzeros in that order, with the pattern as constants beside it. The values are those
 //! of the dense function, bit for bit: both print the same compiled program, the sparse one
 //! without the outputs that are the constant 0. Past [`SPARSE_ONLY_ENTRIES`] entries (by
-//! default; [`crate::Options::dense_limit`]) the dense function is no longer printed entry by
-//! entry: it zeroes its array and assigns the nonzeros only (see [`sparse_only`]).
+//! default; [`crate::Options::dense_limit`]) the dense Rust function is no longer printed entry
+//! by entry: it zeroes its array and assigns the nonzeros only (see [`sparse_only`]); the C
+//! emitter clears any block of 8 or more zeros first, whatever its size.
 
 use crate::derive::{Block, GeneratedFunction};
 use crate::program::Program;

@@ -155,7 +155,7 @@ fn past_the_size_limit_the_dense_function_assigns_only_the_nonzeros() {
     let jac = &c.source[start..end];
     assert!(
         jac.contains(&format!(
-            "    for (int k = 0; k < {}; ++k) {{\n        J[k] = 0;\n    }}\n    J[0] = ",
+            "    for (int k = 0; k < {}; ++k) {{\n        J[k] = 0.0;\n    }}\n    J[0] = ",
             n * n
         )),
         "{jac}"

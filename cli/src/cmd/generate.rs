@@ -52,9 +52,10 @@ pub struct Args {
     /// the generation stops with an error naming the function.
     #[arg(long, value_name = "N", default_value_t = dynsurf_codegen::derive::DEFAULT_MAX_ENTRIES)]
     pub max_entries: usize,
-    /// The most entries of a Jacobian or Hessian whose dense function is written entry by
-    /// entry; past it the dense function zeroes its array and assigns only the structural
-    /// nonzeros (`<name>_sparse` is emitted either way).
+    /// The most entries of a Jacobian or Hessian whose dense Rust function is written entry
+    /// by entry; past it the dense function zeroes its array and assigns only the structural
+    /// nonzeros (`<name>_sparse` is emitted either way; the C always clears a block of 8 or
+    /// more zeros first).
     #[arg(long, value_name = "N", default_value_t = dynsurf_codegen::sparse::SPARSE_ONLY_ENTRIES)]
     pub dense_limit: usize,
 }
