@@ -441,22 +441,41 @@ impl Printer<'_> {
     }
 
     /// `let mut m = [[0.0; cols]; rows];` and `m[i][j] = ..;` for each nonzero of `s` (the
-    /// mirror of a Hessian's off-diagonal nonzero `m[j][i] = m[i][j];`).
+    /// mirror of a Hessian's off-diagonal nonzero `m[j][i] = m[i][j];`), built as syntax
+    /// (parsing each assignment from tokens doubled the generation time of the chain N = 32).
     fn zero_fill(&self, l: &Compiled, s: &Sparsity) -> Vec<syn::Stmt> {
         let (r, c) = (
             Literal::usize_unsuffixed(s.rows),
             Literal::usize_unsuffixed(s.cols),
         );
+        let entry = |i: usize, j: usize| {
+            syn::Expr::Index(syn::ExprIndex {
+                attrs: Vec::new(),
+                expr: Box::new(index_expr("m", i)),
+                bracket_token: Default::default(),
+                index: Box::new(syntax::lit_expr(syn::Lit::Verbatim(
+                    Literal::usize_unsuffixed(j),
+                ))),
+            })
+        };
+        let assign = |left: syn::Expr, right: syn::Expr| {
+            syn::Stmt::Expr(
+                syn::Expr::Assign(syn::ExprAssign {
+                    attrs: Vec::new(),
+                    left: Box::new(left),
+                    eq_token: Default::default(),
+                    right: Box::new(right),
+                }),
+                Some(Default::default()),
+            )
+        };
         let mut stmts: Vec<syn::Stmt> = vec![syn::parse_quote!(let mut m = [[0.0; #c]; #r];)];
         for k in 0..s.nnz() {
-            let (i, j) = (
-                Literal::usize_unsuffixed(s.row[k]),
-                Literal::usize_unsuffixed(s.col[k]),
-            );
+            let (i, j) = (s.row[k], s.col[k]);
             let e = self.code(&l.program.outputs[s.dense_index(k)]).expr;
-            stmts.push(syn::parse_quote!(m[#i][#j] = #e;));
-            if s.triangle == Triangle::Upper && s.row[k] != s.col[k] {
-                stmts.push(syn::parse_quote!(m[#j][#i] = m[#i][#j];));
+            stmts.push(assign(entry(i, j), e));
+            if s.triangle == Triangle::Upper && i != j {
+                stmts.push(assign(entry(j, i), entry(i, j)));
             }
         }
         stmts
