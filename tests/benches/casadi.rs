@@ -30,7 +30,7 @@
 //! --all-targets` runs it) it does nothing.
 
 use dynsurf_codegen::COptions;
-use dynsurf_tests::{MODEL, ROOT, chain_model, fresh_dir, write};
+use dynsurf_tests::{MODEL, ROOT, UNIT_STREAM, chain_model, fresh_dir, median, write};
 use std::path::{Path, PathBuf};
 use std::process::Command;
 use std::time::Instant;
@@ -56,11 +56,8 @@ fn main() {
     let args: Vec<usize> = std::env::args().skip(1).filter_map(|a| a.parse().ok()).collect();
     let (rounds, calls) = (args[0], args[1]);
     // The same points for every variant: a fixed linear congruential stream in -1..1.
-    let mut state: u64 = 0x2545_f491_4f6c_dd1d;
-    let mut next = || {
-        state = state.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
-        (state >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
-    };
+    let mut unit = unit_stream();
+    let mut next = || unit() * 2.0 - 1.0;
     let xs: Vec<[f64; gen::NX]> = (0..POINTS).map(|_| core::array::from_fn(|_| next())).collect();
     let us: Vec<[f64; gen::NU]> = (0..POINTS).map(|_| core::array::from_fn(|_| next())).collect();
     let p = gen::Params::NOMINAL;
@@ -155,11 +152,7 @@ fn main() {
     let args: Vec<usize> = std::env::args().skip(1).filter_map(|a| a.parse().ok()).collect();
     let (rounds, calls) = (args[0], args[1]);
     // Points of the envelope, from a fixed linear congruential stream.
-    let mut state: u64 = 0x2545_f491_4f6c_dd1d;
-    let mut next = || {
-        state = state.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
-        (state >> 11) as f64 / (1u64 << 53) as f64
-    };
+    let mut next = unit_stream();
     let xs: Vec<[f64; gen::NX]> = (0..POINTS)
         .map(|_| core::array::from_fn(|i| gen::X_MIN[i] + next() * (gen::X_MAX[i] - gen::X_MIN[i])))
         .collect();
@@ -228,11 +221,6 @@ fn main() {
 /// The C compiler's flags, for CasADi's C and dynsurf's alike.
 const CFLAGS: [&str; 2] = ["-O3", "-ffp-contract=off"];
 
-fn median(mut v: Vec<f64>) -> f64 {
-    v.sort_by(f64::total_cmp);
-    v[v.len() / 2]
-}
-
 /// Runs a command; its standard output, or why it failed.
 fn output(cmd: &mut Command) -> Result<String, String> {
     match cmd.output() {
@@ -284,7 +272,7 @@ fn c_library(dir: &Path, name: &str, sources: &[PathBuf]) {
 
 /// Compiles the driver `main.rs` of `dir` against `lib<lib>.a`, runs it; its output.
 fn drive(dir: &Path, driver: &str, lib: &str, rounds: usize, calls: usize) -> String {
-    let main = write(dir, "main.rs", driver);
+    let main = write(dir, "main.rs", &format!("{driver}{UNIT_STREAM}"));
     let exe = dir.join("driver");
     let rustc = std::env::var("RUSTC").unwrap_or_else(|_| "rustc".into());
     must(

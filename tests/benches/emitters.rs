@@ -14,7 +14,7 @@
 
 use dynsurf_codegen::{CFloat, COptions};
 use dynsurf_generated::winged_cone::{self as wc, Params};
-use dynsurf_tests::{cc, fresh_dir, generate_c, run, write};
+use dynsurf_tests::{cc, fresh_dir, generate_c, median, run, write};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use std::hint::black_box;
@@ -75,11 +75,6 @@ int main(void)
     return 0;
 }
 "#;
-
-fn median(mut v: Vec<f64>) -> f64 {
-    v.sort_by(f64::total_cmp);
-    v[v.len() / 2]
-}
 
 /// Rust: the same loop over the same points.
 fn rust_round(xs: &[[f64; wc::NX]], n: usize) -> (f64, f64) {

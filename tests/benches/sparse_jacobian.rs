@@ -14,7 +14,7 @@
 //! only, at opt-level 1, as a smoke test.
 
 use dynsurf_codegen::Options;
-use dynsurf_tests::{chain_model, fresh_dir, write};
+use dynsurf_tests::{UNIT_STREAM, chain_model, fresh_dir, median, write};
 use std::process::Command;
 
 /// Times `entry::jac`, `wrapper::jac` (zero-filled) and `wrapper::jac_sparse` (the same in both modules)
@@ -37,11 +37,8 @@ fn main() {
     let args: Vec<usize> = std::env::args().skip(1).filter_map(|a| a.parse().ok()).collect();
     let (rounds, calls) = (args[0], args[1]);
     // The same points for every variant: a fixed linear congruential stream in -1..1.
-    let mut state: u64 = 0x2545_f491_4f6c_dd1d;
-    let mut next = || {
-        state = state.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
-        (state >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
-    };
+    let mut unit = unit_stream();
+    let mut next = || unit() * 2.0 - 1.0;
     let xs: Vec<[f64; wrapper::NX]> = (0..POINTS).map(|_| core::array::from_fn(|_| next())).collect();
     let us: Vec<[f64; wrapper::NU]> = (0..POINTS).map(|_| core::array::from_fn(|_| next())).collect();
     let (pe, pw) = (entry::Params::NOMINAL, wrapper::Params::NOMINAL);
@@ -70,11 +67,6 @@ fn main() {
     println!("checksum {sum:?}");
 }
 "#;
-
-fn median(mut v: Vec<f64>) -> f64 {
-    v.sort_by(f64::total_cmp);
-    v[v.len() / 2]
-}
 
 struct Row {
     n: usize,
@@ -112,7 +104,7 @@ fn measure(n: usize, bench: bool) -> Row {
     );
     write(&dir, "entry.rs", &entry.code);
     write(&dir, "wrapper.rs", &wrapper.code);
-    let main = write(&dir, "main.rs", HARNESS);
+    let main = write(&dir, "main.rs", &format!("{HARNESS}{UNIT_STREAM}"));
     let exe = dir.join("harness");
     let rustc = std::env::var("RUSTC").unwrap_or_else(|_| "rustc".into());
     let opt = if bench { "opt-level=3" } else { "opt-level=1" };

@@ -231,3 +231,21 @@ mod tests {
         assert_eq!(nnz, [32, 27]);
     }
 }
+
+/// The median of timings (the upper one of an even count), as the benches quote them.
+pub fn median(mut v: Vec<f64>) -> f64 {
+    v.sort_by(f64::total_cmp);
+    v[v.len() / 2]
+}
+
+/// Source text for the benches' harness programs: `unit_stream()`, a fixed linear
+/// congruential stream of numbers in `0..1`, so every variant of a bench sees the same points.
+pub const UNIT_STREAM: &str = r#"
+fn unit_stream() -> impl FnMut() -> f64 {
+    let mut state: u64 = 0x2545_f491_4f6c_dd1d;
+    move || {
+        state = state.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+        (state >> 11) as f64 / (1u64 << 53) as f64
+    }
+}
+"#;
