@@ -223,8 +223,8 @@ impl Dsc {
         let at = |v: &[f64], i: usize, missing: f64| v.get(i).copied().unwrap_or(missing);
         Self {
             r,
-            k: std::array::from_fn(|i| if i < r { at(&config.k, i, 0.0) } else { 0.0 }),
-            eps: std::array::from_fn(|i| if i < r { at(&config.eps, i, 0.0) } else { 0.0 }),
+            k: std::array::from_fn(|i| at(&config.k, i, 0.0)),
+            eps: std::array::from_fn(|i| at(&config.eps, i, 0.0)),
             networks: Some(
                 config
                     .networks
