@@ -216,22 +216,6 @@ pub fn chain_model(n: usize) -> String {
     out.join("\n") + "\n"
 }
 
-#[cfg(test)]
-mod tests {
-    /// The chain generates, with the structural nonzeros the study counts at N = 4.
-    #[test]
-    fn the_chain_model_parses_and_has_the_study_s_pattern() {
-        let g = dynsurf_codegen::generate_str(&super::chain_model(4), "chain4.rs");
-        let g = g.unwrap_or_else(|e| panic!("{e}"));
-        let nnz: Vec<usize> = g
-            .functions
-            .iter()
-            .filter_map(|f| f.sparsity.as_ref().map(|s| s.nnz()))
-            .collect();
-        assert_eq!(nnz, [32, 27]);
-    }
-}
-
 /// The median of timings (the upper one of an even count), as the benches quote them.
 pub fn median(mut v: Vec<f64>) -> f64 {
     v.sort_by(f64::total_cmp);
@@ -249,3 +233,19 @@ fn unit_stream() -> impl FnMut() -> f64 {
     }
 }
 "#;
+
+#[cfg(test)]
+mod tests {
+    /// The chain generates, with the structural nonzeros the study counts at N = 4.
+    #[test]
+    fn the_chain_model_parses_and_has_the_study_s_pattern() {
+        let g = dynsurf_codegen::generate_str(&super::chain_model(4), "chain4.rs");
+        let g = g.unwrap_or_else(|e| panic!("{e}"));
+        let nnz: Vec<usize> = g
+            .functions
+            .iter()
+            .filter_map(|f| f.sparsity.as_ref().map(|s| s.nnz()))
+            .collect();
+        assert_eq!(nnz, [32, 27]);
+    }
+}
