@@ -19,6 +19,7 @@ fn main() {
     };
     let mut modules = String::new();
     let mut registered = Vec::new();
+    let mut controlled = Vec::new();
     for model in models {
         println!("cargo::rerun-if-changed={}", model.display());
         let generated = match dynsurf_codegen::generate_file(&model) {
@@ -38,10 +39,14 @@ fn main() {
              /// The model file this module was generated from.\n    \
              pub const MODEL_SOURCE: &str = include_str!(concat!(env!(\"CARGO_MANIFEST_DIR\"), \"/{file}\"));\n    \
              /// Its path inside the workspace, for messages.\n    \
-             pub const MODEL_PATH: &str = \"generated/{file}\";\n\n{registry}}}\n\n",
+             pub const MODEL_PATH: &str = \"generated/{file}\";\n\n{registry}{control}}}\n\n",
             doc = format!(" {}", generated.model.doc),
             registry = registry_entry(&generated),
+            control = control_module(&generated),
         );
+        if dynsurf_codegen::controller_plan(&generated.model).is_ok() {
+            controlled.push(name.clone());
+        }
         registered.push(format!("&{name}::REGISTERED"));
     }
     let _ = write!(
@@ -49,6 +54,18 @@ fn main() {
         "/// Every generated model, in file-name order.\n\
          pub static MODELS: &[&registry::RegisteredModel] = &[{}];\n",
         registered.join(", ")
+    );
+    let _ = write!(
+        modules,
+        "\n/// Calls `$callback! {{ name, ... }}` with every model the runtime's controllers can run\n\
+         /// (each has a `control` module), in file-name order.\n\
+         #[macro_export]\n\
+         macro_rules! for_each_controlled_model {{\n    \
+         ($callback:ident) => {{\n        \
+         $callback! {{ {} }}\n    \
+         }};\n\
+         }}\n",
+        controlled.join(", ")
     );
     let target = out_dir.join("models.rs");
     if let Err(e) = std::fs::write(&target, modules) {
@@ -119,9 +136,146 @@ fn registry_entry(generated: &dynsurf_codegen::Generated) -> String {
          x_max: &X_MAX,\n        \
          u_min: &U_MIN,\n        \
          u_max: &U_MAX,\n        \
+         controller: {controller},\n    \
          functions: &[\n{functions}        ],\n    \
          }};\n",
         doc = generated.model.doc,
+        controller = match dynsurf_codegen::controller_plan(&generated.model) {
+            Ok(_) => "Ok(())".to_string(),
+            Err(why) => format!("Err({why:?})"),
+        },
+    )
+}
+
+/// What a symbol is called in a legend: its doc line with the first letter in lower case
+/// (`Shoulder torque` reads `shoulder torque`; `RPM ...` stays), or its name without a doc.
+fn legend_name(s: &dynsurf_codegen::Symbol) -> String {
+    let mut chars = s.doc.chars();
+    match (chars.next(), chars.next()) {
+        (Some(first), Some(second)) if first.is_uppercase() && !second.is_uppercase() => {
+            first.to_lowercase().chain(s.doc.chars().skip(1)).collect()
+        }
+        (Some(_), _) => s.doc.clone(),
+        (None, _) => s.name.clone(),
+    }
+}
+
+/// A float as a Rust expression (`f64::INFINITY` for an unbounded end).
+fn float(v: f64) -> String {
+    if v == f64::INFINITY {
+        "f64::INFINITY".into()
+    } else if v == f64::NEG_INFINITY {
+        "f64::NEG_INFINITY".into()
+    } else {
+        format!("{v:?}")
+    }
+}
+
+/// The model's `control` module: its control facts and the functions the runtime's generic
+/// controller calls, when its controllers can run it (`dynsurf_codegen::controller_plan`);
+/// nothing otherwise.
+fn control_module(generated: &dynsurf_codegen::Generated) -> String {
+    let spec = &generated.model;
+    let Ok(plan) = dynsurf_codegen::controller_plan(spec) else {
+        return String::new();
+    };
+    // A function of the model that does not read the inputs takes no `u`.
+    let call = |name: &str| {
+        let uses_input = generated
+            .functions
+            .iter()
+            .find(|f| f.name == name)
+            .is_none_or(|f| f.uses_input);
+        if uses_input {
+            format!("super::{name}(x, u, p)")
+        } else {
+            format!("{{\n            let _ = u;\n            super::{name}(x, p)\n        }}")
+        }
+    };
+    let c = &spec.control;
+    let list = |v: &[usize]| -> String {
+        let items: Vec<String> = v.iter().map(usize::to_string).collect();
+        items.join(", ")
+    };
+    let limits: Vec<String> = c
+        .limits
+        .iter()
+        .map(|&(lo, hi)| format!("[{}, {}]", float(lo), float(hi)))
+        .collect();
+    let spread: Vec<String> = c
+        .spread
+        .iter()
+        .map(|&(i, w)| format!("({:?}, {w:?})", spec.params[i].name))
+        .collect();
+    let r = plan.relative_degree;
+    format!(
+        "\n    /// The control facts of the model file's `control` lines (defaults filled in) and the\n    \
+         /// functions the runtime's generic controller calls (`dynsurf_codegen::control`). Its\n    \
+         /// numbers are the file's, printed exactly (a limit of `pi` prints as its digits).\n    \
+         #[allow(clippy::approx_constant)]\n    \
+         pub mod control {{\n        \
+         use super::{{NU, NX, Params}};\n\n        \
+         /// The model as a type, for the runtime's `ControlModel`.\n        \
+         #[derive(Debug, Clone, Copy)]\n        \
+         pub struct Model;\n\n        \
+         /// The relative degree of both outputs.\n        \
+         pub const RELATIVE_DEGREE: usize = {r};\n        \
+         /// What a trim solves for: indices into `[x, u]`.\n        \
+         pub const TRIM_UNKNOWNS: &[usize] = &[{unknowns}];\n        \
+         /// The states whose derivative a trim drives to 0.\n        \
+         pub const TRIM_BALANCE: &[usize] = &[{balance}];\n        \
+         /// `[lo, hi]` per state: leaving it stops a simulation.\n        \
+         pub const LIMITS: [[f64; 2]; NX] = [{limits}];\n        \
+         /// A campaign's default spread: `(parameter, w)`, a scale factor uniform on `[1 - w, 1 + w]`.\n        \
+         pub const SPREAD: &[(&str, f64)] = &[{spread}];\n        \
+         /// The input a scenario's disturbance adds to.\n        \
+         pub const DISTURBANCE_INPUT: usize = {disturbance};\n        \
+         /// What that disturbance is called in legends (the input's doc line).\n        \
+         pub const DISTURBANCE_NAME: &str = {disturbance_name:?};\n        \
+         /// The controlled outputs, in the linearization's order.\n        \
+         pub const OUTPUT_NAMES: [&str; 2] = {outputs:?};\n        \
+         /// The step of each output in the model's `step` scenario, in the output's unit.\n        \
+         pub const STEP: [f64; 2] = [{step}];\n        \
+         /// The `step` scenario's prefilter bandwidth, rad/s.\n        \
+         pub const BANDWIDTH: f64 = {bandwidth:?};\n\n        \
+         /// `x' = F(x, u)`.\n        \
+         pub fn dynamics(x: &[f64; NX], u: &[f64; NU], p: &Params) -> [f64; NX] {{\n            \
+         {vf}\n        \
+         }}\n\n        \
+         /// `dF/d[x, u]`.\n        \
+         pub fn jacobian(x: &[f64; NX], u: &[f64; NU], p: &Params) -> [[f64; NX + NU]; NX] {{\n            \
+         {jac}\n        \
+         }}\n\n        \
+         /// `(f, G)` of `y^(r) = f + G u`.\n        \
+         pub fn f_g(x: &[f64; NX], p: &Params) -> ([f64; 2], [[f64; 2]; 2]) {{\n            \
+         super::{io}(x, p)\n        \
+         }}\n\n        \
+         /// `[y, y', ..., y^(r-1)]`.\n        \
+         pub fn transform(x: &[f64; NX], p: &Params) -> [[f64; 2]; RELATIVE_DEGREE] {{\n            \
+         super::{io}_transform(x, p)\n        \
+         }}\n    \
+         }}\n",
+        unknowns = list(&c.trim_unknowns),
+        balance = list(&c.trim_balance),
+        limits = limits.join(", "),
+        spread = spread.join(", "),
+        disturbance = c.disturbance,
+        disturbance_name = legend_name(&spec.inputs[c.disturbance]),
+        outputs = plan
+            .outputs
+            .iter()
+            .map(|&k| spec.outputs[k].name.as_str())
+            .collect::<Vec<_>>(),
+        step = plan
+            .outputs
+            .iter()
+            .map(|&k| float(c.step[k]))
+            .collect::<Vec<_>>()
+            .join(", "),
+        bandwidth = c.bandwidth,
+        vf = call(&plan.vector_field),
+        jac = call(&plan.jacobian),
+        io = plan.io_linearization,
     )
 }
 

@@ -2,8 +2,8 @@
 //! no file): scenarios by built-in name or path, and spread files.
 
 use dynsurf_runtime::{
-    DEFAULT_CONTROL_MODEL, ParameterWords, Scenario, ScenarioError, Spread, SpreadError,
-    UncertaintyError,
+    ControlModel, DEFAULT_CONTROL_MODEL, ParameterWords, STEP_SCENARIOS, Scenario, ScenarioError,
+    Spread, SpreadError, UncertaintyError,
 };
 use std::path::Path;
 
@@ -81,12 +81,21 @@ pub fn model_for(model: Option<&str>, scenario: &str) -> String {
 /// every key the file leaves out takes that scenario's value: named after its stem unless it
 /// names itself, every number checked); every `[uncertainty]` key must name a parameter of
 /// the model.
-pub fn scenario(name_or_path: &str, words: &ParameterWords) -> Result<Scenario, InputError> {
-    let check = |s: Scenario, origin: String| match s.uncertainty.resolve(words) {
+pub fn scenario<M: ControlModel<NX>, const NX: usize>(
+    name_or_path: &str,
+) -> Result<Scenario, InputError> {
+    let words = M::parameter_words();
+    let check = |s: Scenario, origin: String| match s.uncertainty.resolve(&words) {
         Ok(_) => Ok(s),
         Err(error) => Err(InputError::Uncertainty { origin, error }),
     };
-    let builtins = || Scenario::builtins_of(words.model).join(", ");
+    let builtins = || {
+        let mut names = Scenario::builtins_of(words.model);
+        if M::STEP.is_some() {
+            names.extend(STEP_SCENARIOS);
+        }
+        names.join(", ")
+    };
     if let Some(s) = Scenario::builtin(name_or_path) {
         let model = Scenario::builtin_model(name_or_path).unwrap_or(DEFAULT_CONTROL_MODEL);
         if model != words.model {
@@ -99,6 +108,11 @@ pub fn scenario(name_or_path: &str, words: &ParameterWords) -> Result<Scenario, 
         }
         return check(s, format!("`{name_or_path}`"));
     }
+    if let Some(k) = STEP_SCENARIOS.iter().position(|n| *n == name_or_path)
+        && let Some(s) = Scenario::step_for::<M, NX>(k == 1)
+    {
+        return check(s, format!("`{name_or_path}`"));
+    }
     let path = Path::new(name_or_path);
     if !path.is_file() {
         return Err(InputError::NoScenario {
@@ -107,8 +121,19 @@ pub fn scenario(name_or_path: &str, words: &ParameterWords) -> Result<Scenario, 
         });
     }
     let text = read("scenario", path)?;
-    let s = Scenario::from_file_text_over(&text, path, &Scenario::model_base(words.model))?;
+    let s = Scenario::from_file_text_over(&text, path, &model_base::<M, NX>())?;
     check(s, format!("file {}", path.display()))
+}
+
+/// The scenario a scenario file for model `M` starts from: its first built-in scenario
+/// ([`Scenario::model_base`]), else its `step` scenario, else the defaults (`xu2004`).
+pub fn model_base<M: ControlModel<NX>, const NX: usize>() -> Scenario {
+    if Scenario::builtins_of(M::NAME).is_empty()
+        && let Some(s) = Scenario::step_for::<M, NX>(false)
+    {
+        return s;
+    }
+    Scenario::model_base(M::NAME)
 }
 
 /// The spread file at `path` for the model of `words`; keys it leaves out take

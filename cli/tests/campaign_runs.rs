@@ -21,11 +21,8 @@ fn tmp(name: &str) -> PathBuf {
 fn short_scenario(dir: &std::path::Path) -> Scenario {
     let file = dir.join("short.toml");
     std::fs::write(&file, "duration = 0.5\n[disturbance]\nenabled = true\n").expect("write");
-    dynsurf::inputs::scenario(
-        file.to_str().expect("utf-8 path"),
-        &WingedCone::parameter_words(),
-    )
-    .expect("scenario")
+    dynsurf::inputs::scenario::<WingedCone, WINGED_CONE_NX>(file.to_str().expect("utf-8 path"))
+        .expect("scenario")
 }
 
 fn options(runs: usize, seed: u64) -> CampaignOptions {
@@ -184,7 +181,7 @@ fn a_worst_case_file_reruns_the_same_run() {
         );
         assert!(command.contains(&file.display().to_string()));
         let path = file.to_str().expect("utf-8 path");
-        let alone = dynsurf::inputs::scenario(path, &WingedCone::parameter_words())
+        let alone = dynsurf::inputs::scenario::<WingedCone, WINGED_CONE_NX>(path)
             .expect("worst-case scenario");
         let record = c
             .records

@@ -2,7 +2,7 @@
 //! (5 s of `xu2004` with -20 % lift, +20 % drag and the pitch torque).
 
 use dynsurf_runtime::WINGED_CONE_NX;
-use dynsurf_runtime::{ControlModel, ControllerKind, WingedCone, run_scenario};
+use dynsurf_runtime::{ControllerKind, WingedCone, run_scenario};
 use std::path::PathBuf;
 
 fn dir() -> PathBuf {
@@ -55,11 +55,9 @@ fn dynsurf(args: &[&str]) -> (i32, String, String) {
 
 /// The largest |w1| of the same run, computed here from the runtime directly.
 fn max_w1(scenario: &std::path::Path) -> f64 {
-    let mut s = dynsurf::inputs::scenario(
-        scenario.to_str().expect("utf-8"),
-        &WingedCone::parameter_words(),
-    )
-    .expect("scenario");
+    let mut s =
+        dynsurf::inputs::scenario::<WingedCone, WINGED_CONE_NX>(scenario.to_str().expect("utf-8"))
+            .expect("scenario");
     s.dsc.tau = vec![0.04, 0.04];
     for (n, g) in s.dsc.networks.iter_mut().zip([10.0, 10.0, 8.0]) {
         n.gamma = g;

@@ -2,7 +2,7 @@
 //! a missing file is named once, a file that is there but wrong keeps the runtime's message.
 
 use dynsurf::inputs::{self, InputError};
-use dynsurf_runtime::{ControlModel, ParameterWords, Scenario, Spread, WingedCone};
+use dynsurf_runtime::{ControlModel, ParameterWords, Scenario, Spread, WINGED_CONE_NX, WingedCone};
 use std::path::Path;
 
 fn words() -> ParameterWords {
@@ -27,7 +27,8 @@ fn a_missing_spread_file_is_named_once() {
 
 #[test]
 fn a_missing_scenario_lists_the_builtins() {
-    let err = inputs::scenario("no-such-scenario", &words()).expect_err("must fail");
+    let err =
+        inputs::scenario::<WingedCone, WINGED_CONE_NX>("no-such-scenario").expect_err("must fail");
     assert!(matches!(err, InputError::NoScenario { .. }), "{err:?}");
     assert!(err.to_string().contains("xu2004-dist-unc"), "{err}");
 }
@@ -38,7 +39,8 @@ fn files_read_here_equal_the_runtime_on_their_text() {
     let path = Path::new(root).join("example.toml");
     let text = std::fs::read_to_string(&path).expect("example");
     let from_text = Scenario::from_file_text(&text, &path).expect("parses");
-    let read = inputs::scenario(path.to_str().expect("utf-8"), &words()).expect("loads");
+    let read = inputs::scenario::<WingedCone, WINGED_CONE_NX>(path.to_str().expect("utf-8"))
+        .expect("loads");
     assert_eq!(read, from_text);
     assert_eq!(read.name, "example");
 
@@ -53,7 +55,7 @@ fn files_read_here_equal_the_runtime_on_their_text() {
 #[test]
 fn a_builtin_name_wins_over_a_file() {
     assert_eq!(
-        inputs::scenario("paper-dist", &words()).expect("built-in"),
+        inputs::scenario::<WingedCone, WINGED_CONE_NX>("paper-dist").expect("built-in"),
         Scenario::builtin("paper-dist").expect("built-in")
     );
 }
@@ -70,7 +72,8 @@ fn an_uncertainty_key_the_model_lacks_names_the_file_and_the_valid_keys() {
     let dir = scratch("unknown-key");
     let file = dir.join("bad.toml");
     std::fs::write(&file, "[uncertainty]\nk_L = 0.8\nlfit = 0.8\n").expect("write");
-    let err = inputs::scenario(file.to_str().expect("utf-8"), &words()).expect_err("unknown");
+    let err = inputs::scenario::<WingedCone, WINGED_CONE_NX>(file.to_str().expect("utf-8"))
+        .expect_err("unknown");
     assert!(matches!(err, InputError::Uncertainty { .. }), "{err:?}");
     assert_eq!(
         err.to_string(),
@@ -83,7 +86,8 @@ fn an_uncertainty_key_the_model_lacks_names_the_file_and_the_valid_keys() {
     );
     // The older names are aliases of the model's parameters.
     std::fs::write(&file, "[uncertainty]\nlift = 0.8\ndrag = 1.2\n").expect("write");
-    let old = inputs::scenario(file.to_str().expect("utf-8"), &words()).expect("aliases read");
+    let old = inputs::scenario::<WingedCone, WINGED_CONE_NX>(file.to_str().expect("utf-8"))
+        .expect("aliases read");
     let new = Scenario::builtin("xu2004-unc").expect("built-in");
     assert_eq!(
         old.uncertainty.resolve(&words()).expect("resolves"),

@@ -17,6 +17,7 @@
 //!     der V = (T * alpha.cos() - D) / m;               // one equation per state
 //!     output h_dot: "ft/s" = V * gamma.sin();
 //!     fn f_g = io_linearization([V, h_dot], [3, 3]);   // the functions to generate
+//!     control disturbance = delta_e;                   // control facts (crate::control)
 //! }
 //! ```
 
@@ -34,6 +35,7 @@ mod kw {
     syn::custom_keyword!(der);
     syn::custom_keyword!(output);
     syn::custom_keyword!(table);
+    syn::custom_keyword!(control);
 }
 
 /// What a declared symbol is.
@@ -107,6 +109,11 @@ pub enum Decl {
         name: Ident,
         call: Expr,
         doc: String,
+    },
+    /// `control trim_unknowns = [tau1, tau2];`: a control fact ([`crate::control`]).
+    Control {
+        key: Ident,
+        value: Expr,
     },
 }
 
@@ -522,6 +529,14 @@ fn parse_decl(input: ParseStream, doc: String) -> syn::Result<Decl> {
             unit,
             expr: input.parse()?,
             doc,
+        }
+    } else if look.peek(kw::control) {
+        input.parse::<kw::control>()?;
+        let key = input.parse()?;
+        input.parse::<Token![=]>()?;
+        Decl::Control {
+            key,
+            value: input.parse()?,
         }
     } else if look.peek(Token![fn]) {
         input.parse::<Token![fn]>()?;

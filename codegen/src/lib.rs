@@ -59,6 +59,7 @@ mod ast;
 mod balance;
 pub mod c;
 pub mod compile;
+pub mod control;
 pub mod derive;
 pub mod diff;
 mod domain;
@@ -82,6 +83,7 @@ mod table;
 mod threads;
 
 pub use c::{CFloat, COptions, GeneratedC};
+pub use control::{ControlFacts, ControllerPlan, controller_plan};
 pub use derive::{Block, GeneratedFunction, LieDerivative};
 pub use error::{Diag, Error, Pos};
 pub use expr::{DEFAULT_NODE_LIMIT, NODES_PER_ENTRY};

@@ -2,6 +2,7 @@
 //! functions to generate.
 
 use crate::ast::{Decl, ModelAst, Role, SymbolDecl, literal_value};
+use crate::control::{self, ControlFacts, ControlLine};
 use crate::error::Diag;
 use crate::error::Pos;
 use crate::expr::{Cmp, Func, Func2, Graph, Node, NodeId, Var};
@@ -142,6 +143,8 @@ pub struct ModelSpec {
     pub functions: Vec<FunctionSpec>,
     /// The expression DAG holding every node above.
     pub graph: Graph,
+    /// The control facts (the `control` lines, defaults filled in).
+    pub control: ControlFacts,
 }
 
 impl ModelSpec {
@@ -158,6 +161,7 @@ impl ModelSpec {
             field: Vec::new(),
             functions: Vec::new(),
             graph: Graph::default(),
+            control: self.control.clone(),
         }
     }
 
@@ -315,7 +319,10 @@ pub(crate) fn build(
                 b.helpers
                     .insert(name.to_string(), (params.as_slice(), expr));
             }
-            Decl::Der { .. } | Decl::Output { .. } | Decl::Function { .. } => {}
+            Decl::Der { .. }
+            | Decl::Output { .. }
+            | Decl::Function { .. }
+            | Decl::Control { .. } => {}
         }
     }
     let Some((name, name_at)) = name else {
@@ -532,6 +539,42 @@ pub(crate) fn build(
             ));
         }
     }
+    let lines: Vec<ControlLine<'_>> = ast
+        .decls
+        .iter()
+        .filter_map(|d| match d {
+            Decl::Control { key, value } => Some(ControlLine { key, value }),
+            _ => None,
+        })
+        .collect();
+    let input_driven: Vec<bool> = field
+        .iter()
+        .map(|&n| (0..inputs.len()).any(|k| b.graph.depends_on(n, Var::Input(k))))
+        .collect();
+    let symbols = control::Symbols {
+        states: &states,
+        inputs: &inputs,
+        params: &params,
+        outputs: outputs
+            .iter()
+            .map(|o| {
+                let state = match b.graph.node(o.node) {
+                    Node::Var(Var::State(i)) => Some(i),
+                    _ => None,
+                };
+                (o.name.clone(), state)
+            })
+            .collect(),
+    };
+    let control = control::read(&lines, &symbols, &input_driven, &mut |e| {
+        let node = b.lower(e, 0)?;
+        b.graph.as_const(node).ok_or_else(|| {
+            Diag::at(
+                e.span(),
+                "a control fact's number is a constant expression (numbers, constants, `pi`, `e`)",
+            )
+        })
+    })?;
     if b.graph.over_budget() {
         return Err(Diag::node_limit(ast.span, "the model", b.graph.limit()));
     }
@@ -545,6 +588,7 @@ pub(crate) fn build(
         field,
         functions,
         graph: b.graph,
+        control,
     })
 }
 

@@ -70,4 +70,17 @@ model! {
     fn dynamics_jacobian = jacobian(vector_field, [x, u]);
     /// Input-output linearization of y = [q1, q2]: y'' = f(x) + G(x) u (G is the inverse mass matrix).
     fn f_g = io_linearization([q1, q2], [2, 2]);
+
+    // Control facts, for the controllers (a line left out takes its default).
+    // A trim holds a pose at rest: the torques are solved from dq1' = dq2' = 0.
+    control trim_unknowns = [tau1, tau2];
+    control trim_balance = [dq1, dq2];
+    // A run stops when a joint turns half a turn either way (the model holds for any angle;
+    // this catches a run that spins) or a rate leaves 10 rad/s (about three times the envelope).
+    control limits = [q1 = -pi..pi, q2 = -pi..pi, dq1 = -10.0..10.0, dq2 = -10.0..10.0];
+    // A campaign's default: +-10 % on the link masses and inertias, +-5 % on the centre-of-mass
+    // distances, +-20 % on the forearm's mass (an unknown payload); l1 and g0 are known.
+    control spread = [m1 = 0.1, m2 = 0.2, lc1 = 0.05, lc2 = 0.05, I1 = 0.1, I2 = 0.1];
+    // A scenario's disturbance is a torque on the shoulder joint.
+    control disturbance = tau1;
 }

@@ -114,6 +114,9 @@ pub struct RegisteredModel {
     pub u_min: &'static [f64],
     /// Upper ends of the input range.
     pub u_max: &'static [f64],
+    /// Whether the runtime's controllers can run the model (it then has a `control` module),
+    /// or why not (`it declares no io_linearization function`).
+    pub controller: Result<(), &'static str>,
     /// Every generated function, in spec order.
     pub functions: &'static [RegisteredFunction],
 }

@@ -35,7 +35,7 @@ impl<const NX: usize> Measurement<NX> {
             xs,
             f,
             g,
-            network_input: M::network_input(x, commands),
+            network_input: M::network_input(x, &xs, commands),
         }
     }
 }

@@ -3,8 +3,10 @@
 //!
 //! The crate is generic over any model with a square input-output linearization of one
 //! relative degree `r` for both outputs (up to [`MAX_RELATIVE_DEGREE`]): [`ControlModel`].
-//! Two are built in: the paper's winged cone ([`WingedCone`], `r = 3`) and a two-link planar
-//! arm ([`TwoLinkArm`], `r = 2`). It holds
+//! Every model of `generated/models/` that has one is controlled from its model file alone
+//! (`dynsurf_generated::<model>::control::Model`, made a [`ControlModel`] from the file's
+//! `control` lines), for example the two-link planar arm (`r = 2`); the paper's winged cone
+//! has its own impl ([`WingedCone`], `r = 3`). It holds
 //! - the controllers on one interface ([`Controller`]): the DSC of paper eqs. (16)-(36),
 //!   `r` steps for a model of relative degree `r` ([`Dsc::new`]), the same without networks
 //!   and robust terms ([`Dsc::plain`]), and exact
@@ -47,9 +49,9 @@
 //! ```
 
 pub mod actuator;
-mod arm;
 mod campaign;
 mod control;
+mod declared;
 pub mod divergence;
 mod dsc;
 mod feedback;
@@ -70,7 +72,6 @@ pub mod validate;
 mod winged_cone;
 
 pub use actuator::{Actuator, ActuatorOverride, ActuatorSettings};
-pub use arm::{TWO_LINK_ARM_LIMITS, TWO_LINK_ARM_NX, TWO_LINK_ARM_SPREAD, TwoLinkArm};
 pub use campaign::{
     Campaign, CampaignError, CampaignOptions, CampaignStatistics, ChannelStatistics, Criteria,
     Distribution, Failure, MAX_RUNS, MAX_TOTAL_RUNS, RunRecord, Shard, ShardError, Spread,
@@ -91,7 +92,7 @@ pub use reference::{CommandSignal, Prefilter, Reference, ReferenceSample, Step};
 pub use registry::{
     CONTROL_MODELS, DEFAULT_CONTROL_MODEL, ModelJob, UnknownModel, with_control_model,
 };
-pub use scenario::{BUILTIN_SCENARIOS, ReferenceSpec, Scenario, ScenarioError};
+pub use scenario::{BUILTIN_SCENARIOS, ReferenceSpec, STEP_SCENARIOS, Scenario, ScenarioError};
 pub use sensors::{SensorSettings, Sensors};
 pub use simulate::{
     ChannelSummary, INFEASIBLE_FRACTION, RunResult, RunSetup, Summary, Timing, run,

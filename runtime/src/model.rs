@@ -424,9 +424,21 @@ pub trait ControlModel<const NX: usize> {
     /// The transform `[y, y', ..., y^(r-1)]`, the paper's `x1, x2, x3` (rows from `r` on 0).
     fn transform(x: &[f64; NX], p: &Self::Params) -> Transform;
 
-    /// The raw network input before normalisation, from the state and the two commands (the
-    /// prefiltered command of each output channel, or of its held integral).
-    fn network_input(x: &[f64; NX], commands: &[f64; NY]) -> [f64; NETWORK_INPUTS];
+    /// The raw network input before normalisation, from the state, its transform `xs` and the
+    /// two commands (the prefiltered command of each output channel, or of its held
+    /// integral). By default the outputs, the commands and the outputs' first derivatives:
+    /// `[y1, y2, c1, c2, y1', y2']` (`y'` is 0 for a model of relative degree 1).
+    fn network_input(x: &[f64; NX], xs: &Transform, commands: &[f64; NY]) -> [f64; NETWORK_INPUTS] {
+        let _ = x;
+        [
+            xs[0][0],
+            xs[0][1],
+            commands[0],
+            commands[1],
+            xs[1][0],
+            xs[1][1],
+        ]
+    }
     /// The parameter names, in declaration order (the generated `PARAM_NAMES`).
     const PARAM_NAMES: &'static [&'static str];
     /// Other names of parameters that uncertainty and spread files may use.
@@ -452,8 +464,15 @@ pub trait ControlModel<const NX: usize> {
     }
     /// Adds the effect of the scenario's disturbance torque `torque` (`[disturbance]`, in the
     /// model's moment unit: the winged cone's pitch torque in lbf ft, the arm's shoulder
-    /// torque in N m) at the state `x` to the state derivative `dx`.
-    fn add_disturbance_torque(x: &[f64; NX], p: &Self::Params, torque: f64, dx: &mut [f64; NX]);
+    /// torque in N m) at the state `x` and the applied input `u` to the state derivative
+    /// `dx = F(x, u)`.
+    fn add_disturbance_torque(
+        x: &[f64; NX],
+        u: &[f64; NU],
+        p: &Self::Params,
+        torque: f64,
+        dx: &mut [f64; NX],
+    );
     /// What the disturbance torque is, for legends: `pitch torque`, `shoulder torque`.
     const DISTURBANCE_NAME: &'static str = "disturbance torque";
 
@@ -469,6 +488,11 @@ pub trait ControlModel<const NX: usize> {
     fn flight_limits() -> [[f64; 2]; NX] {
         std::array::from_fn(|i| [Self::X_MIN[i], Self::X_MAX[i]])
     }
+
+    /// The model's `step` scenario ([`crate::Scenario::step_for`]): the step of each output
+    /// (in its unit) and the prefilter bandwidth (rad/s) that sets its gains and time scale;
+    /// `None` for a model that has scenarios of its own only (the winged cone).
+    const STEP: Option<([f64; NY], f64)> = None;
 
     /// Index of a state by name.
     fn state_index(name: &str) -> Option<usize> {

@@ -89,7 +89,7 @@ impl<M: ControlModel<NX>, const NX: usize> Plant<M, NX> {
         };
         let mut dx = M::dynamics(x, &applied, &self.params);
         if self.torque.enabled {
-            M::add_disturbance_torque(x, &self.params, self.torque.at(t), &mut dx);
+            M::add_disturbance_torque(x, &applied, &self.params, self.torque.at(t), &mut dx);
         }
         dx
     }

@@ -47,8 +47,9 @@
 use crate::actuator::ActuatorSettings;
 use crate::dsc::DscConfig;
 use crate::feedback::FeedbackConfig;
-use crate::model::{NY, Uncertainty};
+use crate::model::{ControlModel, NU, NY, Uncertainty};
 use crate::plant::PitchTorque;
+use crate::rbf::{InputNormalisation, NetworkConfig};
 use crate::reference::{Prefilter, Step};
 use crate::sensors::SensorSettings;
 use crate::validate::{self, BadValue};
@@ -324,7 +325,114 @@ fn overlay(base: &mut serde_json::Value, own: &serde_json::Value, given: &toml::
     }
 }
 
+/// The scenario every model controlled from its model file has ([`Scenario::step_for`]);
+/// with the suffix `-dist`, the same with its disturbance on.
+pub const STEP_SCENARIOS: [&str; 2] = ["step", "step-dist"];
+
 impl Scenario {
+    /// The scenario `step` (`step-dist` with `disturbance`) of a model controlled from its
+    /// model file, made from its control facts ([`ControlModel::STEP`]): from the trim at the
+    /// nominal state, a step of each output by `STEP` at `t = 1/w` through prefilters of order
+    /// `r + 1` and bandwidth `w`, for `20/w`. Every time scale follows `w`: the DSC's
+    /// `k = 7.5 w`, `tau = 0.02 / w` and `eps = 0.1`, feedback linearization's `lambda = 7.5 w`,
+    /// the RK4 step `0.002 / w` (a tenth of `tau`), the disturbance (2.5 % of the narrowest
+    /// input range, at `pi w` rad/s); these are the arm's tuned `arm-step` values at its `w = 2` rad/s. The
+    /// networks see their input scaled so that each output's move runs from 0 to 1 (and its
+    /// rate by `step w`), with three nodes along it. `None` for a model with scenarios of its
+    /// own only.
+    pub fn step_for<M: ControlModel<NX>, const NX: usize>(disturbance: bool) -> Option<Self> {
+        let (step, w) = M::STEP?;
+        let r = M::RELATIVE_DEGREE;
+        let held = (0..NX).filter(|i| !M::TRIM_FREE.contains(i));
+        let trim = held
+            .map(|i| (M::STATE_NAMES[i].to_string(), M::X_NOMINAL[i]))
+            .collect();
+        // The outputs at the nominal state, where the move starts.
+        let y0 = M::transform(&M::X_NOMINAL, &M::Params::default())[0];
+        let unit = |k: usize| if step[k] == 0.0 { 1.0 } else { step[k] };
+        let normalisation = InputNormalisation {
+            offset: [y0[0], y0[1], y0[0], y0[1], 0.0, 0.0],
+            scale: [
+                1.0 / unit(0),
+                1.0 / unit(1),
+                1.0 / unit(0),
+                1.0 / unit(1),
+                1.0 / (unit(0) * w),
+                1.0 / (unit(1) * w),
+            ],
+        };
+        let network = NetworkConfig {
+            nodes: 3,
+            centre: [0.5, 0.5, 0.5, 0.5, 0.0, 0.0],
+            spread: [0.5, 0.5, 0.5, 0.5, 0.0, 0.0],
+            centres: None,
+            width: 2.0,
+            gamma: 2.0,
+            eta: 0.05,
+            max_weight_norm: crate::rbf::DEFAULT_MAX_WEIGHT_NORM,
+        };
+        // The narrowest input range (the disturbance's amplitude is a fortieth of it).
+        let range: f64 = (0..NU)
+            .map(|i| M::U_MAX[i] - M::U_MIN[i])
+            .fold(f64::INFINITY, f64::min);
+        let prefilter = Prefilter {
+            order: r as u32 + 1,
+            bandwidth: w,
+        };
+        let name = if disturbance {
+            STEP_SCENARIOS[1]
+        } else {
+            STEP_SCENARIOS[0]
+        };
+        Some(Self {
+            name: name.to_string(),
+            duration: 20.0 / w,
+            dt: 0.002 / w,
+            control_every: 1,
+            record_every: 10,
+            trim,
+            reference: ReferenceSpec {
+                hold_gain: 0.5,
+                prefilter: [prefilter; NY],
+                steps: std::array::from_fn(|k| {
+                    vec![Step {
+                        time: 1.0 / w,
+                        amplitude: step[k],
+                    }]
+                }),
+                settle_tolerance: std::array::from_fn(|k| unit(k).abs() / 50.0),
+            },
+            disturbance: PitchTorque {
+                enabled: disturbance,
+                amplitude: if range.is_finite() {
+                    0.025 * range
+                } else {
+                    0.0
+                },
+                frequency: std::f64::consts::PI * w,
+            },
+            uncertainty: Uncertainty::default(),
+            input_gain: [1.0; NY],
+            envelope: BTreeMap::new(),
+            flight_limits: BTreeMap::new(),
+            actuators: ActuatorSettings::default(),
+            sensors: SensorSettings::default(),
+            start_from_plant_trim: true,
+            dsc: DscConfig {
+                k: vec![7.5 * w; r],
+                tau: vec![0.02 / w; r.saturating_sub(1)],
+                eps: vec![0.1; r],
+                networks: vec![network; r],
+                normalisation,
+                ..DscConfig::default()
+            },
+            feedback: FeedbackConfig {
+                lambda: 7.5 * w,
+                ..FeedbackConfig::default()
+            },
+        })
+    }
+
     /// A built-in scenario by name, from its TOML file in `runtime/scenarios/builtin/`
     /// (compiled in):
     /// - `xu2004`: trim at 15060 ft/s and 110000 ft, steps of +100 ft/s and +2000 ft at t = 0;

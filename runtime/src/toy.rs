@@ -99,7 +99,7 @@ impl ControlModel<6> for ToyChain {
         [[a1, b1], [a2, b2 + a1], [a3, b3 + a2]]
     }
 
-    fn network_input(x: &[f64; 6], commands: &[f64; NY]) -> [f64; NETWORK_INPUTS] {
+    fn network_input(x: &[f64; 6], _xs: &Transform, commands: &[f64; NY]) -> [f64; NETWORK_INPUTS] {
         [x[0], x[3], commands[0], commands[1], x[1], x[4]]
     }
 
@@ -115,7 +115,13 @@ impl ControlModel<6> for ToyChain {
         }
     }
 
-    fn add_disturbance_torque(_x: &[f64; 6], p: &ToyParams, torque: f64, dx: &mut [f64; 6]) {
+    fn add_disturbance_torque(
+        _x: &[f64; 6],
+        _u: &[f64; NU],
+        p: &ToyParams,
+        torque: f64,
+        dx: &mut [f64; 6],
+    ) {
         dx[2] += torque / p.inertia;
     }
 }

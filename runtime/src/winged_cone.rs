@@ -135,7 +135,11 @@ impl ControlModel<{ wc::NX }> for WingedCone {
 
     /// `[V, h, V_c, H_c, alpha, gamma]` (ft/s, ft, ft/s, ft, rad, rad): the paper's network input
     /// before its scaling.
-    fn network_input(x: &[f64; wc::NX], commands: &[f64; NY]) -> [f64; NETWORK_INPUTS] {
+    fn network_input(
+        x: &[f64; wc::NX],
+        _xs: &Transform,
+        commands: &[f64; NY],
+    ) -> [f64; NETWORK_INPUTS] {
         [x[0], x[2], commands[0], commands[1], x[3], x[1]]
     }
 
@@ -158,6 +162,7 @@ impl ControlModel<{ wc::NX }> for WingedCone {
     /// `q' += torque / I_yy` (torque in lbf ft).
     fn add_disturbance_torque(
         _x: &[f64; wc::NX],
+        _u: &[f64; NU],
         p: &wc::Params,
         torque: f64,
         dx: &mut [f64; wc::NX],

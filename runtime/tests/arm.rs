@@ -2,12 +2,14 @@
 //! campaign: the DSC's `r`-step construction on a model other than the paper's.
 
 use dynsurf_runtime::{
-    CampaignOptions, ControlModel, ControllerKind, Scenario, Spread, TWO_LINK_ARM_NX, TwoLinkArm,
-    analyse_corners, analyse_with, run_campaign, run_scenario, setup,
+    CampaignOptions, ControlModel, ControllerKind, Scenario, Spread, analyse_corners, analyse_with,
+    run_campaign, run_scenario, setup,
 };
 use std::sync::atomic::AtomicBool;
 
-const NX: usize = TWO_LINK_ARM_NX;
+/// The arm as the build made it a controlled model, from its model file alone.
+type TwoLinkArm = dynsurf_generated::two_link_arm::control::Model;
+const NX: usize = dynsurf_generated::two_link_arm::NX;
 
 /// Each controller on each built-in arm scenario: complete, within the flight limits, and the
 /// step tracked. The bounds are the measured figures with a margin (printed with

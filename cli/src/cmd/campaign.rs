@@ -190,7 +190,7 @@ fn campaign<M: ControlModel<NX>, const NX: usize>(
     runs: usize,
 ) -> Result<Status> {
     let words = M::parameter_words();
-    let scenario = dynsurf::inputs::scenario(scenario, &words)?;
+    let scenario = dynsurf::inputs::scenario::<M, NX>(scenario)?;
     let spread = match &args.spread {
         Some(path) => dynsurf::inputs::spread(path, &scenario, &words)?,
         None => Spread::defaults_for(&scenario, &words),

@@ -237,7 +237,7 @@ impl LinearCheck {
 /// Linearises the DSC's loop with `gains` (see [`LinearCheck`]).
 fn linear_check(args: &Args, gains: &GainSet) -> Result<LinearCheck, GainError> {
     let name = args.simulate.as_deref().unwrap_or("xu2004");
-    let mut s = dynsurf::inputs::scenario(name, &WingedCone::parameter_words())
+    let mut s = dynsurf::inputs::scenario::<WingedCone, WINGED_CONE_NX>(name)
         .map_err(|e| GainError::field("--simulate", e.to_string()))?;
     let spread = match &args.spread {
         Some(path) => Some(
@@ -469,7 +469,7 @@ fn closed_loop(
     checks: &[GainCheck],
 ) -> Result<ClosedLoop, GainError> {
     let sim = |e: String| GainError::field("--simulate", e);
-    let mut s = dynsurf::inputs::scenario(scenario, &WingedCone::parameter_words())
+    let mut s = dynsurf::inputs::scenario::<WingedCone, WINGED_CONE_NX>(scenario)
         .map_err(|e| sim(e.to_string()))?;
     s.dsc = dsc_with(&s.dsc, gains)?;
     let with_bounds: Vec<&GainCheck> = checks

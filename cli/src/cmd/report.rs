@@ -13,7 +13,7 @@ use dynsurf::output::{OutputDir, write_atomic};
 use dynsurf::results::write_study;
 use dynsurf_generated::winged_cone as model;
 use dynsurf_runtime::WINGED_CONE_NX;
-use dynsurf_runtime::{ControlModel, ControllerKind, Study, WingedCone, run_study};
+use dynsurf_runtime::{ControllerKind, Study, WingedCone, run_study};
 use dynsurf_verify::gains::{self, GainOutcome, GainQuery};
 use dynsurf_verify::{Model, Verification, VerifyOptions};
 use std::fmt::Write as _;
@@ -297,7 +297,7 @@ fn gain_query(dir: &Path) -> Result<Entry> {
 }
 
 fn scenario(dir: &Path, name: &str) -> Result<(Entry, Study)> {
-    let scenario = dynsurf::inputs::scenario(name, &WingedCone::parameter_words())?;
+    let scenario = dynsurf::inputs::scenario::<WingedCone, WINGED_CONE_NX>(name)?;
     let study = run_study::<WingedCone, WINGED_CONE_NX>(&scenario, ControllerKind::Dsc)?;
     let sub = dir.join("scenarios").join(name);
     let files = write_study(&sub, &study)?;

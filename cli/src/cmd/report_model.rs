@@ -78,7 +78,7 @@ fn build<M: ControlModel<NX>, const NX: usize>(job: &Job) -> Result<Section> {
     let mut failures = Vec::new();
 
     // The trim of the scenario's starting point.
-    let scenario = dynsurf::inputs::scenario(job.scenario, &words)?;
+    let scenario = dynsurf::inputs::scenario::<M, NX>(job.scenario)?;
     let (_, t) = setup::<M, NX>(&scenario)?;
     md.push_str("## Trim\n\n| entry | value | unit |\n| --- | ---: | --- |\n");
     for ((name, unit), v) in M::STATE_NAMES.iter().zip(M::STATE_UNITS).zip(t.x) {
@@ -135,7 +135,7 @@ fn build<M: ControlModel<NX>, const NX: usize>(job: &Job) -> Result<Section> {
     }
 
     // A small campaign per controller.
-    let campaign_scenario = dynsurf::inputs::scenario(job.campaign, &words)?;
+    let campaign_scenario = dynsurf::inputs::scenario::<M, NX>(job.campaign)?;
     let spread = Spread::defaults_for(&campaign_scenario, &words);
     let _ = writeln!(
         md,

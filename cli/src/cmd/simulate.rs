@@ -87,7 +87,7 @@ impl ModelJob for Simulate {
 }
 
 fn simulate<M: ControlModel<NX>, const NX: usize>(args: Args) -> Result<Status> {
-    let scenario = dynsurf::inputs::scenario(&args.scenario, &M::parameter_words())?;
+    let scenario = dynsurf::inputs::scenario::<M, NX>(&args.scenario)?;
     let out = args
         .out
         .unwrap_or_else(|| PathBuf::from("report/simulate").join(&scenario.name));

@@ -183,7 +183,7 @@ fn confirm(scenario: &Scenario, a: &mut LinearAnalysis) -> Result<()> {
 
 /// Runs `dynsurf stability`.
 pub fn run(args: Args) -> Result<()> {
-    let scenario = dynsurf::inputs::scenario(&args.scenario, &WingedCone::parameter_words())?;
+    let scenario = dynsurf::inputs::scenario::<WingedCone, WINGED_CONE_NX>(&args.scenario)?;
     let kinds: Vec<ControllerKind> = match args.controller {
         Some(k) => vec![k],
         None => ControllerKind::ALL.to_vec(),

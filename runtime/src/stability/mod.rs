@@ -439,7 +439,10 @@ pub fn analyse_with<M: ControlModel<NX>, const NX: usize>(
     let x: [f64; NX] = std::array::from_fn(|i| eq[i]);
     let commands: [f64; NY] = std::array::from_fn(|i| run_setup.reference.channels[i].initial);
     let networks = match kind {
-        ControllerKind::Dsc => network_gains(&s.dsc, &M::network_input(&x, &commands)),
+        ControllerKind::Dsc => {
+            let xs = M::transform(&x, &M::Params::default());
+            network_gains(&s.dsc, &M::network_input(&x, &xs, &commands))
+        }
         _ => Vec::new(),
     };
     let input_saturated = (0..NU).any(|k| input[k] < M::U_MIN[k] || input[k] > M::U_MAX[k]);
