@@ -1,5 +1,6 @@
-//! The second controlled model through the binary: `--model` on trim, simulate and campaign,
-//! its exact-text errors, and the two-link arm's runs writing what they say.
+//! The models other than the winged cone through the binary: `--model` on trim, simulate,
+//! campaign and stability, its exact-text errors, the two-link arm's runs writing what they
+//! say, and the quadruple tank, a model file with no Rust written for it.
 
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
@@ -48,8 +49,7 @@ fn text(path: &Path) -> &str {
 fn an_unknown_model_is_refused_by_every_command_with_the_known_ones() {
     let d = dir("unknown");
     let out = d.join("out");
-    let expected =
-        "error: unknown model `toy` (models with a controller: winged_cone, two_link_arm)\n";
+    let expected = "error: unknown model `toy` (models with a controller: winged_cone, quadruple_tank, two_link_arm)\n";
     for args in [
         vec!["trim", "--model", "toy", "--x", "V=15060,h=110000"],
         vec![
@@ -110,7 +110,7 @@ fn a_built_in_scenario_of_another_model_and_a_wrong_gain_list_are_named() {
         ]),
         "error: built-in scenario `xu2004` is for model winged_cone, not two_link_arm (give \
          --model winged_cone, or a scenario of two_link_arm: arm-step, arm-step-dist, \
-         arm-step-unc, arm-step-dist-unc)\n"
+         arm-step-unc, arm-step-dist-unc, step, step-dist)\n"
     );
     // The winged cone's three gains in a file for the arm, whose relative degree is 2.
     let file = d.join("three.toml");
@@ -337,4 +337,82 @@ fn an_arm_campaign_writes_its_files_and_its_worst_cases_rerun() {
     let json = succeeds(&args);
     let v: serde_json::Value = serde_json::from_str(&json).expect("json");
     assert_eq!(v["run"]["complete"], true, "{v}");
+}
+
+/// The quadruple tank (`generated/models/quadruple_tank.rs`, relative degree 1) was added as a
+/// model file alone: every control command takes it by name, with its `step` scenarios.
+#[test]
+fn a_model_file_alone_is_trimmed_simulated_analysed_and_campaigned() {
+    let trim: serde_json::Value = serde_json::from_str(&succeeds(&[
+        "trim",
+        "--model",
+        "quadruple_tank",
+        "--x",
+        "h1=12.4,h2=12.7",
+        "--json",
+    ]))
+    .expect("json");
+    // The nominal voltages of the file hold its nominal levels.
+    let nominal = dynsurf_generated::quadruple_tank::U_NOMINAL;
+    for (name, v) in [("v1", nominal[0]), ("v2", nominal[1])] {
+        let got = trim[name].as_f64().expect("a number");
+        assert!((got - v).abs() < 1e-9, "{name}: {got} vs {v}");
+    }
+    let out = dir("tank");
+    let sim = succeeds(&[
+        "simulate",
+        "--model",
+        "quadruple_tank",
+        "--scenario",
+        "step-dist",
+        "-o",
+        text(&out),
+        "--json",
+    ]);
+    let summary: serde_json::Value = serde_json::from_str(&sim).expect("json");
+    assert_eq!(summary["scenario"], "step-dist", "{summary}");
+    let run = &summary["run"];
+    assert!(
+        run["complete"] == true && run["divergence"].is_null(),
+        "{run}"
+    );
+    for c in run["channels"].as_array().expect("channels") {
+        let rms = c["rms_error"].as_f64().expect("rms");
+        assert!(
+            rms < 0.01,
+            "the DSC holds the levels within 0.01 cm rms: {c}"
+        );
+    }
+    assert!(out.join("comparison.svg").is_file());
+    let stability = succeeds(&[
+        "stability",
+        "--model",
+        "quadruple_tank",
+        "--controller",
+        "dsc",
+    ]);
+    assert!(
+        stability.starts_with("closed loop of step linearised at its equilibrium")
+            && stability.contains("  dsc: stable"),
+        "{stability}"
+    );
+    let campaign = dir("tank-campaign");
+    succeeds(&[
+        "campaign",
+        "--model",
+        "quadruple_tank",
+        "--scenario",
+        "step-dist",
+        "--runs",
+        "4",
+        "--seed",
+        "3",
+        "-o",
+        text(&campaign),
+    ]);
+    let c: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(campaign.join("summary.json")).expect("summary"),
+    )
+    .expect("json");
+    assert_eq!(c["successes"], 4, "{c}");
 }

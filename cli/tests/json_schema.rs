@@ -306,6 +306,20 @@ fn trim_and_eval_follow_their_schemas() {
         0,
     );
     schemas::assert_valid("trim", &arm, "trim --model two_link_arm --json");
+    let tank = json_of(
+        &d,
+        &[
+            "trim",
+            "--model",
+            "quadruple_tank",
+            "--x",
+            "h1=12.4,h2=12.7",
+            "--json",
+        ],
+        0,
+    );
+    schemas::assert_valid("trim", &tank, "trim --model quadruple_tank --json");
+    assert!(tank["v1"].is_number() && tank["h3"].is_number(), "{tank}");
     let eval = json_of(&d, &["eval", "--json"], 0);
     schemas::assert_valid("eval", &eval, "eval --json");
 }

@@ -477,10 +477,8 @@ fn simulate<'py>(
     controller: &str,
 ) -> PyResult<Bound<'py, PyDict>> {
     let kind = self::controller(controller)?;
-    let words = <dynsurf_runtime::WingedCone as dynsurf_runtime::ControlModel<
-        { dynsurf_runtime::WINGED_CONE_NX },
-    >>::parameter_words();
-    let scenario = dynsurf::inputs::scenario(scenario, &words).map_err(error)?;
+    let scenario =
+        dynsurf::inputs::scenario::<WingedCone, WINGED_CONE_NX>(scenario).map_err(error)?;
     let run = interruptible(py, None, move || {
         dynsurf_runtime::run_scenario::<
             dynsurf_runtime::WingedCone,
@@ -516,7 +514,8 @@ fn scenario_and_spread(
     spread: Option<&str>,
 ) -> PyResult<(dynsurf_runtime::Scenario, Option<dynsurf_runtime::Spread>)> {
     let words = WingedCone::parameter_words();
-    let scenario = dynsurf::inputs::scenario(scenario, &words).map_err(error)?;
+    let scenario =
+        dynsurf::inputs::scenario::<WingedCone, WINGED_CONE_NX>(scenario).map_err(error)?;
     let spread = match spread {
         Some(path) => Some(
             dynsurf::inputs::spread(std::path::Path::new(path), &scenario, &words)
@@ -642,12 +641,16 @@ fn stability(
     let json = interruptible(py, None, move || -> Result<String, String> {
         let text = match spread {
             None => {
-                let analyses = dynsurf::stability::at_scenario(&scenario, &kinds)
-                    .map_err(|e| e.to_string())?;
+                let analyses = dynsurf::stability::at_scenario::<WingedCone, WINGED_CONE_NX>(
+                    &scenario, &kinds,
+                )
+                .map_err(|e| e.to_string())?;
                 serde_json::to_string(&analyses)
             }
             Some(spread) => {
-                let all = dynsurf::stability::over_spread(&scenario, &kinds, &spread);
+                let all = dynsurf::stability::over_spread::<WingedCone, WINGED_CONE_NX>(
+                    &scenario, &kinds, &spread,
+                );
                 serde_json::to_string(&all)
             }
         };

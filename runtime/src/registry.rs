@@ -124,7 +124,7 @@ mod tests {
             with_control_model("toy", Name)
                 .expect_err("unknown")
                 .to_string(),
-            "unknown model `toy` (models with a controller: winged_cone, two_link_arm)"
+            "unknown model `toy` (models with a controller: winged_cone, quadruple_tank, two_link_arm)"
         );
     }
 }

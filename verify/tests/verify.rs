@@ -202,7 +202,7 @@ fn bad_arguments_get_clear_errors() {
     let err = Model::builtin("space_shuttle").err().map(|e| e.to_string());
     assert_eq!(
         err.as_deref(),
-        Some("unknown model `space_shuttle` (known: two_link_arm, winged_cone)")
+        Some("unknown model `space_shuttle` (known: quadruple_tank, two_link_arm, winged_cone)")
     );
     let mut opts = options(3);
     opts.functions = vec!["omega3".into()];

@@ -1,5 +1,6 @@
-//! `dynsurf stability [--scenario S] [--controller C] [--spread FILE] [--confirm] [--json]`: the closed
-//! loop of the winged cone linearised at its equilibrium (see `dynsurf_runtime::analyse`):
+//! `dynsurf stability [--model NAME] [--scenario S] [--controller C] [--spread FILE] [--confirm]
+//! [--json]`: the closed loop of a controlled model (default the winged cone) linearised at its
+//! equilibrium (see `dynsurf_runtime::analyse`):
 //! eigenvalues with frequency and damping, the dominant and least-damped modes with the
 //! states they move, the per-input gain margins of the linearisation, and the networks'
 //! integrator gains; with a spread, every corner of its box and the worst corner (with its
@@ -9,19 +10,22 @@
 
 use super::outln;
 use anyhow::Result;
-use dynsurf_runtime::WINGED_CONE_NX;
 use dynsurf_runtime::{
-    ConfirmedMargins, ControlModel, ControllerKind, CornerAnalysis, LinearAnalysis, Mode,
-    ProbeOptions, Scenario, SimulatedMargin, WingedCone, confirm_margins,
+    ConfirmedMargins, ControlModel, ControllerKind, CornerAnalysis, LinearAnalysis, Mode, ModelJob,
+    ProbeOptions, Scenario, SimulatedMargin, confirm_margins, with_control_model,
 };
 use std::path::PathBuf;
 
 /// Arguments of `dynsurf stability`.
 #[derive(clap::Args)]
 pub struct Args {
-    /// A built-in scenario or a TOML file (its trim and gains; its steps are left out).
-    #[arg(long, default_value = "xu2004")]
-    pub scenario: String,
+    /// The model (default: the built-in scenario's, else winged_cone).
+    #[arg(long, value_name = "NAME")]
+    pub model: Option<String>,
+    /// A built-in scenario or a TOML file (its trim and gains; its steps are left out);
+    /// default `xu2004`, or `step` for a model given by `--model`.
+    #[arg(long)]
+    pub scenario: Option<String>,
     /// One controller (default: all three).
     #[arg(long)]
     pub controller: Option<ControllerKind>,
@@ -173,27 +177,52 @@ fn print_corners(c: &CornerAnalysis) {
 }
 
 /// Confirms the margins of `a` by simulation (see `dynsurf_runtime::confirm_margins`).
-fn confirm(scenario: &Scenario, a: &mut LinearAnalysis) -> Result<()> {
+fn confirm<M: ControlModel<NX>, const NX: usize>(
+    scenario: &Scenario,
+    a: &mut LinearAnalysis,
+) -> Result<()> {
     let kind: ControllerKind = a.controller.parse().map_err(anyhow::Error::msg)?;
-    let confirmed =
-        confirm_margins::<WingedCone, WINGED_CONE_NX>(scenario, kind, a, &ProbeOptions::default())?;
+    let confirmed = confirm_margins::<M, NX>(scenario, kind, a, &ProbeOptions::default())?;
     a.confirmed = Some(confirmed);
     Ok(())
 }
 
 /// Runs `dynsurf stability`.
 pub fn run(args: Args) -> Result<()> {
-    let scenario = dynsurf::inputs::scenario::<WingedCone, WINGED_CONE_NX>(&args.scenario)?;
+    let scenario = match (&args.scenario, &args.model) {
+        (Some(s), _) => s.clone(),
+        (None, Some(m)) if m != dynsurf_runtime::DEFAULT_CONTROL_MODEL => "step".to_string(),
+        (None, _) => "xu2004".to_string(),
+    };
+    let model = dynsurf::inputs::model_for(args.model.as_deref(), &scenario);
+    with_control_model(&model, Stability { args, scenario })?
+}
+
+/// `dynsurf stability` once the model is known.
+struct Stability {
+    args: Args,
+    scenario: String,
+}
+
+impl ModelJob for Stability {
+    type Output = Result<()>;
+    fn run<M: ControlModel<NX>, const NX: usize>(self) -> Result<()> {
+        stability::<M, NX>(&self.args, &self.scenario)
+    }
+}
+
+fn stability<M: ControlModel<NX>, const NX: usize>(args: &Args, name: &str) -> Result<()> {
+    let scenario = dynsurf::inputs::scenario::<M, NX>(name)?;
     let kinds: Vec<ControllerKind> = match args.controller {
         Some(k) => vec![k],
         None => ControllerKind::ALL.to_vec(),
     };
     match &args.spread {
         None => {
-            let mut analyses = dynsurf::stability::at_scenario(&scenario, &kinds)?;
+            let mut analyses = dynsurf::stability::at_scenario::<M, NX>(&scenario, &kinds)?;
             if args.confirm {
                 for a in &mut analyses {
-                    confirm(&scenario, a)?;
+                    confirm::<M, NX>(&scenario, a)?;
                 }
             }
             if args.json {
@@ -213,12 +242,12 @@ pub fn run(args: Args) -> Result<()> {
             }
         }
         Some(path) => {
-            let spread = dynsurf::inputs::spread(path, &scenario, &WingedCone::parameter_words())?;
-            let mut all = dynsurf::stability::over_spread(&scenario, &kinds, &spread);
+            let spread = dynsurf::inputs::spread(path, &scenario, &M::parameter_words())?;
+            let mut all = dynsurf::stability::over_spread::<M, NX>(&scenario, &kinds, &spread);
             if args.confirm {
                 for c in &mut all {
                     if let Some(a) = &mut c.worst_margins {
-                        confirm(&scenario, a)?;
+                        confirm::<M, NX>(&scenario, a)?;
                     }
                 }
             }

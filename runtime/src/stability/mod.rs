@@ -302,7 +302,8 @@ pub struct NetworkGain {
     /// `K_i` (1/s).
     pub gain: f64,
     /// `K_i tau`, with the filter that follows the network's output (`tau2` for network 1,
-    /// `tau3` for network 2; network 3 acts on the input directly and uses `tau3`).
+    /// `tau3` for network 2; network 3 acts on the input directly and uses `tau3`); 0 for a
+    /// model of relative degree 1, which has no filter.
     pub gain_tau: f64,
 }
 
@@ -320,7 +321,12 @@ pub fn network_gains(
             let mut net = RbfNetwork::new(c);
             net.output(&x);
             let gain = net.integrator_gain();
-            let tau = config.tau[i.min(config.tau.len().saturating_sub(1))];
+            // A model of relative degree 1 has no filter: `K tau` is 0.
+            let tau = config
+                .tau
+                .get(i.min(config.tau.len().saturating_sub(1)))
+                .copied()
+                .unwrap_or(0.0);
             NetworkGain {
                 network: i + 1,
                 nodes: net.nodes(),
