@@ -22,9 +22,10 @@ def verify(model: str, points: int = 1000, seed: int = 1) -> Dict[str, Any]:
     `points` random points of its envelope; the report as `dynsurf verify` writes it in
     JSON (report["passed"] is the verdict)."""
 
-def simulate(scenario: str, controller: str = "dsc") -> Dict[str, Any]:
-    """A closed-loop run of the winged cone on a scenario (a built-in name or a TOML file)
-    with controller "dsc", "dsc-plain" or "feedback-linearization": {column: array} of its
+def simulate(scenario: str, controller: str = "dsc", model: Optional[str] = None) -> Dict[str, Any]:
+    """A closed-loop run of `model` (any controlled model, e.g. "two_link_arm" or
+    "quadruple_tank"; default the built-in scenario's, else the winged cone) on a scenario (a
+    built-in name such as "xu2004", "arm-step" or "step-dist", or a TOML file) with controller "dsc", "dsc-plain" or "feedback-linearization": {column: array} of its
     time series (the columns of timeseries.csv, docs/results.md), "summary" (as
     summary.json), and, when pandas is installed, "frame": the time series as a
     pandas.DataFrame. Ctrl-C raises KeyboardInterrupt."""
@@ -41,8 +42,10 @@ def campaign(
     worst: int = 5,
     threads: Optional[int] = None,
     out: Optional[str] = None,
+    model: Optional[str] = None,
 ) -> Dict[str, Any]:
-    """A Monte Carlo campaign of the winged cone (dynsurf campaign): `runs` runs over the
+    """A Monte Carlo campaign of `model` (default the built-in scenario's, else the winged
+    cone; dynsurf campaign): `runs` runs over the
     plant's scale factors drawn from `spread` (a spread TOML file; defaults when None), run i
     seeded with `seed` on stream i, on `threads` workers (default one per core). Returns the
     summary as `dynsurf campaign --json` prints it (docs/schemas/campaign.schema.json). With
@@ -51,11 +54,14 @@ def campaign(
     None. Ctrl-C stops the workers after the runs in flight and raises KeyboardInterrupt."""
 
 def stability(
-    scenario: str = "xu2004",
+    scenario: Optional[str] = None,
     controller: Optional[str] = None,
     spread: Optional[str] = None,
+    model: Optional[str] = None,
 ) -> List[Dict[str, Any]]:
-    """The closed loop linearised at its equilibrium (dynsurf stability --json): one analysis
+    """The closed loop of `model` (default the built-in scenario's, else the winged cone) on
+    `scenario` (default "xu2004", or "step" for another model) linearised at its equilibrium
+    (dynsurf stability --json): one analysis
     per controller (default all three): eigenvalues, dominant and least-damped modes, gain
     margins, the networks' integrator gains (docs/schemas/stability.schema.json); with
     `spread` (a spread TOML file) every corner of its box and the worst

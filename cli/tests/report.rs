@@ -60,7 +60,8 @@ fn report_writes_every_section_and_links_only_files_it_wrote() {
         "Scenario `xu2004-dist-unc`",
         "Controller comparison",
         "## Robustness",
-        "Second model `two_link_arm` (relative degree 2)",
+        "Model `two_link_arm` (relative degree 2)",
+        "Model `quadruple_tank` (relative degree 1): trim, `step-dist`",
         "How to read this report",
     ] {
         assert!(index.contains(section), "index lacks {section}");
@@ -123,9 +124,25 @@ fn report_writes_every_section_and_links_only_files_it_wrote() {
             "the arm page links {t}, which is not there"
         );
     }
+    // The quadruple tank, a model file with no Rust, has its section from its `step-dist`.
+    let tank =
+        std::fs::read_to_string(out.join("quadruple_tank/quadruple_tank.md")).expect("tank page");
+    for part in [
+        "| v1 | 3.048629",
+        "## Scenario `step-dist`",
+        "| dsc | 30 of 30 |",
+    ] {
+        assert!(tank.contains(part), "the tank page lacks {part}:\n{tank}");
+    }
+    for t in links(&tank) {
+        assert!(
+            out.join("quadruple_tank").join(&t).is_file(),
+            "the tank page links {t}, which is not there"
+        );
+    }
     let arm_row = index
         .lines()
-        .find(|l| l.contains("Second model"))
+        .find(|l| l.contains("Model `two_link_arm`"))
         .expect("the arm's row");
     assert!(
         arm_row.contains("| dsc on arm-step-dist-unc: q1 rms"),
@@ -150,8 +167,8 @@ fn report_writes_every_section_and_links_only_files_it_wrote() {
         let relative = file.strip_prefix(&out).expect("inside the report");
         let mut components = relative.components();
         let mut top = components.next().expect("a component");
-        // The second model's folder holds scenarios and campaigns as the report's do.
-        if top.as_os_str() == "two_link_arm" {
+        // The other models' folders hold scenarios and campaigns as the report's do.
+        if ["two_link_arm", "quadruple_tank"].contains(&top.as_os_str().to_str().unwrap_or("")) {
             top = components.next().expect("a component");
         }
         let schema = match (
@@ -172,9 +189,9 @@ fn report_writes_every_section_and_links_only_files_it_wrote() {
     assert_eq!(
         validated.into_iter().collect::<Vec<_>>(),
         [
-            ("campaign", 6),
+            ("campaign", 9),
             ("report-gains", 1),
-            ("simulate", 4),
+            ("simulate", 5),
             ("verification", 1)
         ],
         "{json_files:?}"

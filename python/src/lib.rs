@@ -464,28 +464,58 @@ fn controller(name: &str) -> PyResult<dynsurf_runtime::ControllerKind> {
     name.parse().map_err(error)
 }
 
-/// A closed-loop run of the winged cone on `scenario` (a built-in name such as `xu2004` or
-/// `paper-dist-unc`, or a scenario TOML file) with `controller`: `{column: array}` of its
-/// time series (the columns of `timeseries.csv`, docs/results.md), `"summary"`, the run's
-/// summary as `summary.json` holds it, and, when pandas is installed, `"frame"`: the time
-/// series as a `pandas.DataFrame` (one column each, in the file's order).
+/// The model a run, a campaign or an analysis takes: `model` (any controlled model, e.g.
+/// `two_link_arm`, `quadruple_tank`), else the built-in scenario's, else the winged cone.
+fn model_name(model: Option<&str>, scenario: &str) -> String {
+    dynsurf::inputs::model_for(model, scenario)
+}
+
+/// Runs `job` for the model named `name`.
+fn with_model<J: dynsurf_runtime::ModelJob<Output = PyResult<T>>, T>(
+    name: &str,
+    job: J,
+) -> PyResult<T> {
+    dynsurf_runtime::with_control_model(name, job).map_err(error)?
+}
+
+/// One closed-loop run, once the model is known.
+struct Simulate<'a, 'py> {
+    py: Python<'py>,
+    scenario: &'a str,
+    kind: dynsurf_runtime::ControllerKind,
+}
+
+impl dynsurf_runtime::ModelJob for Simulate<'_, '_> {
+    type Output = PyResult<dynsurf_runtime::RunResult>;
+    fn run<M: ControlModel<NX>, const NX: usize>(self) -> Self::Output {
+        let scenario = dynsurf::inputs::scenario::<M, NX>(self.scenario).map_err(error)?;
+        let kind = self.kind;
+        interruptible(self.py, None, move || {
+            dynsurf_runtime::run_scenario::<M, NX>(&scenario, kind)
+        })?
+        .map_err(error)
+    }
+}
+
+/// A closed-loop run on `scenario` (a built-in name such as `xu2004`, `paper-dist-unc`,
+/// `arm-step` or `step-dist`, or a scenario TOML file) with `controller`, of `model` (default:
+/// the built-in scenario's, else the winged cone): `{column: array}` of its time series (the
+/// columns of `timeseries.csv`, docs/results.md), `"summary"`, the run's summary as
+/// `summary.json` holds it, and, when pandas is installed, `"frame"`: the time series as a
+/// `pandas.DataFrame` (one column each, in the file's order).
 #[pyfunction]
-#[pyo3(signature = (scenario, controller = "dsc"))]
+#[pyo3(signature = (scenario, controller = "dsc", model = None))]
 fn simulate<'py>(
     py: Python<'py>,
     scenario: &str,
     controller: &str,
+    model: Option<&str>,
 ) -> PyResult<Bound<'py, PyDict>> {
     let kind = self::controller(controller)?;
-    let scenario =
-        dynsurf::inputs::scenario::<WingedCone, WINGED_CONE_NX>(scenario).map_err(error)?;
-    let run = interruptible(py, None, move || {
-        dynsurf_runtime::run_scenario::<
-            dynsurf_runtime::WingedCone,
-            { dynsurf_runtime::WINGED_CONE_NX },
-        >(&scenario, kind)
-    })?
-    .map_err(error)?;
+    let run = with_model(
+        &model_name(model, scenario),
+        Simulate { py, scenario, kind },
+    )?;
     let d = PyDict::new(py);
     let columns = PyDict::new(py);
     for name in &run.columns {
@@ -509,13 +539,12 @@ fn simulate<'py>(
 }
 
 /// The scenario and spread of a campaign or a stability analysis.
-fn scenario_and_spread(
+fn scenario_and_spread<M: ControlModel<NX>, const NX: usize>(
     scenario: &str,
     spread: Option<&str>,
 ) -> PyResult<(dynsurf_runtime::Scenario, Option<dynsurf_runtime::Spread>)> {
-    let words = WingedCone::parameter_words();
-    let scenario =
-        dynsurf::inputs::scenario::<WingedCone, WINGED_CONE_NX>(scenario).map_err(error)?;
+    let words = M::parameter_words();
+    let scenario = dynsurf::inputs::scenario::<M, NX>(scenario).map_err(error)?;
     let spread = match spread {
         Some(path) => Some(
             dynsurf::inputs::spread(std::path::Path::new(path), &scenario, &words)
@@ -536,8 +565,8 @@ fn cpu_seconds() -> Option<f64> {
     Some((utime + stime) / 100.0)
 }
 
-/// A Monte Carlo campaign of the winged cone (`dynsurf campaign`, docs/campaign.md): `runs`
-/// runs of `scenario` (a built-in name or a TOML file) over the plant's scale factors drawn
+/// A Monte Carlo campaign of `model` (default: the built-in scenario's, else the winged cone;
+/// `dynsurf campaign`, docs/campaign.md): `runs` runs of `scenario` (a built-in name or a TOML file) over the plant's scale factors drawn
 /// from `spread` (a spread TOML file; the defaults when `None`), run `i` seeded with `seed`
 /// on stream `i`, on `threads` worker threads (default one per core). Returns the campaign's
 /// summary as `dynsurf campaign --json` prints it (docs/schemas/campaign.schema.json). With
@@ -546,7 +575,7 @@ fn cpu_seconds() -> Option<f64> {
 /// their rerun files; without, their `scenario_file` and `command` are `None`. Ctrl-C stops
 /// the workers after the runs in flight and raises `KeyboardInterrupt`; nothing is written.
 #[pyfunction]
-#[pyo3(signature = (scenario, runs, seed = 0, spread = None, controller = "dsc", worst = 5, threads = None, out = None))]
+#[pyo3(signature = (scenario, runs, seed = 0, spread = None, controller = "dsc", worst = 5, threads = None, out = None, model = None))]
 #[allow(clippy::too_many_arguments)]
 fn campaign(
     py: Python<'_>,
@@ -558,12 +587,58 @@ fn campaign(
     worst: usize,
     threads: Option<usize>,
     out: Option<std::path::PathBuf>,
+    model: Option<&str>,
 ) -> PyResult<Py<PyAny>> {
-    use dynsurf_runtime::{CampaignOptions, Spread, run_campaign, worker_threads};
     let kind = self::controller(controller)?;
-    let (scenario, spread) = scenario_and_spread(scenario, spread)?;
-    let spread =
-        spread.unwrap_or_else(|| Spread::defaults_for(&scenario, &WingedCone::parameter_words()));
+    let job = Campaign {
+        py,
+        scenario,
+        runs,
+        seed,
+        spread,
+        kind,
+        worst,
+        threads,
+        out,
+    };
+    with_model(&model_name(model, scenario), job)
+}
+
+/// A campaign, once the model is known.
+struct Campaign<'a, 'py> {
+    py: Python<'py>,
+    scenario: &'a str,
+    runs: usize,
+    seed: u64,
+    spread: Option<&'a str>,
+    kind: dynsurf_runtime::ControllerKind,
+    worst: usize,
+    threads: Option<usize>,
+    out: Option<std::path::PathBuf>,
+}
+
+impl dynsurf_runtime::ModelJob for Campaign<'_, '_> {
+    type Output = PyResult<Py<PyAny>>;
+    fn run<M: ControlModel<NX>, const NX: usize>(self) -> Self::Output {
+        campaign_of::<M, NX>(self)
+    }
+}
+
+fn campaign_of<M: ControlModel<NX>, const NX: usize>(job: Campaign<'_, '_>) -> PyResult<Py<PyAny>> {
+    use dynsurf_runtime::{CampaignOptions, Spread, run_campaign, worker_threads};
+    let Campaign {
+        py,
+        scenario,
+        runs,
+        seed,
+        spread,
+        kind,
+        worst,
+        threads,
+        out,
+    } = job;
+    let (scenario, spread) = scenario_and_spread::<M, NX>(scenario, spread)?;
+    let spread = spread.unwrap_or_else(|| Spread::defaults_for(&scenario, &M::parameter_words()));
     let options = CampaignOptions {
         runs,
         seed,
@@ -587,9 +662,8 @@ fn campaign(
             .map_err(|e| format!("cannot start the worker threads: {e}"))?;
         let cpu0 = cpu_seconds();
         let start = std::time::Instant::now();
-        let c = pool.install(|| {
-            run_campaign::<WingedCone, WINGED_CONE_NX>(&scenario, &spread, &options, &flag, &|_| {})
-        });
+        let c =
+            pool.install(|| run_campaign::<M, NX>(&scenario, &spread, &options, &flag, &|_| {}));
         let wall = start.elapsed().as_secs_f64();
         let cpu = cpu_seconds().zip(cpu0).map(|(a, b)| a - b);
         c.map(|c| (c, wall, cpu, pool.current_num_threads()))
@@ -618,47 +692,74 @@ fn campaign(
     to_python(py, &doc)
 }
 
-/// The closed loop of the winged cone linearised at its equilibrium (`dynsurf stability
-/// --json`): for `controller` (default all three) on `scenario` (its trim and gains), a list
+/// The closed loop of `model` (default: the built-in scenario's, else the winged cone)
+/// linearised at its equilibrium (`dynsurf stability --json`): for `controller` (default all three) on `scenario` (its trim and gains), a list
 /// of analyses (eigenvalues with frequency and damping, the dominant and least-damped modes,
 /// per-input gain margins, the networks' integrator gains;
 /// docs/schemas/stability.schema.json); with `spread` (a spread TOML file), every corner of
 /// its box and the worst per controller (docs/schemas/stability-corners.schema.json).
 #[pyfunction]
-#[pyo3(signature = (scenario = "xu2004", controller = None, spread = None))]
+#[pyo3(signature = (scenario = None, controller = None, spread = None, model = None))]
 fn stability(
     py: Python<'_>,
-    scenario: &str,
+    scenario: Option<&str>,
     controller: Option<&str>,
     spread: Option<&str>,
+    model: Option<&str>,
 ) -> PyResult<Py<PyAny>> {
     use dynsurf_runtime::ControllerKind;
     let kinds: Vec<ControllerKind> = match controller {
         Some(name) => vec![self::controller(name)?],
         None => ControllerKind::ALL.to_vec(),
     };
-    let (scenario, spread) = scenario_and_spread(scenario, spread)?;
-    let json = interruptible(py, None, move || -> Result<String, String> {
-        let text = match spread {
-            None => {
-                let analyses = dynsurf::stability::at_scenario::<WingedCone, WINGED_CONE_NX>(
-                    &scenario, &kinds,
-                )
-                .map_err(|e| e.to_string())?;
-                serde_json::to_string(&analyses)
-            }
-            Some(spread) => {
-                let all = dynsurf::stability::over_spread::<WingedCone, WINGED_CONE_NX>(
-                    &scenario, &kinds, &spread,
-                );
-                serde_json::to_string(&all)
-            }
-        };
-        text.map_err(|e| e.to_string())
-    })?
-    .map_err(error)?;
+    // As `dynsurf stability`: `xu2004` by default, `step` for another model.
+    let scenario = match (scenario, model) {
+        (Some(s), _) => s,
+        (None, Some(m)) if m != dynsurf_runtime::DEFAULT_CONTROL_MODEL => "step",
+        (None, _) => "xu2004",
+    };
+    let json = with_model(
+        &model_name(model, scenario),
+        Stability {
+            py,
+            scenario,
+            spread,
+            kinds,
+        },
+    )?;
     let loads = py.import("json")?.getattr("loads")?;
     Ok(loads.call1((json,))?.unbind())
+}
+
+/// A stability analysis, once the model is known: its JSON text.
+struct Stability<'a, 'py> {
+    py: Python<'py>,
+    scenario: &'a str,
+    spread: Option<&'a str>,
+    kinds: Vec<dynsurf_runtime::ControllerKind>,
+}
+
+impl dynsurf_runtime::ModelJob for Stability<'_, '_> {
+    type Output = PyResult<String>;
+    fn run<M: ControlModel<NX>, const NX: usize>(self) -> Self::Output {
+        let (scenario, spread) = scenario_and_spread::<M, NX>(self.scenario, self.spread)?;
+        let kinds = self.kinds;
+        interruptible(self.py, None, move || -> Result<String, String> {
+            let text = match spread {
+                None => {
+                    let analyses = dynsurf::stability::at_scenario::<M, NX>(&scenario, &kinds)
+                        .map_err(|e| e.to_string())?;
+                    serde_json::to_string(&analyses)
+                }
+                Some(spread) => {
+                    let all = dynsurf::stability::over_spread::<M, NX>(&scenario, &kinds, &spread);
+                    serde_json::to_string(&all)
+                }
+            };
+            text.map_err(|e| e.to_string())
+        })?
+        .map_err(error)
+    }
 }
 
 /// The feasible region of a partial gain set (the missing `tau_i`, `eta_i`), as

@@ -222,6 +222,21 @@ def test_stability_is_the_commands(tmp_path):
         dynsurf.stability("nope")
 
 
+
+def test_other_models_by_name_as_the_commands_take_them(tmp_path):
+    # The quadruple tank is a model file with no Rust written for it.
+    run = dynsurf.simulate("step", model="quadruple_tank")
+    assert run["summary"]["complete"] is True
+    assert "h1" in run and run["h1"].shape == run["t"].shape
+    rust = cli_json(["stability", "--model", "quadruple_tank", "--controller", "dsc", "--json"], tmp_path)
+    assert dynsurf.stability(model="quadruple_tank", controller="dsc") == rust
+    c = dynsurf.campaign("step-dist", runs=2, seed=3, model="quadruple_tank")
+    assert c["successes"] == 2
+    # A built-in scenario names its model.
+    assert dynsurf.simulate("arm-step", controller="dsc-plain")["summary"]["complete"] is True
+    with pytest.raises(dynsurf.DynsurfError, match="unknown model `toy`"):
+        dynsurf.simulate("step", model="toy")
+
 CHECK = """certificate = "paper"
 k1 = 3
 k2 = 3

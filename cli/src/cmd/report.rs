@@ -137,19 +137,22 @@ fn build(dir: &Path, args: &Args) -> Result<usize> {
         "robustness: campaigns and linear analysis of the three controllers",
     );
     let robust = super::robustness::robustness(dir, &args.out, args.robustness_runs)?;
+    let models = super::report_model::models();
     progress(
         5 + SCENARIOS.len(),
         &format!(
-            "the second model `{}`: trim, three controllers, campaigns",
-            super::report_model::MODEL
+            "the other controlled models ({}): trim, three controllers, campaigns",
+            models.join(", ")
         ),
     );
-    let second = super::report_model::section(dir, &args.out)?;
-    entries.push(Entry {
-        section: second.title,
-        link: second.link,
-        verdict: second.verdict,
-    });
+    for model in models {
+        let s = super::report_model::section(model, dir, &args.out)?;
+        entries.push(Entry {
+            section: s.title,
+            link: s.link,
+            verdict: s.verdict,
+        });
+    }
     let failures = entries
         .iter()
         .filter(|e| e.verdict.starts_with("FAIL"))
@@ -447,10 +450,13 @@ const GUIDE: &str = "
   against the prefiltered and the raw step command, tracking errors, alpha and q in degrees,
   inputs with their limits); and their internals (surface errors `w1..w3`, network weight
   norms, a controller without networks named as such). `xu2004-dist-unc` adds -20 % lift, +20 % drag and the pitch-torque disturbance.
-- **Second model**: the two-link arm (`generated/models/two_link_arm.rs`, relative degree 2)
-  through the same trim, controllers and campaigns: its page lists the trim, the three
-  controllers on a step with a disturbance and an unknown payload, and a small campaign per
-  controller over the arm's default spread (`docs/arm.md`).
+- **Other models**: every other model the controllers run, through the same trim, controllers
+  and campaigns: the two-link arm (`generated/models/two_link_arm.rs`, relative degree 2) on a
+  step with a disturbance and an unknown payload (`docs/arm.md`), the quadruple tank
+  (`generated/models/quadruple_tank.rs`, relative degree 1, a model file with no Rust) on its
+  `step-dist`; each page lists the trim, the three controllers and a small campaign per
+  controller over the model's default spread. A page fails on the DSC only; the comparison
+  controllers are shown, not judged.
 - **Robustness** compares the controllers over many perturbed plants; its sentences are
   written from its own figures, so which controller it favours follows the numbers.
 ";

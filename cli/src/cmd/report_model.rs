@@ -1,26 +1,28 @@
-//! The section of `dynsurf report` on a second controlled model (the two-link arm): its trim,
-//! a scenario with each of the three controllers, and a small campaign per controller, into
-//! `DIR/MODEL/` with a page `DIR/MODEL/MODEL.md`. Generic over the model: the report reaches
-//! it through `dynsurf_runtime::with_control_model`, as `trim`, `simulate` and `campaign` do.
+//! The sections of `dynsurf report` on the controlled models other than the winged cone (the
+//! two-link arm, the quadruple tank, any model of `generated/models/` the controllers can
+//! run): each model's trim, a scenario with each of the three controllers, and a small
+//! campaign per controller, into `DIR/MODEL/` with a page `DIR/MODEL/MODEL.md`. Generic over
+//! the model: the report reaches it through `dynsurf_runtime::with_control_model`, as `trim`,
+//! `simulate` and `campaign` do.
+//!
+//! The scenario is the model's built-in `<base>-dist-unc` (the arm's `arm-step-dist-unc`),
+//! else its `step-dist`; the campaign's is `<base>-dist`, else `step-dist`. A section fails
+//! when the DSC's run stops or diverges, or a DSC campaign run diverges; the comparison
+//! controllers' runs are shown, not judged (they have no robust terms, and a persistent
+//! disturbance can keep their error oscillating).
 
 use anyhow::Result;
 use dynsurf::campaign_files::write_campaign_to;
 use dynsurf::output::write_atomic;
 use dynsurf::results::write_study;
 use dynsurf_runtime::{
-    CampaignOptions, ControlModel, ControllerKind, ModelJob, Spread, run_campaign, run_study,
-    setup, with_control_model,
+    CONTROL_MODELS, CampaignOptions, ControlModel, ControllerKind, DEFAULT_CONTROL_MODEL, ModelJob,
+    STEP_SCENARIOS, Scenario, Spread, run_campaign, run_study, setup, with_control_model,
 };
 use std::fmt::Write as _;
 use std::path::Path;
 use std::sync::atomic::AtomicBool;
 
-/// The model of the section.
-pub const MODEL: &str = "two_link_arm";
-/// Its scenario: the step with the shoulder-torque disturbance and the unknown payload.
-pub const SCENARIO: &str = "arm-step-dist-unc";
-/// The campaign's scenario (over the model's default spread).
-pub const CAMPAIGN_SCENARIO: &str = "arm-step-dist";
 /// Runs per controller of the campaign.
 pub const CAMPAIGN_RUNS: usize = 30;
 /// Seed of its draws.
@@ -36,15 +38,40 @@ pub struct Section {
     pub verdict: String,
 }
 
-/// Builds the section into `dir/MODEL/`; `shown` is where the report will be read from.
-pub fn section(dir: &Path, shown: &Path) -> Result<Section> {
+/// The models of these sections: every controlled model but the winged cone, in the order
+/// of `CONTROL_MODELS`.
+pub fn models() -> Vec<&'static str> {
+    CONTROL_MODELS
+        .iter()
+        .copied()
+        .filter(|m| *m != DEFAULT_CONTROL_MODEL)
+        .collect()
+}
+
+/// The scenario and the campaign scenario of `model`'s section (see the module docs).
+fn scenarios(model: &str) -> (String, String) {
+    let builtins = Scenario::builtins_of(model);
+    let pick = |suffix: &str| {
+        builtins
+            .first()
+            .map(|base| format!("{base}{suffix}"))
+            .filter(|name| builtins.contains(&name.as_str()))
+            .unwrap_or_else(|| STEP_SCENARIOS[1].to_string())
+    };
+    (pick("-dist-unc"), pick("-dist"))
+}
+
+/// Builds the section of `model` into `dir/MODEL/`; `shown` is where the report will be read
+/// from.
+pub fn section(model: &str, dir: &Path, shown: &Path) -> Result<Section> {
+    let (scenario, campaign) = scenarios(model);
     with_control_model(
-        MODEL,
+        model,
         Job {
             dir,
             shown,
-            scenario: SCENARIO,
-            campaign: CAMPAIGN_SCENARIO,
+            scenario: &scenario,
+            campaign: &campaign,
         },
     )?
 }
@@ -68,11 +95,14 @@ fn build<M: ControlModel<NX>, const NX: usize>(job: &Job) -> Result<Section> {
     let sub = Path::new(M::NAME);
     let dir = job.dir.join(sub);
     std::fs::create_dir_all(&dir)?;
-    let mut md = format!("# The second model: `{}`\n\n", M::NAME);
+    let mut md = format!("# Model `{}`\n\n", M::NAME);
+    let path = dynsurf_generated::model(M::NAME).map_or("", |m| m.path);
     let _ = writeln!(
         md,
         "The same runtime and controllers on a model of relative degree {} (the winged cone's \
-         is 3): see `docs/arm.md` for its control facts and gains.\n",
+         is 3); its control facts are the `control` lines of `{path}`. The section fails when \
+         the DSC's run stops or diverges or a DSC campaign run diverges; the plain DSC and \
+         feedback linearization are shown for comparison, not judged.\n",
         M::RELATIVE_DEGREE
     );
     let mut failures = Vec::new();
@@ -110,7 +140,9 @@ fn build<M: ControlModel<NX>, const NX: usize>(job: &Job) -> Result<Section> {
     md.push_str("| --- | --- | ---: | ---: | ---: | ---: | --- |\n");
     for r in &study.comparison {
         let s = &r.summary;
-        if let Some(why) = s.stop_reason.as_ref().or(s.divergence.as_ref()) {
+        if let Some(why) = s.stop_reason.as_ref().or(s.divergence.as_ref())
+            && s.controller == ControllerKind::Dsc.name()
+        {
             failures.push(format!("{} on {}: {why}", s.controller, scenario.name));
         }
         for c in &s.channels {
@@ -165,7 +197,7 @@ fn build<M: ControlModel<NX>, const NX: usize>(job: &Job) -> Result<Section> {
             None,
         )?;
         let stats = campaign.statistics();
-        if stats.diverged > 0 {
+        if stats.diverged > 0 && kind == ControllerKind::Dsc {
             failures.push(format!(
                 "{} of {} {} campaign runs diverged",
                 stats.diverged,
@@ -219,7 +251,7 @@ fn build<M: ControlModel<NX>, const NX: usize>(job: &Job) -> Result<Section> {
     };
     Ok(Section {
         title: format!(
-            "Second model `{}` (relative degree {}): trim, `{}` with the three controllers, \
+            "Model `{}` (relative degree {}): trim, `{}` with the three controllers, \
              campaigns",
             M::NAME,
             M::RELATIVE_DEGREE,
