@@ -100,7 +100,7 @@ fn report_writes_every_section_and_links_only_files_it_wrote() {
             "index links {t}, which is not there"
         );
     }
-    // The second model's page: its trim, the three controllers, a campaign each, every link
+    // The arm's page: its trim, the three controllers, a campaign each, every link
     // there; and its verdict in the index holds (no run stopped or diverged).
     let arm = std::fs::read_to_string(out.join("two_link_arm/two_link_arm.md")).expect("arm page");
     for part in [

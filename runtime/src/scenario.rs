@@ -343,10 +343,9 @@ impl Scenario {
     /// `k = 7.5 w`, `tau = 0.02 / w` and `eps = 0.1`, feedback linearization's `lambda = 7.5 w`,
     /// the RK4 step `0.002 / w` (a tenth of `tau`), the disturbance (2.5 % of the narrowest
     /// input range, at `pi w` rad/s); these are the arm's tuned `arm-step` values at its
-    /// `w = 2` rad/s. The
-    /// networks see their input scaled so that each output's move runs from 0 to 1 (and its
-    /// rate by `step w`), with three nodes along it and adaptation gain `Gamma = 4 w`. `None` for a model with scenarios of its
-    /// own only.
+    /// `w = 2` rad/s. The networks see their input scaled so that each output's move runs from
+    /// 0 to 1 (and its rate by `step w`), with three nodes along it and adaptation gain
+    /// `Gamma = 4 w`. `None` for a model with scenarios of its own only.
     pub fn step_for<M: ControlModel<NX>, const NX: usize>(disturbance: bool) -> Option<Self> {
         let (step, w) = M::STEP?;
         let r = M::RELATIVE_DEGREE;

@@ -1,7 +1,8 @@
 //! `dynsurf report [--out DIR]`: the main job. Verification of the derivatives, the gain
 //! query for the paper's settings, the `paper` and `xu2004` scenarios with and without the
-//! disturbance, the controller comparison, the robustness campaigns, and the section on the
-//! second model (the two-link arm, `report_model.rs`), into one folder with an `index.md`.
+//! disturbance, the controller comparison, the robustness campaigns, and a section on every
+//! other controlled model (the two-link arm, the quadruple tank; `report_model.rs`), into one
+//! folder with an `index.md`.
 //!
 //! The report is built in a staging folder and moved into place at the end
 //! (`dynsurf::output::OutputDir`), so an interrupted or failed run leaves the

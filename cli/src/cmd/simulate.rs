@@ -18,8 +18,10 @@ pub struct Args {
     /// arm-step with the same suffixes) or a TOML file.
     #[arg(long)]
     pub scenario: String,
-    /// The model: winged_cone, two_link_arm (default: the built-in scenario's, else
-    /// winged_cone). A scenario file's missing keys take the model's first built-in scenario.
+    /// The model: any model of generated/models/ the controllers run (winged_cone,
+    /// two_link_arm, quadruple_tank, ...; default: the built-in scenario's, else winged_cone).
+    /// A scenario file's missing keys take the model's first built-in scenario, else its
+    /// `step` scenario.
     #[arg(long, value_name = "NAME")]
     pub model: Option<String>,
     /// The controller whose run is written as the time series.

@@ -14,7 +14,8 @@ use dynsurf_runtime::{
 #[derive(clap::Args)]
 #[command(allow_negative_numbers = true)]
 pub struct Args {
-    /// The model: winged_cone (default), two_link_arm.
+    /// The model: any model of generated/models/ the controllers run (winged_cone, the
+    /// default, two_link_arm, quadruple_tank, ...).
     #[arg(long, value_name = "NAME")]
     pub model: Option<String>,
     /// The trim point as `name=value` pairs of the states the trim holds; one left out is 0
