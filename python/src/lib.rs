@@ -626,28 +626,18 @@ impl dynsurf_runtime::ModelJob for Campaign<'_, '_> {
 
 fn campaign_of<M: ControlModel<NX>, const NX: usize>(job: Campaign<'_, '_>) -> PyResult<Py<PyAny>> {
     use dynsurf_runtime::{CampaignOptions, Spread, run_campaign, worker_threads};
-    let Campaign {
-        py,
-        scenario,
-        runs,
-        seed,
-        spread,
-        kind,
-        worst,
-        threads,
-        out,
-    } = job;
-    let (scenario, spread) = scenario_and_spread::<M, NX>(scenario, spread)?;
+    let (py, runs, out) = (job.py, job.runs, job.out);
+    let (scenario, spread) = scenario_and_spread::<M, NX>(job.scenario, job.spread)?;
     let spread = spread.unwrap_or_else(|| Spread::defaults_for(&scenario, &M::parameter_words()));
     let options = CampaignOptions {
         runs,
-        seed,
-        controller: kind,
-        worst,
+        seed: job.seed,
+        controller: job.kind,
+        worst: job.worst,
         shard: None,
     };
     let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
-    let (threads, _capped) = worker_threads(threads, runs, cores).map_err(error)?;
+    let (threads, _capped) = worker_threads(job.threads, runs, cores).map_err(error)?;
     // Before any run: the folder can take the output, and no other run writes there.
     let folder = match &out {
         Some(dir) => Some(dynsurf::output::OutputDir::open(dir).map_err(error)?),

@@ -417,13 +417,6 @@ impl Scenario {
                 },
                 frequency: std::f64::consts::PI * w,
             },
-            uncertainty: Uncertainty::default(),
-            input_gain: [1.0; NY],
-            envelope: BTreeMap::new(),
-            flight_limits: BTreeMap::new(),
-            actuators: ActuatorSettings::default(),
-            sensors: SensorSettings::default(),
-            start_from_plant_trim: true,
             dsc: DscConfig {
                 k: vec![7.5 * w; r],
                 tau: vec![0.02 / w; r.saturating_sub(1)],
@@ -436,6 +429,8 @@ impl Scenario {
                 lambda: 7.5 * w,
                 ..FeedbackConfig::default()
             },
+            // No uncertainty, input gain, envelope or limit override; the model's actuators.
+            ..Self::default()
         })
     }
 
