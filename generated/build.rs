@@ -237,7 +237,10 @@ fn control_module(generated: &dynsurf_codegen::Generated) -> String {
          /// The step of each output in the model's `step` scenario, in the output's unit.\n        \
          pub const STEP: [f64; 2] = [{step}];\n        \
          /// The `step` scenario's prefilter bandwidth, rad/s.\n        \
-         pub const BANDWIDTH: f64 = {bandwidth:?};\n\n        \
+         pub const BANDWIDTH: f64 = {bandwidth:?};\n        \
+         /// The two states the networks see besides the outputs and commands (`None`: the\n        \
+         /// outputs' first derivatives).\n        \
+         pub const NETWORK_STATES: Option<[usize; 2]> = {network:?};\n\n        \
          /// `x' = F(x, u)`.\n        \
          pub fn dynamics(x: &[f64; NX], u: &[f64; NU], p: &Params) -> [f64; NX] {{\n            \
          {vf}\n        \
@@ -273,6 +276,7 @@ fn control_module(generated: &dynsurf_codegen::Generated) -> String {
             .collect::<Vec<_>>()
             .join(", "),
         bandwidth = c.bandwidth,
+        network = c.network,
         vf = call(&plan.vector_field),
         jac = call(&plan.jacobian),
         io = plan.io_linearization,

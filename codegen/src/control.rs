@@ -14,6 +14,9 @@
 //! control step = [q1 = 0.5, q2 = -0.4];     // the model's `step` scenario; default: a tenth
 //!                                           //   of the output's envelope (0 without one)
 //! control bandwidth = 2.0;                  // its prefilter bandwidth, rad/s; default: 1
+//! control network = [dq1, dq2];             // the two states the networks see besides the
+//!                                           //   outputs and commands; default: the outputs'
+//!                                           //   first derivatives
 //! ```
 //!
 //! [`controller_plan`] tells whether the runtime's controllers can run a model at all (two
@@ -28,7 +31,7 @@ use syn::spanned::Spanned;
 use syn::{Expr, Ident};
 
 /// The keys a `control` line may have, in the order messages list them.
-pub const CONTROL_KEYS: [&str; 7] = [
+pub const CONTROL_KEYS: [&str; 8] = [
     "trim_unknowns",
     "trim_balance",
     "limits",
@@ -36,6 +39,7 @@ pub const CONTROL_KEYS: [&str; 7] = [
     "disturbance",
     "step",
     "bandwidth",
+    "network",
 ];
 
 /// The largest relative degree the runtime's controllers take (its `MAX_RELATIVE_DEGREE`).
@@ -60,6 +64,9 @@ pub struct ControlFacts {
     pub step: Vec<f64>,
     /// The `step` scenario's prefilter bandwidth (rad/s), which sets its gains and duration.
     pub bandwidth: f64,
+    /// The two states the networks see besides the outputs and the commands (`None`: the
+    /// outputs' first derivatives).
+    pub network: Option<[usize; 2]>,
 }
 
 /// How the runtime's generic controller reaches a model's generated functions.
@@ -379,6 +386,25 @@ pub(crate) fn read(
         }
         None => 1.0,
     };
+    let network = match line("network") {
+        Some(v) => {
+            let [a, b] = names(v, "network")?[..] else {
+                return Err(Diag::at(
+                    start(v),
+                    "`control network` names two states: `[a, b]`",
+                ));
+            };
+            let pair = [state(symbols, a, "network")?, state(symbols, b, "network")?];
+            if pair[0] == pair[1] {
+                return Err(Diag::at(
+                    b.span(),
+                    format!("`control network` names `{b}` twice"),
+                ));
+            }
+            Some(pair)
+        }
+        None => None,
+    };
     Ok(ControlFacts {
         trim_unknowns,
         trim_balance,
@@ -387,6 +413,7 @@ pub(crate) fn read(
         disturbance,
         step,
         bandwidth,
+        network,
     })
 }
 

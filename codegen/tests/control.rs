@@ -98,7 +98,7 @@ fn each_line_sets_its_fact() {
 fn bad_lines_name_the_place_and_the_fix() {
     check(
         "    control trim = [f1];",
-        "m.rs:31:13: `control trim` is not a control fact (the facts: trim_unknowns, trim_balance, limits, spread, disturbance, step, bandwidth)",
+        "m.rs:31:13: `control trim` is not a control fact (the facts: trim_unknowns, trim_balance, limits, spread, disturbance, step, bandwidth, network)",
     );
     check(
         "    control disturbance = f1;\n    control disturbance = f2;",
@@ -204,5 +204,26 @@ fn the_step_scenario_facts_default_to_a_tenth_of_the_envelope() {
     check(
         "    control bandwidth = -1.0;",
         "m.rs:31:25: `control bandwidth` is -1; a bandwidth is a positive number of rad/s",
+    );
+}
+
+#[test]
+fn the_network_line_names_two_states() {
+    assert_eq!(facts(BASE).network, None);
+    assert_eq!(
+        facts(&with("    control network = [v2, p1];")).network,
+        Some([3, 0])
+    );
+    check(
+        "    control network = [v1];",
+        "m.rs:31:23: `control network` names two states: `[a, b]`",
+    );
+    check(
+        "    control network = [v1, f1];",
+        "m.rs:31:28: `control network`: `f1` is not a state",
+    );
+    check(
+        "    control network = [v1, v1];",
+        "m.rs:31:28: `control network` names `v1` twice",
     );
 }

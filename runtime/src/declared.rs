@@ -13,8 +13,9 @@
 //! - **disturbance**: a torque added to the input `DISTURBANCE_INPUT` (`control
 //!   disturbance`; the first input by default), named after that input's doc line
 //!   (`DISTURBANCE_NAME`: `shoulder torque`);
-//! - **network input**: `[y1, y2, c1, c2, y1', y2']`, the default of
-//!   [`ControlModel::network_input`];
+//! - **network input**: `[y1, y2, c1, c2, a, b]`, the default of
+//!   [`ControlModel::network_input`]: `a, b` the states `NETWORK_STATES` (`control network`),
+//!   by default the outputs' first derivatives;
 //! - **default spread**: `SPREAD` (`control spread`; none by default);
 //! - **a `step` scenario** ([`crate::Scenario::step_for`]): `STEP` and `BANDWIDTH` (`control
 //!   step`, `control bandwidth`);
@@ -60,6 +61,8 @@ macro_rules! declared_control_models {
                     dynsurf_generated::$name::control::SPREAD;
                 const DISTURBANCE_NAME: &'static str =
                     dynsurf_generated::$name::control::DISTURBANCE_NAME;
+                const NETWORK_STATES: Option<[usize; 2]> =
+                    dynsurf_generated::$name::control::NETWORK_STATES;
                 const STEP: Option<([f64; NY], f64)> = Some((
                     dynsurf_generated::$name::control::STEP,
                     dynsurf_generated::$name::control::BANDWIDTH,

@@ -424,20 +424,22 @@ pub trait ControlModel<const NX: usize> {
     /// The transform `[y, y', ..., y^(r-1)]`, the paper's `x1, x2, x3` (rows from `r` on 0).
     fn transform(x: &[f64; NX], p: &Self::Params) -> Transform;
 
+    /// The two states the default [`ControlModel::network_input`] gives the networks besides
+    /// the outputs and the commands; `None` (the default) gives the outputs' first
+    /// derivatives instead.
+    const NETWORK_STATES: Option<[usize; 2]> = None;
+
     /// The raw network input before normalisation, from the state, its transform `xs` and the
     /// two commands (the prefiltered command of each output channel, or of its held
-    /// integral). By default the outputs, the commands and the outputs' first derivatives:
+    /// integral). By default the outputs, the commands and two more: the states
+    /// [`ControlModel::NETWORK_STATES`], else the outputs' first derivatives,
     /// `[y1, y2, c1, c2, y1', y2']` (`y'` is 0 for a model of relative degree 1).
     fn network_input(x: &[f64; NX], xs: &Transform, commands: &[f64; NY]) -> [f64; NETWORK_INPUTS] {
-        let _ = x;
-        [
-            xs[0][0],
-            xs[0][1],
-            commands[0],
-            commands[1],
-            xs[1][0],
-            xs[1][1],
-        ]
+        let [a, b] = match Self::NETWORK_STATES {
+            Some([i, j]) => [x[i], x[j]],
+            None => xs[1],
+        };
+        [xs[0][0], xs[0][1], commands[0], commands[1], a, b]
     }
     /// The parameter names, in declaration order (the generated `PARAM_NAMES`).
     const PARAM_NAMES: &'static [&'static str];

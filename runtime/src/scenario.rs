@@ -356,15 +356,25 @@ impl Scenario {
         // The outputs at the nominal state, where the move starts.
         let y0 = M::transform(&M::X_NOMINAL, &M::Params::default())[0];
         let unit = |k: usize| if step[k] == 0.0 { 1.0 } else { step[k] };
+        // The last two entries: declared states about their nominal value over their envelope
+        // width (1 without an envelope), else the outputs' rates over `step w`.
+        let [(o4, s4), (o5, s5)] = match M::NETWORK_STATES {
+            Some(states) => states.map(|i| {
+                let width = M::X_MAX[i] - M::X_MIN[i];
+                let width = if width.is_finite() { width } else { 1.0 };
+                (M::X_NOMINAL[i], 1.0 / width)
+            }),
+            None => [(0.0, 1.0 / (unit(0) * w)), (0.0, 1.0 / (unit(1) * w))],
+        };
         let normalisation = InputNormalisation {
-            offset: [y0[0], y0[1], y0[0], y0[1], 0.0, 0.0],
+            offset: [y0[0], y0[1], y0[0], y0[1], o4, o5],
             scale: [
                 1.0 / unit(0),
                 1.0 / unit(1),
                 1.0 / unit(0),
                 1.0 / unit(1),
-                1.0 / (unit(0) * w),
-                1.0 / (unit(1) * w),
+                s4,
+                s5,
             ],
         };
         let network = NetworkConfig {
