@@ -83,4 +83,7 @@ model! {
     control spread = [m1 = 0.1, m2 = 0.2, lc1 = 0.05, lc2 = 0.05, I1 = 0.1, I2 = 0.1];
     // A scenario's disturbance is a torque on the shoulder joint.
     control disturbance = tau1;
+    // The `step` scenarios: arm-step's move and bandwidth.
+    control step = [q1 = 0.5, q2 = -0.4];
+    control bandwidth = 2.0;
 }

@@ -61,6 +61,8 @@ macro_rules! declared_control_models {
                     dynsurf_generated::$name::control::SPREAD;
                 const DISTURBANCE_NAME: &'static str =
                     dynsurf_generated::$name::control::DISTURBANCE_NAME;
+                const DISTURBANCE_INPUT: Option<usize> =
+                    Some(dynsurf_generated::$name::control::DISTURBANCE_INPUT);
                 const NETWORK_STATES: Option<[usize; 2]> =
                     dynsurf_generated::$name::control::NETWORK_STATES;
                 const STEP: Option<([f64; NY], f64)> = Some((

@@ -477,6 +477,10 @@ pub trait ControlModel<const NX: usize> {
     );
     /// What the disturbance torque is, for legends: `pitch torque`, `shoulder torque`.
     const DISTURBANCE_NAME: &'static str = "disturbance torque";
+    /// The input the disturbance adds to, where it is one (a model controlled from its file,
+    /// `control disturbance`); `None` (the default) where it enters otherwise (the winged
+    /// cone's pitch torque).
+    const DISTURBANCE_INPUT: Option<usize> = None;
 
     /// The actuators between the controller's demand and the plant (see [`crate::actuator`]);
     /// by default ideal ones with the declared input range `[U_MIN, U_MAX]`.

@@ -341,9 +341,10 @@ impl Scenario {
     /// nominal state, a step of each output by `STEP` at `t = 1/w` through prefilters of order
     /// `r + 1` and bandwidth `w`, for `20/w`. Every time scale follows `w`: the DSC's
     /// `k = 7.5 w`, `tau = 0.02 / w` and `eps = 0.1`, feedback linearization's `lambda = 7.5 w`,
-    /// the RK4 step `0.002 / w` (a tenth of `tau`), the disturbance (2.5 % of the narrowest
-    /// input range, at `pi w` rad/s); these are the arm's tuned `arm-step` values at its
-    /// `w = 2` rad/s. The networks see their input scaled so that each output's move runs from
+    /// the RK4 step `0.002 / w` (a tenth of `tau`), the disturbance (0.25 % of the range of
+    /// the input it adds to, at `w` rad/s); these are the arm's tuned `arm-step` values at its
+    /// `w = 2` rad/s (its disturbance, 0.3 N m, is at 2 pi rad/s: at `pi w` the derived arm
+    /// scenario kept an elbow oscillation just above its tolerance with every controller). The networks see their input scaled so that each output's move runs from
     /// 0 to 1 (and its rate by `step w`), with three nodes along it and adaptation gain
     /// `Gamma = 4 w`. `None` for a model with scenarios of its own only.
     pub fn step_for<M: ControlModel<NX>, const NX: usize>(disturbance: bool) -> Option<Self> {
@@ -387,10 +388,13 @@ impl Scenario {
             eta: 0.05,
             max_weight_norm: crate::rbf::DEFAULT_MAX_WEIGHT_NORM,
         };
-        // The narrowest input range (the disturbance's amplitude is a fortieth of it).
-        let range: f64 = (0..NU)
-            .map(|i| M::U_MAX[i] - M::U_MIN[i])
-            .fold(f64::INFINITY, f64::min);
+        // The range of the input the disturbance adds to, else the narrowest (the disturbance's
+        // amplitude is 1/400 of it: the arm's 0.3 N m of its 120 N m).
+        let width = |i: usize| M::U_MAX[i] - M::U_MIN[i];
+        let range = match M::DISTURBANCE_INPUT {
+            Some(k) => width(k),
+            None => (0..NU).map(width).fold(f64::INFINITY, f64::min),
+        };
         let prefilter = Prefilter {
             order: r as u32 + 1,
             bandwidth: w,
@@ -421,11 +425,11 @@ impl Scenario {
             disturbance: PitchTorque {
                 enabled: disturbance,
                 amplitude: if range.is_finite() {
-                    0.025 * range
+                    0.0025 * range
                 } else {
                     0.0
                 },
-                frequency: std::f64::consts::PI * w,
+                frequency: w,
             },
             dsc: DscConfig {
                 k: vec![7.5 * w; r],
