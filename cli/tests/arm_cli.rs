@@ -2,16 +2,10 @@
 //! campaign and stability, its exact-text errors, the two-link arm's runs writing what they
 //! say, and the quadruple tank, a model file with no Rust written for it.
 
-use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+mod common;
 
-fn dynsurf(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_dynsurf"))
-        .args(args)
-        .env("RUST_BACKTRACE", "0")
-        .output()
-        .expect("run dynsurf")
-}
+use common::{dynsurf, text};
+use std::path::PathBuf;
 
 /// Runs `dynsurf args`, which must exit with 2 (bad input): standard error.
 #[track_caller]
@@ -35,14 +29,7 @@ fn succeeds(args: &[&str]) -> String {
 }
 
 fn dir(name: &str) -> PathBuf {
-    let d = Path::new(env!("CARGO_TARGET_TMPDIR")).join(format!("arm-{name}"));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).expect("create the test directory");
-    d
-}
-
-fn text(path: &Path) -> &str {
-    path.to_str().expect("utf-8 path")
+    common::scratch(&format!("arm-{name}"))
 }
 
 #[test]

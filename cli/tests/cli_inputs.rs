@@ -4,16 +4,11 @@
 
 use dynsurf_verify::gains::{CheckFile, GainError, GainQuery};
 use dynsurf_verify::{Model, Verification, VerifyError, VerifyOptions};
-use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+mod common;
 
-fn dynsurf(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_dynsurf"))
-        .args(args)
-        .env("RUST_BACKTRACE", "0")
-        .output()
-        .expect("run dynsurf")
-}
+use common::dynsurf;
+use std::path::{Path, PathBuf};
+use std::process::Command;
 
 /// Runs `dynsurf args`, asserts a nonzero exit, and returns standard error.
 #[track_caller]
@@ -25,10 +20,7 @@ fn fails(args: &[&str]) -> String {
 }
 
 fn dir(name: &str) -> PathBuf {
-    let d = Path::new(env!("CARGO_TARGET_TMPDIR")).join(format!("inputs-{name}"));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).expect("create the test directory");
-    d
+    common::scratch(&format!("inputs-{name}"))
 }
 
 fn write(dir: &Path, name: &str, text: &str) -> String {

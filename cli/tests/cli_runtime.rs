@@ -1,14 +1,8 @@
 //! `dynsurf trim` and `dynsurf simulate` end to end.
 
-use std::process::Command;
+mod common;
 
-fn dynsurf(args: &[&str]) -> std::process::Output {
-    Command::new(env!("CARGO_BIN_EXE_dynsurf"))
-        .args(args)
-        .env("RUST_BACKTRACE", "0")
-        .output()
-        .expect("run dynsurf")
-}
+use common::dynsurf;
 
 #[test]
 fn trim_prints_the_reference_trim_as_json() {

@@ -6,25 +6,11 @@
 //! `DYNSURF_REQUIRE_FMPY=1` (set by `.ci/run`), where it fails.
 
 use std::io::Read as _;
+mod common;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
-fn dynsurf(args: &[&str]) -> Output {
-    match Command::new(env!("CARGO_BIN_EXE_dynsurf"))
-        .args(args)
-        .output()
-    {
-        Ok(o) => o,
-        Err(e) => panic!("cannot run dynsurf: {e}"),
-    }
-}
-
-fn dir(name: &str) -> PathBuf {
-    let d = Path::new(env!("CARGO_TARGET_TMPDIR")).join(name);
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).expect("create the test directory");
-    d
-}
+use common::{dynsurf, scratch as dir};
 
 fn stderr(o: &Output) -> String {
     String::from_utf8_lossy(&o.stderr).into_owned()

@@ -1,29 +1,14 @@
 //! `dynsurf generate`: the files it writes for each language.
 
-use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+mod common;
+use std::path::Path;
 
 const MODEL: &str = concat!(
     env!("CARGO_MANIFEST_DIR"),
     "/../generated/models/winged_cone.rs"
 );
 
-fn dynsurf(args: &[&str]) -> Output {
-    match Command::new(env!("CARGO_BIN_EXE_dynsurf"))
-        .args(args)
-        .output()
-    {
-        Ok(o) => o,
-        Err(e) => panic!("cannot run dynsurf: {e}"),
-    }
-}
-
-fn dir(name: &str) -> PathBuf {
-    let d = Path::new(env!("CARGO_TARGET_TMPDIR")).join(name);
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).expect("create the test directory");
-    d
-}
+use common::{dynsurf, scratch as dir};
 
 fn read(p: &Path) -> String {
     std::fs::read_to_string(p).unwrap_or_else(|e| panic!("{}: {e}", p.display()))
