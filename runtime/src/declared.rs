@@ -119,17 +119,16 @@ macro_rules! declared_control_models {
                     dynsurf_generated::$name::control::LIMITS
                 }
 
-                /// The torque adds to input `DISTURBANCE_INPUT`: `dx = F(x, u + torque e_k)`.
-                fn add_disturbance_torque(
+                /// The torque adds to input `DISTURBANCE_INPUT`: `F(x, u + torque e_k)`.
+                fn disturbed_dynamics(
                     x: &[f64; dynsurf_generated::$name::NX],
                     u: &[f64; NU],
                     p: &Self::Params,
                     torque: f64,
-                    dx: &mut [f64; dynsurf_generated::$name::NX],
-                ) {
+                ) -> [f64; dynsurf_generated::$name::NX] {
                     let mut disturbed = *u;
                     disturbed[dynsurf_generated::$name::control::DISTURBANCE_INPUT] += torque;
-                    *dx = dynsurf_generated::$name::control::dynamics(x, &disturbed, p);
+                    dynsurf_generated::$name::control::dynamics(x, &disturbed, p)
                 }
             }
         )*
@@ -200,8 +199,7 @@ mod tests {
         let p = arm::Params::default();
         let x = [0.4, 0.9, 0.3, -0.2];
         let u = [5.0, 1.0];
-        let mut dx = arm::dynamics(&x, &u, &p);
-        Arm::add_disturbance_torque(&x, &u, &p, 2.5, &mut dx);
+        let dx = Arm::disturbed_dynamics(&x, &u, &p, 2.5);
         assert_eq!(dx, arm::dynamics(&x, &[7.5, 1.0], &p));
     }
 

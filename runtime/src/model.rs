@@ -464,17 +464,12 @@ pub trait ControlModel<const NX: usize> {
             default_spread: Self::DEFAULT_SPREAD,
         }
     }
-    /// Adds the effect of the scenario's disturbance torque `torque` (`[disturbance]`, in the
-    /// model's moment unit: the winged cone's pitch torque in lbf ft, the arm's shoulder
-    /// torque in N m) at the state `x` and the applied input `u` to the state derivative
-    /// `dx = F(x, u)`.
-    fn add_disturbance_torque(
-        x: &[f64; NX],
-        u: &[f64; NU],
-        p: &Self::Params,
-        torque: f64,
-        dx: &mut [f64; NX],
-    );
+    /// The vector field at `(x, u)` with the scenario's disturbance torque `torque`
+    /// (`[disturbance]`, in the model's moment unit: the winged cone's pitch torque in lbf ft,
+    /// the arm's shoulder torque in N m) acting; the plant calls it in place of
+    /// [`ControlModel::dynamics`] while the disturbance is on.
+    fn disturbed_dynamics(x: &[f64; NX], u: &[f64; NU], p: &Self::Params, torque: f64)
+    -> [f64; NX];
     /// What the disturbance torque is, for legends: `pitch torque`, `shoulder torque`.
     const DISTURBANCE_NAME: &'static str = "disturbance torque";
     /// The input the disturbance adds to, where it is one (a model controlled from its file,

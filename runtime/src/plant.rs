@@ -87,11 +87,11 @@ impl<M: ControlModel<NX>, const NX: usize> Plant<M, NX> {
             Some(g) => std::array::from_fn(|i| g.pivot[i] + g.gain[i] * (u[i] - g.pivot[i])),
             None => *u,
         };
-        let mut dx = M::dynamics(x, &applied, &self.params);
         if self.torque.enabled {
-            M::add_disturbance_torque(x, &applied, &self.params, self.torque.at(t), &mut dx);
+            M::disturbed_dynamics(x, &applied, &self.params, self.torque.at(t))
+        } else {
+            M::dynamics(x, &applied, &self.params)
         }
-        dx
     }
 
     /// One RK4 step of length `dt` from `(t, x)` with `u` held.

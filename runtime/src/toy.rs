@@ -115,13 +115,9 @@ impl ControlModel<6> for ToyChain {
         }
     }
 
-    fn add_disturbance_torque(
-        _x: &[f64; 6],
-        _u: &[f64; NU],
-        p: &ToyParams,
-        torque: f64,
-        dx: &mut [f64; 6],
-    ) {
+    fn disturbed_dynamics(x: &[f64; 6], u: &[f64; NU], p: &ToyParams, torque: f64) -> [f64; 6] {
+        let mut dx = Self::dynamics(x, u, p);
         dx[2] += torque / p.inertia;
+        dx
     }
 }

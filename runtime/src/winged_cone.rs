@@ -160,13 +160,14 @@ impl ControlModel<{ wc::NX }> for WingedCone {
     }
 
     /// `q' += torque / I_yy` (torque in lbf ft).
-    fn add_disturbance_torque(
-        _x: &[f64; wc::NX],
-        _u: &[f64; NU],
+    fn disturbed_dynamics(
+        x: &[f64; wc::NX],
+        u: &[f64; NU],
         p: &wc::Params,
         torque: f64,
-        dx: &mut [f64; wc::NX],
-    ) {
+    ) -> [f64; wc::NX] {
+        let mut dx = wc::dynamics(x, u, p);
         dx[4] += torque / p.I_yy;
+        dx
     }
 }
