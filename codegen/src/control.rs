@@ -249,7 +249,6 @@ pub(crate) fn read(
             .collect::<Result<Vec<_>, _>>()?,
         None => (nx..nx + nu).collect(),
     };
-    no_repeat(line("trim_unknowns"), "trim_unknowns")?;
     let trim_balance = match line("trim_balance") {
         Some(v) => names(v, "trim_balance")?
             .into_iter()
@@ -257,7 +256,6 @@ pub(crate) fn read(
             .collect::<Result<Vec<_>, _>>()?,
         None => (0..nx).filter(|&i| input_driven[i]).collect(),
     };
-    no_repeat(line("trim_balance"), "trim_balance")?;
     if let (Some(v), Some(_)) = (line("trim_balance"), line("trim_unknowns"))
         && trim_balance.len() != trim_unknowns.len()
     {
@@ -394,14 +392,7 @@ pub(crate) fn read(
                     "`control network` names two states: `[a, b]`",
                 ));
             };
-            let pair = [state(symbols, a, "network")?, state(symbols, b, "network")?];
-            if pair[0] == pair[1] {
-                return Err(Diag::at(
-                    b.span(),
-                    format!("`control network` names `{b}` twice"),
-                ));
-            }
-            Some(pair)
+            Some([state(symbols, a, "network")?, state(symbols, b, "network")?])
         }
         None => None,
     };
@@ -429,34 +420,25 @@ fn ident(e: &Expr) -> Option<&Ident> {
     }
 }
 
-/// The names of `[a, b]` (or of a lone `a`).
+/// The names of `[a, b]` (or of a lone `a`), each once.
 fn names<'e>(v: &'e Expr, key: &str) -> Result<Vec<&'e Ident>, Diag> {
     let items: Vec<&Expr> = match v {
         Expr::Array(a) => a.elems.iter().collect(),
         e => vec![e],
     };
-    items
-        .into_iter()
-        .map(|e| {
-            ident(e)
-                .ok_or_else(|| Diag::at(start(e), format!("`control {key}` takes names: `[a, b]`")))
-        })
-        .collect()
-}
-
-/// A list that names one thing twice.
-fn no_repeat(v: Option<&Expr>, key: &str) -> Result<(), Diag> {
-    let Some(v) = v else { return Ok(()) };
-    let list = names(v, key)?;
-    for (k, id) in list.iter().enumerate() {
-        if list[..k].contains(id) {
+    let mut list: Vec<&Ident> = Vec::with_capacity(items.len());
+    for e in items {
+        let id = ident(e)
+            .ok_or_else(|| Diag::at(start(e), format!("`control {key}` takes names: `[a, b]`")))?;
+        if list.contains(&id) {
             return Err(Diag::at(
                 id.span(),
                 format!("`control {key}` names `{id}` twice"),
             ));
         }
+        list.push(id);
     }
-    Ok(())
+    Ok(list)
 }
 
 /// The entries `name = value` of `[a = .., b = ..]`.
