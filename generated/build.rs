@@ -32,6 +32,7 @@ fn main() {
             fail(&format!("cannot write {}: {e}", target.display()));
         }
         let file = model.display().to_string();
+        let plan = dynsurf_codegen::controller_plan(&generated.model);
         let _ = write!(
             modules,
             "#[doc = {doc:?}]\npub mod {name} {{\n    \
@@ -41,10 +42,12 @@ fn main() {
              /// Its path inside the workspace, for messages.\n    \
              pub const MODEL_PATH: &str = \"generated/{file}\";\n\n{registry}{control}}}\n\n",
             doc = format!(" {}", generated.model.doc),
-            registry = registry_entry(&generated),
-            control = control_module(&generated),
+            registry = registry_entry(&generated, &plan),
+            control = plan
+                .as_ref()
+                .map_or(String::new(), |plan| control_module(&generated, plan)),
         );
-        if dynsurf_codegen::controller_plan(&generated.model).is_ok() {
+        if plan.is_ok() {
             controlled.push(name.clone());
         }
         registered.push(format!("&{name}::REGISTERED"));
@@ -75,7 +78,10 @@ fn main() {
 
 /// The model's entry in the registry (`src/registry.rs`): its metadata by name from the
 /// module's consts, and each function behind a slice-based call.
-fn registry_entry(generated: &dynsurf_codegen::Generated) -> String {
+fn registry_entry(
+    generated: &dynsurf_codegen::Generated,
+    plan: &Result<dynsurf_codegen::ControllerPlan, String>,
+) -> String {
     let mut functions = String::new();
     for (k, f) in generated.functions.iter().enumerate() {
         let blocks: Vec<String> = f
@@ -140,7 +146,7 @@ fn registry_entry(generated: &dynsurf_codegen::Generated) -> String {
          functions: &[\n{functions}        ],\n    \
          }};\n",
         doc = generated.model.doc,
-        controller = match dynsurf_codegen::controller_plan(&generated.model) {
+        controller = match plan {
             Ok(_) => "Ok(())".to_string(),
             Err(why) => format!("Err({why:?})"),
         },
@@ -171,14 +177,13 @@ fn float(v: f64) -> String {
     }
 }
 
-/// The model's `control` module: its control facts and the functions the runtime's generic
-/// controller calls, when its controllers can run it (`dynsurf_codegen::controller_plan`);
-/// nothing otherwise.
-fn control_module(generated: &dynsurf_codegen::Generated) -> String {
+/// The `control` module of a model the controllers can run (its `plan`): its control facts
+/// and the functions the runtime's generic controller calls.
+fn control_module(
+    generated: &dynsurf_codegen::Generated,
+    plan: &dynsurf_codegen::ControllerPlan,
+) -> String {
     let spec = &generated.model;
-    let Ok(plan) = dynsurf_codegen::controller_plan(spec) else {
-        return String::new();
-    };
     // A function of the model that does not read the inputs takes no `u`.
     let call = |name: &str| {
         let uses_input = generated
