@@ -76,6 +76,15 @@ pub fn model_for(model: Option<&str>, scenario: &str) -> String {
         .to_string()
 }
 
+/// The scenario a stability analysis takes when none is named: `xu2004` for the winged cone
+/// (the default model), the `step` scenario of any other.
+pub fn analysis_scenario(model: Option<&str>) -> &'static str {
+    match model {
+        Some(m) if m != DEFAULT_CONTROL_MODEL => STEP_SCENARIOS[0],
+        _ => "xu2004",
+    }
+}
+
 /// A built-in scenario of the model whose parameters `words` names, or else the scenario
 /// file at that path ([`Scenario::from_file_text_over`] the model's base scenario, so that
 /// every key the file leaves out takes that scenario's value: named after its stem unless it

@@ -464,12 +464,6 @@ fn controller(name: &str) -> PyResult<dynsurf_runtime::ControllerKind> {
     name.parse().map_err(error)
 }
 
-/// The model a run, a campaign or an analysis takes: `model` (any controlled model, e.g.
-/// `two_link_arm`, `quadruple_tank`), else the built-in scenario's, else the winged cone.
-fn model_name(model: Option<&str>, scenario: &str) -> String {
-    dynsurf::inputs::model_for(model, scenario)
-}
-
 /// Runs `job` for the model named `name`.
 fn with_model<J: dynsurf_runtime::ModelJob<Output = PyResult<T>>, T>(
     name: &str,
@@ -513,7 +507,7 @@ fn simulate<'py>(
 ) -> PyResult<Bound<'py, PyDict>> {
     let kind = self::controller(controller)?;
     let run = with_model(
-        &model_name(model, scenario),
+        &dynsurf::inputs::model_for(model, scenario),
         Simulate { py, scenario, kind },
     )?;
     let d = PyDict::new(py);
@@ -601,7 +595,7 @@ fn campaign(
         threads,
         out,
     };
-    with_model(&model_name(model, scenario), job)
+    with_model(&dynsurf::inputs::model_for(model, scenario), job)
 }
 
 /// A campaign, once the model is known.
@@ -702,14 +696,9 @@ fn stability(
         Some(name) => vec![self::controller(name)?],
         None => ControllerKind::ALL.to_vec(),
     };
-    // As `dynsurf stability`: `xu2004` by default, `step` for another model.
-    let scenario = match (scenario, model) {
-        (Some(s), _) => s,
-        (None, Some(m)) if m != dynsurf_runtime::DEFAULT_CONTROL_MODEL => "step",
-        (None, _) => "xu2004",
-    };
+    let scenario = scenario.unwrap_or_else(|| dynsurf::inputs::analysis_scenario(model));
     let json = with_model(
-        &model_name(model, scenario),
+        &dynsurf::inputs::model_for(model, scenario),
         Stability {
             py,
             scenario,

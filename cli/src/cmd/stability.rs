@@ -189,11 +189,10 @@ fn confirm<M: ControlModel<NX>, const NX: usize>(
 
 /// Runs `dynsurf stability`.
 pub fn run(args: Args) -> Result<()> {
-    let scenario = match (&args.scenario, &args.model) {
-        (Some(s), _) => s.clone(),
-        (None, Some(m)) if m != dynsurf_runtime::DEFAULT_CONTROL_MODEL => "step".to_string(),
-        (None, _) => "xu2004".to_string(),
-    };
+    let scenario = args
+        .scenario
+        .clone()
+        .unwrap_or_else(|| dynsurf::inputs::analysis_scenario(args.model.as_deref()).to_string());
     let model = dynsurf::inputs::model_for(args.model.as_deref(), &scenario);
     with_control_model(&model, Stability { args, scenario })?
 }
