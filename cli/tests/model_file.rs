@@ -26,63 +26,62 @@ fn scratch(name: &str) -> PathBuf {
     dir
 }
 
-#[test]
-fn a_model_file_verifies_through_its_compiled_c() {
-    let dir = scratch("pass");
+/// `dynsurf verify --model ARM --points N --out dir/report`; with `planting`, through a C
+/// compiler that first applies that `sed` expression to the emitted `model.c`.
+fn verify_arm(dir: &Path, points: usize, planting: Option<&str>) -> Output {
+    let cc = planting.map(|expression| {
+        let cc = dir.join("cc-planting");
+        std::fs::write(
+            &cc,
+            format!(
+                "#!/bin/sh\nfor a in \"$@\"; do case \"$a\" in *model.c) \
+                 sed -i '{expression}' \"$a\";; esac; done\nexec cc \"$@\"\n"
+            ),
+        )
+        .expect("write");
+        assert!(
+            Command::new("chmod")
+                .args(["+x"])
+                .arg(&cc)
+                .status()
+                .expect("chmod")
+                .success()
+        );
+        cc
+    });
     let out = dir.join("report");
-    let run = dynsurf(
+    dynsurf(
         &[
             "verify",
             "--model",
             ARM,
             "--points",
-            "100",
+            &points.to_string(),
             "--out",
             out.to_str().expect("utf-8"),
         ],
-        None,
-    );
+        cc.as_deref(),
+    )
+}
+
+#[test]
+fn a_model_file_verifies_through_its_compiled_c() {
+    let dir = scratch("pass");
+    let run = verify_arm(&dir, 100, None);
     assert!(
         run.status.success(),
         "{}",
         String::from_utf8_lossy(&run.stderr)
     );
-    assert!(out.join("verify_two_link_arm.md").is_file());
+    assert!(dir.join("report/verify_two_link_arm.md").is_file());
     std::fs::remove_dir_all(&dir).ok();
 }
 
 #[test]
 fn an_error_planted_in_the_compiled_c_is_caught() {
     let dir = scratch("planted");
-    // A C compiler that first adds 1e-3 to the first entry of f in the emitted source.
-    let cc = dir.join("cc-planting");
-    std::fs::write(
-        &cc,
-        "#!/bin/sh\nfor a in \"$@\"; do case \"$a\" in *model.c) \
-         sed -i '0,/f\\[0\\] = /s//f[0] = 1e-3 + /' \"$a\";; esac; done\nexec cc \"$@\"\n",
-    )
-    .expect("write");
-    assert!(
-        Command::new("chmod")
-            .args(["+x"])
-            .arg(&cc)
-            .status()
-            .expect("chmod")
-            .success()
-    );
-    let out = dir.join("report");
-    let run = dynsurf(
-        &[
-            "verify",
-            "--model",
-            ARM,
-            "--points",
-            "50",
-            "--out",
-            out.to_str().expect("utf-8"),
-        ],
-        Some(&cc),
-    );
+    // Adds 1e-3 to the first entry of f in the emitted source.
+    let run = verify_arm(&dir, 50, Some(r"0,/f\[0\] = /s//f[0] = 1e-3 + /"));
     let stderr = String::from_utf8_lossy(&run.stderr);
     assert_eq!(run.status.code(), Some(1), "{stderr}");
     assert!(stderr.contains("failed: f_g f[0]"), "{stderr}");
@@ -92,42 +91,16 @@ fn an_error_planted_in_the_compiled_c_is_caught() {
 #[test]
 fn a_sparse_value_planted_in_the_compiled_c_is_caught() {
     let dir = scratch("planted-sparse");
-    // A C compiler that first adds 1e-3 to the first nonzero of the Jacobian's sparse form.
-    let cc = dir.join("cc-planting");
-    std::fs::write(
-        &cc,
-        "#!/bin/sh\nfor a in \"$@\"; do case \"$a\" in *model.c) \
-         sed -i '0,/J_nz\\[0\\] = /s//J_nz[0] = 1e-3 + /' \"$a\";; esac; done\nexec cc \"$@\"\n",
-    )
-    .expect("write");
-    assert!(
-        Command::new("chmod")
-            .args(["+x"])
-            .arg(&cc)
-            .status()
-            .expect("chmod")
-            .success()
-    );
-    let out = dir.join("report");
-    let run = dynsurf(
-        &[
-            "verify",
-            "--model",
-            ARM,
-            "--points",
-            "20",
-            "--out",
-            out.to_str().expect("utf-8"),
-        ],
-        Some(&cc),
-    );
+    // Adds 1e-3 to the first nonzero of the Jacobian's sparse form.
+    let run = verify_arm(&dir, 20, Some(r"0,/J_nz\[0\] = /s//J_nz[0] = 1e-3 + /"));
     let stderr = String::from_utf8_lossy(&run.stderr);
     assert_eq!(run.status.code(), Some(1), "{stderr}");
     assert!(
         stderr.contains("failed: dynamics_jacobian pattern, sparse != dense J["),
         "{stderr}"
     );
-    let report = std::fs::read_to_string(out.join("verify_two_link_arm.md")).expect("report");
+    let report =
+        std::fs::read_to_string(dir.join("report/verify_two_link_arm.md")).expect("report");
     assert!(report.contains("## Sparsity patterns"), "{report}");
     std::fs::remove_dir_all(&dir).ok();
 }

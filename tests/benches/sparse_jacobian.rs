@@ -14,7 +14,7 @@
 //! only, at opt-level 1, as a smoke test.
 
 use dynsurf_codegen::Options;
-use dynsurf_tests::{UNIT_STREAM, chain_model, fresh_dir, median, write};
+use dynsurf_tests::{UNIT_STREAM, chain_model, fresh_dir, median, rustc, write};
 use std::process::Command;
 
 /// Times `entry::jac`, `wrapper::jac` (zero-filled) and `wrapper::jac_sparse` (the same in both modules)
@@ -106,19 +106,8 @@ fn measure(n: usize, bench: bool) -> Row {
     write(&dir, "wrapper.rs", &wrapper.code);
     let main = write(&dir, "main.rs", &format!("{HARNESS}{UNIT_STREAM}"));
     let exe = dir.join("harness");
-    let rustc = std::env::var("RUSTC").unwrap_or_else(|_| "rustc".into());
     let opt = if bench { "opt-level=3" } else { "opt-level=1" };
-    let built = Command::new(&rustc)
-        .args(["--edition", "2021", "-C", opt, "-o"])
-        .arg(&exe)
-        .arg(&main)
-        .output()
-        .unwrap_or_else(|e| panic!("cannot run {rustc}: {e}"));
-    assert!(
-        built.status.success(),
-        "{}",
-        String::from_utf8_lossy(&built.stderr)
-    );
+    rustc(&exe, &main, &["-C", opt]);
     let entries = s.rows * s.cols;
     // About 20 ms a variant a round at a few ns an entry.
     let (rounds, calls) = if bench {

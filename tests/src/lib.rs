@@ -79,6 +79,29 @@ pub fn cc(out: &Path, sources: &[&Path], flags: &[&str]) {
     }
 }
 
+/// Compiles the Rust program `main` (edition 2021) into the executable `out` with `rustc`
+/// (`$RUSTC`, else `rustc`) and the given flags; panics with the compiler's messages when it
+/// fails.
+pub fn rustc(out: &Path, main: &Path, flags: &[&str]) {
+    let rustc = std::env::var("RUSTC").unwrap_or_else(|_| "rustc".into());
+    let output = Command::new(&rustc)
+        .args(["--edition", "2021"])
+        .args(flags)
+        .arg("-o")
+        .arg(out)
+        .arg(main)
+        .output();
+    match output {
+        Ok(o) if o.status.success() => {}
+        Ok(o) => panic!(
+            "{rustc} {} failed:\n{}",
+            flags.join(" "),
+            String::from_utf8_lossy(&o.stderr)
+        ),
+        Err(e) => panic!("cannot run {rustc}: {e}"),
+    }
+}
+
 /// Runs a program with `input` on its standard input; returns its standard output, panicking
 /// when it fails.
 pub fn run(program: &Path, input: &str) -> String {

@@ -6,10 +6,9 @@
 //! Rust computes.
 
 use dynsurf_codegen::sparse::{SPARSE_ONLY_ENTRIES, Sparsity, Triangle};
-use dynsurf_tests::{STRICT, cc, chain_model, fresh_dir, run, write};
+use dynsurf_tests::{STRICT, cc, chain_model, fresh_dir, run, rustc, write};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
-use std::process::Command;
 
 const N: usize = 16;
 
@@ -133,18 +132,7 @@ fn the_compiled_sparse_forms_of_the_chain_are_its_dense_values() {
     write(&dir, "chain.rs", &g.code);
     let main = write(&dir, "main.rs", RUST_DRIVER);
     let exe = dir.join("rust_driver");
-    let rustc = std::env::var("RUSTC").unwrap_or_else(|_| "rustc".into());
-    let built = Command::new(&rustc)
-        .args(["--edition", "2021", "-C", "opt-level=1", "-o"])
-        .arg(&exe)
-        .arg(&main)
-        .output()
-        .unwrap_or_else(|e| panic!("cannot run {rustc}: {e}"));
-    assert!(
-        built.status.success(),
-        "{}",
-        String::from_utf8_lossy(&built.stderr)
-    );
+    rustc(&exe, &main, &["-C", "opt-level=1"]);
     let c = dynsurf_codegen::generate_c_str(&src, &name, &Default::default())
         .unwrap_or_else(|e| panic!("{e}"));
     write(&dir, &c.header_name, &c.header);
