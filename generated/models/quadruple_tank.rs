@@ -82,6 +82,9 @@ model! {
     // A trim holds the lower levels: the upper levels and both voltages balance all four tanks.
     control trim_unknowns = [h3, h4, v1, v2];
     control trim_balance = [h1, h2, h3, h4];
+    // A run stops when a tank runs dry (below 0.1 mm) or overflows (the tanks are 20 cm tall); the envelope
+    // above, where the derivatives are verified, keeps clear of the root's infinite slope at 0.
+    control limits = [h1 = 0.01..20.0, h2 = 0.01..20.0, h3 = 0.01..20.0, h4 = 0.01..20.0];
     // Steps of +1 cm; the tanks' time constants are about a minute.
     control step = [h1 = 1.0, h2 = 1.0];
     control bandwidth = 0.05;
